@@ -1,0 +1,135 @@
+"""The ``granlmp`` command line.
+
+    granlmp scenes                          list the presets
+    granlmp deck SCENE --out DIR            render a LAMMPS deck only
+    granlmp run SCENE [--out DIR] ...       run LAMMPS, write DIR/series.h5
+
+SCENE is a preset name or a TOML scene file. Any user error prints one line
+on stderr and exits with status 2; ``--debug`` shows tracebacks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from .errors import GranlmpError, SettingsError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, not usage + message
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _scene_and_settings(args):
+    from .scene import RunSettings, load
+
+    scene, file_settings = load(args.scene)
+    settings = file_settings or RunSettings()
+    overrides = {name: value for name, value in
+                 (("dt_tau", args.dt), ("tau_end", args.tau_end), ("frame_every_tau", args.frame_every))
+                 if value is not None}
+    try:
+        settings = replace(settings, **overrides)
+    except SettingsError as exc:
+        flags = {"dt_tau": "--dt", "tau_end": "--tau-end", "frame_every_tau": "--frame-every"}
+        message = str(exc)
+        for field, flag in flags.items():
+            message = message.replace(f"run setting {field}", flag)
+        raise SettingsError(message) from None
+    return scene, settings
+
+
+def _cmd_scenes(args) -> int:
+    from .scene import PRESETS
+
+    for name, build in PRESETS.items():
+        scene = build()
+        n_coupling = sum(1 for b in scene.beads if b.chain == 3)
+        print(f"{name:22s} {scene.chains} chain(s) x {scene.beads_per_chain} beads, {n_coupling} coupling beads, "
+              f"walls: {', '.join(scene.walls)}; V0 = {scene.v0_m_s:.4g} m/s (V0_bar = {scene.v0_bar:.3g})")
+    return 0
+
+
+def _cmd_deck(args) -> int:
+    from .deck import render_deck
+    from .pipeline import staged_directory
+
+    scene, settings = _scene_and_settings(args)
+    deck = render_deck(scene, settings)
+    with staged_directory(args.out, force=args.force) as tmp:
+        deck.write(tmp)
+        (tmp / "scene.toml").write_text(scene.to_toml(settings), encoding="utf-8")
+    print(f"deck of {scene.name} written to {args.out} ({deck.n_steps} steps of {deck.dt_s:.6g} s); "
+          f"run it with: cd {args.out} && lmp -in in.granlmp")
+    return 0
+
+
+def _cmd_run(args) -> int:
+    import numpy as np
+
+    from .pipeline import SERIES_FILE, run_lammps
+
+    scene, settings = _scene_and_settings(args)
+    out = Path(args.out) if args.out else Path("runs") / scene.name
+    series = run_lammps(scene, out, settings, force=args.force, progress=not args.quiet)
+    peak = int(np.nanargmax(series.transmitted_force)) if np.isfinite(series.transmitted_force).any() else None
+    e0 = series.total_energy[0]
+    drift = float(np.max(np.abs(series.total_energy - e0)) / e0)
+    lines = [f"{scene.name}: {series.n_frames} frames to tau = {series.tau[-1]:.6g} "
+             f"(dt = {settings.dt_tau:g} tau), LAMMPS loop {series.attrs['loop_time_s']:.3g} s",
+             f"  max relative energy drift {drift:.2e}"]
+    if peak is not None:
+        lines.append(f"  peak transmitted force {series.transmitted_force[peak]:.4g} N at tau = {series.tau[peak]:.4g}")
+    lines.append(f"  wrote {out / SERIES_FILE}")
+    print("\n".join(lines))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="granlmp", description="LAMMPS-backed DEM of granular chains with Hertzian contacts.")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("scenes", help="list the preset scenes")
+    p.set_defaults(func=_cmd_scenes)
+
+    def scene_options(p, out_required: bool):
+        p.add_argument("scene", metavar="SCENE", help="preset name (see 'granlmp scenes') or scene .toml file")
+        p.add_argument("--out", required=out_required, metavar="DIR",
+                       help="output directory" + ("" if out_required else " (default runs/<scene name>)"))
+        p.add_argument("--tau-end", type=float, metavar="T", help="simulated duration in tau (default 400)")
+        p.add_argument("--dt", type=float, metavar="DT_TAU", help="timestep in tau (default 0.01)")
+        p.add_argument("--frame-every", type=float, metavar="TAU", help="interval between frames in tau (default 0.5)")
+        p.add_argument("--force", action="store_true", help="replace an existing output directory")
+
+    p = sub.add_parser("deck", help="render the LAMMPS deck of a scene (no run)")
+    scene_options(p, out_required=True)
+    p.set_defaults(func=_cmd_deck)
+
+    p = sub.add_parser("run", help="run a scene with LAMMPS and write series.h5")
+    scene_options(p, out_required=False)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except GranlmpError as exc:
+        if args.debug:
+            raise
+        print(f"granlmp: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("granlmp: interrupted; nothing was written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,221 @@
+"""The Hertz contact network of a scene, found from its geometry at t = 0.
+
+Sphere-sphere (paper eq. 2):
+    k = 4/3 * E_i E_j / (E_i (1 - nu_j^2) + E_j (1 - nu_i^2)) * sqrt(R_i R_j / (R_i + R_j))
+Sphere-wall (eq. 3, the wall's curvature radius to infinity, the wall of its own material):
+    k_w = 4/3 * E_b E_w / (E_b (1 - nu_w^2) + E_w (1 - nu_b^2)) * sqrt(R_b)
+Force F = k delta^(3/2), potential energy (2/5) k delta^(5/2), delta the overlap.
+
+Two beads (or a bead and a wall) are in the network if they touch at t = 0
+to within a relative tolerance; an overlap larger than that, or a bead on
+the wrong side of a wall, is an error in the scene. The network is used by
+the reference solver, by the energy series and by checks of the decks;
+LAMMPS finds its own contacts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SceneError
+
+#: Relative tolerance (of the radius sum) within which surfaces count as touching.
+TOUCH_RTOL = 1e-9
+
+
+def effective_modulus(e1_pa: float, nu1: float, e2_pa: float, nu2: float) -> float:
+    """E* = E1 E2 / (E1 (1 - nu2^2) + E2 (1 - nu1^2)), in Pa."""
+    return e1_pa * e2_pa / (e1_pa * (1.0 - nu2**2) + e2_pa * (1.0 - nu1**2))
+
+
+def hertz_pair_coefficient(e1_pa: float, nu1: float, r1_m: float,
+                           e2_pa: float, nu2: float, r2_m: float) -> float:
+    """Sphere-sphere Hertz coefficient k of eq. 2, in N/m^1.5."""
+    return 4.0 / 3.0 * effective_modulus(e1_pa, nu1, e2_pa, nu2) * math.sqrt(r1_m * r2_m / (r1_m + r2_m))
+
+
+def hertz_wall_coefficient(e_bead_pa: float, nu_bead: float, r_bead_m: float,
+                           e_wall_pa: float, nu_wall: float) -> float:
+    """Sphere-plane Hertz coefficient k_w of eq. 3, in N/m^1.5."""
+    return 4.0 / 3.0 * effective_modulus(e_bead_pa, nu_bead, e_wall_pa, nu_wall) * math.sqrt(r_bead_m)
+
+
+@dataclass(frozen=True, eq=False)
+class ContactNetwork:
+    """Touching pairs and bead-wall contacts, with their Hertz coefficients.
+
+    Attributes (n_p pairs, n_w wall contacts; bead numbers are 0-based
+    positions in ``scene.beads``)
+    ----------
+    pair_i, pair_j : int array (n_p,)
+        The two beads of each pair, pair_i < pair_j.
+    pair_k : float array (n_p,)
+        Hertz coefficient, N/m^1.5.
+    pair_contact_m : float array (n_p,)
+        R_i + R_j, m: the centre distance at which the pair just touches.
+    wall_bead : int array (n_w,)
+    wall_index : int array (n_w,)
+        Position of the wall in ``scene.wall_objects``.
+    wall_k : float array (n_w,)
+        Hertz coefficient, N/m^1.5.
+    wall_normal : float array (n_w, 2)
+        Unit normal from the wall into the beads.
+    wall_gap_m : float array (n_w,)
+        Signed distance of the bead centre from the wall at t = 0 minus its
+        radius (zero when touching, to rounding).
+    """
+
+    pair_i: np.ndarray
+    pair_j: np.ndarray
+    pair_k: np.ndarray
+    pair_contact_m: np.ndarray
+    wall_bead: np.ndarray
+    wall_index: np.ndarray
+    wall_k: np.ndarray
+    wall_normal: np.ndarray
+    wall_gap_m: np.ndarray
+    wall_names: tuple[str, ...]
+
+    @property
+    def n_pairs(self) -> int:
+        return len(self.pair_i)
+
+    @property
+    def n_wall_contacts(self) -> int:
+        return len(self.wall_bead)
+
+    def pair_overlaps(self, rel_positions_or_r0: np.ndarray, displacement: np.ndarray | None = None) -> np.ndarray:
+        """Overlap delta (m) of each pair; positive in compression, negative when apart.
+
+        Parameters
+        ----------
+        rel_positions_or_r0 : array (..., n_beads, 2)
+            Positions at t = 0 (m), or current positions if ``displacement`` is None.
+        displacement : array (..., n_beads, 2), optional
+            Displacements from t = 0 (m). Giving them apart keeps full float64
+            precision on micrometre overlaps of beads 0.5 m from the origin.
+        """
+        r = rel_positions_or_r0
+        d = r[..., self.pair_j, :] - r[..., self.pair_i, :]
+        if displacement is not None:
+            d = d + (displacement[..., self.pair_j, :] - displacement[..., self.pair_i, :])
+        return self.pair_contact_m - np.sqrt(np.sum(d * d, axis=-1))
+
+    def wall_overlaps(self, displacement: np.ndarray) -> np.ndarray:
+        """Overlap delta (m) of each bead-wall contact from displacements (..., n_beads, 2)."""
+        u = displacement[..., self.wall_bead, :]
+        return -self.wall_gap_m - np.sum(u * self.wall_normal, axis=-1)
+
+    @staticmethod
+    def energy(k: np.ndarray, delta: np.ndarray) -> np.ndarray:
+        """Hertz potential energy (2/5) k delta_+^(5/2), J."""
+        return 0.4 * k * np.maximum(delta, 0.0) ** 2.5
+
+    @staticmethod
+    def force(k: np.ndarray, delta: np.ndarray) -> np.ndarray:
+        """Hertz normal force magnitude k delta_+^(3/2), N."""
+        return k * np.maximum(delta, 0.0) ** 1.5
+
+
+def bead_arrays(scene) -> dict[str, np.ndarray]:
+    """Per-bead arrays of a scene: position (n, 2) m, radius (n,) m, E (Pa), nu, rho (kg/m^3), mass (kg)."""
+    beads = scene.beads
+    mats = {m.name: m for m in scene.materials}
+    radius = np.array([b.radius_m for b in beads])
+    rho = np.array([mats[b.material].density_kg_m3 for b in beads])
+    return {
+        "position": np.array([[b.x_m, b.y_m] for b in beads]),
+        "radius": radius,
+        "E": np.array([mats[b.material].youngs_modulus_pa for b in beads]),
+        "nu": np.array([mats[b.material].poisson_ratio for b in beads]),
+        "rho": rho,
+        "mass": 4.0 / 3.0 * math.pi * radius**3 * rho,
+        "chain": np.array([b.chain for b in beads], dtype=np.int64),
+        "index": np.array([b.index for b in beads], dtype=np.int64),
+    }
+
+
+def _candidate_pairs(pos: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    """All pairs (i < j) with |x_i - x_j| <= cutoff and |y_i - y_j| <= cutoff.
+
+    Sorts along x and compares each bead with its k-th successor for
+    k = 1, 2, ... until no successor is within reach: vectorized over beads,
+    the loop runs only over the few neighbours a bead has in a chain.
+    """
+    order = np.argsort(pos[:, 0], kind="stable")
+    xs = pos[order]
+    ii, jj = [], []
+    for k in range(1, len(order)):
+        dx = xs[k:, 0] - xs[:-k, 0]
+        within = dx <= cutoff
+        if not within.any():
+            break
+        near = within & (np.abs(xs[k:, 1] - xs[:-k, 1]) <= cutoff)
+        a, b = order[:-k][near], order[k:][near]
+        ii.append(np.minimum(a, b))
+        jj.append(np.maximum(a, b))
+    if not ii:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    i, j = np.concatenate(ii), np.concatenate(jj)
+    keep = np.lexsort((j, i))
+    return i[keep], j[keep]
+
+
+def build_network(scene, rtol: float = TOUCH_RTOL) -> ContactNetwork:
+    """The contact network of ``scene`` at t = 0; raises SceneError on overlaps.
+
+    Parameters
+    ----------
+    scene : granlmp.scene.Scene
+    rtol : float
+        Surfaces closer than rtol * (R_i + R_j) (or rtol * R for a wall) count as touching.
+    """
+    b = bead_arrays(scene)
+    pos, rad = b["position"], b["radius"]
+    beads = scene.beads
+    i, j = _candidate_pairs(pos, cutoff=2.0 * rad.max() * (1.0 + 10 * rtol))
+    contact = rad[i] + rad[j]
+    dist = np.hypot(*(pos[j] - pos[i]).T)
+    gap = dist - contact
+    tol = rtol * contact
+    overlapping = gap < -tol
+    if overlapping.any():
+        n = int(np.argmax(overlapping))
+        p, q = beads[i[n]], beads[j[n]]
+        raise SceneError(f"beads overlap at t = 0: chain {p.chain} bead {p.index} and chain {q.chain} bead "
+                         f"{q.index} by {-gap[n]:.3g} m (beads must touch or be apart)")
+    touching = np.abs(gap) <= tol
+    i, j = i[touching], j[touching]
+    k = np.array([hertz_pair_coefficient(b["E"][p], b["nu"][p], rad[p], b["E"][q], b["nu"][q], rad[q])
+                  for p, q in zip(i, j)])
+
+    walls = scene.wall_objects
+    mats = {m.name: m for m in scene.materials}
+    wb, wi, wk, wn, wg = [], [], [], [], []
+    for w_no, wall in enumerate(walls):
+        normal = np.array(wall.inward_normal)
+        axis = 0 if wall.axis == "x" else 1
+        # signed distance of each bead centre from the wall, into the beads' side
+        dist_w = (pos[:, axis] - wall.position_m) * normal[axis]
+        gap_w = dist_w - rad
+        bad = gap_w < -rtol * rad
+        if bad.any():
+            n = int(np.argmax(bad))
+            raise SceneError(f"chain {beads[n].chain} bead {beads[n].index} overlaps or crosses the "
+                             f"{wall.name} wall at t = 0 by {-gap_w[n]:.3g} m")
+        wm = mats[wall.material]
+        for n in np.flatnonzero(np.abs(gap_w) <= rtol * rad):
+            wb.append(n)
+            wi.append(w_no)
+            wk.append(hertz_wall_coefficient(b["E"][n], b["nu"][n], rad[n], wm.youngs_modulus_pa, wm.poisson_ratio))
+            wn.append(normal)
+            wg.append(gap_w[n])
+    return ContactNetwork(
+        pair_i=i.astype(np.int64), pair_j=j.astype(np.int64), pair_k=k.reshape(-1),
+        pair_contact_m=(rad[i] + rad[j]),
+        wall_bead=np.array(wb, dtype=np.int64), wall_index=np.array(wi, dtype=np.int64),
+        wall_k=np.array(wk, dtype=float), wall_normal=np.array(wn, dtype=float).reshape(-1, 2),
+        wall_gap_m=np.array(wg, dtype=float), wall_names=tuple(w.name for w in walls))

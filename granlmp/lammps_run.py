@@ -1,0 +1,178 @@
+"""Running a deck through the `lammps` Python module.
+
+The PyPI wheel's ``liblammps.so`` needs ``libmpi.so.12`` from the ``mpich``
+wheel, which is not on the loader's path: :func:`load_lammps` loads it with
+RTLD_GLOBAL before importing ``lammps`` (the ``lmp`` entry point sets
+LD_LIBRARY_PATH itself instead).
+
+:class:`LammpsSession` is a context manager around one LAMMPS instance
+running inside a deck directory, writing its log there; every LAMMPS ERROR
+becomes one :class:`~granlmp.errors.LammpsError` carrying the message, the
+deck directory and the log tail. :func:`run_deck` runs a deck's steps in
+chunks, so that a progress bar can follow long runs; the chunks continue one
+integration (``run N pre no``), so the trajectory is the one ``lmp -in
+in.granlmp`` computes.
+
+This module runs decks; it neither writes nor reads them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import functools
+import os
+from pathlib import Path
+
+from .deck import INPUT_FILE, LOG_FILE
+from .errors import LammpsError, LammpsUnavailableError
+
+#: The deck's step-count variable; the runner sets it to 0 and runs the steps itself.
+STEPS_VARIABLE = "nsteps"
+
+
+@functools.lru_cache(maxsize=1)
+def load_lammps():
+    """Import and return the ``lammps`` module, loading the mpich wheel's MPI library first.
+
+    Raises
+    ------
+    LammpsUnavailableError
+        If the module or the MPI library it links against cannot be loaded.
+    """
+    mpi_library = _mpich_library()
+    if mpi_library is not None:
+        try:
+            ctypes.CDLL(str(mpi_library), mode=ctypes.RTLD_GLOBAL)
+        except OSError as exc:
+            raise LammpsUnavailableError(f"cannot load the MPI library {mpi_library}: {exc}; "
+                                         "reinstall it with: pip install --force-reinstall mpich") from None
+    try:
+        import lammps
+        probe = lammps.lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"])
+        probe.close()
+    except (ImportError, OSError) as exc:
+        raise LammpsUnavailableError(f"LAMMPS is not importable ({exc}); install it with: pip install 'lammps[mpi]'") from None
+    return lammps
+
+
+def _mpich_library() -> Path | None:
+    """Path of libmpi.so.12 inside the installed mpich wheel, or None."""
+    from importlib import metadata
+    try:
+        files = metadata.files("mpich") or []
+    except metadata.PackageNotFoundError:
+        return None
+    for f in files:
+        if str(f).endswith("libmpi.so.12"):
+            return Path(f.locate()).resolve()
+    return None
+
+
+def lammps_version() -> str:
+    """The LAMMPS version (e.g. '20250722') of the importable module."""
+    return str(load_lammps().__version__)
+
+
+def log_tail(path: Path, n_lines: int = 25) -> str:
+    """The last ``n_lines`` lines of a log file ('' if it does not exist)."""
+    try:
+        lines = Path(path).read_text(encoding="utf-8", errors="replace").splitlines()
+    except FileNotFoundError:
+        return ""
+    return "\n".join(lines[-n_lines:])
+
+
+class LammpsSession:
+    """One LAMMPS instance working in ``run_dir``, its log in ``run_dir/log.lammps``.
+
+    Use as a context manager; it closes the instance and returns to the
+    previous working directory on exit. Relative paths in the deck (data,
+    dump) resolve inside ``run_dir``.
+
+    Parameters
+    ----------
+    run_dir : path
+    variables : mapping of str to str, optional
+        Index-style variables passed as ``-var NAME VALUE``.
+    """
+
+    def __init__(self, run_dir: str | Path, variables: dict[str, str] | None = None):
+        self.run_dir = Path(run_dir).resolve()
+        self.variables = dict(variables or {})
+        self._lmp = None
+        self._cwd = None
+
+    def __enter__(self) -> "LammpsSession":
+        lammps = load_lammps()
+        args = ["-screen", "none", "-log", LOG_FILE, "-nocite"]
+        for name, value in self.variables.items():
+            args += ["-var", name, str(value)]
+        self._cwd = contextlib.chdir(self.run_dir)
+        self._cwd.__enter__()
+        try:
+            self._lmp = lammps.lammps(cmdargs=args)
+        except Exception:
+            self._cwd.__exit__(None, None, None)
+            raise
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._lmp is not None:
+            self._lmp.close()
+            self._lmp = None
+        if self._cwd is not None:
+            self._cwd.__exit__(None, None, None)
+            self._cwd = None
+
+    @property
+    def lmp(self):
+        """The underlying ``lammps.lammps`` instance."""
+        return self._lmp
+
+    def _guard(self, action, *args):
+        try:
+            return action(*args)
+        except Exception as exc:  # the lammps module raises plain Exception for a LAMMPS ERROR
+            if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                raise
+            message = str(exc)
+            self.close()  # flushes the log
+            raise LammpsError(message, self.run_dir, log_tail(self.run_dir / LOG_FILE)) from None
+
+    def command(self, line: str) -> None:
+        """Run one LAMMPS command."""
+        self._guard(self._lmp.command, line)
+
+    def file(self, name: str) -> None:
+        """Run an input file (path relative to ``run_dir``)."""
+        self._guard(self._lmp.file, name)
+
+
+def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True) -> float:
+    """Run the deck in ``deck_dir`` for ``n_steps`` steps; return the wall time (s) of the steps.
+
+    The deck's own ``run ${nsteps}`` is made a ``run 0`` (setup and the frame
+    at t = 0); the steps follow in chunks continuing the same integration.
+    A progress bar appears on stderr for runs that last more than 2 s.
+    """
+    import time
+    from tqdm import tqdm
+
+    chunk = max(1000, n_steps // 100)
+    with LammpsSession(deck_dir, variables={STEPS_VARIABLE: "0"}) as session:
+        session.file(INPUT_FILE)
+        start = time.perf_counter()
+        with tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=not progress,
+                  desc="LAMMPS", leave=False) as bar:
+            done = 0
+            while done < n_steps:
+                steps = min(chunk, n_steps - done)
+                last = done + steps == n_steps
+                session.command(f"run {steps} pre no post {'yes' if last else 'no'}")
+                done += steps
+                bar.update(steps)
+        return time.perf_counter() - start
