@@ -1,0 +1,103 @@
+"""Rendered decks against the stored reference decks, command by command, without running LAMMPS."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import jinja2
+import pytest
+
+from granlmp import PRESETS, RunSettings, preset, render_deck
+from granlmp.deck import DATA_FILE, INPUT_FILE, box_bounds, template_dir
+from granlmp.errors import OutputExistsError
+from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
+
+from conftest import STATIC
+
+
+def commands(text: str) -> list[list[str]]:
+    """LAMMPS commands of an input script: comments dropped, words split."""
+    out = []
+    for line in text.splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            out.append(line.split())
+    return out
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_deck_matches_reference(name):
+    deck = render_deck(preset(name), RunSettings())
+    reference = STATIC / "decks" / name
+    got, want = commands(deck.files[INPUT_FILE]), commands((reference / INPUT_FILE).read_text())
+    for n, (g, w) in enumerate(zip(got, want)):
+        assert g == w, f"command {n + 1} differs"
+    assert len(got) == len(want)
+    assert deck.files[DATA_FILE] == (reference / DATA_FILE).read_text()
+
+
+def test_deck_contents_follow_the_scene():
+    scene = preset("paper-homogeneous")
+    settings = RunSettings(dt_tau=0.02, tau_end=10.0, frame_every_tau=0.1)
+    deck = render_deck(scene, settings)
+    cmds = commands(deck.files[INPUT_FILE])
+    first = {c[0]: c for c in reversed(cmds)}
+    assert first["units"] == ["units", "si"] and first["dimension"] == ["dimension", "2"]
+    assert float(first["timestep"][1]) == pytest.approx(0.02 / math.sqrt(scene.zeta), rel=1e-15)
+    assert first["variable"] == ["variable", "nsteps", "index", "500"]
+    dump = first["dump"]
+    assert dump[4] == "5"  # a frame every 0.1 tau = 5 steps
+    walls = [c for c in cmds if c[0] == "fix" and c[3] == "wall/gran"]
+    assert [w[1] for w in walls] == ["wall_bottom", "wall_top", "wall_right"]
+    assert all(w[-1] == "contacts" for w in walls)
+    assert cmds[-1] == ["run", "${nsteps}"]
+    # data file: every bead at its exact position, diameter and density
+    atoms = [line.split() for line in deck.files[DATA_FILE].split("Atoms # sphere")[1].strip().splitlines()]
+    assert len(atoms) == len(scene.beads)
+    for row, bead in zip(atoms, scene.beads):
+        assert float(row[2]) == 2 * bead.radius_m and float(row[4]) == bead.x_m and float(row[5]) == bead.y_m
+
+
+def test_box_holds_every_bead_for_the_whole_run():
+    scene = preset("paper-homogeneous")
+    settings = RunSettings(tau_end=10000.0)
+    box = {k: float(v) for k, v in box_bounds(scene, settings).items()}
+    # the lightest (coupling) bead can reach V0 sqrt(m_heavy / m_coupling); bound its travel
+    ratio = (1 / (math.sqrt(2) - 1)) ** 1.5
+    travel = scene.v0_m_s * ratio * settings.tau_end / math.sqrt(scene.zeta)
+    assert box["xlo"] <= -travel and box["xhi"] >= 0.5 + travel
+    assert box["ylo"] <= -travel and box["yhi"] >= 0.05 + travel
+
+
+def test_wall_fix_gives_eq3_for_a_different_wall_material():
+    soft = Material("soft", 70e9, 0.33, 2700.0)
+    steel = Material("steel", 193e9, 0.3, 7930.0)
+    scene = Scene(name="mixed", materials=(steel, soft),
+                  kinds=(BeadKind("heavy", 0.0125, "steel"),), segments=(Segment("heavy", 3),), chains=1,
+                  walls=("right",), wall_material="soft", excitation=Excitation(v0_bar=1e-4))
+    deck = render_deck(scene, RunSettings(tau_end=1.0))
+    fix = next(c for c in commands(deck.files[INPUT_FILE]) if c[:2] == ["fix", "wall_right"])
+    e_fix, nu_fix = float(fix[6]), float(fix[8])
+    # LAMMPS forms E* = E / (2 (1 - nu^2)) from the fix's own E and nu
+    e_star = 193e9 * 70e9 / (193e9 * (1 - 0.33**2) + 70e9 * (1 - 0.3**2))
+    assert e_fix / (2 * (1 - nu_fix**2)) == pytest.approx(e_star, rel=1e-14)
+
+
+def test_templates_ship_with_the_package():
+    assert (template_dir() / "in.granlmp.j2").is_file()
+    assert (template_dir() / "data.granlmp.j2").is_file()
+
+
+def test_template_holes_are_errors():
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(template_dir()), undefined=jinja2.StrictUndefined)
+    with pytest.raises(jinja2.UndefinedError):
+        env.get_template("in.granlmp.j2").render({"scene_name": "x"})
+
+
+def test_write_refuses_to_overwrite(tmp_path):
+    deck = render_deck(preset("chain-1d"), RunSettings(tau_end=1.0))
+    deck.write(tmp_path / "d")
+    with pytest.raises(OutputExistsError):
+        deck.write(tmp_path / "d")
+    deck.write(tmp_path / "d", overwrite=True)

@@ -1,0 +1,184 @@
+"""Real LAMMPS runs (the PyPI wheel): contact law, two-bead collision, the whole pipeline, errors."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from granlmp import RunSettings, Series, chain_1d, preset, render_deck, run_lammps
+from granlmp.contacts import bead_arrays, build_network, effective_modulus
+from granlmp.deck import DUMP_FILE, INPUT_FILE, LOG_FILE
+from granlmp.dump import read_dump
+from granlmp.errors import LammpsError
+from granlmp.lammps_run import LammpsSession, run_deck
+from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
+from granlmp.series import UNITS
+
+pytestmark = pytest.mark.usefixtures("lammps_module")
+
+
+def network_forces(scene, u):
+    """Hertz forces (n_beads, 2) of the contact network at displacements u (n_beads, 2), in N."""
+    net = build_network(scene)
+    pos = bead_arrays(scene)["position"]
+    f = np.zeros_like(pos)
+    d = (pos[net.pair_j] + u[net.pair_j]) - (pos[net.pair_i] + u[net.pair_i])
+    dist = np.linalg.norm(d, axis=1)
+    mag = net.pair_k * np.maximum(net.pair_contact_m - dist, 0) ** 1.5
+    np.add.at(f, net.pair_i, -(mag / dist)[:, None] * d)
+    np.add.at(f, net.pair_j, (mag / dist)[:, None] * d)
+    wall = net.wall_k * np.maximum(net.wall_overlaps(u), 0) ** 1.5
+    np.add.at(f, net.wall_bead, wall[:, None] * net.wall_normal)
+    return f
+
+
+def mixed_scene():
+    steel = Material("steel", 193e9, 0.3, 7930.0)
+    soft = Material("soft", 70e9, 0.33, 2700.0)
+    return Scene(name="mixed", materials=(steel, soft),
+                 kinds=(BeadKind("heavy", 0.0125, "steel"), BeadKind("light", 0.00625, "soft"),
+                        BeadKind("coupling", (math.sqrt(2) - 1) * 0.0125, "steel")),
+                 segments=(Segment("heavy", 3, True), Segment("light", 3), Segment("heavy", 2, True)),
+                 chains=2, coupling_kind="coupling", walls=("bottom", "top", "right", "left"),
+                 wall_material="soft", excitation=Excitation(v0_bar=1e-4))
+
+
+@pytest.mark.parametrize("make", [lambda: preset("paper-homogeneous"), lambda: preset("paper-heterogeneous"),
+                                  mixed_scene], ids=["homogeneous", "heterogeneous", "two-materials"])
+def test_lammps_forces_are_the_networks(make, tmp_path):
+    """At random compressions of the scene, LAMMPS's pair and wall forces equal eqs. 1-3 on the network."""
+    scene = make()
+    deck = render_deck(scene, RunSettings(tau_end=1.0))
+    deck.write(tmp_path)
+    rng = np.random.default_rng(7)
+    r1 = scene.r1_m
+    u = rng.uniform(-1, 1, size=(len(scene.beads), 2)) * 2e-4 * r1
+    pos = bead_arrays(scene)["position"]
+    with LammpsSession(tmp_path, variables={"nsteps": "0"}) as s:
+        s.file(INPUT_FILE)
+        for n, (x, y) in enumerate(pos + u, start=1):
+            s.command(f"set atom {n} x {float(x)!r} y {float(y)!r}")
+        s.command("run 0")
+        ids = s.lmp.numpy.extract_atom("id").copy()
+        f = s.lmp.numpy.extract_atom("f")[:, :2].copy()
+    lammps_f = np.zeros_like(f)
+    lammps_f[ids - 1] = f
+    expected = network_forces(scene, u)
+    scale = np.abs(expected).max()
+    assert scale > 1.0  # the perturbation does compress contacts
+    np.testing.assert_allclose(lammps_f, expected, rtol=0, atol=1e-9 * scale)
+
+
+def test_two_bead_collision_against_hertz(tmp_path):
+    """Max overlap and contact time of two equal spheres against Johnson's formulas (SPEC, analytic anchors)."""
+    scene = chain_1d(n=2, walls=())
+    series = run_lammps(scene, tmp_path / "run", RunSettings(dt_tau=0.002, tau_end=20.0, frame_every_tau=0.002),
+                        progress=False)
+    b = bead_arrays(scene)
+    m_star, r_star = b["mass"][0] / 2, scene.r1_m / 2
+    e_star = effective_modulus(193e9, 0.3, 193e9, 0.3)
+    v = scene.v0_m_s
+    delta_max = (15 * m_star * v**2 / (16 * e_star * math.sqrt(r_star))) ** 0.4
+    t_contact = 2.868 * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
+    delta = 2 * scene.r1_m - ((b["position"][1, 0] - b["position"][0, 0]) + (series.ux[:, 1] - series.ux[:, 0]))
+    assert delta.max() == pytest.approx(delta_max, rel=2e-4)
+    # contact ends where the overlap crosses zero again; interpolate between frames
+    n = int(np.flatnonzero((delta[:-1] > 0) & (delta[1:] <= 0))[0])
+    t_end = series.time_s[n] + delta[n] / (delta[n] - delta[n + 1]) * (series.time_s[n + 1] - series.time_s[n])
+    assert t_end == pytest.approx(t_contact, rel=2e-3)  # 2.868 is given to 4 digits
+    # after the collision the struck bead has all the momentum (equal masses)
+    assert series.vx[-1, 1] == pytest.approx(v, rel=1e-6) and abs(series.vx[-1, 0]) < 1e-6 * v
+
+
+def test_chain_1d_leading_solitary_wave(tmp_path):
+    series = run_lammps(preset("chain-1d"), tmp_path / "run",
+                        RunSettings(tau_end=110.0, frame_every_tau=0.05), progress=False)
+    peaks = series.vx.max(axis=0) / series.v0_m_s
+    # SPEC: the leading solitary wave's peak bead velocity is 0.682 V0 once formed
+    assert peaks[8:14] == pytest.approx(np.full(6, 0.682), abs=2e-3)
+
+
+def test_pipeline_writes_the_contract_schema(tmp_path):
+    scene = preset("paper-homogeneous")
+    out = tmp_path / "hom"
+    settings = RunSettings(tau_end=20.0, frame_every_tau=1.0)
+    series = run_lammps(scene, out, settings, progress=False)
+    assert sorted(p.name for p in out.iterdir()) == sorted([INPUT_FILE, "data.granlmp", LOG_FILE, DUMP_FILE,
+                                                           "series.h5"])
+    with h5py.File(out / "series.h5") as f:
+        n_beads, n_frames = 59, 21
+        assert f.attrs["engine"] == "lammps"
+        assert f.attrs["dt"] == pytest.approx(0.01 / math.sqrt(scene.zeta), rel=1e-15)
+        assert f.attrs["v0"] == scene.v0_m_s and f.attrs["zeta"] == scene.zeta
+        assert "[layout]" in f.attrs["scene"]
+        for name, unit in UNITS.items():
+            if name == "series/wall_force":
+                for wall in ("bottom", "top", "right"):
+                    assert f[f"{name}/{wall}"].attrs["units"] == "N"
+                    assert f[f"{name}/{wall}"].shape == (n_frames, n_beads)
+                continue
+            assert f[name].attrs["units"] == unit, name
+        assert f["beads/chain"][()].tolist() == [1] * 20 + [2] * 20 + [3] * 19
+        assert f["beads/index"][()].tolist() == list(range(1, 21)) * 2 + list(range(1, 20))
+        assert f["series/time"].shape == (n_frames,)
+        for name in ("vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy"):
+            assert f[f"series/{name}"].shape == (n_frames, n_beads)
+        assert f["series/transmitted_force"].shape == (n_frames,)
+    back = Series.from_h5(out / "series.h5")
+    assert back.scene == scene
+    np.testing.assert_array_equal(back.vx, series.vx)
+    np.testing.assert_array_equal(back.wall_force["bottom"], series.wall_force["bottom"])
+    # energy: starts as the struck bead's 1/2 m V0^2 and is conserved to the dt^2 error of Verlet
+    e0 = 0.5 * bead_arrays(scene)["mass"][0] * scene.v0_m_s**2
+    assert back.total_energy[0] == pytest.approx(e0, rel=1e-14)
+    assert np.abs(back.total_energy / e0 - 1).max() < 1e-5
+    # LAMMPS's bottom-wall force equals eq. 3 on our float64 overlaps
+    net = build_network(scene)
+    u = np.stack([back.ux, back.uy], axis=-1)
+    bottom = net.wall_index == net.wall_names.index("bottom")
+    ours = net.wall_k[bottom] * np.maximum(net.wall_overlaps(u)[:, bottom], 0) ** 1.5
+    np.testing.assert_allclose(back.wall_force["bottom"][:, net.wall_bead[bottom]], ours, rtol=1e-8,
+                               atol=1e-9 * ours.max())
+
+
+def test_python_runner_equals_lmp_executable(tmp_path):
+    """The deck runs unchanged with `lmp -in in.granlmp`, and gives the very dump granlmp's chunked run gives."""
+    lmp = shutil.which("lmp") or str(Path(sys.executable).with_name("lmp"))
+    if not Path(lmp).exists():
+        pytest.skip("no lmp executable next to this Python")
+    deck = render_deck(preset("paper-heterogeneous"), RunSettings(tau_end=25.0, frame_every_tau=1.0))
+    a, b = deck.write(tmp_path / "a"), deck.write(tmp_path / "b")
+    subprocess.run([lmp, "-in", INPUT_FILE], cwd=a, check=True, capture_output=True, timeout=300)
+    run_deck(b, deck.n_steps, progress=False)
+    da, db = read_dump(a / DUMP_FILE, deck.dump_columns), read_dump(b / DUMP_FILE, deck.dump_columns)
+    np.testing.assert_array_equal(da.steps, db.steps)
+    for column in deck.dump_columns:
+        np.testing.assert_array_equal(da.columns[column], db.columns[column], err_msg=column)
+
+
+def test_lammps_error_carries_message_deck_and_log(tmp_path, monkeypatch):
+    import granlmp.pipeline as pipeline
+
+    good = render_deck(preset("chain-1d"), RunSettings(tau_end=1.0))
+    broken = type(good)(files={**good.files, INPUT_FILE: good.files[INPUT_FILE].replace(
+        "fix             integrate all nve", "fix             integrate all nve/bogus")},
+        n_steps=good.n_steps, frame_stride=good.frame_stride, dt_s=good.dt_s,
+        dump_columns=good.dump_columns, wall_fixes=good.wall_fixes)
+    monkeypatch.setattr(pipeline, "render_deck", lambda scene, settings: broken)
+    out = tmp_path / "run"
+    with pytest.raises(LammpsError) as info:
+        run_lammps(preset("chain-1d"), out, RunSettings(tau_end=1.0), progress=False)
+    err = info.value
+    assert "nve/bogus" in err.lammps_message
+    assert err.deck_dir == out.with_name("run.failed").absolute()
+    assert (err.deck_dir / INPUT_FILE).is_file() and "ERROR" in err.log_tail
+    assert str(err.deck_dir) in str(err)
+    assert not out.exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["run.failed"]

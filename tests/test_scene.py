@@ -1,0 +1,135 @@
+"""Scenes: presets' geometry, validation, dimensionless units, TOML round trip."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import granlmp
+from granlmp.scene import (STEEL, BeadKind, Excitation, Material, RunSettings, Scene, Segment, chain_1d,
+                           coupling_radius, load, preset, two_chain)
+from granlmp.errors import SceneError, SettingsError
+
+R1 = 0.0125
+
+
+def test_paper_units():
+    scene = preset("paper-homogeneous")
+    # SPEC sec. 2: sqrt(zeta) = 1.388e5 1/s, V0 = 0.1735 m/s for V0_bar = 1e-4, tau = 1 is 7.2 us
+    assert math.sqrt(scene.zeta) == pytest.approx(1.388e5, rel=1e-3)
+    assert scene.v0_m_s == pytest.approx(0.1735, rel=1e-3)
+    assert 1 / math.sqrt(scene.zeta) == pytest.approx(7.2e-6, rel=1e-2)
+    # zeta makes the heavy-heavy coefficient over the heavy mass equal 1 in x/R1, tau units
+    k = 4 / 3 * STEEL.youngs_modulus_pa / (2 * (1 - STEEL.poisson_ratio**2)) * math.sqrt(R1 / 2)
+    m = 4 / 3 * math.pi * R1**3 * STEEL.density_kg_m3
+    assert k * R1**0.5 / (m * scene.zeta) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_v0_given_either_way():
+    by_bar = chain_1d(v0_bar=1e-4)
+    by_speed = chain_1d(v0_bar=None, v0_m_s=by_bar.v0_m_s)
+    assert by_speed.v0_bar == pytest.approx(1e-4, rel=1e-14)
+    assert by_speed.v0_m_s == by_bar.v0_m_s
+
+
+def test_homogeneous_geometry():
+    scene = preset("paper-homogeneous")
+    chains = [b.chain for b in scene.beads]
+    assert chains.count(1) == 20 and chains.count(2) == 20 and chains.count(3) == 19
+    c1 = [b for b in scene.beads if b.chain == 1]
+    c2 = [b for b in scene.beads if b.chain == 2]
+    cp = [b for b in scene.beads if b.chain == 3]
+    assert all(b.y_m == R1 for b in c1) and all(b.y_m == 3 * R1 for b in c2)
+    assert [b.x_m for b in c1] == pytest.approx([(2 * i - 1) * R1 for i in range(1, 21)], rel=1e-14)
+    # coupling bead i at (2 i R1, 2 R1) with R2 = (sqrt 2 - 1) R1 (SPEC)
+    assert [b.x_m for b in cp] == pytest.approx([2 * i * R1 for i in range(1, 20)], rel=1e-14)
+    assert all(b.y_m == 2 * R1 for b in cp)
+    assert cp[0].radius_m == pytest.approx((math.sqrt(2) - 1) * R1, rel=1e-15)
+    walls = {w.name: w for w in scene.wall_objects}
+    assert walls["bottom"].position_m == 0.0 and walls["top"].position_m == pytest.approx(4 * R1)
+    assert walls["right"].position_m == pytest.approx(40 * R1)
+
+
+def test_heterogeneous_geometry():
+    scene = preset("paper-heterogeneous")
+    assert scene.beads_per_chain == 23
+    assert scene.chain_length_m == pytest.approx(0.5, rel=1e-14)  # the homogeneous system's length
+    c1 = [b for b in scene.beads if b.chain == 1]
+    assert [b.kind for b in c1] == ["heavy"] * 7 + ["light"] * 6 + ["heavy"] * 10
+    assert all(b.radius_m == R1 / 2 for b in c1[7:13])
+    # coupling beads only inside the coupled segments N1 (7 beads: 6 gaps) and N4 (5 beads: 4 gaps)
+    assert sum(b.chain == 3 for b in scene.beads) == 10
+
+
+def test_segment_list_builder_is_general():
+    scene = two_chain([("heavy", 3, True), ("light", 2, False), ("heavy", 4, True)], name="mine")
+    assert scene.beads_per_chain == 9
+    assert sum(b.chain == 3 for b in scene.beads) == 2 + 3
+
+
+def test_toml_round_trip_is_exact(tmp_path):
+    settings = RunSettings(dt_tau=0.005, tau_end=123.25, frame_every_tau=0.3)
+    for name in granlmp.PRESETS:
+        scene = preset(name)
+        text = scene.to_toml(settings)
+        path = tmp_path / f"{name}.toml"
+        path.write_text(text)
+        back, back_settings = load(path)
+        assert back == scene
+        assert back_settings == settings
+        assert back.to_toml(back_settings) == text
+        assert [b.x_m for b in back.beads] == [b.x_m for b in scene.beads]
+    # a speed in m/s round-trips as such
+    s = chain_1d(v0_bar=None, v0_m_s=0.123456789012345678)
+    assert Scene.from_toml(s.to_toml()) == s
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: Material("m", 193e9, 0.5, 7930.0), "poisson_ratio"),
+    (lambda: Material("m", 193e9, -1.0, 7930.0), "poisson_ratio"),
+    (lambda: Material("m", -1.0, 0.3, 7930.0), "youngs_modulus_pa"),
+    (lambda: Material("m", float("nan"), 0.3, 7930.0), "finite"),
+    (lambda: Material("m", 193e9, 0.3, float("inf")), "finite"),
+    (lambda: BeadKind("heavy", -0.01, "steel"), "radius_m"),
+    (lambda: BeadKind("heavy", 0.0, "steel"), "radius_m"),
+    (lambda: Segment("heavy", 0), "count"),
+    (lambda: Segment("heavy", 2.5), "whole number"),
+    (lambda: Excitation(v0_bar=1e-4, v0_m_s=0.1), "exactly one"),
+    (lambda: Excitation(), "exactly one"),
+    (lambda: Excitation(v0_bar=-1e-4), "v0_bar"),
+    (lambda: chain_1d(n=5).with_changes(excitation=Excitation(index=6, v0_bar=1e-4)), "no bead|does not have"),
+    (lambda: chain_1d(n=5).with_changes(excitation=Excitation(chain=2, v0_bar=1e-4)), "does not have"),
+    (lambda: chain_1d(n=5).with_changes(walls=("right", "front")), "not a valid wall"),
+    (lambda: chain_1d(n=5).with_changes(kinds=(BeadKind("heavy", R1, "unobtainium"),)), "unknown material"),
+    (lambda: two_chain([("heavy", 4, True)], kinds=(BeadKind("heavy", R1, "steel"),
+                                                    BeadKind("coupling", 1.01 * coupling_radius(R1), "steel"))),
+     "overlap"),
+    (lambda: two_chain([("light", 4, True)]), "coupled"),
+    (lambda: chain_1d(n=3).with_changes(segments=(Segment("heavy", 3, True),)), "chains = 2"),
+])
+def test_invalid_scenes_are_rejected(make, match):
+    with pytest.raises(SceneError, match=match):
+        make()
+
+
+def test_settings_validation():
+    assert RunSettings(dt_tau=0.01, tau_end=400).n_steps == 40000
+    assert RunSettings(dt_tau=0.01, frame_every_tau=0.5).frame_stride == 50
+    for bad in ({"dt_tau": 0.0}, {"dt_tau": -0.01}, {"tau_end": 0.0}, {"tau_end": float("nan")},
+                {"frame_every_tau": float("inf")}, {"tau_end": 0.001, "dt_tau": 0.01}):
+        with pytest.raises(SettingsError):
+            RunSettings(**bad)
+
+
+def test_unknown_toml_key_lists_valid_ones(tmp_path):
+    text = preset("chain-1d").to_toml().replace("[kinds.heavy]\n", "[kinds.heavy]\ncolour = 'red'\n")
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    with pytest.raises(SceneError, match="'colour' is not a valid key.*material, radius_m"):
+        load(path)
+
+
+def test_unknown_preset_lists_presets():
+    with pytest.raises(SceneError, match="paper-homogeneous, paper-heterogeneous, chain-1d"):
+        preset("paper-homogenous")
