@@ -31,16 +31,14 @@ def effective_modulus(e1_pa: float, nu1: float, e2_pa: float, nu2: float) -> flo
     return e1_pa * e2_pa / (e1_pa * (1.0 - nu2**2) + e2_pa * (1.0 - nu1**2))
 
 
-def hertz_pair_coefficient(e1_pa: float, nu1: float, r1_m: float,
-                           e2_pa: float, nu2: float, r2_m: float) -> float:
-    """Sphere-sphere Hertz coefficient k of eq. 2, in N/m^1.5."""
-    return 4.0 / 3.0 * effective_modulus(e1_pa, nu1, e2_pa, nu2) * math.sqrt(r1_m * r2_m / (r1_m + r2_m))
+def hertz_pair_coefficient(e1_pa, nu1, r1_m, e2_pa, nu2, r2_m):
+    """Sphere-sphere Hertz coefficient k of eq. 2, in N/m^1.5 (floats or arrays)."""
+    return 4.0 / 3.0 * effective_modulus(e1_pa, nu1, e2_pa, nu2) * np.sqrt(r1_m * r2_m / (r1_m + r2_m))
 
 
-def hertz_wall_coefficient(e_bead_pa: float, nu_bead: float, r_bead_m: float,
-                           e_wall_pa: float, nu_wall: float) -> float:
-    """Sphere-plane Hertz coefficient k_w of eq. 3, in N/m^1.5."""
-    return 4.0 / 3.0 * effective_modulus(e_bead_pa, nu_bead, e_wall_pa, nu_wall) * math.sqrt(r_bead_m)
+def hertz_wall_coefficient(e_bead_pa, nu_bead, r_bead_m, e_wall_pa, nu_wall):
+    """Sphere-plane Hertz coefficient k_w of eq. 3, in N/m^1.5 (floats or arrays)."""
+    return 4.0 / 3.0 * effective_modulus(e_bead_pa, nu_bead, e_wall_pa, nu_wall) * np.sqrt(r_bead_m)
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,8 +187,9 @@ def build_network(scene, rtol: float = TOUCH_RTOL) -> ContactNetwork:
                          f"{q.index} by {-gap[n]:.3g} m (beads must touch or be apart)")
     touching = np.abs(gap) <= tol
     i, j = i[touching], j[touching]
-    k = np.array([hertz_pair_coefficient(b["E"][p], b["nu"][p], rad[p], b["E"][q], b["nu"][q], rad[q])
-                  for p, q in zip(i, j)])
+    # out-of-range moduli overflow here; they are reported below instead of warned about
+    with np.errstate(all="ignore"):
+        k = hertz_pair_coefficient(b["E"][i], b["nu"][i], rad[i], b["E"][j], b["nu"][j], rad[j])
 
     walls = scene.wall_objects
     mats = {m.name: m for m in scene.materials}
@@ -210,9 +209,14 @@ def build_network(scene, rtol: float = TOUCH_RTOL) -> ContactNetwork:
         for n in np.flatnonzero(np.abs(gap_w) <= rtol * rad):
             wb.append(n)
             wi.append(w_no)
-            wk.append(hertz_wall_coefficient(b["E"][n], b["nu"][n], rad[n], wm.youngs_modulus_pa, wm.poisson_ratio))
+            with np.errstate(all="ignore"):
+                wk.append(hertz_wall_coefficient(b["E"][n], b["nu"][n], rad[n], wm.youngs_modulus_pa, wm.poisson_ratio))
             wn.append(normal)
             wg.append(gap_w[n])
+    coefficients = np.concatenate([k.reshape(-1), np.asarray(wk, dtype=float)])
+    if not np.all(np.isfinite(coefficients) & (coefficients > 0)):
+        raise SceneError("a Hertz coefficient is not a finite positive number: the materials' E and nu are out "
+                         "of any physical range (E in Pa)")
     return ContactNetwork(
         pair_i=i.astype(np.int64), pair_j=j.astype(np.int64), pair_k=k.reshape(-1),
         pair_contact_m=(rad[i] + rad[j]),

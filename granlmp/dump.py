@@ -41,10 +41,11 @@ class RawDump:
         return len(self.steps)
 
 
-def read_dump(path: str | Path, columns: tuple[str, ...] | list[str]) -> RawDump:
+def read_dump(path: str | Path, columns: tuple[str, ...] | list[str], progress: bool = False) -> RawDump:
     """Read ``columns`` of every frame of a LAMMPS text dump as float64.
 
-    The file is read frame by frame (never whole into memory).
+    The file is read frame by frame (never whole into memory); with
+    ``progress``, a bar on stderr follows reads that last more than 2 s.
 
     Raises
     ------
@@ -52,6 +53,7 @@ def read_dump(path: str | Path, columns: tuple[str, ...] | list[str]) -> RawDump
         If the file is missing, holds no frame, or lacks a requested column.
     """
     import MDAnalysis as mda
+    from tqdm import tqdm
 
     path = Path(path)
     if not path.is_file() or path.stat().st_size == 0:
@@ -65,7 +67,9 @@ def read_dump(path: str | Path, columns: tuple[str, ...] | list[str]) -> RawDump
         n_frames, n_atoms = trajectory.n_frames, trajectory.n_atoms
         steps = np.empty(n_frames, dtype=np.int64)
         data = {c: np.empty((n_frames, n_atoms)) for c in columns}
-        for f, ts in enumerate(trajectory):
+        frames = tqdm(trajectory, total=n_frames, unit="frame", delay=2.0, disable=not progress,
+                      desc="reading dump", leave=False)
+        for f, ts in enumerate(frames):
             missing = [c for c in columns if c not in ts.data]
             if missing:
                 raise GranlmpError(f"dump {path} has no column {', '.join(missing)}")

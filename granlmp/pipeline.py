@@ -26,6 +26,11 @@ SERIES_FILE = "series.h5"
 def check_output_dir(out: str | Path, force: bool) -> Path:
     """The output path, refusing an existing one unless ``force``."""
     out = Path(out)
+    for parent in out.absolute().parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputExistsError(f"cannot create {out}: {parent} is a file, not a directory")
+            break
     if out.exists() and not force:
         raise OutputExistsError(f"output directory {out} already exists; use --force to replace it")
     if out.exists() and not out.is_dir():
@@ -42,8 +47,15 @@ def staged_directory(out: str | Path, force: bool = False) -> Iterator[Path]:
     after a LAMMPS error, when it is kept as ``out.failed``.
     """
     out = check_output_dir(out, force).absolute()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    except OSError as exc:
+        raise OutputExistsError(f"cannot create {out}: {exc.strerror}") from None
+    # mkdtemp makes the directory private (0700); the result should have the user's usual permissions.
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)
     try:
         yield tmp
     except LammpsError as exc:
@@ -97,7 +109,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             run_dir = stack.enter_context(staged_directory(out, force))
         deck.write(run_dir)
         loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
-        raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns)
+        raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress)
         series = Series.from_lammps_dump(raw, scene, deck, attrs={
             "lammps_version": lammps_version(), "loop_time_s": loop_s, "dt_tau": settings.dt_tau})
         series.to_h5(run_dir / SERIES_FILE)

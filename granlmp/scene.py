@@ -30,6 +30,10 @@ from .errors import SceneError, SettingsError
 from . import units
 
 WALL_NAMES = ("left", "right", "bottom", "top")
+#: Largest scene granlmp builds (beads in memory, one LAMMPS data line each).
+MAX_BEADS = 10_000_000
+#: LAMMPS runs at most 2^31 - 1 steps in one run command.
+MAX_STEPS = 2**31 - 1
 CHAIN_EXCITED, CHAIN_ABSORBING, CHAIN_COUPLING = 1, 2, 3
 
 
@@ -222,6 +226,11 @@ class RunSettings:
             object.__setattr__(self, f.name, float(value))
         if self.tau_end < self.dt_tau:
             raise SettingsError(f"tau_end ({self.tau_end!r}) must be at least one timestep dt_tau ({self.dt_tau!r})")
+        if self.tau_end / self.dt_tau > MAX_STEPS:
+            raise SettingsError(f"tau_end / dt_tau = {self.tau_end / self.dt_tau:.3g} steps is more than LAMMPS "
+                                f"runs at once ({MAX_STEPS}); use a larger dt_tau or a smaller tau_end")
+        if self.frame_every_tau > self.tau_end:
+            raise SettingsError(f"frame_every_tau ({self.frame_every_tau!r}) must not exceed tau_end ({self.tau_end!r})")
 
     @property
     def n_steps(self) -> int:
@@ -282,6 +291,9 @@ class Scene:
             raise SceneError("a scene needs at least one material")
         if not self.segments:
             raise SceneError("a scene needs at least one segment")
+        for w in self.walls:
+            if not isinstance(w, str):
+                raise SceneError(f"wall names must be strings, got {w!r}")
         _unique("material", [m.name for m in self.materials])
         _unique("kind", [k.name for k in self.kinds])
         _unique("wall", list(self.walls))
@@ -306,6 +318,19 @@ class Scene:
                     raise SceneError("a segment is coupled, but coupling_kind is not set")
         if self.coupling_kind is not None:
             self.kind(self.coupling_kind)
+        n_beads = self.chains * self.beads_per_chain * (2 if self.coupling_kind else 1)
+        if n_beads > MAX_BEADS:
+            raise SceneError(f"the scene would hold about {n_beads:.3g} beads; granlmp builds at most {MAX_BEADS}")
+        # Finite inputs can still make infinite or zero scales (e.g. radius 1e308).
+        for what, value in (("zeta", lambda: self.zeta), ("V0 (m/s)", lambda: self.v0_m_s),
+                            ("V0_bar", lambda: self.v0_bar)):
+            try:
+                v = value()
+            except (OverflowError, ZeroDivisionError):
+                v = math.nan
+            if not (math.isfinite(v) and v > 0.0):
+                raise SceneError(f"the scene's {what} is {v!r}: its numbers are out of any physical range "
+                                 f"(E in Pa, density in kg/m^3, radii in m)")
         if self.wall_material is not None:
             self.material(self.wall_material)
         if self.excitation.chain > self.chains or not any(
@@ -365,21 +390,31 @@ class Scene:
 
     @property
     def chain_length_m(self) -> float:
-        """Length of one chain along x (m): the sum of its bead diameters."""
-        return sum(2.0 * self.kind(s.kind).radius_m * s.count for s in self.segments)
+        """Length of one chain along x (m): the sum of its bead diameters, as the beads are placed."""
+        return self._chain_layout[1]
+
+    @functools.cached_property
+    def _chain_layout(self) -> tuple[list[tuple[BeadKind, float, int]], float]:
+        """(kind, centre x, segment number) of each bead of a chain, and the chain's right end x (m).
+
+        Positions and the right end come from one running sum, so that the last
+        bead touches the right wall to the last bit, however long the chain.
+        """
+        beads: list[tuple[BeadKind, float, int]] = []
+        x_right = 0.0
+        for seg_no, s in enumerate(self.segments):
+            kind = self.kind(s.kind)
+            for _ in range(s.count):
+                beads.append((kind, x_right + kind.radius_m, seg_no))
+                x_right += 2.0 * kind.radius_m
+        return beads, x_right
 
     # ----- the arrangement this recipe builds
     @functools.cached_property
     def beads(self) -> tuple[Bead, ...]:
         """All beads, in order: chain 1, chain 2, coupling beads; positions at t = 0."""
         r1 = self.r1_m
-        chain_beads: list[tuple[BeadKind, float, int]] = []  # kind, x, segment number
-        x_right = 0.0
-        for seg_no, s in enumerate(self.segments):
-            kind = self.kind(s.kind)
-            for _ in range(s.count):
-                chain_beads.append((kind, x_right + kind.radius_m, seg_no))
-                x_right += 2.0 * kind.radius_m
+        chain_beads = self._chain_layout[0]
         out: list[Bead] = []
         for chain in range(1, self.chains + 1):
             y = (2 * chain - 1) * r1

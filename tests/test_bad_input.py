@@ -408,3 +408,49 @@ def test_deck_writes_and_force_replaces(tmp_path):
     assert (d / "data.granlmp").is_file()
     assert not (d / "marker.txt").exists(), "--force kept a file of the old directory"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d"]
+
+
+# --------------------------------------------------------------------------- derived quantities, paths, long chains
+
+OVERFLOW_CASES = {
+    # finite inputs whose derived quantities overflow; the validators only check the inputs
+    "radius-1e308": (HEAVY_RADIUS_TEXT, "radius_m = 1e308"),       # zeta overflows
+    "density-1e308": ("density_kg_m3 = 7930.0", "density_kg_m3 = 1e308"),  # sqrt(zeta) underflows to 0
+    "youngs-1e308": ("youngs_modulus_pa = 193000000000.0", "youngs_modulus_pa = 1e308"),  # E* = nan
+    "v0-bar-1e308": ("v0_bar = 0.0001", "v0_bar = 1e308"),  # V0 = inf
+}
+
+
+@pytest.mark.parametrize("case", sorted(OVERFLOW_CASES))
+def test_finite_values_that_overflow(tmp_path, case):
+    """Finite inputs whose derived scales are not: refused like any other bad number."""
+    old, new = OVERFLOW_CASES[case]
+    check_refused(tmp_path, "deck", write_scene(tmp_path, replace_once(base_toml(), old, new)))
+
+
+def test_output_parent_is_a_file(tmp_path):
+    (tmp_path / "afile").write_text("x\n", encoding="utf-8")
+    assert_one_line_error(run_cli(tmp_path, "deck", "chain-1d", "--out", "afile/d"))
+    assert (tmp_path / "afile").read_text(encoding="utf-8") == "x\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_long_valid_chain_is_accepted(tmp_path):
+    """Bead positions and the right wall come from one running sum: no rounding gap, however long the chain."""
+    text = replace_once(base_toml("chain-1d"), "count = 20", "count = 6000")
+    proc = run_cli(tmp_path, "deck", write_scene(tmp_path, text), "--out", OUT)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / OUT / "in.granlmp").is_file()
+
+
+@pytest.mark.parametrize("old, new", [
+    ("count = 20", "count = 100000000000"),  # far too many beads: refused, not built
+    ('names = [\n    "bottom",', 'names = [\n    ["bottom"],'),  # a nested wall list
+])
+def test_absurd_scenes_are_refused_quickly(tmp_path, old, new):
+    check_refused(tmp_path, "deck", write_scene(tmp_path, replace_once(base_toml(), old, new)))
+
+
+@pytest.mark.parametrize("flags", [["--dt", "1e-300"], ["--frame-every", "1e300"]])
+def test_run_lengths_beyond_lammps_are_refused(tmp_path, flags):
+    check_refused(tmp_path, "deck", "chain-1d", *flags)
