@@ -11,6 +11,7 @@ on stderr and exits with status 2; ``--debug`` shows tracebacks.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -34,10 +35,12 @@ def _scene_and_settings(args):
     try:
         settings = replace(settings, **overrides)
     except SettingsError as exc:
+        # name the flags the user typed, not the fields behind them
         flags = {"dt_tau": "--dt", "tau_end": "--tau-end", "frame_every_tau": "--frame-every"}
-        message = str(exc)
+        message = str(exc).replace("run setting ", "")
         for field, flag in flags.items():
-            message = message.replace(f"run setting {field}", flag)
+            if field in overrides:
+                message = re.sub(rf"\b{field}\b", flag, message)
         raise SettingsError(message) from None
     return scene, settings
 
@@ -93,7 +96,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
+    def debug_option(p):
+        # also accepted after the subcommand; SUPPRESS keeps a top-level --debug from being reset
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks of errors")
+
     p = sub.add_parser("scenes", help="list the preset scenes")
+    debug_option(p)
     p.set_defaults(func=_cmd_scenes)
 
     def scene_options(p, out_required: bool):
@@ -102,8 +110,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="output directory" + ("" if out_required else " (default runs/<scene name>)"))
         p.add_argument("--tau-end", type=float, metavar="T", help="simulated duration in tau (default 400)")
         p.add_argument("--dt", type=float, metavar="DT_TAU", help="timestep in tau (default 0.01)")
-        p.add_argument("--frame-every", type=float, metavar="TAU", help="interval between frames in tau (default 0.5)")
+        p.add_argument("--frame-every", type=float, metavar="TAU",
+                       help="interval between frames in tau (default 0.5); the run is rounded up to whole frames")
         p.add_argument("--force", action="store_true", help="replace an existing output directory")
+        debug_option(p)
 
     p = sub.add_parser("deck", help="render the LAMMPS deck of a scene (no run)")
     scene_options(p, out_required=True)

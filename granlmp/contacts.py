@@ -64,6 +64,11 @@ class ContactNetwork:
     wall_gap_m : float array (n_w,)
         Signed distance of the bead centre from the wall at t = 0 minus its
         radius (zero when touching, to rounding).
+    wall_names : tuple of str
+    near_i, near_j, near_contact_m : arrays (n_near,)
+        Pairs apart at t = 0 but within reach of each other (centres within
+        twice the largest bead diameter), with R_i + R_j: for checking that
+        no contact outside the network forms during a run.
     """
 
     pair_i: np.ndarray
@@ -76,6 +81,9 @@ class ContactNetwork:
     wall_normal: np.ndarray
     wall_gap_m: np.ndarray
     wall_names: tuple[str, ...]
+    near_i: np.ndarray
+    near_j: np.ndarray
+    near_contact_m: np.ndarray
 
     @property
     def n_pairs(self) -> int:
@@ -101,6 +109,12 @@ class ContactNetwork:
         if displacement is not None:
             d = d + (displacement[..., self.pair_j, :] - displacement[..., self.pair_i, :])
         return self.pair_contact_m - np.sqrt(np.sum(d * d, axis=-1))
+
+    def near_overlaps(self, positions: np.ndarray, displacement: np.ndarray) -> np.ndarray:
+        """Overlap (m) of each near, non-network pair; positive means an unmodelled contact."""
+        d = positions[self.near_j] - positions[self.near_i]
+        d = d + (displacement[..., self.near_j, :] - displacement[..., self.near_i, :])
+        return self.near_contact_m - np.sqrt(np.sum(d * d, axis=-1))
 
     def wall_overlaps(self, displacement: np.ndarray) -> np.ndarray:
         """Overlap delta (m) of each bead-wall contact from displacements (..., n_beads, 2)."""
@@ -174,7 +188,7 @@ def build_network(scene, rtol: float = TOUCH_RTOL) -> ContactNetwork:
     b = bead_arrays(scene)
     pos, rad = b["position"], b["radius"]
     beads = scene.beads
-    i, j = _candidate_pairs(pos, cutoff=2.0 * rad.max() * (1.0 + 10 * rtol))
+    i, j = _candidate_pairs(pos, cutoff=4.0 * rad.max())
     contact = rad[i] + rad[j]
     dist = np.hypot(*(pos[j] - pos[i]).T)
     gap = dist - contact
@@ -186,6 +200,8 @@ def build_network(scene, rtol: float = TOUCH_RTOL) -> ContactNetwork:
         raise SceneError(f"beads overlap at t = 0: chain {p.chain} bead {p.index} and chain {q.chain} bead "
                          f"{q.index} by {-gap[n]:.3g} m (beads must touch or be apart)")
     touching = np.abs(gap) <= tol
+    near = ~touching & (dist <= 4.0 * rad.max())
+    near_i, near_j = i[near], j[near]
     i, j = i[touching], j[touching]
     # out-of-range moduli overflow here; they are reported below instead of warned about
     with np.errstate(all="ignore"):
@@ -222,4 +238,5 @@ def build_network(scene, rtol: float = TOUCH_RTOL) -> ContactNetwork:
         pair_contact_m=(rad[i] + rad[j]),
         wall_bead=np.array(wb, dtype=np.int64), wall_index=np.array(wi, dtype=np.int64),
         wall_k=np.array(wk, dtype=float), wall_normal=np.array(wn, dtype=float).reshape(-1, 2),
-        wall_gap_m=np.array(wg, dtype=float), wall_names=tuple(w.name for w in walls))
+        wall_gap_m=np.array(wg, dtype=float), wall_names=tuple(w.name for w in walls),
+        near_i=near_i.astype(np.int64), near_j=near_j.astype(np.int64), near_contact_m=rad[near_i] + rad[near_j])

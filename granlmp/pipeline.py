@@ -111,6 +111,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
         raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress)
         series = Series.from_lammps_dump(raw, scene, deck, attrs={
-            "lammps_version": lammps_version(), "loop_time_s": loop_s, "dt_tau": settings.dt_tau})
+            "lammps_version": lammps_version(), "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
+            "tau_end_requested": settings.tau_end})
         series.to_h5(run_dir / SERIES_FILE)
     return series

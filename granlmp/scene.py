@@ -209,7 +209,10 @@ class RunSettings:
         Simulated duration in tau (default 400).
     frame_every_tau : float
         Interval between stored frames in tau (default 0.5); rounded to a
-        whole number of steps.
+        whole number of steps, and to at most the whole run.
+
+    The run is rounded up to a whole number of frames, so that its last
+    step is always stored: ``n_steps`` is a multiple of ``frame_stride``.
     """
 
     dt_tau: float = 0.01
@@ -225,22 +228,23 @@ class RunSettings:
                 raise SettingsError(f"run setting {f.name} must be > 0, got {value!r}")
             object.__setattr__(self, f.name, float(value))
         if self.tau_end < self.dt_tau:
-            raise SettingsError(f"tau_end ({self.tau_end!r}) must be at least one timestep dt_tau ({self.dt_tau!r})")
+            raise SettingsError(f"run setting tau_end ({self.tau_end!r}) must be at least one timestep "
+                                f"dt_tau ({self.dt_tau!r})")
         if self.tau_end / self.dt_tau > MAX_STEPS:
-            raise SettingsError(f"tau_end / dt_tau = {self.tau_end / self.dt_tau:.3g} steps is more than LAMMPS "
-                                f"runs at once ({MAX_STEPS}); use a larger dt_tau or a smaller tau_end")
-        if self.frame_every_tau > self.tau_end:
-            raise SettingsError(f"frame_every_tau ({self.frame_every_tau!r}) must not exceed tau_end ({self.tau_end!r})")
-
-    @property
-    def n_steps(self) -> int:
-        """Number of timesteps: tau_end / dt_tau, rounded."""
-        return max(1, round(self.tau_end / self.dt_tau))
+            raise SettingsError(f"run setting tau_end / dt_tau = {self.tau_end / self.dt_tau:.3g} steps is more "
+                                f"than LAMMPS runs at once ({MAX_STEPS}); use a larger dt_tau or a smaller tau_end")
 
     @property
     def frame_stride(self) -> int:
-        """Steps between stored frames (at least 1)."""
-        return max(1, round(self.frame_every_tau / self.dt_tau))
+        """Steps between stored frames: frame_every_tau / dt_tau rounded, at least 1, at most the run."""
+        steps = max(1, round(self.tau_end / self.dt_tau))
+        return min(steps, max(1, round(self.frame_every_tau / self.dt_tau)))
+
+    @property
+    def n_steps(self) -> int:
+        """Number of timesteps: tau_end / dt_tau rounded, then up to a whole number of frames."""
+        steps = max(1, round(self.tau_end / self.dt_tau))
+        return -(-steps // self.frame_stride) * self.frame_stride
 
 
 # --------------------------------------------------------------------------- the scene

@@ -20,6 +20,7 @@ Writes are atomic: a temporary name in the same directory, then a rename.
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,6 +46,10 @@ UNITS = {
 }
 
 DESCRIPTIONS = {
+    "contacts/pair_i": "0-based position in /beads of the pair's first bead",
+    "contacts/pair_j": "0-based position in /beads of the pair's second bead",
+    "contacts/wall_bead": "0-based position in /beads of the bead touching the wall",
+    "contacts/wall_index": "0-based position of the wall in the root attribute wall_names",
     "beads/chain": "1 excited chain, 2 absorbing chain, 3 coupling beads",
     "beads/index": "1-based position along its chain",
     "series/tau": "dimensionless time sqrt(zeta) t",
@@ -137,6 +142,16 @@ class Series:
         np.add.at(potential, (slice(None), network.pair_j), 0.5 * pair_energy)
         np.add.at(potential, (slice(None), network.wall_bead), wall_energy)
         kinetic = 0.5 * b["mass"] * (vx**2 + vy**2)
+        # Energies cover the network of t = 0; say so if a pair outside it came into contact.
+        closing = network.near_overlaps(b["position"], u)
+        attrs = dict(attrs or {})
+        if closing.size and closing.max() > 0.0:
+            n = int(np.argmax(closing.max(axis=0)))
+            p, q = scene.beads[network.near_i[n]], scene.beads[network.near_j[n]]
+            attrs["contacts_outside_network"] = int(np.sum(closing.max(axis=0) > 0.0))
+            warnings.warn(f"chain {p.chain} bead {p.index} and chain {q.chain} bead {q.index} came into contact "
+                          f"though they were apart at t = 0; the potential energy leaves such contacts out",
+                          RuntimeWarning, stacklevel=2)
         if "right" in wall_force:
             last = scene.bead_position(CHAIN_EXCITED, scene.beads_per_chain)
             transmitted = wall_force["right"][:, last].copy()
@@ -146,7 +161,7 @@ class Series:
                    time_s=np.asarray(time_s, dtype=float), vx=vx, vy=vy, ux=ux, uy=uy,
                    wall_force=dict(wall_force), kinetic_energy=kinetic, potential_energy=potential,
                    pair_energy=pair_energy, wall_energy=wall_energy, transmitted_force=transmitted,
-                   attrs=dict(attrs or {}))
+                   attrs=attrs)
 
     @classmethod
     def from_lammps_dump(cls, raw, scene: Scene, deck, attrs: dict[str, Any] | None = None) -> "Series":
@@ -231,7 +246,7 @@ class Series:
                     scene=scene, engine=str(f.attrs["engine"]), dt_s=float(f.attrs["dt"]),
                     frame_stride=int(f.attrs["frame_stride"]), time_s=s["time"][()],
                     vx=s["vx"][()], vy=s["vy"][()], ux=s["ux"][()], uy=s["uy"][()],
-                    wall_force={w: s["wall_force"][w][()] for w in f.attrs["wall_names"]},
+                    wall_force={w: s["wall_force"][w][()] for w in f.attrs.get("wall_names", list(s["wall_force"]))},
                     kinetic_energy=s["kinetic_energy"][()], potential_energy=s["potential_energy"][()],
                     pair_energy=s["pair_energy"][()], wall_energy=s["wall_energy"][()],
                     transmitted_force=s["transmitted_force"][()],

@@ -275,7 +275,7 @@ DT_CASES = [
     (["--frame-every", "0"], "--frame-every"),
     (["--frame-every", "-1"], "--frame-every"),
     (["--dt", "abc"], "--dt"),
-    (["--tau-end", "0.001", "--dt", "0.01"], "tau_end"),
+    (["--tau-end", "0.001", "--dt", "0.01"], "--tau-end (0.001) must be at least one timestep --dt"),
 ]
 
 
@@ -451,6 +451,17 @@ def test_absurd_scenes_are_refused_quickly(tmp_path, old, new):
     check_refused(tmp_path, "deck", write_scene(tmp_path, replace_once(base_toml(), old, new)))
 
 
-@pytest.mark.parametrize("flags", [["--dt", "1e-300"], ["--frame-every", "1e300"]])
-def test_run_lengths_beyond_lammps_are_refused(tmp_path, flags):
-    check_refused(tmp_path, "deck", "chain-1d", *flags)
+def test_run_lengths_beyond_lammps_are_refused(tmp_path):
+    check_refused(tmp_path, "deck", "chain-1d", "--dt", "1e-300")
+
+
+def test_frame_interval_longer_than_the_run_gives_first_and_last_frame(tmp_path):
+    proc = run_cli(tmp_path, "deck", "chain-1d", "--out", OUT, "--tau-end", "2", "--frame-every", "1e300")
+    assert proc.returncode == 0, proc.stderr
+    deck = (tmp_path / OUT / "in.granlmp").read_text(encoding="utf-8")
+    assert "dump            frames all custom 200 " in deck and "variable        nsteps index 200" in deck
+
+
+def test_debug_after_the_subcommand_shows_the_traceback(tmp_path):
+    proc = run_cli(tmp_path, "deck", "no-such-preset", "--out", OUT, "--debug")
+    assert proc.returncode != 0 and "Traceback" in proc.stderr and "SceneError" in proc.stderr

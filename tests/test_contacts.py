@@ -102,3 +102,18 @@ def test_overlaps_from_displacements_keep_precision():
     delta = net.pair_overlaps(pos, u)
     untouched = (net.pair_i != last) & (net.pair_j != last)
     assert np.abs(delta[untouched]).max() < 1e-15
+
+
+def test_contact_outside_the_network_is_reported():
+    """Energies cover the t = 0 network; a pair that closes later must not pass silently."""
+    from granlmp import Series
+
+    scene = preset("paper-heterogeneous")
+    n, frames = len(scene.beads), 3
+    zeros = np.zeros((frames, n))
+    uy = zeros.copy()
+    uy[-1, scene.bead_position(2, 10)] = -1.1 * R1  # light bead of chain 2 pushed onto its partner in chain 1
+    with pytest.warns(RuntimeWarning, match="came into contact"):
+        series = Series.from_motion(scene, "synthetic", 1e-7, 1, np.arange(frames) * 1e-7, zeros, zeros,
+                                    zeros, uy, wall_force={})
+    assert series.attrs["contacts_outside_network"] >= 1

@@ -133,3 +133,10 @@ def test_unknown_toml_key_lists_valid_ones(tmp_path):
 def test_unknown_preset_lists_presets():
     with pytest.raises(SceneError, match="paper-homogeneous, paper-heterogeneous, chain-1d"):
         preset("paper-homogenous")
+
+
+def test_run_is_rounded_up_to_whole_frames():
+    s = RunSettings(dt_tau=0.01, tau_end=5.3, frame_every_tau=0.5)
+    assert (s.frame_stride, s.n_steps) == (50, 550)  # the last step is a stored frame
+    s = RunSettings(dt_tau=0.01, tau_end=2.0, frame_every_tau=1e300)
+    assert (s.frame_stride, s.n_steps) == (200, 200)
