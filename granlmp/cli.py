@@ -58,13 +58,13 @@ def _cmd_scenes(args) -> int:
 
 def _cmd_deck(args) -> int:
     from .deck import render_deck
-    from .pipeline import staged_directory
+    from .pipeline import SCENE_FILE, staged_directory
 
     scene, settings = _scene_and_settings(args)
     deck = render_deck(scene, settings)
     with staged_directory(args.out, force=args.force) as tmp:
         deck.write(tmp)
-        (tmp / "scene.toml").write_text(scene.to_toml(settings), encoding="utf-8")
+        (tmp / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
     print(f"deck of {scene.name} written to {args.out} ({deck.n_steps} steps of {deck.dt_s:.6g} s); "
           f"run it with: cd {args.out} && lmp -in in.granlmp")
     return 0

@@ -21,6 +21,7 @@ from .errors import LammpsError, OutputExistsError
 from .scene import RunSettings, Scene
 
 SERIES_FILE = "series.h5"
+SCENE_FILE = "scene.toml"
 
 
 def check_output_dir(out: str | Path, force: bool) -> Path:
@@ -84,7 +85,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
     ----------
     scene : Scene
     out : path, optional
-        Run directory to create (deck, log, dump, series.h5). Without it the
+        Run directory to create (deck, scene.toml, log, dump, series.h5). Without it the
         run happens in a temporary directory that is removed afterwards.
     settings : RunSettings, optional
         dt, duration and frame interval in tau (defaults: 0.01, 400, 0.5).
@@ -108,6 +109,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         else:
             run_dir = stack.enter_context(staged_directory(out, force))
         deck.write(run_dir)
+        (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
         loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
         raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress)
         series = Series.from_lammps_dump(raw, scene, deck, attrs={

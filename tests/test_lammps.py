@@ -111,7 +111,9 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
     settings = RunSettings(tau_end=20.0, frame_every_tau=1.0)
     series = run_lammps(scene, out, settings, progress=False)
     assert sorted(p.name for p in out.iterdir()) == sorted([INPUT_FILE, "data.granlmp", LOG_FILE, DUMP_FILE,
-                                                           "series.h5"])
+                                                           "scene.toml", "series.h5"])
+    from granlmp.scene import load
+    assert load(out / "scene.toml") == (scene, settings)
     with h5py.File(out / "series.h5") as f:
         n_beads, n_frames = 59, 21
         assert f.attrs["engine"] == "lammps"
