@@ -21,7 +21,6 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import functools
-import os
 from pathlib import Path
 
 from .deck import INPUT_FILE, LOG_FILE

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from granlmp import RunSettings, preset, run_lammps
-from granlmp.contacts import bead_arrays
 from granlmp.reference import Equations, ModelBreakdown, check_model, initial_state, rk4_step, solve
 
 
