@@ -3,6 +3,8 @@
     granlmp scenes                          list the presets
     granlmp deck SCENE --out DIR            render a LAMMPS deck only
     granlmp run SCENE [--out DIR] ...       run LAMMPS, write DIR/series.h5
+    granlmp reference SCENE [--out DIR] ... solve the same equations with the reference ODE solver
+    granlmp compare A.h5 B.h5 [--json]      error metrics of A against B (and an overlay plot)
 
 SCENE is a preset name or a TOML scene file. Any user error prints one line
 on stderr and exits with status 2; ``--debug`` shows tracebacks.
@@ -71,24 +73,69 @@ def _cmd_deck(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    import numpy as np
-
-    from .pipeline import SERIES_FILE, run_lammps
+    from .pipeline import run_lammps
 
     scene, settings = _scene_and_settings(args)
     out = Path(args.out) if args.out else Path("runs") / scene.name
     series = run_lammps(scene, out, settings, force=args.force, progress=not args.quiet)
-    peak = int(np.nanargmax(series.transmitted_force)) if np.isfinite(series.transmitted_force).any() else None
-    e0 = series.total_energy[0]
-    drift = float(np.max(np.abs(series.total_energy - e0)) / e0)
-    lines = [f"{scene.name}: {series.n_frames} frames to tau = {series.tau[-1]:.6g} "
-             f"(dt = {settings.dt_tau:g} tau), LAMMPS loop {series.attrs['loop_time_s']:.3g} s",
-             f"  max relative energy drift {drift:.2e}"]
-    if peak is not None:
-        lines.append(f"  peak transmitted force {series.transmitted_force[peak]:.4g} N at tau = {series.tau[peak]:.4g}")
-    lines.append(f"  wrote {out / SERIES_FILE}")
-    print("\n".join(lines))
+    print(_summary(scene, settings, series,
+                   f"LAMMPS dt = {settings.dt_tau:g} tau, loop {series.attrs['loop_time_s']:.3g} s", out))
     return 0
+
+
+def _summary(scene, settings, series, engine_line: str, out: Path) -> str:
+    import numpy as np
+
+    from .compare import energy_drift, peak
+    from .pipeline import SERIES_FILE
+
+    lines = [f"{scene.name}: {series.n_frames} frames to tau = {series.tau[-1]:.6g}, {engine_line}",
+             f"  max relative energy drift {energy_drift(series):.2e}"]
+    if np.isfinite(series.transmitted_force).any():
+        f, t = peak(series.tau, series.transmitted_force)
+        lines.append(f"  peak transmitted force {f:.4g} N at tau = {t:.4g}")
+    lines.append(f"  wrote {out / SERIES_FILE}")
+    return "\n".join(lines)
+
+
+def _cmd_reference(args) -> int:
+    from .errors import GranlmpError
+    from .pipeline import run_reference
+
+    scene, settings = _scene_and_settings(args)
+    if not (args.rtol > 0 and args.rtol < 1):
+        raise GranlmpError(f"--rtol must lie in (0, 1), got {args.rtol!r}")
+    out = Path(args.out) if args.out else Path("runs") / f"{scene.name}-{args.method}"
+    series = run_reference(scene, out, settings, method=args.method, rtol=args.rtol, force=args.force)
+    how = (f"RK4 dt = {settings.dt_tau:g} tau" if args.method == "rk4" else f"DOP853 rtol = {args.rtol:g}")
+    print(_summary(scene, settings, series, f"{how}, solved in {series.attrs['solve_time_s']:.3g} s", out))
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    import json
+
+    from .compare import compare, parse_beads, plot_overlay
+    from .series import Series
+
+    a, b = Series.from_h5(args.a), Series.from_h5(args.b)
+    result = compare(a, b)
+    print(json.dumps(result.as_dict(), indent=2) if args.json else result.text())
+    if args.plot:
+        beads = parse_beads(args.beads, a.scene) if args.beads else _default_beads(a.scene)
+        plot_overlay(a, b, beads, args.plot, label_a="A", label_b="B")
+        if not args.json:
+            print(f"  overlay plot: {args.plot}")
+    return 0
+
+
+def _default_beads(scene) -> list[tuple[int, int]]:
+    """The struck bead's chain at its start, middle and end, and the absorbing chain's middle."""
+    n = scene.beads_per_chain
+    beads = [(1, 1), (1, (n + 1) // 2), (1, n)]
+    if scene.chains == 2:
+        beads.append((2, (n + 1) // 2))
+    return beads
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -123,6 +170,22 @@ def build_parser() -> argparse.ArgumentParser:
     scene_options(p, out_required=False)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("reference", help="solve a scene with the reference ODE solver and write series.h5")
+    scene_options(p, out_required=False)
+    p.add_argument("--method", choices=("rk4", "dop853"), default="dop853",
+                   help="rk4: fixed step --dt (the paper's method); dop853: adaptive, order 8 (default)")
+    p.add_argument("--rtol", type=float, default=1e-12, help="relative tolerance of dop853 (default 1e-12)")
+    p.set_defaults(func=_cmd_reference)
+
+    p = sub.add_parser("compare", help="error metrics of series A against series B (B: the reference)")
+    p.add_argument("a", metavar="A.h5")
+    p.add_argument("b", metavar="B.h5")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write an overlay plot (PNG, PDF or SVG by the file's suffix)")
+    p.add_argument("--beads", metavar="C:I,...", help="beads to plot as chain:index, e.g. 1:1,1:13,2:13")
+    debug_option(p)
+    p.set_defaults(func=_cmd_compare)
     return parser
 
 

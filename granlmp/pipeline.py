@@ -117,3 +117,35 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             "tau_end_requested": settings.tau_end})
         series.to_h5(run_dir / SERIES_FILE)
     return series
+
+
+def run_reference(scene: Scene, out: str | Path | None = None, settings: RunSettings | None = None, *,
+                  method: str = "dop853", rtol: float = 1e-12, force: bool = False):
+    """Solve ``scene`` with the reference ODE solver; return its Series (and write ``out`` if given).
+
+    Parameters
+    ----------
+    method : 'rk4' (fixed step ``settings.dt_tau``, the paper's method) or 'dop853'
+        (adaptive, order 8, to relative tolerance ``rtol``; ``dt_tau`` then only sets the frame grid).
+    out : path, optional
+        Directory to create with ``scene.toml`` and ``series.h5``, the same schema as a LAMMPS run.
+    """
+    import time
+
+    from .reference import series_from_frames, solve
+
+    settings = settings or RunSettings()
+    if out is not None:
+        check_output_dir(out, force)
+    start = time.perf_counter()
+    taus, frames = solve(scene, settings, method=method, rtol=rtol)
+    attrs = {"solve_time_s": time.perf_counter() - start, "dt_tau": settings.dt_tau,
+             "tau_end_requested": settings.tau_end, "method": method}
+    if method == "dop853":
+        attrs["rtol"] = rtol
+    series = series_from_frames(scene, settings, taus, frames, method, attrs)
+    if out is not None:
+        with staged_directory(out, force) as run_dir:
+            (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
+            series.to_h5(run_dir / SERIES_FILE)
+    return series

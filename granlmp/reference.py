@@ -119,7 +119,7 @@ def initial_state(scene: Scene) -> np.ndarray:
 
 
 def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4",
-          rtol: float = 1e-10, atol: float | None = None):
+          rtol: float = 1e-12, atol: float | None = None):
     """Solve the scene's equations; return frames (tau (n_f,), y (n_f, 4 n)) on the settings' frame grid.
 
     Parameters
@@ -177,3 +177,27 @@ def check_model(scene: Scene, frames: np.ndarray, network: ContactNetwork | None
         raise ModelBreakdown(f"chain {p.chain} bead {p.index} and chain {q.chain} bead {q.index} came into contact "
                              f"(frame {f}) though they were apart at t = 0: the equations of the t = 0 network "
                              f"leave that contact out")
+
+
+def series_from_frames(scene: Scene, settings: RunSettings, taus: np.ndarray, frames: np.ndarray,
+                       method: str, attrs: dict | None = None):
+    """A :class:`~granlmp.series.Series` (SI) from dimensionless frames; wall forces from the network."""
+    from .series import Series
+
+    network = build_network(scene)
+    n = len(scene.beads)
+    r1, sqrt_zeta = scene.r1_m, math.sqrt(scene.zeta)
+    q = frames[:, : 2 * n].reshape(len(frames), n, 2)
+    v = frames[:, 2 * n:].reshape(len(frames), n, 2) * (r1 * sqrt_zeta)  # m/s
+    u = q * r1
+    wall_force = {}
+    f_contact = ContactNetwork.force(network.wall_k, network.wall_overlaps(u))
+    for w_no, name in enumerate(network.wall_names):
+        forces = np.zeros((len(frames), n))
+        on_wall = network.wall_index == w_no
+        forces[:, network.wall_bead[on_wall]] = f_contact[:, on_wall]
+        wall_force[name] = forces
+    return Series.from_motion(scene, engine=f"reference-{method}", dt_s=settings.dt_tau / sqrt_zeta,
+                              frame_stride=settings.frame_stride, time_s=taus / sqrt_zeta,
+                              vx=v[..., 0], vy=v[..., 1], ux=u[..., 0], uy=u[..., 1],
+                              wall_force=wall_force, attrs=attrs, network=network)

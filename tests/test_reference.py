@@ -1,17 +1,114 @@
-"""The reference ODE solver against itself (RK4 vs DOP853), against LAMMPS, and its model checks."""
+"""The reference ODE solver: the paper's equations by hand, convergence, conservation, 1D anchors, LAMMPS."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 
-from granlmp import RunSettings, preset, run_lammps
+from granlmp import RunSettings, chain_1d, preset, run_lammps
+from granlmp.compare import compare
+from granlmp.contacts import bead_arrays, hertz_pair_coefficient, hertz_wall_coefficient
+from granlmp.pipeline import run_reference
 from granlmp.reference import Equations, ModelBreakdown, check_model, initial_state, rk4_step, solve
+
+E, NU, R1, RHO = 193e9, 0.3, 0.0125, 7930.0
 
 
 def velocities(scene, frames):
+    """(n_frames, n_beads, 2) velocities in V0 from dimensionless frames."""
     n = len(scene.beads)
-    return frames[:, 2 * n:].reshape(len(frames), n, 2) / scene.v0_bar  # in V0
+    return frames[:, 2 * n:].reshape(len(frames), n, 2) / scene.v0_bar
+
+
+def slope(dts, errors):
+    return float(np.polyfit(np.log(dts), np.log(errors), 1)[0])
+
+
+# --------------------------------------------------------------------------- the equations, by hand
+
+def test_paper_equations_by_hand():
+    """Forces on an interior excited-chain bead (eq. 4), the last excited bead at the right wall (A2),
+    the first one on the bottom wall (A1) and a coupling bead (A6), written out as in the paper's
+    appendix, against the vectorized right-hand side, at random small displacements."""
+    scene = preset("paper-homogeneous")
+    eq = Equations.of(scene)
+    N = 20
+    alpha = hertz_pair_coefficient(E, NU, R1, E, NU, R1)
+    eta = hertz_pair_coefficient(E, NU, R1, E, NU, (math.sqrt(2) - 1) * R1)
+    assert hertz_wall_coefficient(E, NU, R1, E, NU) == pytest.approx(math.sqrt(2) * alpha, rel=1e-14)
+    m1 = 4 / 3 * math.pi * RHO * R1**3
+    m3 = 4 / 3 * math.pi * RHO * ((math.sqrt(2) - 1) * R1) ** 3
+    # Overlaps are ~1e-6 of the centre distances, so each force carries a rounding error of ~1e-10 of
+    # a typical contact force; compare to that, not to the (often cancelling) sum.
+    tol = 1e-10 * alpha * (3e-5 * R1) ** 1.5
+    rng = np.random.default_rng(3)
+    for trial in range(5):
+        u = rng.uniform(-1, 1, size=(len(scene.beads), 2)) * 3e-5 * R1   # m
+        acc = eq.accelerations(u / R1) * R1 * scene.zeta                  # m/s^2
+
+        def x(j, i): return u[scene.bead_position(j, i), 0]
+        def y(j, i): return u[scene.bead_position(j, i), 1]
+        def p(delta): return max(delta, 0.0) ** 1.5
+        s2 = math.sqrt(2)
+
+        # eq. 4, excited chain, bead i (2 <= i <= N - 1)
+        i = 7
+        D_prev = math.hypot(2 * R1 + x(1, i) - x(1, i - 1), y(1, i) - y(1, i - 1))
+        D_next = math.hypot(2 * R1 + x(1, i + 1) - x(1, i), y(1, i) - y(1, i + 1))
+        D_up = math.hypot(x(1, i) - x(2, i), 2 * R1 + y(2, i) - y(1, i))
+        C_prev = math.hypot(R1 + x(1, i) - x(3, i - 1), R1 + y(3, i - 1) - y(1, i))
+        C_next = math.hypot(R1 + x(3, i) - x(1, i), R1 + y(3, i) - y(1, i))
+        fx = (alpha * ((2 * R1 + x(1, i) - x(1, i - 1)) / D_prev * p(2 * R1 - D_prev)
+                       - (2 * R1 + x(1, i + 1) - x(1, i)) / D_next * p(2 * R1 - D_next)
+                       + (x(1, i) - x(2, i)) / D_up * p(2 * R1 - D_up))
+              + eta * ((R1 + x(1, i) - x(3, i - 1)) / C_prev * p(s2 * R1 - C_prev)
+                       - (R1 + x(3, i) - x(1, i)) / C_next * p(s2 * R1 - C_next)))
+        fy = (alpha * ((y(1, i) - y(1, i - 1)) / D_prev * p(2 * R1 - D_prev)
+                       + (y(1, i) - y(1, i + 1)) / D_next * p(2 * R1 - D_next)
+                       - (2 * R1 + y(2, i) - y(1, i)) / D_up * p(2 * R1 - D_up)
+                       + s2 * p(0 - y(1, i)))
+              + eta * (-(R1 + y(3, i - 1) - y(1, i)) / C_prev * p(s2 * R1 - C_prev)
+                       - (R1 + y(3, i) - y(1, i)) / C_next * p(s2 * R1 - C_next)))
+        col = scene.bead_position(1, i)
+        assert m1 * acc[col] == pytest.approx([fx, fy], rel=1e-9, abs=tol)
+
+        # A2, excited chain, last bead: its x equation holds the right wall, -sqrt(2) (x - 0)_+^(3/2)
+        i = N
+        D_prev = math.hypot(2 * R1 + x(1, i) - x(1, i - 1), y(1, i) - y(1, i - 1))
+        D_up = math.hypot(x(1, i) - x(2, i), 2 * R1 + y(2, i) - y(1, i))
+        C_prev = math.hypot(R1 + x(1, i) - x(3, i - 1), R1 + y(3, i - 1) - y(1, i))
+        fx = (alpha * ((2 * R1 + x(1, i) - x(1, i - 1)) / D_prev * p(2 * R1 - D_prev) - s2 * p(x(1, i) - 0)
+                       + (x(1, i) - x(2, i)) / D_up * p(2 * R1 - D_up))
+              + eta * (R1 + x(1, i) - x(3, i - 1)) / C_prev * p(s2 * R1 - C_prev))
+        assert m1 * acc[scene.bead_position(1, i), 0] == pytest.approx(fx, rel=1e-9, abs=tol)
+
+        # A1, excited chain, first bead: its y equation holds the bottom wall, +sqrt(2) (0 - y)_+^(3/2)
+        i = 1
+        D_next = math.hypot(2 * R1 + x(1, i + 1) - x(1, i), y(1, i) - y(1, i + 1))
+        D_up = math.hypot(x(1, i) - x(2, i), 2 * R1 + y(2, i) - y(1, i))
+        C_next = math.hypot(R1 + x(3, i) - x(1, i), R1 + y(3, i) - y(1, i))
+        fy = (alpha * ((y(1, i) - y(1, i + 1)) / D_next * p(2 * R1 - D_next)
+                       - (2 * R1 + y(2, i) - y(1, i)) / D_up * p(2 * R1 - D_up) + s2 * p(0 - y(1, i)))
+              - eta * (R1 + y(3, i) - y(1, i)) / C_next * p(s2 * R1 - C_next))
+        assert m1 * acc[scene.bead_position(1, i), 1] == pytest.approx(fy, rel=1e-9, abs=tol)
+
+        # A6, coupling bead i (1 <= i <= N - 1): four heavy neighbours
+        i = 11
+        L1 = math.hypot(R1 + x(3, i) - x(1, i), R1 + y(3, i) - y(1, i))              # lower left
+        R1_ = math.hypot(R1 + x(1, i + 1) - x(3, i), R1 + y(3, i) - y(1, i + 1))     # lower right
+        L2 = math.hypot(R1 + x(3, i) - x(2, i), R1 + y(2, i) - y(3, i))              # upper left
+        R2_ = math.hypot(R1 + x(2, i + 1) - x(3, i), R1 + y(2, i + 1) - y(3, i))     # upper right
+        fx = eta * ((R1 + x(3, i) - x(1, i)) / L1 * p(s2 * R1 - L1)
+                    - (R1 + x(1, i + 1) - x(3, i)) / R1_ * p(s2 * R1 - R1_)
+                    + (R1 + x(3, i) - x(2, i)) / L2 * p(s2 * R1 - L2)
+                    - (R1 + x(2, i + 1) - x(3, i)) / R2_ * p(s2 * R1 - R2_))
+        fy = eta * ((R1 + y(3, i) - y(1, i)) / L1 * p(s2 * R1 - L1)
+                    + (R1 + y(3, i) - y(1, i + 1)) / R1_ * p(s2 * R1 - R1_)
+                    - (R1 + y(2, i) - y(3, i)) / L2 * p(s2 * R1 - L2)
+                    - (R1 + y(2, i + 1) - y(3, i)) / R2_ * p(s2 * R1 - R2_))
+        assert m3 * acc[scene.bead_position(3, i)] == pytest.approx([fx, fy], rel=1e-9, abs=tol)
 
 
 def test_heavy_heavy_coefficient_is_one():
@@ -19,46 +116,106 @@ def test_heavy_heavy_coefficient_is_one():
     assert eq.pair_kbar * eq.inv_mbar[0] == pytest.approx(np.ones(19), rel=1e-12)
 
 
-def test_rk4_step_is_fourth_order_on_a_linear_ode():
-    # y' = -y: one step's error scales as h^5
-    errs = [abs(rk4_step(lambda t, y: -y, 0.0, np.array([1.0]), h)[0] - np.exp(-h)) for h in (0.1, 0.05)]
-    assert np.log2(errs[0] / errs[1]) == pytest.approx(5.0, abs=0.1)
+# --------------------------------------------------------------------------- convergence
+
+def test_rk4_step_is_fourth_order_on_a_smooth_ode():
+    # y' = -y over tau = 1: global error ~ h^4
+    def run(h):
+        y = np.array([1.0])
+        for k in range(round(1 / h)):
+            y = rk4_step(lambda t, y: -y, k * h, y, h)
+        return abs(y[0] - math.exp(-1))
+    assert slope([0.1, 0.05, 0.025], [run(h) for h in (0.1, 0.05, 0.025)]) == pytest.approx(4.0, abs=0.1)
+
+
+def test_convergence_orders_rk4_and_lammps(lammps_module):
+    """Slopes of the error against dt, from three dt's, on a short homogeneous run (ground truth DOP853).
+
+    LAMMPS's velocity Verlet converges at order 2. RK4 converges at order 2.5, not 4: the Hertz force
+    k delta^(3/2) grows as (t - t0)^(3/2) from the instant t0 a contact closes (at t = 0 here) or opens, so
+    the acceleration has no bounded second derivative there, and a step across such an instant has a
+    local error of order h^(5/2) instead of h^5 (see validation/reference.md).
+    """
+    scene = preset("paper-homogeneous")
+    base = RunSettings(tau_end=20.0, dt_tau=0.01, frame_every_tau=1.0)
+    truth = velocities(scene, solve(scene, base, "dop853", rtol=1e-13)[1])
+    dts = [0.1, 0.05, 0.025]
+    rk4 = [np.abs(velocities(scene, solve(scene, RunSettings(tau_end=20.0, dt_tau=dt, frame_every_tau=1.0),
+                                          "rk4")[1]) - truth).max() for dt in dts]
+    print("RK4 max |dv|/V0 at dt", dts, rk4, "slope", slope(dts, rk4))
+    assert 2.3 < slope(dts, rk4) < 2.9
+    ldts = [0.04, 0.02, 0.01]
+    lam = []
+    for dt in ldts:
+        s = run_lammps(scene, None, RunSettings(tau_end=20.0, dt_tau=dt, frame_every_tau=1.0), progress=False)
+        lam.append(np.abs(np.stack([s.vx, s.vy], axis=-1) / scene.v0_m_s - truth).max())
+    print("LAMMPS max |dv|/V0 at dt", ldts, lam, "slope", slope(ldts, lam))
+    assert slope(ldts, lam) == pytest.approx(2.0, abs=0.1)
 
 
 def test_rk4_and_dop853_agree():
     scene = preset("paper-homogeneous")
-    settings = RunSettings(tau_end=30.0, dt_tau=0.01, frame_every_tau=1.0)
-    _, rk4 = solve(scene, settings, "rk4")
-    _, dop = solve(scene, settings, "dop853", rtol=1e-11)
-    assert np.abs(velocities(scene, rk4) - velocities(scene, dop)).max() < 1e-7
+    _, rk4 = solve(scene, RunSettings(tau_end=20.0, dt_tau=0.005, frame_every_tau=1.0), "rk4")
+    _, dop = solve(scene, RunSettings(tau_end=20.0, dt_tau=0.01, frame_every_tau=1.0), "dop853", rtol=1e-13)
+    diff = np.abs(velocities(scene, rk4) - velocities(scene, dop)).max()
+    print("RK4 (dt 0.005) vs DOP853 (rtol 1e-13): max |dv|/V0 =", diff)
+    assert diff < 1e-9
 
 
-def test_dop853_conserves_energy():
+@pytest.mark.parametrize("method, bound", [("rk4", 1e-8), ("dop853", 1e-8)])
+def test_energy_is_conserved(method, bound):
     scene = preset("paper-heterogeneous")
-    settings = RunSettings(tau_end=30.0, frame_every_tau=1.0)
-    taus, y = solve(scene, settings, "dop853", rtol=1e-11)
-    eq = Equations.of(scene)
-    n = eq.n
-    q, p = y[:, :2 * n].reshape(-1, n, 2), y[:, 2 * n:].reshape(-1, n, 2)
-    kinetic = 0.5 * ((p**2).sum(axis=-1) / eq.inv_mbar).sum(axis=1)
-    d = eq.pair_d0 + q[:, eq.pair_j] - q[:, eq.pair_i]
-    pot = (0.4 * eq.pair_kbar * np.maximum(eq.pair_c - np.linalg.norm(d, axis=-1), 0) ** 2.5).sum(axis=1)
-    dw = -eq.wall_gap - (q[:, eq.wall_bead] * eq.wall_normal).sum(axis=-1)
-    pot += (0.4 * eq.wall_kbar * np.maximum(dw, 0) ** 2.5).sum(axis=1)
-    e = kinetic + pot
-    assert np.abs(e / e[0] - 1).max() < 1e-8
+    series = run_reference(scene, None, RunSettings(tau_end=60.0, frame_every_tau=0.5), method=method,
+                           rtol=1e-12)
+    e = series.total_energy
+    drift = np.abs(e / e[0] - 1).max()
+    print(f"{method}: relative energy drift {drift:.2e} over tau = 60")
+    assert e[0] == pytest.approx(0.5 * bead_arrays(scene)["mass"][0] * scene.v0_m_s**2, rel=1e-14)
+    assert drift < bound
 
 
-@pytest.mark.usefixtures("lammps_module")
-def test_lammps_agrees_with_the_reference():
+# --------------------------------------------------------------------------- analytic anchors
+
+def test_chain_1d_anchors():
+    """SPEC: leading wave 0.682 V0 carrying about 99.4 % of the energy; beads 1 and 2 rebound at
+    about -0.071 V0 and -0.030 V0."""
+    scene = chain_1d(n=40, walls=())
+    s = run_reference(scene, None, RunSettings(tau_end=120.0, dt_tau=0.01, frame_every_tau=0.5), method="rk4")
+    peaks = s.vx.max(axis=0) / s.v0_m_s
+    assert peaks[9:15] == pytest.approx(np.full(6, 0.682), abs=1e-3)
+    final = s.vx[-1] / s.v0_m_s
+    assert final[0] == pytest.approx(-0.071, abs=1e-3) and final[1] == pytest.approx(-0.030, abs=1e-3)
+    energy = s.kinetic_energy[-1] + s.potential_energy[-1]
+    lead = int(np.argmax(final))
+    share = energy[lead - 6:lead + 6].sum() / energy.sum()
+    assert share == pytest.approx(0.994, abs=1e-3)
+
+
+def test_two_bead_collision_against_hertz():
+    scene = chain_1d(n=2, walls=())
+    s = run_reference(scene, None, RunSettings(tau_end=20.0, dt_tau=0.01, frame_every_tau=0.002),
+                      method="dop853", rtol=1e-12)
+    m_star, r_star = bead_arrays(scene)["mass"][0] / 2, R1 / 2
+    e_star = E / (2 * (1 - NU**2))
+    v = scene.v0_m_s
+    delta_max = (15 * m_star * v**2 / (16 * e_star * math.sqrt(r_star))) ** 0.4
+    t_contact = 2.868 * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
+    delta = -(s.ux[:, 1] - s.ux[:, 0])
+    assert delta.max() == pytest.approx(delta_max, rel=1e-6)
+    n = int(np.flatnonzero((delta[:-1] > 0) & (delta[1:] <= 0))[0])
+    t_end = s.time_s[n] + delta[n] / (delta[n] - delta[n + 1]) * (s.time_s[n + 1] - s.time_s[n])
+    assert t_end == pytest.approx(t_contact, rel=2e-3)  # 2.868 is given to 4 digits
+
+
+# --------------------------------------------------------------------------- against LAMMPS, and checks
+
+def test_lammps_agrees_with_the_reference(lammps_module):
     """Two independent codes on the same equations: LAMMPS at dt = 0.01 tau is within its dt^2 error."""
     scene = preset("paper-homogeneous")
-    settings = RunSettings(tau_end=50.0, frame_every_tau=1.0)
-    series = run_lammps(scene, None, settings, progress=False)
-    _, dop = solve(scene, settings, "dop853", rtol=1e-11)
-    v = velocities(scene, dop)
-    assert np.abs(series.vx / scene.v0_m_s - v[..., 0]).max() < 1e-4
-    assert np.abs(series.vy / scene.v0_m_s - v[..., 1]).max() < 1e-4
+    settings = RunSettings(tau_end=50.0, frame_every_tau=0.5)
+    c = compare(run_lammps(scene, None, settings, progress=False), run_reference(scene, None, settings))
+    print(c.text())
+    assert c.max_dv_heavy < 2e-5 and c.max_dv_all < 1e-4
 
 
 def test_a_new_contact_is_reported():
