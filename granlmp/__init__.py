@@ -3,6 +3,8 @@
 The pipeline, one module per stage::
 
     scene -> contacts -> deck -> lammps_run -> dump -> series (series.h5)
+    scene -> contacts -> reference (RK4, DOP853)     -> series (series.h5)
+    series x series -> compare
 
 Quick start::
 
@@ -10,6 +12,9 @@ Quick start::
     scene = granlmp.preset("paper-homogeneous")
     series = granlmp.run_lammps(scene, "runs/hom", granlmp.RunSettings(tau_end=400))
     series = granlmp.Series.from_h5("runs/hom/series.h5")
+    reference = granlmp.run_reference(scene, "runs/hom-ref")      # the same equations, no LAMMPS
+    from granlmp.compare import compare
+    print(compare(series, reference).text())
 
 Heavy modules (MDAnalysis, h5py, the lammps module) load only when used.
 """
@@ -23,7 +28,7 @@ from .scene import (PRESETS, BeadKind, Excitation, Material, RunSettings, Scene,
                     paper_heterogeneous, paper_homogeneous, preset, two_chain)
 from .contacts import ContactNetwork, build_network
 from .deck import Deck, render_deck
-from .pipeline import run_lammps
+from .pipeline import run_lammps, run_reference
 
 
 def __getattr__(name):
@@ -38,5 +43,5 @@ __all__ = [
     "GranlmpError", "LammpsError", "LammpsUnavailableError", "OutputExistsError", "SceneError", "SettingsError",
     "PRESETS", "BeadKind", "Excitation", "Material", "RunSettings", "Scene", "Segment", "chain_1d", "load",
     "paper_heterogeneous", "paper_homogeneous", "preset", "two_chain", "ContactNetwork", "build_network",
-    "Deck", "render_deck", "run_lammps", "Series", "__version__",
+    "Deck", "render_deck", "run_lammps", "run_reference", "Series", "__version__",
 ]

@@ -93,6 +93,27 @@ class Equations:
         q = y[:half].reshape(self.n, 2)
         return np.concatenate([y[half:], self.accelerations(q).ravel()])
 
+    @property
+    def kernel_args(self) -> tuple:
+        """The arrays the compiled kernels of :mod:`granlmp._compiled` take, in their order."""
+        as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        as_i = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+        return (as_i(self.pair_i), as_i(self.pair_j), as_f(self.pair_d0).reshape(-1, 2), as_f(self.pair_c),
+                as_f(self.pair_kbar), as_i(self.wall_bead), as_f(self.wall_normal).reshape(-1, 2),
+                as_f(self.wall_gap), as_f(self.wall_kbar), as_f(self.inv_mbar))
+
+    def compiled_rhs(self):
+        """The same rhs with the compiled acceleration kernel."""
+        from . import _compiled
+
+        args, n, half = self.kernel_args, self.n, 2 * self.n
+        acc = np.empty((n, 2))
+
+        def rhs(tau, y):
+            _compiled.accelerations(y[:half].reshape(n, 2), *args, acc)
+            return np.concatenate([y[half:], acc.ravel()])
+        return rhs
+
 
 def _reference_bead(scene: Scene) -> tuple[int, int]:
     for b in scene.beads:
@@ -119,7 +140,7 @@ def initial_state(scene: Scene) -> np.ndarray:
 
 
 def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4",
-          rtol: float = 1e-12, atol: float | None = None):
+          rtol: float = 1e-12, atol: float | None = None, compiled: bool = True):
     """Solve the scene's equations; return frames (tau (n_f,), y (n_f, 4 n)) on the settings' frame grid.
 
     Parameters
@@ -127,6 +148,9 @@ def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4"
     method : 'rk4' (fixed step settings.dt_tau) or 'dop853' (adaptive, rtol, atol)
     atol : float, optional
         Absolute tolerance of DOP853 in the dimensionless state; default rtol * V0_bar.
+    compiled : bool
+        Use the numba kernels of :mod:`granlmp._compiled` (default); False runs the
+        numpy definition, step by step with :func:`rk4_step`.
     """
     settings = settings or RunSettings()
     if method not in METHODS:
@@ -136,7 +160,13 @@ def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4"
     stride, n_steps = settings.frame_stride, settings.n_steps
     h = settings.dt_tau
     taus = np.arange(0, n_steps + 1, stride) * h
-    if method == "rk4":
+    if method == "rk4" and compiled:
+        from . import _compiled
+        n = eq.n
+        qs, ps = _compiled.rk4_frames(y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2), h, len(taus), stride,
+                                      *eq.kernel_args)
+        frames = np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)
+    elif method == "rk4":
         frames = np.empty((len(taus), y0.size))
         frames[0] = y = y0
         for k in range(1, len(taus)):
@@ -145,7 +175,8 @@ def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4"
             frames[k] = y
     else:
         from scipy.integrate import solve_ivp
-        sol = solve_ivp(eq.rhs, (0.0, taus[-1]), y0, method="DOP853", t_eval=taus, rtol=rtol,
+        rhs = eq.compiled_rhs() if compiled else eq.rhs
+        sol = solve_ivp(rhs, (0.0, taus[-1]), y0, method="DOP853", t_eval=taus, rtol=rtol,
                         atol=atol if atol is not None else rtol * scene.v0_bar)
         if not sol.success:
             raise GranlmpError(f"DOP853 failed: {sol.message}")

@@ -24,3 +24,15 @@ def test_readme_commands_match_ci():
     ci = (README.parent / ".ci" / "run").read_text()
     test_command = 'pip install ".[test]" && python -m pytest'
     assert test_command in README.read_text() and test_command in ci
+
+
+def test_readme_python_example_runs(tmp_path, lammps_module):
+    import subprocess
+    import sys
+
+    code = re.search(r"```python\n(.*?)```", README.read_text(), re.S).group(1)
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "peak transmitted force" in r.stdout
+    assert (tmp_path / "runs" / "mine" / "series.h5").is_file()
+    assert (tmp_path / "runs" / "mine-ref" / "series.h5").is_file()

@@ -1,0 +1,33 @@
+"""The compiled kernels compute what the numpy definition computes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from granlmp import RunSettings, preset
+from granlmp import _compiled
+from granlmp.reference import Equations, solve
+
+
+@pytest.mark.parametrize("name", ["paper-homogeneous", "paper-heterogeneous", "chain-1d"])
+def test_compiled_accelerations_equal_numpy(name):
+    scene = preset(name)
+    eq = Equations.of(scene)
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q = rng.uniform(-1, 1, (eq.n, 2)) * 3e-5
+        out = np.empty((eq.n, 2))
+        _compiled.accelerations(q, *eq.kernel_args, out)
+        ref = eq.accelerations(q)
+        assert np.abs(ref).max() > 0
+        # the two sum the same terms in other orders: agreement to rounding of the largest terms
+        np.testing.assert_allclose(out, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+
+
+def test_compiled_rk4_equals_the_step_function():
+    scene = preset("paper-heterogeneous")
+    settings = RunSettings(tau_end=15.0, dt_tau=0.01, frame_every_tau=1.0)
+    _, fast = solve(scene, settings, "rk4", compiled=True)
+    _, slow = solve(scene, settings, "rk4", compiled=False)
+    assert np.abs(fast - slow).max() / scene.v0_bar < 1e-11
