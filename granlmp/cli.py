@@ -86,7 +86,8 @@ def _cmd_run(args) -> int:
 def _summary(scene, settings, series, engine_line: str, out: Path) -> str:
     import numpy as np
 
-    from .compare import energy_drift, peak
+    from .analysis import refined_peak as peak
+    from .compare import energy_drift
     from .pipeline import SERIES_FILE
 
     lines = [f"{scene.name}: {series.n_frames} frames to tau = {series.tau[-1]:.6g}, {engine_line}",

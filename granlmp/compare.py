@@ -18,6 +18,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .analysis import energy_drift
+from .analysis import refined_peak as peak
 from .errors import GranlmpError
 
 
@@ -82,25 +84,6 @@ def common_frames(a, b) -> tuple[np.ndarray, np.ndarray]:
                            f"frame intervals that are multiples of each other")
     idx_coarse = np.arange(len(coarse))
     return (pos, idx_coarse) if swap else (idx_coarse, pos)
-
-
-def peak(tau: np.ndarray, f: np.ndarray) -> tuple[float, float]:
-    """Value and time of the maximum of f, refined by a parabola through three frames."""
-    k = int(np.nanargmax(f))
-    if 0 < k < len(f) - 1:
-        y0, y1, y2 = f[k - 1], f[k], f[k + 1]
-        h = tau[k + 1] - tau[k]
-        denom = y0 - 2 * y1 + y2
-        if denom < 0 and abs(tau[k] - tau[k - 1] - h) < 1e-9 * h:
-            s = 0.5 * (y0 - y2) / denom
-            return float(y1 - 0.25 * (y0 - y2) * s), float(tau[k] + s * h)
-    return float(f[k]), float(tau[k])
-
-
-def energy_drift(series) -> float:
-    """max |E(t) / E(0) - 1| of the scene's total energy."""
-    e = series.total_energy
-    return float(np.max(np.abs(e / e[0] - 1.0)))
 
 
 def compare(a, b) -> Comparison:
