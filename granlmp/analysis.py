@@ -13,7 +13,7 @@
 
 "Primary pulse" means up to the time of the peak transmitted force (when the
 leading wave reaches the right wall and before its reflection comes back),
-or the whole run without a right wall.
+or the whole run without a right wall or before the pulse reaches it.
 
 The functions take a :class:`~granlmp.series.Series` and return numbers or
 arrays; they draw nothing and write nothing.
@@ -55,8 +55,8 @@ def peak_transmitted_force(series) -> tuple[float, float]:
 
 def primary_window(series) -> np.ndarray:
     """Boolean mask of the frames of the primary pulse (up to the peak transmitted force)."""
-    _, t_peak = peak_transmitted_force(series)
-    if not math.isfinite(t_peak):
+    force, t_peak = peak_transmitted_force(series)
+    if not math.isfinite(t_peak) or force <= 0.0:  # no right wall, or the pulse has not reached it
         return np.ones(series.n_frames, dtype=bool)
     return series.tau <= t_peak
 
@@ -93,6 +93,21 @@ def energy_drift(series) -> float:
     """max |E(t) / E(0) - 1| of the scene's total energy."""
     e = series.total_energy
     return float(np.max(np.abs(e / e[0] - 1.0)))
+
+
+def equipartition_crossing(series) -> float:
+    """Fractional bead index where the excited chain's primary peak first falls to the absorbing chain's.
+
+    Linear interpolation of p1 - p2 between the two beads where it changes
+    sign; nan for one chain or if the peaks never cross.
+    """
+    if series.scene.chains != 2:
+        return math.nan
+    d = primary_peaks(series, CHAIN_EXCITED) - primary_peaks(series, CHAIN_ABSORBING)
+    for i in range(1, len(d)):
+        if d[i - 1] > 0 >= d[i]:
+            return float(i + d[i - 1] / (d[i - 1] - d[i]))   # 1-based: bead i at d[i-1], bead i+1 at d[i]
+    return math.nan
 
 
 def impact_energy(series) -> float:
@@ -155,16 +170,42 @@ class Summary:
     peak_force_tau: float
     equipartition_bead: int | None
     equipartition_rtol: float
+    equipartition_crossing: float  # fractional bead index where the chains' primary peaks cross
     attenuation_kinetic: float
     attenuation_total: float
     final_share_excited: float
     final_share_absorbing: float
     final_share_coupling: float
-    vy_near_over_far: float       # mean max|vy| of beads 2-5 over that of the last 5 beads, primary pulse
+    vy_near_over_far: float       # mean max|vy| of beads 2-5 over that of the last 5 beads, primary pulse (nan in 1D)
     energy_drift: float
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The fields; quantities that do not apply to the scene (nan) are None, so the dict is valid JSON."""
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
+
+    def text(self) -> str:
+        eq = (f"bead {self.equipartition_bead}" if self.equipartition_bead is not None
+              else "none (one chain, or the chains' peaks never agree)")
+        rows = [
+            ("peak transmitted force", f"{self.peak_force_n:.4g} N at tau = {self.peak_force_tau:.4g}"),
+            (f"equipartition (peaks within {self.equipartition_rtol:.0%})", eq),
+            ("chains' primary peaks cross at bead", f"{self.equipartition_crossing:.2f}"),
+            ("energy attenuation at the excited chain's end",
+             f"{self.attenuation_kinetic:.1%} (kinetic), {self.attenuation_total:.1%} (kinetic + contact)"),
+            ("final energy share", f"excited {self.final_share_excited:.3f}, absorbing "
+                                   f"{self.final_share_absorbing:.3f}, coupling {self.final_share_coupling:.3f}"),
+            ("S-wave reach: max|vy| beads 2-5 / last 5", f"{self.vy_near_over_far:.3g}"),
+            ("energy drift max |E/E0 - 1|", f"{self.energy_drift:.2e}"),
+        ]
+        width = max(len(k) for k, _ in rows)
+        return "\n".join([f"{self.scene} ({self.engine})"] + [f"  {k:<{width}}  {v}" for k, v in rows])
+
+
+def _ratio(a: float, b: float) -> float:
+    """a / b, inf for a > 0 = b, nan for 0 / 0 or missing values."""
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return math.nan
+    return a / b if b > 0 else (math.inf if a > 0 else math.nan)
 
 
 def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
@@ -173,13 +214,14 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
     att = energy_attenuation(series)
     share = chain_energy_share(series)
     reach = transverse_reach(series)
-    far = reach[-5:].mean()
+    far = reach[-5:].mean() if series.scene.chains == 2 else math.nan
     return Summary(
         scene=series.scene.name, engine=series.engine, peak_force_n=force, peak_force_tau=when,
         equipartition_bead=equipartition_bead(series, rtol), equipartition_rtol=rtol,
+        equipartition_crossing=equipartition_crossing(series),
         attenuation_kinetic=att["kinetic"], attenuation_total=att["total"],
         final_share_excited=float(share[CHAIN_EXCITED][-1]),
         final_share_absorbing=float(share.get(CHAIN_ABSORBING, np.zeros(1))[-1]),
         final_share_coupling=float(share.get(CHAIN_COUPLING, np.zeros(1))[-1]),
-        vy_near_over_far=float(reach[1:5].mean() / far) if far > 0 else math.inf,
+        vy_near_over_far=_ratio(float(reach[1:5].mean()), far),
         energy_drift=energy_drift(series))

@@ -5,6 +5,8 @@
     granlmp run SCENE [--out DIR] ...       run LAMMPS, write DIR/series.h5
     granlmp reference SCENE [--out DIR] ... solve the same equations with the reference ODE solver
     granlmp compare A.h5 B.h5 [--json]      error metrics of A against B (and an overlay plot)
+    granlmp plot SERIES.h5 --out DIR        the paper's figures of a series
+    granlmp summary SERIES.h5 [--json]      peak force, equipartition bead, energy attenuation, ...
 
 SCENE is a preset name or a TOML scene file. Any user error prints one line
 on stderr and exits with status 2; ``--debug`` shows tracebacks.
@@ -116,7 +118,8 @@ def _cmd_reference(args) -> int:
 def _cmd_compare(args) -> int:
     import json
 
-    from .compare import compare, parse_beads, plot_overlay
+    from .compare import compare, parse_beads
+    from .plots import overlay
     from .series import Series
 
     a, b = Series.from_h5(args.a), Series.from_h5(args.b)
@@ -124,9 +127,34 @@ def _cmd_compare(args) -> int:
     print(json.dumps(result.as_dict(), indent=2) if args.json else result.text())
     if args.plot:
         beads = parse_beads(args.beads, a.scene) if args.beads else _default_beads(a.scene)
-        plot_overlay(a, b, beads, args.plot, label_a="A", label_b="B")
+        overlay(a, b, beads, args.plot, label_a="A", label_b="B")
         if not args.json:
             print(f"  overlay plot: {args.plot}")
+    return 0
+
+
+def _cmd_plot(args) -> int:
+    from .plots import STANDARD_FIGURES, plot_series
+    from .series import Series
+
+    series = Series.from_h5(args.series)
+    paths = plot_series(series, args.out, fmt=args.format, si=args.si, progress=True)
+    print(f"{len(paths)} figures of {series.scene.name} ({series.engine}) in {args.out}:")
+    for path in paths:
+        print(f"  {path.name:22s} {STANDARD_FIGURES[path.stem]}")
+    return 0
+
+
+def _cmd_summary(args) -> int:
+    import json
+
+    from .analysis import summarize
+    from .series import Series
+
+    if not (args.rtol > 0 and args.rtol < 1):
+        raise GranlmpError(f"--rtol must lie in (0, 1), got {args.rtol!r}")
+    summary = summarize(Series.from_h5(args.series), rtol=args.rtol)
+    print(json.dumps(summary.as_dict(), indent=2) if args.json else summary.text())
     return 0
 
 
@@ -187,6 +215,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--beads", metavar="C:I,...", help="beads to plot as chain:index, e.g. 1:1,1:13,2:13")
     debug_option(p)
     p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser("plot", help="draw the paper's figures of a series (velocities, space-time maps, energies)")
+    p.add_argument("series", metavar="SERIES.h5")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="directory for the figures (created if missing; figures of the same name are replaced)")
+    p.add_argument("--format", choices=("png", "pdf", "svg"), default="png", help="figure format (default png)")
+    p.add_argument("--si", action="store_true", help="SI axes (us, m/s, mJ) instead of tau, v/V0, E/E0")
+    debug_option(p)
+    p.set_defaults(func=_cmd_plot)
+
+    p = sub.add_parser("summary", help="analysis quantities of a series (peak force, equipartition, attenuation)")
+    p.add_argument("series", metavar="SERIES.h5")
+    p.add_argument("--json", action="store_true", help="print the quantities as JSON")
+    p.add_argument("--rtol", type=float, default=0.05,
+                   help="tolerance of the equipartition bead: chains' peak vx within this fraction (default 0.05)")
+    debug_option(p)
+    p.set_defaults(func=_cmd_summary)
     return parser
 
 

@@ -5,7 +5,7 @@ frames, over heavy beads (the scene's reference kind) and over all beads
 (|v| the 2D vector norm); the relative error of the peak transmitted force
 and the shift of its arrival time in tau; the energy drift of each series.
 Series of different scenes, or whose frame grids have no common frames
-covering both runs, are refused.
+covering both runs, are refused. The overlay plot is :func:`granlmp.plots.overlay`.
 
 Peaks are located to below a frame: a parabola through the highest frame and
 its two neighbours gives the peak's value and time.
@@ -120,37 +120,3 @@ def parse_beads(spec: str, scene) -> list[tuple[int, int]]:
         scene.bead_position(chain, index)  # raises if absent
         beads.append((chain, index))
     return beads
-
-
-def plot_overlay(a, b, beads: list[tuple[int, int]], path, label_a: str = "A", label_b: str = "B"):
-    """vx / V0 and vy / V0 of the chosen beads, A solid and B dashed, with A - B below; saved to ``path``."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    ia, ib = common_frames(a, b)
-    tau = a.tau[ia]
-    v0 = a.v0_m_s
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True, constrained_layout=True)
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for n, (chain, index) in enumerate(beads):
-        col = a.bead(chain, index)
-        c = colours[n % len(colours)]
-        label = f"chain {chain} bead {index}"
-        axes[0].plot(tau, a.vx[ia, col] / v0, color=c, lw=1.2, label=f"{label} ({label_a})")
-        axes[0].plot(tau, b.vx[ib, col] / v0, color=c, lw=1.2, ls="--", label=f"{label} ({label_b})")
-        axes[1].plot(tau, a.vy[ia, col] / v0, color=c, lw=1.2)
-        axes[1].plot(tau, b.vy[ib, col] / v0, color=c, lw=1.2, ls="--")
-        axes[2].semilogy(tau, np.maximum(np.hypot(a.vx[ia, col] - b.vx[ib, col], a.vy[ia, col] - b.vy[ib, col])
-                                         / v0, 1e-16), color=c, lw=1.0)
-    axes[0].set_ylabel(r"$v_x / V_0$")
-    axes[1].set_ylabel(r"$v_y / V_0$")
-    axes[2].set_ylabel(r"$|v_A - v_B| / V_0$")
-    axes[2].set_xlabel(r"$\tau = \sqrt{\zeta}\, t$")
-    axes[0].legend(fontsize=7, ncol=2, loc="upper right")
-    axes[0].set_title(f"{a.scene.name}: {label_a} ({a.engine}, solid) vs {label_b} ({b.engine}, dashed)")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path

@@ -20,7 +20,8 @@ import numpy as np
 
 import granlmp
 from granlmp import RunSettings, preset, run_lammps
-from granlmp.compare import compare, plot_overlay
+from granlmp.compare import compare
+from granlmp.plots import overlay
 from granlmp.pipeline import run_reference
 from granlmp.reference import solve
 
@@ -93,8 +94,8 @@ def main() -> int:
                           + ", ".join(f"{k} {v:.1e}" for k, v in whole.items())
                           + "; over tau <= 150: " + ", ".join(f"{k} {v:.1e}" for k, v in early.items())
                           + f" (reference solve {t_ref:.1f} s).")
-        plot_overlay(lam, ref, [(1, 1), (1, 13), (2, 13), (3, 1)], FIGURES / f"overlay-{name}.png",
-                     label_a="LAMMPS dt 0.01", label_b="DOP853")
+        overlay(lam, ref, [(1, 1), (1, 13), (2, 13), (3, 1)], FIGURES / f"overlay-{name}.png",
+                label_a="LAMMPS dt 0.01", label_b="DOP853")
     conv = convergence_rows()
     # Hertz contact time ~ (m*^2 / (R* E*^2 v))^(1/5): coupling-heavy against heavy-heavy at equal speed
     m1, m3 = 1.0, (2**0.5 - 1) ** 3

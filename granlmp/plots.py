@@ -1,0 +1,395 @@
+"""Figures of a series, drawn the way the source paper shows them.
+
+- :func:`velocities`: vx and vy of every heavy bead against time, excited and
+  absorbing chain (paper Fig. 2), the equipartition bead highlighted;
+- :func:`space_time`: bead index x time maps of vx, vy (Fig. 3) or kinetic
+  energy (Fig. 4), one panel per chain;
+- :func:`end_energies`: energy of the excited chain's first and last beads
+  and the force transmitted to the right wall (Figs. 10, 11);
+- :func:`equipartition`: both chains' peak vx against bead index;
+- :func:`energy_share`: the share of the energy held by each chain;
+- :func:`transmitted_forces`: the transmitted force of several series on one
+  axes (e.g. homogeneous, heterogeneous and 1D);
+- :func:`overlay`: two series of one scene (DEM against reference) for chosen beads.
+
+Axes are in the paper's dimensionless units by default (tau = sqrt(zeta) t,
+v / V0, E / E0 with E0 = 1/2 m V0^2 the impact energy) or in SI with
+``si=True`` (microseconds, m/s, mJ); forces are always in N. The file
+format follows the path's suffix (.png, .pdf, .svg). Every figure is written
+under a temporary name and renamed, so a file that exists is complete.
+
+This module draws; the numbers it marks come from :mod:`granlmp.analysis`.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import analysis
+from .errors import GranlmpError
+from .scene import CHAIN_ABSORBING, CHAIN_COUPLING, CHAIN_EXCITED
+
+FORMATS = ("png", "pdf", "svg")
+CHAIN_NAMES = {CHAIN_EXCITED: "excited chain", CHAIN_ABSORBING: "absorbing chain", CHAIN_COUPLING: "coupling beads"}
+DPI = 130
+
+
+def _pyplot():
+    # Agg: figures are files; no display is needed or wanted (and none exists on a cluster node).
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+@dataclass(frozen=True)
+class _Scales:
+    """Axis values and labels in the paper's units or in SI."""
+
+    t: np.ndarray
+    t_label: str
+    t_symbol: str          # for annotations, e.g. 'tau = 167.3'
+    v_unit: float          # divide m/s by this
+    v_label: str           # format with the component, e.g. 'x'
+    e_unit: float          # divide J by this
+    e_label: str
+
+
+def _scales(series, si: bool) -> _Scales:
+    if si:
+        return _Scales(series.time_s * 1e6, r"$t$ (µs)", "t (µs)", 1.0, r"$v_{c}$ (m/s)", 1e-3, r"$E$ (mJ)")
+    return _Scales(series.tau, r"$\tau = \sqrt{\zeta}\, t$", "τ", series.v0_m_s, r"$v_{c} / V_0$",
+                   analysis.impact_energy(series), r"$E / E_0$")
+
+
+def _v_label(scales: _Scales, component: str) -> str:
+    return scales.v_label.replace("{c}", "{" + component + "}")
+
+
+def _save(fig, path) -> Path:
+    """Save atomically; the format is the suffix's."""
+    plt = _pyplot()
+    path = Path(path)
+    fmt = path.suffix.lstrip(".").lower()
+    if fmt not in FORMATS:
+        plt.close(fig)
+        raise GranlmpError(f"cannot write a figure as {path.name!r}: the suffix must be one of "
+                           f"{', '.join('.' + f for f in FORMATS)}")
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(tmp, dpi=DPI, format=fmt)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise GranlmpError(f"cannot write {path}: {exc.strerror or exc}") from None
+    finally:
+        tmp.unlink(missing_ok=True)
+        plt.close(fig)
+    return path
+
+
+def _title(series, what: str) -> str:
+    return f"{series.scene.name} ({series.engine}, V0 = {series.v0_m_s:.4g} m/s): {what}"
+
+
+def _chains(series) -> list[int]:
+    return [CHAIN_EXCITED, CHAIN_ABSORBING] if series.scene.chains == 2 else [CHAIN_EXCITED]
+
+
+def _heavy_indices(series, chain: int) -> list[int]:
+    scene = series.scene
+    return [i for i in range(1, scene.beads_per_chain + 1)
+            if scene.beads[scene.bead_position(chain, i)].kind == scene.reference_kind]
+
+
+def velocities(series, path, *, si: bool = False, rtol: float = analysis.EQUIPARTITION_RTOL,
+               tau_max: float | None = None) -> Path:
+    """vx and vy of every heavy bead against time (paper Fig. 2), one column per chain.
+
+    Lines are coloured by bead index; the equipartition bead (see
+    :func:`granlmp.analysis.equipartition_bead`, tolerance ``rtol``) is drawn
+    in black in both chains. ``tau_max`` limits the time axis (in tau).
+    """
+    plt = _pyplot()
+    from matplotlib import colors
+    from matplotlib.ticker import MaxNLocator
+
+    sc = _scales(series, si)
+    chains = _chains(series)
+    eq = analysis.equipartition_bead(series, rtol)
+    n = series.scene.beads_per_chain
+    cmap = plt.get_cmap("viridis")
+    norm = colors.Normalize(1, n)
+    shown = series.tau <= tau_max if tau_max else np.ones(series.n_frames, dtype=bool)
+    # One velocity scale per row: the chains' amplitudes are compared by eye (equipartition).
+    # A 1D chain has no transverse motion: its vy panel would be an empty line.
+    components = [("x", series.vx)] + ([("y", series.vy)] if np.any(series.vy) else [])
+    fig, axes = plt.subplots(len(components), len(chains), figsize=(6.0 * len(chains) + 1.2, 3.5 * len(components)),
+                             sharex=True, sharey="row", squeeze=False, constrained_layout=True)
+    for col, chain in enumerate(chains):
+        for row, (component, v) in enumerate(components):
+            ax = axes[row, col]
+            for i in _heavy_indices(series, chain):
+                if i == eq:
+                    continue
+                ax.plot(sc.t[shown], v[shown, series.bead(chain, i)] / sc.v_unit, color=cmap(norm(i)), lw=0.8)
+            if eq is not None:
+                ax.plot(sc.t[shown], v[shown, series.bead(chain, eq)] / sc.v_unit, color="black", lw=1.8,
+                        label=f"bead {eq}: equipartition (peaks within {rtol:.0%})")
+                if row == 0:
+                    ax.legend(loc="upper right", fontsize=8)
+            ax.set_ylabel(_v_label(sc, component))
+            ax.grid(alpha=0.3)
+            if row == 0:
+                ax.set_title(CHAIN_NAMES[chain], fontsize=10)
+        axes[-1, col].set_xlabel(sc.t_label)
+    cbar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, label="bead index (heavy beads)",
+                        shrink=0.8)
+    cbar.locator = MaxNLocator(integer=True)
+    cbar.update_ticks()
+    fig.suptitle(_title(series, "velocities of the heavy beads"), fontsize=10)
+    return _save(fig, path)
+
+
+def equipartition(series, path, *, rtol: float = analysis.EQUIPARTITION_RTOL) -> Path:
+    """Peak vx / V0 of each bead of both chains during the primary pulse, against bead index.
+
+    The beads where the two peaks agree within ``rtol`` are shaded; the
+    equipartition bead and the crossing of the two curves are marked.
+    """
+    plt = _pyplot()
+    from matplotlib.ticker import MaxNLocator
+
+    if series.scene.chains != 2:
+        raise GranlmpError(f"scene {series.scene.name!r} has one chain: no equipartition between chains")
+    p1 = analysis.primary_peaks(series, CHAIN_EXCITED)
+    p2 = analysis.primary_peaks(series, CHAIN_ABSORBING)
+    index = np.arange(1, len(p1) + 1)
+    eq = analysis.equipartition_bead(series, rtol)
+    cross = analysis.equipartition_crossing(series)
+    fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
+    within = np.abs(p1 - p2) <= rtol * np.maximum(p1, p2)
+    for i in index[within]:
+        ax.axvspan(i - 0.5, i + 0.5, color="0.9", lw=0)
+    ax.plot(index, p1, "o-", color="C0", label=CHAIN_NAMES[CHAIN_EXCITED])
+    ax.plot(index, p2, "s-", color="C1", label=CHAIN_NAMES[CHAIN_ABSORBING])
+    if eq is not None:
+        ax.axvline(eq, color="k", lw=1.2, label=f"equipartition bead {eq} (first within {rtol:.0%}, shaded)")
+    if np.isfinite(cross):
+        ax.axvline(cross, color="k", lw=1.0, ls=":", label=f"curves cross at bead {cross:.2f}")
+    ax.set_xlabel("bead index")
+    ax.set_ylabel(r"peak $v_x / V_0$ of the primary pulse")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_ylim(0, None)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.set_title(_title(series, "pulse equipartition between the chains"), fontsize=10)
+    return _save(fig, path)
+
+
+#: What space_time can show: (series attribute, colour map, label in paper units, symmetric about 0).
+SPACE_TIME_QUANTITIES = {
+    "vx": ("vx", "RdBu_r", "x"),
+    "vy": ("vy", "RdBu_r", "y"),
+    "ke": ("kinetic_energy", "inferno", None),
+}
+
+
+def space_time(series, path, quantity: str = "vx", *, si: bool = False) -> Path:
+    """Map of ``quantity`` ('vx', 'vy' or 'ke') over bead index (vertical) and time, one panel per chain.
+
+    Velocities use a diverging map centred on 0 with one scale for all
+    panels (the chains' amplitudes can be compared); kinetic energy uses a
+    square-root colour scale so that the weak waves behind the leading pulse
+    remain visible. Light/heavy segment boundaries are marked.
+    """
+    plt = _pyplot()
+    from matplotlib import colors
+    from matplotlib.ticker import MaxNLocator
+
+    if quantity not in SPACE_TIME_QUANTITIES:
+        raise GranlmpError(f"{quantity!r} is not a space-time quantity; choose one of "
+                           f"{', '.join(SPACE_TIME_QUANTITIES)}")
+    attr, cmap, component = SPACE_TIME_QUANTITIES[quantity]
+    sc = _scales(series, si)
+    scene = series.scene
+    chains = _chains(series)
+    unit = sc.v_unit if component else sc.e_unit
+    maps = {c: getattr(series, attr)[:, analysis.chain_columns(series, c)].T / unit for c in chains}
+    if component:
+        # Robust symmetric limits: the struck bead's first instants would otherwise wash out the map.
+        lim = max(np.percentile(np.abs(m), 99.9) for m in maps.values()) or 1.0
+        norm = colors.Normalize(-lim, lim)
+        label = _v_label(sc, component)
+    else:
+        vmax = max(np.percentile(m, 99.9) for m in maps.values()) or 1.0
+        norm = colors.PowerNorm(0.5, vmin=0.0, vmax=vmax)
+        label = sc.e_label.replace("$E", "$E_k")
+    fig, axes = plt.subplots(1, len(chains), figsize=(5.2 * len(chains) + 1.2, 4.6), squeeze=False,
+                             sharey=True, constrained_layout=True)
+    t = sc.t
+    half = 0.5 * (t[1] - t[0]) if len(t) > 1 else 0.5
+    boundaries = np.cumsum([s.count for s in scene.segments])[:-1]
+    for ax, chain in zip(axes[0], chains):
+        image = ax.imshow(maps[chain], origin="lower", aspect="auto", cmap=cmap, norm=norm,
+                          extent=(t[0] - half, t[-1] + half, 0.5, scene.beads_per_chain + 0.5),
+                          interpolation="nearest")
+        for b in boundaries:
+            ax.axhline(b + 0.5, color="0.5", lw=0.8, ls="--")
+        ax.set_title(CHAIN_NAMES[chain], fontsize=10)
+        ax.set_xlabel(sc.t_label)
+    axes[0, 0].set_ylabel("bead index")
+    axes[0, 0].yaxis.set_major_locator(MaxNLocator(integer=True))
+    cbar = fig.colorbar(image, ax=axes, shrink=0.9)
+    cbar.set_label(label)
+    what = {"vx": "longitudinal velocity (P waves)", "vy": "transverse velocity (S waves)",
+            "ke": "kinetic energy"}[quantity]
+    fig.suptitle(_title(series, what), fontsize=10)
+    return _save(fig, path)
+
+
+def end_energies(series, path, *, si: bool = False) -> Path:
+    """Energy of the excited chain's first and last beads, and the transmitted force (paper Figs. 10, 11).
+
+    Solid lines: kinetic energy; dashed: kinetic plus the Hertz energy of the
+    bead's contacts (the wall's included). The peak force is marked.
+    """
+    plt = _pyplot()
+    sc = _scales(series, si)
+    e = analysis.end_energies(series)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8.5, 6.5), sharex=True, constrained_layout=True)
+    n = series.scene.beads_per_chain
+    for key, colour, label in (("first", "C0", "bead 1"), ("last", "C3", f"bead {n}")):
+        top.plot(sc.t, e[f"{key}_kinetic"] / sc.e_unit, color=colour, lw=1.1, label=f"{label}, kinetic")
+        top.plot(sc.t, e[f"{key}_total"] / sc.e_unit, color=colour, lw=1.1, ls="--",
+                 label=f"{label}, kinetic + contact")
+    top.set_ylabel(sc.e_label)
+    top.legend(fontsize=8, ncol=2, loc="upper right")
+    top.grid(alpha=0.3)
+    att = analysis.energy_attenuation(series)
+    top.set_title(f"excited chain ends; attenuation at bead {n}: {att['kinetic']:.1%} (kinetic), "
+                  f"{att['total']:.1%} (kinetic + contact)", fontsize=9)
+    force, when = analysis.peak_transmitted_force(series)
+    if np.isfinite(force):
+        bottom.plot(sc.t, series.transmitted_force, color="k", lw=1.1)
+        t_peak = when if not si else when / np.sqrt(series.scene.zeta) * 1e6
+        bottom.plot([t_peak], [force], "o", color="C3")
+        bottom.annotate(f"peak {force:.1f} N at {sc.t_symbol} = {t_peak:.1f}", (t_peak, force), textcoords="offset points", xytext=(8, -4),
+                        fontsize=8, va="top")
+    else:
+        bottom.text(0.5, 0.5, "no right wall: no transmitted force", transform=bottom.transAxes, ha="center")
+    bottom.set_ylabel("transmitted force (N)")
+    bottom.set_xlabel(sc.t_label)
+    bottom.grid(alpha=0.3)
+    fig.suptitle(_title(series, "end energies and transmitted force"), fontsize=10)
+    return _save(fig, path)
+
+
+def energy_share(series, path, *, si: bool = False) -> Path:
+    """Share of the scene's energy held by each chain (and the coupling beads) against time, stacked."""
+    plt = _pyplot()
+    sc = _scales(series, si)
+    share = analysis.chain_energy_share(series)
+    fig, ax = plt.subplots(figsize=(8.5, 3.8), constrained_layout=True)
+    ax.stackplot(sc.t, *share.values(), labels=[CHAIN_NAMES[c] for c in share],
+                 colors=["C0", "C1", "C2"][:len(share)], alpha=0.85)
+    ax.set_ylim(0, 1)
+    ax.set_xlim(sc.t[0], sc.t[-1])
+    ax.set_ylabel("share of the energy")
+    ax.set_xlabel(sc.t_label)
+    ax.legend(loc="lower left", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.suptitle(_title(series, "energy (kinetic + contact) held by each chain"), fontsize=10)
+    return _save(fig, path)
+
+
+def transmitted_forces(series_list, path, labels=None, *, si: bool = False) -> Path:
+    """The transmitted force of several series on one axes, each peak marked and labelled."""
+    plt = _pyplot()
+    labels = labels or [s.scene.name for s in series_list]
+    fig, ax = plt.subplots(figsize=(8.5, 4.2), constrained_layout=True)
+    for n, (s, label) in enumerate(zip(series_list, labels)):
+        sc = _scales(s, si)
+        force, when = analysis.peak_transmitted_force(s)
+        if not np.isfinite(force):
+            continue
+        ax.plot(sc.t, s.transmitted_force, color=f"C{n}", lw=1.1, label=f"{label}: peak {force:.1f} N")
+        ax.plot([when if not si else when / np.sqrt(s.scene.zeta) * 1e6], [force], "o", color=f"C{n}")
+    ax.set_xlabel(sc.t_label)
+    ax.set_ylabel("transmitted force (N)")
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(alpha=0.3)
+    ax.set_title("force on the right wall from the excited chain's last bead", fontsize=10)
+    return _save(fig, path)
+
+
+def overlay(a, b, beads: list[tuple[int, int]], path, label_a: str = "A", label_b: str = "B",
+            *, si: bool = False) -> Path:
+    """vx and vy of the chosen beads, A solid and B dashed, with |v_A - v_B| below (log scale)."""
+    from .compare import common_frames
+
+    plt = _pyplot()
+    ia, ib = common_frames(a, b)
+    sc = _scales(a, si)
+    t = sc.t[ia]
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True, constrained_layout=True)
+    for n, (chain, index) in enumerate(beads):
+        col = a.bead(chain, index)
+        c = f"C{n % 10}"
+        label = f"chain {chain} bead {index}"
+        axes[0].plot(t, a.vx[ia, col] / sc.v_unit, color=c, lw=1.2, label=f"{label} ({label_a})")
+        axes[0].plot(t, b.vx[ib, col] / sc.v_unit, color=c, lw=1.2, ls="--", label=f"{label} ({label_b})")
+        axes[1].plot(t, a.vy[ia, col] / sc.v_unit, color=c, lw=1.2)
+        axes[1].plot(t, b.vy[ib, col] / sc.v_unit, color=c, lw=1.2, ls="--")
+        dv = np.hypot(a.vx[ia, col] - b.vx[ib, col], a.vy[ia, col] - b.vy[ib, col]) / sc.v_unit
+        axes[2].semilogy(t, np.maximum(dv, 1e-16 * (1.0 if not si else a.v0_m_s)), color=c, lw=1.0)
+    axes[0].set_ylabel(_v_label(sc, "x"))
+    axes[1].set_ylabel(_v_label(sc, "y"))
+    axes[2].set_ylabel(r"$|v_A - v_B| / V_0$" if not si else r"$|v_A - v_B|$ (m/s)")
+    axes[2].set_xlabel(sc.t_label)
+    axes[0].legend(fontsize=7, ncol=2, loc="upper right")
+    axes[0].set_title(f"{a.scene.name}: {label_a} ({a.engine}, solid) vs {label_b} ({b.engine}, dashed)",
+                      fontsize=10)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+#: The figures :func:`plot_series` writes: file stem -> what it shows.
+STANDARD_FIGURES = {
+    "velocities": "vx, vy of every heavy bead (Fig. 2)",
+    "equipartition": "both chains' peak vx against bead index",
+    "spacetime-vx": "bead x time map of vx (Fig. 3)",
+    "spacetime-vy": "bead x time map of vy (Fig. 3)",
+    "spacetime-ke": "bead x time map of kinetic energy (Fig. 4)",
+    "end-energies": "first/last bead energy and transmitted force (Figs. 10, 11)",
+    "energy-share": "share of the energy in each chain",
+}
+
+
+def plot_series(series, out_dir, *, fmt: str = "png", si: bool = False, progress: bool = False) -> list[Path]:
+    """Write every standard figure of ``series`` into ``out_dir`` (created if missing); return the paths."""
+    if fmt not in FORMATS:
+        raise GranlmpError(f"{fmt!r} is not a figure format; choose one of {', '.join(FORMATS)}")
+    out_dir = Path(out_dir)
+    transverse = series.scene.chains == 2  # a 1D chain has neither S waves nor a second chain to share with
+    jobs = {
+        "velocities": lambda p: velocities(series, p, si=si),
+        "equipartition": lambda p: equipartition(series, p),
+        "spacetime-vx": lambda p: space_time(series, p, "vx", si=si),
+        "spacetime-vy": lambda p: space_time(series, p, "vy", si=si),
+        "spacetime-ke": lambda p: space_time(series, p, "ke", si=si),
+        "end-energies": lambda p: end_energies(series, p, si=si),
+        "energy-share": lambda p: energy_share(series, p, si=si),
+    }
+    if not transverse:
+        del jobs["equipartition"], jobs["spacetime-vy"], jobs["energy-share"]
+    from tqdm import tqdm
+
+    return [draw(out_dir / f"{stem}.{fmt}")
+            for stem, draw in tqdm(jobs.items(), desc="figures", unit="fig", disable=not progress, leave=False,
+                                           delay=2)]

@@ -1,0 +1,112 @@
+"""Every figure, drawn from short real runs (LAMMPS and the reference solver), and the CLI around them.
+
+The runs are short (tau <= 60): the pulse does not reach the right wall, so
+the figures also meet the case of a transmitted force that is still zero.
+One longer 1D reference run (tau = 200) reaches the wall.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from granlmp import RunSettings, chain_1d, paper_heterogeneous, paper_homogeneous, plots
+from granlmp.errors import GranlmpError
+from granlmp.pipeline import run_lammps, run_reference
+
+SHORT = RunSettings(tau_end=30.0, frame_every_tau=0.5)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory, lammps_module):
+    root = tmp_path_factory.mktemp("runs")
+    hom = run_lammps(paper_homogeneous(), root / "hom", SHORT, progress=False)
+    het = run_reference(paper_heterogeneous(), root / "het", SHORT, method="rk4")
+    one = run_reference(chain_1d(), root / "one", RunSettings(tau_end=200.0, frame_every_tau=0.5), method="rk4")
+    hom_ref = run_reference(paper_homogeneous(), root / "hom-ref", SHORT, method="rk4")
+    return {"root": root, "hom": hom, "het": het, "one": one, "hom_ref": hom_ref}
+
+
+def assert_image(path, fmt="png"):
+    data = path.read_bytes()
+    assert len(data) > 5000, f"{path} is only {len(data)} bytes"
+    magic = {"png": b"\x89PNG", "pdf": b"%PDF", "svg": b"<?xml"}[fmt]
+    assert data.startswith(magic)
+    assert not list(path.parent.glob(".*.tmp-*")), "a temporary figure was left behind"
+
+
+@pytest.mark.parametrize("key", ["hom", "het", "one"])
+@pytest.mark.parametrize("si", [False, True])
+def test_every_standard_figure(runs, tmp_path, key, si):
+    paths = plots.plot_series(runs[key], tmp_path, si=si)
+    expected = set(plots.STANDARD_FIGURES)
+    if key == "one":
+        expected -= {"equipartition", "spacetime-vy", "energy-share"}
+    assert {p.stem for p in paths} == expected
+    for p in paths:
+        assert_image(p)
+
+
+@pytest.mark.parametrize("fmt", ["pdf", "svg"])
+def test_other_formats(runs, tmp_path, fmt):
+    assert_image(plots.end_energies(runs["one"], tmp_path / f"e.{fmt}"), fmt)
+    assert_image(plots.space_time(runs["hom"], tmp_path / f"s.{fmt}", "vy"), fmt)
+
+
+def test_single_figures(runs, tmp_path):
+    assert_image(plots.velocities(runs["hom"], tmp_path / "v.png", tau_max=20.0))
+    assert_image(plots.transmitted_forces([runs["one"], runs["hom"]], tmp_path / "f.png", labels=["1D", "2D"]))
+    assert_image(plots.overlay(runs["hom"], runs["hom_ref"], [(1, 1), (2, 3), (3, 1)], tmp_path / "o.png",
+                               label_a="LAMMPS", label_b="RK4"))
+    assert_image(plots.equipartition(runs["hom"], tmp_path / "q.png"))
+
+
+def test_refusals(runs, tmp_path):
+    with pytest.raises(GranlmpError, match="suffix must be one of"):
+        plots.end_energies(runs["one"], tmp_path / "e.jpg")
+    with pytest.raises(GranlmpError, match="not a space-time quantity"):
+        plots.space_time(runs["hom"], tmp_path / "s.png", "pressure")
+    with pytest.raises(GranlmpError, match="one chain"):
+        plots.equipartition(runs["one"], tmp_path / "q.png")
+    with pytest.raises(GranlmpError, match="figure format"):
+        plots.plot_series(runs["one"], tmp_path, fmt="gif")
+    assert not list(tmp_path.iterdir())
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "granlmp.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_cli_plot_and_summary(runs, tmp_path):
+    h5 = runs["root"] / "one" / "series.h5"
+    r = cli("plot", str(h5), "--out", str(tmp_path / "figs"), "--format", "svg", "--si")
+    assert r.returncode == 0, r.stderr
+    assert "4 figures of chain-1d" in r.stdout
+    for stem in ("velocities", "spacetime-vx", "spacetime-ke", "end-energies"):
+        assert_image(tmp_path / "figs" / f"{stem}.svg", "svg")
+    r = cli("summary", str(h5), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["scene"] == "chain-1d" and d["equipartition_bead"] is None
+    assert 250 < d["peak_force_n"] < 350 and 100 < d["peak_force_tau"] < 200   # the 1D chain's ~308 N
+    r = cli("summary", str(runs["root"] / "hom" / "series.h5"))
+    assert r.returncode == 0 and "energy attenuation" in r.stdout
+
+
+@pytest.mark.parametrize("args, message", [
+    (["plot", "missing.h5", "--out", "x"], "cannot read missing.h5"),
+    (["plot", "{h5}", "--out", "x", "--format", "gif"], "invalid choice"),
+    (["plot", "{h5}", "--out", "{h5}"], "cannot write"),
+    (["summary", "{h5}", "--rtol", "0"], "--rtol must lie in (0, 1)"),
+    (["summary", "{h5}", "--rtol", "nan"], "--rtol must lie in (0, 1)"),
+])
+def test_cli_refusals(runs, tmp_path, args, message):
+    h5 = str(runs["root"] / "one" / "series.h5")
+    r = subprocess.run([sys.executable, "-m", "granlmp.cli", *[a.replace("{h5}", h5) for a in args]],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert r.returncode == 2
+    assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
