@@ -87,7 +87,8 @@ def _save(fig, path) -> Path:
     except OSError as exc:
         raise GranlmpError(f"cannot write {path}: {exc.strerror or exc}") from None
     finally:
-        tmp.unlink(missing_ok=True)
+        if tmp.parent.is_dir():
+            tmp.unlink(missing_ok=True)
         plt.close(fig)
     return path
 
