@@ -10,6 +10,7 @@
 - :func:`energy_share`: the share of the energy held by each chain;
 - :func:`transmitted_forces`: the transmitted force of several series on one
   axes (e.g. homogeneous, heterogeneous and 1D);
+- :func:`transverse_reach`: how far along the chain the S waves get during the primary pulse;
 - :func:`overlay`: two series of one scene (DEM against reference) for chosen beads.
 
 Axes are in the paper's dimensionless units by default (tau = sqrt(zeta) t,
@@ -325,6 +326,31 @@ def transmitted_forces(series_list, path, labels=None, *, si: bool = False) -> P
     ax.legend(fontsize=8, loc="upper left")
     ax.grid(alpha=0.3)
     ax.set_title("force on the right wall from the excited chain's last bead", fontsize=10)
+    return _save(fig, path)
+
+
+def transverse_reach(series_list, path, labels=None) -> Path:
+    """max |vy| / V0 of each excited-chain bead during the primary pulse, several series on one axes.
+
+    Shows where the transverse (S) waves go before the leading pulse reaches
+    the right wall: a curve that falls along the chain means S waves
+    confined near the impact.
+    """
+    plt = _pyplot()
+    from matplotlib.ticker import MaxNLocator
+
+    labels = labels or [s.scene.name for s in series_list]
+    fig, ax = plt.subplots(figsize=(7.5, 4.0), constrained_layout=True)
+    for n, (s, label) in enumerate(zip(series_list, labels)):
+        reach = analysis.transverse_reach(s)
+        ax.plot(np.arange(1, len(reach) + 1), reach, "o-", color=f"C{n}", label=label)
+    ax.set_xlabel("bead index (excited chain)")
+    ax.set_ylabel(r"max $|v_y| / V_0$ before the peak force")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_ylim(0, None)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.set_title("reach of the transverse (S) waves during the primary pulse", fontsize=10)
     return _save(fig, path)
 
 

@@ -36,3 +36,6 @@ def test_readme_python_example_runs(tmp_path, lammps_module):
     assert "peak transmitted force" in r.stdout
     assert (tmp_path / "runs" / "mine" / "series.h5").is_file()
     assert (tmp_path / "runs" / "mine-ref" / "series.h5").is_file()
+    assert "energy attenuation" in r.stdout
+    assert (tmp_path / "runs" / "mine" / "figures" / "velocities.png").is_file()
+    assert (tmp_path / "runs" / "mine" / "overlay.png").is_file()
