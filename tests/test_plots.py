@@ -62,6 +62,7 @@ def test_single_figures(runs, tmp_path):
     assert_image(plots.overlay(runs["hom"], runs["hom_ref"], [(1, 1), (2, 3), (3, 1)], tmp_path / "o.png",
                                label_a="LAMMPS", label_b="RK4"))
     assert_image(plots.equipartition(runs["hom"], tmp_path / "q.png"))
+    assert_image(plots.transverse_reach([runs["hom"], runs["het"]], tmp_path / "r.png"))
 
 
 def test_refusals(runs, tmp_path):
