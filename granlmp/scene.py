@@ -74,6 +74,34 @@ def _name(where: str, value: Any) -> str:
 
 # --------------------------------------------------------------------------- recipe objects
 
+class UnitsWarning(UserWarning):
+    """A value is valid but of a magnitude that suggests the wrong unit."""
+
+
+#: Ranges outside which a value is accepted with a warning that its unit is probably wrong (SI expected).
+#: E below 1 GPa is a soft polymer or rubber, not a metal or glass; diamond is 1.1e12 Pa.
+#: Density: aerogels ~1e2, osmium 2.3e4 kg/m^3.
+PLAUSIBLE_E_PA = (1e9, 2e12)
+PLAUSIBLE_DENSITY_KG_M3 = (100.0, 3e4)
+PLAUSIBLE_RADIUS_M = (1e-6, 1.0)
+
+
+def _magnitude_warnings(where: str, e_pa: float, density: float) -> None:
+    import warnings
+
+    if e_pa < PLAUSIBLE_E_PA[0]:
+        warnings.warn(f"{where}: youngs_modulus_pa = {e_pa:.4g} Pa is the stiffness of a rubber or soft polymer; "
+                      f"if it was read in MPa (the paper prints '193 MPa' for steel, a typo for 193 GPa = 193e9 Pa), "
+                      f"give it in Pa", UnitsWarning, stacklevel=4)
+    elif e_pa > PLAUSIBLE_E_PA[1]:
+        warnings.warn(f"{where}: youngs_modulus_pa = {e_pa:.4g} Pa is stiffer than diamond; E is in Pa",
+                      UnitsWarning, stacklevel=4)
+    if not PLAUSIBLE_DENSITY_KG_M3[0] <= density <= PLAUSIBLE_DENSITY_KG_M3[1]:
+        warnings.warn(f"{where}: density_kg_m3 = {density:.4g} is outside {PLAUSIBLE_DENSITY_KG_M3[0]:g}-"
+                      f"{PLAUSIBLE_DENSITY_KG_M3[1]:g} kg/m^3 (steel: 7930); was it given in g/cm^3?",
+                      UnitsWarning, stacklevel=4)
+
+
 @dataclass(frozen=True)
 class Material:
     """An isotropic elastic material.
@@ -105,6 +133,7 @@ class Material:
         object.__setattr__(self, "poisson_ratio", nu)
         object.__setattr__(self, "density_kg_m3",
                            _positive(f"{where}: density_kg_m3", self.density_kg_m3))
+        _magnitude_warnings(where, self.youngs_modulus_pa, self.density_kg_m3)
 
 
 @dataclass(frozen=True)
@@ -118,6 +147,11 @@ class BeadKind:
     def __post_init__(self):
         _name("kind name", self.name)
         object.__setattr__(self, "radius_m", _positive(f"kind {self.name!r}: radius_m", self.radius_m))
+        if not PLAUSIBLE_RADIUS_M[0] <= self.radius_m <= PLAUSIBLE_RADIUS_M[1]:
+            import warnings
+            warnings.warn(f"kind {self.name!r}: radius_m = {self.radius_m:.4g} m is outside "
+                          f"{PLAUSIBLE_RADIUS_M[0]:g}-{PLAUSIBLE_RADIUS_M[1]:g} m (the paper's heavy bead: 0.0125); "
+                          f"was it given in mm?", UnitsWarning, stacklevel=3)
         _name(f"kind {self.name!r}: material", self.material)
 
 
