@@ -15,6 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
 
+import numpy as np
+
 from .contacts import bead_arrays, effective_modulus
 from .errors import OutputExistsError
 from .scene import RunSettings, Scene
@@ -113,8 +115,46 @@ def box_bounds(scene: Scene, settings: RunSettings) -> dict[str, str]:
             "zlo": _num(-zr), "zhi": _num(zr)}
 
 
-def _wall_fixes(scene: Scene, material_types: dict[str, int]) -> list[WallFix]:
-    """One fix per wall, or per wall and bead material where the beads are of several materials.
+#: Safety factor on the energy bound of a bead's travel: Verlet conserves a shadow energy, not the
+#: exact one, and a wall that is kept without need costs only time.
+REACH_SAFETY = 2.0
+
+
+def bead_reach(scene: Scene, settings: RunSettings) -> np.ndarray:
+    """How far (m) each bead can travel during the run, an upper bound with a safety factor.
+
+    With all contacts at rest at t = 0 and no dissipation, bead i's kinetic
+    energy never exceeds the struck bead's 1/2 m_s V0^2, so it moves at most
+    V0 sqrt(m_s / m_i) * t_end.
+    """
+    b = bead_arrays(scene)
+    t_end_s = settings.n_steps * settings.dt_tau * units.seconds_per_tau(scene.zeta)
+    return REACH_SAFETY * scene.v0_m_s * np.sqrt(b["mass"][scene.excited_bead] / b["mass"]) * t_end_s
+
+
+def _id_ranges(ids) -> str:
+    """Atom ids (sorted, 1-based) as LAMMPS group ranges: '1:20 41 43:45'."""
+    out, start, prev = [], None, None
+    for i in ids:
+        i = int(i)
+        if start is not None and i == prev + 1:
+            prev = i
+            continue
+        if start is not None:
+            out.append(f"{start}:{prev}" if prev > start else f"{start}")
+        start = prev = i
+    out.append(f"{start}:{prev}" if prev > start else f"{start}")
+    return " ".join(out)
+
+
+def _wall_fixes(scene: Scene, settings: RunSettings, prune: bool) -> tuple[list[WallFix], list[dict]]:
+    """The wall fixes and the groups they act on.
+
+    One fix per wall and bead material. With ``prune``, a fix acts only on the
+    beads that can reach its wall during the run (their gap to the wall is
+    within :func:`bead_reach`), and a wall no bead can reach gets no fix at
+    all: its force on every bead is then zero, which the series fills in.
+    Without ``prune`` every wall acts on all beads of its material.
 
     LAMMPS's wall/gran hertz/material uses the fix's E and nu for both the
     wall and the bead (E* = E / (2 (1 - nu^2))). To obtain eq. 3's E* of the
@@ -122,27 +162,61 @@ def _wall_fixes(scene: Scene, material_types: dict[str, int]) -> list[WallFix]:
     E = 2 (1 - nu_w^2) E*(bead, wall) with nu = nu_w; when bead and wall are
     of one material that is exactly the material's own E.
     """
+    b = bead_arrays(scene)
     mats = {m.name: m for m in scene.materials}
-    bead_materials = sorted(material_types, key=material_types.get)
-    fixes = []
+    bead_material = np.array([bead.material for bead in scene.beads])
+    reach = bead_reach(scene, settings)
+    fixes, groups = [], []
+    materials = list(dict.fromkeys(bead.material for bead in scene.beads))
     for wall in scene.wall_objects:
         wm = mats[wall.material]
-        for mat_name in bead_materials:
+        axis = 0 if wall.axis == "x" else 1
+        gap = np.abs(b["position"][:, axis] - wall.position_m) - b["radius"]
+        near = gap <= reach if prune else np.ones(len(scene.beads), dtype=bool)
+        for mat_name in materials:
+            members = near & (bead_material == mat_name)
+            if not members.any():
+                continue
             bm = mats[mat_name]
             e_star = effective_modulus(bm.youngs_modulus_pa, bm.poisson_ratio, wm.youngs_modulus_pa, wm.poisson_ratio)
             e_fix = wm.youngs_modulus_pa if bm == wm else 2.0 * (1.0 - wm.poisson_ratio**2) * e_star
-            single = len(bead_materials) == 1
+            single = len(materials) == 1
+            fix_id = f"wall_{wall.name}" if single else f"wall_{wall.name}_{mat_name}"
+            if members.all():
+                group = "all"
+            else:
+                group = f"near_{fix_id[len('wall_'):]}"
+                groups.append({"name": group, "ids": _id_ranges(np.flatnonzero(members) + 1),
+                               "count": int(members.sum()), "wall": wall.name, "material": mat_name})
             lo_hi = f"{_num(wall.position_m)} NULL" if wall.side == "lo" else f"NULL {_num(wall.position_m)}"
             fixes.append(WallFix(
-                id=f"wall_{wall.name}" if single else f"wall_{wall.name}_{mat_name}",
-                name=wall.name, group="all" if single else f"mat_{mat_name}",
+                id=fix_id, name=wall.name, group=group,
                 plane=f"{wall.axis}plane {lo_hi}", axis=wall.axis,
                 E=_num(e_fix), nu=_num(wm.poisson_ratio), e_star=_num(e_star)))
-    return fixes
+    return fixes, groups
 
 
-def render_deck(scene: Scene, settings: RunSettings | None = None) -> Deck:
-    """Render the deck of ``scene`` under ``settings`` (default :class:`RunSettings`)."""
+def _neighbour_check_every(scene: Scene, settings: RunSettings, skin: float) -> int:
+    """Steps between neighbour-list checks: a bead moves less than a quarter skin in that many steps.
+
+    LAMMPS rebuilds the list when a bead has moved more than half the skin;
+    checking less often only saves the check, never misses a contact, as long
+    as no bead covers half the skin between two checks.
+    """
+    b = bead_arrays(scene)
+    v_max = scene.v0_m_s * math.sqrt(b["mass"][scene.excited_bead] / b["mass"].min())
+    dt_s = settings.dt_tau * units.seconds_per_tau(scene.zeta)
+    return int(max(1, min(1000, math.floor(0.25 * skin / (v_max * dt_s)))))
+
+
+def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: bool = True) -> Deck:
+    """Render the deck of ``scene`` under ``settings`` (default :class:`RunSettings`).
+
+    The deck holds only what the scene and the series need: with ``prune``
+    (the default), wall fixes only for the beads that can reach a wall during
+    the run (see :func:`_wall_fixes`); ``prune=False`` gives every wall on
+    every bead, the same trajectory at a higher cost.
+    """
     import jinja2
 
     settings = settings or RunSettings()
@@ -156,25 +230,35 @@ def render_deck(scene: Scene, settings: RunSettings | None = None) -> Deck:
              for n, bead in enumerate(scene.beads)]
     types = [{"id": t, "material": name, "E": _num(mats[name].youngs_modulus_pa), "nu": _num(mats[name].poisson_ratio)}
              for name, t in material_types.items()]
-    groups = ([{"name": f"mat_{name}", "types": [t]} for name, t in material_types.items()]
-              if len(material_types) > 1 else [])
-    walls = _wall_fixes(scene, material_types)
+    # gran/hertz/history has one stiffness for all pairs, so it serves scenes of one bead material:
+    # F = Kn delta sqrt(delta R*) with Kn = 4/3 E* is eq. 2, and it is about twice as fast as granular.
+    hertz_kn = None
+    if len(types) == 1:
+        m = mats[types[0]["material"]]
+        e_star = effective_modulus(m.youngs_modulus_pa, m.poisson_ratio, m.youngs_modulus_pa, m.poisson_ratio)
+        hertz_kn = {"kn": _num(4.0 / 3.0 * e_star), "e_star": _num(e_star), "material": m.name}
+    walls, groups = _wall_fixes(scene, settings, prune)
     sqrt_zeta = math.sqrt(scene.zeta)
     dt_s = settings.dt_tau / sqrt_zeta
-    columns = ("id", "x", "y", "z", "vx", "vy", "c_u[1]", "c_u[2]") + tuple(w.force_column for w in walls)
+    # Only what the series reads: the positions are x0 + u, so x y z are not dumped.
+    columns = ("id", "vx", "vy", "c_u[1]", "c_u[2]") + tuple(w.force_column for w in walls)
+    skin = 0.1 * b["radius"].min()
     exc = scene.excitation
     context = {
         "scene_name": scene.name,
         "atoms": atoms,
         "n_types": len(material_types),
         "types": types,
+        "hertz_kn": hertz_kn,
         "groups": groups,
         "walls": walls,
+        "n_scene_walls": len(scene.wall_objects),
         "box": box_bounds(scene, settings),
         "data_file": DATA_FILE,
         "dump_file": DUMP_FILE,
         "dump_columns": columns,
-        "skin": _num(0.1 * b["radius"].min()),
+        "skin": _num(skin),
+        "neigh_every": _neighbour_check_every(scene, settings, skin),
         "sqrt_zeta": _num(sqrt_zeta),
         "dt_tau": _num(settings.dt_tau),
         "dt_s": _num(dt_s),

@@ -8,6 +8,7 @@ import jinja2
 import pytest
 
 from granlmp import PRESETS, RunSettings, preset, render_deck
+from granlmp.contacts import bead_arrays
 from granlmp.deck import DATA_FILE, INPUT_FILE, box_bounds, template_dir
 from granlmp.errors import OutputExistsError
 from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
@@ -100,3 +101,76 @@ def test_write_refuses_to_overwrite(tmp_path):
     with pytest.raises(OutputExistsError):
         deck.write(tmp_path / "d")
     deck.write(tmp_path / "d", overwrite=True)
+
+
+def light_channel():
+    """Light beads (R1/2) in a channel sized for heavy ones: no bead can reach the bottom or top wall."""
+    steel = Material("steel", 193e9, 0.3, 7930.0)
+    return Scene(name="light-channel", materials=(steel,),
+                 kinds=(BeadKind("heavy", 0.0125, "steel"), BeadKind("light", 0.00625, "steel")),
+                 segments=(Segment("light", 6),), chains=1, walls=("bottom", "top", "right"),
+                 excitation=Excitation(v0_bar=1e-4))
+
+
+def wall_commands(deck):
+    return {c[1]: c for c in commands(deck.files[INPUT_FILE]) if c[0] == "fix" and c[3] == "wall/gran"}
+
+
+def test_unreachable_walls_get_no_fix():
+    settings = RunSettings(tau_end=20.0)
+    pruned, full = render_deck(light_channel(), settings), render_deck(light_channel(), settings, prune=False)
+    assert list(wall_commands(pruned)) == ["wall_right"]
+    assert wall_commands(pruned)["wall_right"][2] == "near_right"  # only the last bead can reach it
+    assert ["near_right", "id", "6"] == next(c[1:] for c in commands(pruned.files[INPUT_FILE]) if c[0] == "group")
+    assert {c[2] for c in wall_commands(full).values()} == {"all"} and len(wall_commands(full)) == 3
+    assert [w.name for w in pruned.wall_fixes] == ["right"]
+    assert "f_wall_bottom[3]" not in pruned.dump_columns and "f_wall_bottom[3]" in full.dump_columns
+
+
+def test_wall_groups_hold_the_beads_that_can_reach_them():
+    scene = preset("paper-homogeneous")
+    deck = render_deck(scene, RunSettings())
+    groups = {c[1]: c[3:] for c in commands(deck.files[INPUT_FILE]) if c[0] == "group"}
+    # excited chain on the bottom wall, absorbing chain under the top one, each chain's last bead at the right;
+    # the coupling beads (41-59) reach none
+    assert groups == {"near_bottom": ["1:20"], "near_top": ["21:40"], "near_right": ["20", "40"]}
+    assert {name: c[2] for name, c in wall_commands(deck).items()} == {
+        "wall_bottom": "near_bottom", "wall_top": "near_top", "wall_right": "near_right"}
+
+
+def test_pair_style_follows_the_bead_materials():
+    scene = preset("paper-homogeneous")
+    cmds = commands(render_deck(scene, RunSettings(tau_end=1.0)).files[INPUT_FILE])
+    pair = next(c for c in cmds if c[0] == "pair_style")
+    # one material: gran/hertz/history, F = Kn delta sqrt(R* delta), so Kn = 4/3 E*
+    e_star = 193e9 / (2 * (1 - 0.3**2))
+    assert pair[1] == "gran/hertz/history" and float(pair[2]) == pytest.approx(4 / 3 * e_star, rel=1e-15)
+    assert [float(v) for v in pair[3:7]] == [0.0] * 4 and pair[7] == "0"
+    soft = Material("soft", 70e9, 0.33, 2700.0)
+    steel = Material("steel", 193e9, 0.3, 7930.0)
+    mixed = Scene(name="mixed", materials=(steel, soft),
+                  kinds=(BeadKind("heavy", 0.0125, "steel"), BeadKind("light", 0.00625, "soft")),
+                  segments=(Segment("heavy", 3), Segment("light", 3)), chains=1, walls=("right",),
+                  excitation=Excitation(v0_bar=1e-4))
+    cmds = commands(render_deck(mixed, RunSettings(tau_end=1.0)).files[INPUT_FILE])
+    assert next(c for c in cmds if c[0] == "pair_style") == ["pair_style", "granular"]
+    assert len([c for c in cmds if c[0] == "pair_coeff"]) == 2
+
+
+def test_neighbour_checks_are_frequent_enough():
+    for scene in (preset(name) for name in PRESETS):
+        for settings in (RunSettings(), RunSettings(dt_tau=0.1, tau_end=100.0)):
+            cmds = commands(render_deck(scene, settings).files[INPUT_FILE])
+            skin = float(next(c for c in cmds if c[0] == "neighbor")[1])
+            every = int(next(c for c in cmds if c[0] == "neigh_modify")[4])
+            # no bead covers half the skin between two checks (fastest bead: the energy bound)
+            b = bead_arrays(scene)
+            v_max = scene.v0_m_s * math.sqrt(b["mass"][scene.excited_bead] / b["mass"].min())
+            assert every * v_max * settings.dt_tau / math.sqrt(scene.zeta) <= 0.5 * skin
+            assert 1 <= every <= 1000
+
+
+def test_dump_holds_only_what_the_series_reads():
+    deck = render_deck(preset("paper-homogeneous"), RunSettings(tau_end=1.0))
+    assert deck.dump_columns == ("id", "vx", "vy", "c_u[1]", "c_u[2]", "f_wall_bottom[3]", "f_wall_top[3]",
+                                 "f_wall_right[2]")

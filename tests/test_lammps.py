@@ -15,7 +15,7 @@ import pytest
 from granlmp import RunSettings, Series, chain_1d, preset, render_deck, run_lammps
 from granlmp.contacts import bead_arrays, build_network, effective_modulus
 from granlmp.deck import DUMP_FILE, INPUT_FILE, LOG_FILE
-from granlmp.dump import read_dump
+from granlmp.dump import read_dump, read_dump_mdanalysis
 from granlmp.errors import LammpsError
 from granlmp.lammps_run import LammpsSession, run_deck
 from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
@@ -50,12 +50,21 @@ def mixed_scene():
                  wall_material="soft", excitation=Excitation(v0_bar=1e-4))
 
 
+def soft_walls_scene():
+    """Beads of one material (gran/hertz/history pairs) between walls of another (each wall fix its own E*)."""
+    return preset("paper-heterogeneous").with_changes(
+        materials=(Material("steel", 193e9, 0.3, 7930.0), Material("soft", 70e9, 0.33, 2700.0)),
+        wall_material="soft", walls=("bottom", "top", "right", "left"))
+
+
 @pytest.mark.parametrize("make", [lambda: preset("paper-homogeneous"), lambda: preset("paper-heterogeneous"),
-                                  mixed_scene], ids=["homogeneous", "heterogeneous", "two-materials"])
+                                  mixed_scene, soft_walls_scene],
+                         ids=["homogeneous", "heterogeneous", "two-materials", "soft-walls"])
 def test_lammps_forces_are_the_networks(make, tmp_path):
     """At random compressions of the scene, LAMMPS's pair and wall forces equal eqs. 1-3 on the network."""
     scene = make()
-    deck = render_deck(scene, RunSettings(tau_end=1.0))
+    # unpruned: every wall acts on every bead, so that the random compressions may press any bead on any wall
+    deck = render_deck(scene, RunSettings(tau_end=1.0), prune=False)
     deck.write(tmp_path)
     rng = np.random.default_rng(7)
     r1 = scene.r1_m
@@ -184,3 +193,95 @@ def test_lammps_error_carries_message_deck_and_log(tmp_path, monkeypatch):
     assert str(err.deck_dir) in str(err)
     assert not out.exists()
     assert [p.name for p in tmp_path.iterdir()] == ["run.failed"]
+
+
+def light_channel():
+    """Light beads (R1/2) in a channel sized for heavy ones: the bottom and top walls are out of reach."""
+    steel = Material("steel", 193e9, 0.3, 7930.0)
+    return Scene(name="light-channel", materials=(steel,),
+                 kinds=(BeadKind("heavy", 0.0125, "steel"), BeadKind("light", 0.00625, "steel")),
+                 segments=(Segment("light", 6),), chains=1, walls=("bottom", "top", "right"),
+                 excitation=Excitation(v0_bar=1e-4))
+
+
+def deck_series(scene, settings, directory, **render):
+    deck = render_deck(scene, settings, **render)
+    deck.write(directory)
+    run_deck(directory, deck.n_steps, progress=False)
+    return Series.from_lammps_dump(read_dump(directory / DUMP_FILE, deck.dump_columns), scene, deck)
+
+
+@pytest.mark.parametrize("make", [light_channel, lambda: preset("paper-homogeneous")],
+                         ids=["unreachable-walls", "wall-groups"])
+def test_pruned_deck_gives_the_full_decks_series(make, tmp_path):
+    scene = make()
+    settings = RunSettings(tau_end=60.0, frame_every_tau=1.0)
+    pruned = deck_series(scene, settings, tmp_path / "pruned")
+    full = deck_series(scene, settings, tmp_path / "full", prune=False)
+    assert len(render_deck(scene, settings).wall_fixes) <= len(render_deck(scene, settings, prune=False).wall_fixes)
+    assert list(pruned.wall_force) == list(full.wall_force) == list(scene.walls)
+    for name in ("time_s", "vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy", "transmitted_force"):
+        a, b = getattr(pruned, name), getattr(full, name)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max(), err_msg=name)
+    for wall in scene.walls:
+        b = full.wall_force[wall]
+        np.testing.assert_allclose(pruned.wall_force[wall], b, rtol=0, atol=1e-12 * max(np.abs(b).max(), 1e-300))
+    assert np.abs(pruned.transmitted_force).max() > 0  # the right wall is kept and pushed on
+
+
+def test_hertz_history_pairs_equal_granular_pairs(tmp_path):
+    """gran/hertz/history (one material) and pair_style granular hertz/material give one trajectory."""
+    scene = preset("paper-homogeneous")
+    settings = RunSettings(tau_end=100.0, frame_every_tau=1.0)
+    deck = render_deck(scene, settings)
+    text = deck.files[INPUT_FILE]
+    pair = next(line for line in text.splitlines() if line.startswith("pair_style"))
+    assert "gran/hertz/history" in pair
+    granular = text.replace(pair, "pair_style      granular").replace(
+        "pair_coeff      * *", "pair_coeff      1 1 hertz/material 193000000000.0 0.0 0.3 tangential linear_nohistory 0.0 0.0")
+    out = {}
+    for name, script in (("history", text), ("granular", granular)):
+        d = type(deck)(files={**deck.files, INPUT_FILE: script}, n_steps=deck.n_steps, frame_stride=deck.frame_stride,
+                       dt_s=deck.dt_s, dump_columns=deck.dump_columns, wall_fixes=deck.wall_fixes).write(tmp_path / name)
+        run_deck(d, deck.n_steps, progress=False)
+        out[name] = read_dump(d / DUMP_FILE, deck.dump_columns).columns
+    for column in deck.dump_columns:
+        a, b = out["history"][column], out["granular"][column]
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(np.abs(b).max(), 1e-300), err_msg=column)
+
+
+def test_dump_reader_equals_mdanalysis(tmp_path):
+    """granlmp's reader gives the very float64 arrays MDAnalysis's additional_columns give (x y z added for it)."""
+    import granlmp.dump as dump
+
+    deck = render_deck(preset("paper-heterogeneous"), RunSettings(tau_end=20.0, frame_every_tau=0.5))
+    script = deck.files[INPUT_FILE].replace("dump.granlmp id vx", "dump.granlmp id x y z vx")
+    d = type(deck)(files={**deck.files, INPUT_FILE: script}, n_steps=deck.n_steps, frame_stride=deck.frame_stride,
+                   dt_s=deck.dt_s, dump_columns=deck.dump_columns, wall_fixes=deck.wall_fixes).write(tmp_path)
+    run_deck(d, deck.n_steps, progress=False)
+    ours, theirs = read_dump(d / DUMP_FILE, deck.dump_columns), read_dump_mdanalysis(d / DUMP_FILE, deck.dump_columns)
+    original = dump.BLOCK_BYTES
+    try:
+        dump.BLOCK_BYTES = 1000  # frames split across many reads
+        small_blocks = read_dump(d / DUMP_FILE, deck.dump_columns)
+    finally:
+        dump.BLOCK_BYTES = original
+    assert ours.n_frames == theirs.n_frames == 41
+    np.testing.assert_array_equal(ours.steps, theirs.steps)
+    for column in deck.dump_columns:
+        assert ours.columns[column].tobytes() == theirs.columns[column].tobytes(), column
+        assert small_blocks.columns[column].tobytes() == theirs.columns[column].tobytes(), column
+
+
+def test_dump_reader_reports_a_truncated_dump(tmp_path):
+    from granlmp.errors import GranlmpError
+
+    deck = render_deck(preset("chain-1d"), RunSettings(tau_end=5.0, frame_every_tau=1.0))
+    deck.write(tmp_path)
+    run_deck(tmp_path, deck.n_steps, progress=False)
+    text = (tmp_path / DUMP_FILE).read_text()
+    (tmp_path / "cut.dump").write_text(text[: len(text) - 40])
+    with pytest.raises(GranlmpError, match="incomplete"):
+        read_dump(tmp_path / "cut.dump", deck.dump_columns)
+    with pytest.raises(GranlmpError, match="no column"):
+        read_dump(tmp_path / DUMP_FILE, ["id", "x"])
