@@ -43,11 +43,15 @@ def accelerations(q, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall
 
 
 @njit(cache=True, fastmath=False)
-def rk4_frames(q0, p0, h, n_frames, stride, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal,
-               wall_gap, wall_kbar, inv_mbar):
+def rk4_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead,
+               wall_normal, wall_gap, wall_kbar, inv_mbar):
     """Classic RK4 of q' = p, p' = a(q) from (q0, p0); frames every ``stride`` steps, the first at t = 0.
 
-    Returns q and p of each frame, arrays (n_frames, n, 2).
+    Stops early at the first frame whose kinetic energy sum 1/2 mbar p^2 exceeds
+    ``ke_limit`` or is not finite (an unstable integration; see granlmp.guards).
+
+    Returns q and p of each frame, arrays (n_frames, n, 2), and the number of
+    frames computed (n_frames unless the guard stopped the run; that frame included).
     """
     n = q0.shape[0]
     qs = np.empty((n_frames, n, 2))
@@ -73,4 +77,9 @@ def rk4_frames(q0, p0, h, n_frames, stride, pair_i, pair_j, pair_d0, pair_c, pai
             q[:, :] = q + h * p + (h * h / 6.0) * (a1 + a2 + a3)
             p[:, :] = p + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
         qs[frame], ps[frame] = q, p
-    return qs, ps
+        ke = 0.0
+        for b in range(n):
+            ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
+        if not ke <= ke_limit:  # also true for nan
+            return qs, ps, frame + 1
+    return qs, ps, n_frames

@@ -19,6 +19,7 @@ import numpy as np
 
 from .contacts import bead_arrays, effective_modulus
 from .errors import OutputExistsError
+from .guards import KE_GUARD_RTOL, check_every
 from .scene import RunSettings, Scene
 from . import units
 
@@ -266,6 +267,8 @@ def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: boo
         "n_steps": settings.n_steps,
         "frame_stride": settings.frame_stride,
         "thermo_every": max(1, settings.n_steps // 10),
+        "guard": {"e0": _num(0.5 * b["mass"][scene.excited_bead] * scene.v0_m_s ** 2),
+                  "limit": _num(1.0 + KE_GUARD_RTOL), "every": check_every(scene, settings.dt_tau, settings.n_steps)},
         "excitation": {"chain": exc.chain, "index": exc.index, "atom_id": scene.excited_bead + 1,
                        "v0": _num(scene.v0_m_s), "v0_bar": _num(scene.v0_bar)},
     }

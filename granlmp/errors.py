@@ -54,3 +54,7 @@ class LammpsError(GranlmpError, RuntimeError):
         # deck_dir may move (a failed run is kept as DIR.failed): the message follows it.
         first = self.lammps_message.splitlines()[0] if self.lammps_message else "unknown error"
         return f"LAMMPS failed: {first} (deck and log in {self.deck_dir})"
+
+
+class SweepError(GranlmpError, ValueError):
+    """A sweep file, sweep directory or sweep option that is invalid."""

@@ -24,7 +24,7 @@ import functools
 from pathlib import Path
 
 from .deck import INPUT_FILE, LOG_FILE
-from .errors import LammpsError, LammpsUnavailableError
+from .errors import GranlmpError, LammpsError, LammpsUnavailableError
 
 #: The deck's step-count variable; the runner sets it to 0 and runs the steps itself.
 STEPS_VARIABLE = "nsteps"
@@ -151,12 +151,29 @@ class LammpsSession:
         self._guard(self._lmp.file, name)
 
 
+class GuardHalt(GranlmpError):
+    """The deck's energy guard (``fix guard ... halt``) stopped the run.
+
+    Attributes: ``step`` reached, ``time_s`` of that step, ``ke_ratio`` (kinetic energy / E0 there).
+    """
+
+    def __init__(self, step: int, time_s: float, ke_ratio: float):
+        self.step, self.time_s, self.ke_ratio = step, time_s, ke_ratio
+        super().__init__(f"the energy guard stopped the run at step {step}: kinetic energy {ke_ratio:.3g} E0")
+
+
 def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True) -> float:
     """Run the deck in ``deck_dir`` for ``n_steps`` steps; return the wall time (s) of the steps.
 
     The deck's own ``run ${nsteps}`` is made a ``run 0`` (setup and the frame
     at t = 0); the steps follow in chunks continuing the same integration.
     A progress bar appears on stderr for runs that last more than 2 s.
+
+    Raises
+    ------
+    GuardHalt
+        If the deck's energy guard stopped a chunk early (``error soft`` ends the
+        chunk and lets the script go on; a chunk that ends short is the sign).
     """
     import time
     from tqdm import tqdm
@@ -173,5 +190,9 @@ def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True) -> float
                 last = done + steps == n_steps
                 session.command(f"run {steps} pre no post {'yes' if last else 'no'}")
                 done += steps
+                reached = int(session.lmp.get_thermo("step"))
+                if reached < done:
+                    raise GuardHalt(reached, float(session.lmp.get_thermo("time")),
+                                    float(session.lmp.extract_variable("ke_ratio")))
                 bar.update(steps)
         return time.perf_counter() - start

@@ -10,6 +10,7 @@ nothing at ``DIR``.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import shutil
 import tempfile
@@ -18,6 +19,7 @@ from typing import Iterator
 
 from .deck import DUMP_FILE, render_deck
 from .errors import LammpsError, OutputExistsError
+from .guards import DRIFT_WARN, InstabilityError, drift_message, instability_message, lost_beads_message
 from .scene import RunSettings, Scene
 
 SERIES_FILE = "series.h5"
@@ -59,11 +61,13 @@ def staged_directory(out: str | Path, force: bool = False) -> Iterator[Path]:
     os.chmod(tmp, 0o777 & ~umask)
     try:
         yield tmp
-    except LammpsError as exc:
+    except (LammpsError, InstabilityError) as exc:
         failed = out.with_name(out.name + ".failed")
         shutil.rmtree(failed, ignore_errors=True)
         os.replace(tmp, failed)
         exc.deck_dir = failed
+        if isinstance(exc, InstabilityError):
+            exc.args = (f"{exc.args[0]} (deck and log in {failed})",)
         raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -77,8 +81,50 @@ def staged_directory(out: str | Path, force: bool = False) -> Iterator[Path]:
         shutil.rmtree(old, ignore_errors=True)
 
 
+def completed_run(out: str | Path, scene: Scene, settings: RunSettings, engine: str):
+    """The Series of a complete earlier run in ``out`` of this scene, settings and engine, or None.
+
+    A run directory only appears once its run has finished (see
+    :func:`staged_directory`), so one that holds ``series.h5`` and the same
+    ``scene.toml`` is complete.
+    """
+    from .series import Series
+
+    out = Path(out)
+    try:
+        same = (out / SCENE_FILE).read_text(encoding="utf-8") == scene.to_toml(settings)
+    except OSError:
+        return None
+    if not same or not (out / SERIES_FILE).is_file():
+        return None
+    series = Series.from_h5(out / SERIES_FILE)
+    return series if series.engine == engine else None
+
+
+def _resume(out, scene: Scene, settings: RunSettings, engine: str):
+    """For ``--resume``: the finished run in ``out``, or None after clearing what an interrupted one left."""
+    import warnings
+
+    out = Path(out)
+    done = completed_run(out, scene, settings, engine)
+    if done is not None:
+        done.attrs["resumed"] = True
+        return done
+    if out.exists():
+        raise OutputExistsError(f"{out} holds another run (other scene, settings or engine) or not a granlmp run; "
+                                f"--resume continues only the same run; use --force to replace it")
+    stale = list(out.absolute().parent.glob(f".{out.name}.tmp-*"))
+    if stale:
+        # The engines write no restart files: an interrupted run starts again from t = 0.
+        warnings.warn(f"an earlier run into {out} was interrupted; runs cannot continue from where they stopped, "
+                      f"so this one starts again from t = 0", RuntimeWarning, stacklevel=3)
+        for path in stale:
+            shutil.rmtree(path, ignore_errors=True)
+    return None
+
+
 def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSettings | None = None, *,
-               force: bool = False, progress: bool = True):
+               force: bool = False, progress: bool = True, resume: bool = False):
     """Run ``scene`` with LAMMPS and return its :class:`~granlmp.series.Series`.
 
     Parameters
@@ -93,12 +139,19 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         Replace an existing ``out``.
     progress : bool
         Show a progress bar for runs longer than 2 s.
+    resume : bool
+        If ``out`` already holds this finished run, return it without running; if an
+        interrupted run left a temporary directory, remove it and run from the start.
     """
     from .dump import read_dump
-    from .lammps_run import lammps_version, load_lammps, run_deck
+    from .lammps_run import GuardHalt, lammps_version, load_lammps, run_deck
     from .series import Series
 
     settings = settings or RunSettings()
+    if resume and out is not None and not force:
+        done = _resume(out, scene, settings, "lammps")
+        if done is not None:
+            return done
     if out is not None:
         check_output_dir(out, force)
     load_lammps()  # fail before anything is written if LAMMPS is missing
@@ -110,17 +163,38 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             run_dir = stack.enter_context(staged_directory(out, force))
         deck.write(run_dir)
         (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
-        loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
+        try:
+            loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
+        except GuardHalt as halt:
+            raise InstabilityError(instability_message(scene, "LAMMPS", settings.dt_tau,
+                                                       halt.time_s * math.sqrt(scene.zeta), halt.ke_ratio)) from None
+        except LammpsError as exc:
+            if "lost atoms" in str(exc).lower():
+                # Beads cannot leave the box of an energy-conserving run (deck.box_bounds): an unstable one.
+                raise InstabilityError(lost_beads_message(scene, "LAMMPS", settings.dt_tau)) from None
+            raise
         raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress)
         series = Series.from_lammps_dump(raw, scene, deck, attrs={
             "lammps_version": lammps_version(), "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
             "tau_end_requested": settings.tau_end})
         series.to_h5(run_dir / SERIES_FILE)
+    warn_drift(series, "LAMMPS")
     return series
 
 
+def warn_drift(series, engine: str) -> None:
+    """Warn if the finished run's energy drifted more than guards.DRIFT_WARN."""
+    import warnings
+
+    from .analysis import energy_drift
+
+    drift = energy_drift(series)
+    if not drift <= DRIFT_WARN:
+        warnings.warn(drift_message(engine, drift), RuntimeWarning, stacklevel=3)
+
+
 def run_reference(scene: Scene, out: str | Path | None = None, settings: RunSettings | None = None, *,
-                  method: str = "dop853", rtol: float = 1e-12, force: bool = False):
+                  method: str = "dop853", rtol: float = 1e-12, force: bool = False, resume: bool = False):
     """Solve ``scene`` with the reference ODE solver; return its Series (and write ``out`` if given).
 
     Parameters
@@ -135,6 +209,12 @@ def run_reference(scene: Scene, out: str | Path | None = None, settings: RunSett
     from .reference import series_from_frames, solve
 
     settings = settings or RunSettings()
+    if resume and out is not None and not force:
+        done = _resume(out, scene, settings, f"reference-{method}")
+        if done is not None and (method != "dop853" or done.attrs.get("rtol") == rtol):
+            return done
+        if done is not None:
+            raise OutputExistsError(f"{out} holds a DOP853 run of another rtol; use --force to replace it")
     if out is not None:
         check_output_dir(out, force)
     start = time.perf_counter()
@@ -148,4 +228,5 @@ def run_reference(scene: Scene, out: str | Path | None = None, settings: RunSett
         with staged_directory(out, force) as run_dir:
             (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
             series.to_h5(run_dir / SERIES_FILE)
+    warn_drift(series, f"reference {method}")
     return series

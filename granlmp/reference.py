@@ -16,7 +16,8 @@ float64 precision.
 Integrators: classic fixed-step RK4 as a pure step function (the paper's
 method), and scipy's DOP853 (adaptive, order 8) as ground truth.
 
-The solver checks what it assumes: a pair that was apart at t = 0 must not
+The solver stops a run whose kinetic energy rises above the impact energy
+(:mod:`granlmp.guards`: an unstable step), and checks what it assumes: a pair that was apart at t = 0 must not
 come into contact (it would be missing from the equations), and no bead may
 move so far that the list of such pairs stops being complete.
 """
@@ -30,6 +31,7 @@ import numpy as np
 
 from .contacts import ContactNetwork, bead_arrays, build_network
 from .errors import GranlmpError
+from .guards import KE_GUARD_RTOL, InstabilityError, instability_message
 from .scene import RunSettings, Scene
 
 METHODS = ("rk4", "dop853")
@@ -160,12 +162,14 @@ def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4"
     stride, n_steps = settings.frame_stride, settings.n_steps
     h = settings.dt_tau
     taus = np.arange(0, n_steps + 1, stride) * h
+    n = eq.n
+    mbar = 1.0 / eq.inv_mbar
+    ke_limit = (1.0 + KE_GUARD_RTOL) * kinetic_energy(y0, mbar)
     if method == "rk4" and compiled:
         from . import _compiled
-        n = eq.n
-        qs, ps = _compiled.rk4_frames(y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2), h, len(taus), stride,
-                                      *eq.kernel_args)
-        frames = np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)
+        qs, ps, n_done = _compiled.rk4_frames(y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2), h, len(taus),
+                                              stride, ke_limit, *eq.kernel_args)
+        frames = np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)[:n_done]
     elif method == "rk4":
         frames = np.empty((len(taus), y0.size))
         frames[0] = y = y0
@@ -173,6 +177,9 @@ def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4"
             for s in range(stride):
                 y = rk4_step(eq.rhs, ((k - 1) * stride + s) * h, y, h)
             frames[k] = y
+            if not kinetic_energy(y, mbar) <= ke_limit:
+                frames = frames[:k + 1]
+                break
     else:
         from scipy.integrate import solve_ivp
         rhs = eq.compiled_rhs() if compiled else eq.rhs
@@ -181,8 +188,27 @@ def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4"
         if not sol.success:
             raise GranlmpError(f"DOP853 failed: {sol.message}")
         frames = sol.y.T
+    _guard(scene, method, h, taus, frames, mbar, ke_limit)
     check_model(scene, frames)
     return taus, frames
+
+
+def kinetic_energy(y: np.ndarray, mbar: np.ndarray) -> float | np.ndarray:
+    """Dimensionless kinetic energy sum 1/2 mbar |q'|^2 of a state (or of frames, one value per frame)."""
+    n = len(mbar)
+    p = np.asarray(y)[..., 2 * n:].reshape(*np.shape(y)[:-1], n, 2)
+    return 0.5 * (mbar * (p**2).sum(axis=-1)).sum(axis=-1)
+
+
+def _guard(scene: Scene, method: str, dt_tau: float, taus: np.ndarray, frames: np.ndarray, mbar: np.ndarray,
+           ke_limit: float) -> None:
+    """InstabilityError if a frame's kinetic energy exceeds the impact energy (granlmp.guards)."""
+    ke = kinetic_energy(frames, mbar)
+    bad = ~(ke <= ke_limit)
+    if bad.any():
+        k = int(np.argmax(bad))
+        ratio = float(ke[k] / ke[0]) if ke[0] > 0 else math.inf
+        raise InstabilityError(instability_message(scene, f"reference {method}", dt_tau, float(taus[k]), ratio))
 
 
 def check_model(scene: Scene, frames: np.ndarray, network: ContactNetwork | None = None) -> None:

@@ -45,7 +45,7 @@ def test_deck_contents_follow_the_scene():
     first = {c[0]: c for c in reversed(cmds)}
     assert first["units"] == ["units", "si"] and first["dimension"] == ["dimension", "2"]
     assert float(first["timestep"][1]) == pytest.approx(0.02 / math.sqrt(scene.zeta), rel=1e-15)
-    assert first["variable"] == ["variable", "nsteps", "index", "500"]
+    assert ["variable", "nsteps", "index", "500"] in cmds
     dump = first["dump"]
     assert dump[4] == "5"  # a frame every 0.1 tau = 5 steps
     walls = [c for c in cmds if c[0] == "fix" and c[3] == "wall/gran"]

@@ -1,0 +1,77 @@
+"""Run-time guards shared by both engines: an elastic scene cannot gain energy.
+
+A scene that starts at rest except for the impact, with undamped Hertz
+contacts that all just touch at t = 0, has total energy E0 = 1/2 m V0^2 and
+kinetic energy KE(t) <= E0 at every instant (contact potential energy is
+never negative; SPEC sec. 2). A kinetic energy above E0 by more than
+:data:`KE_GUARD_RTOL` is therefore never physics but an integration that
+has gone unstable, almost always a timestep too long for the scene's
+shortest contact. The guard costs one reduction per check; LAMMPS checks it
+with ``fix halt`` every :func:`check_every` steps, the reference solver at
+every frame.
+
+A finished run whose total energy drifted by more than :data:`DRIFT_WARN`
+(relative) is kept but warned about.
+
+This module decides thresholds and words messages; it runs nothing.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .errors import GranlmpError
+
+#: Kinetic energy may exceed E0 by this fraction before a run is stopped.
+KE_GUARD_RTOL = 0.01
+#: A finished run whose max |E/E0 - 1| exceeds this gets a warning.
+DRIFT_WARN = 1e-3
+#: A timestep of this fraction of the shortest Hertz contact time is stable for both engines
+#: in the presets' stress maps (validation/STABILITY.md), with a margin of about 2.
+STABLE_DT_FRACTION = 0.05
+
+
+class InstabilityError(GranlmpError):
+    """A run's kinetic energy rose above the impact energy: the integration went unstable."""
+
+
+def check_every(scene, dt_tau: float, n_steps: int) -> int:
+    """Steps between two guard checks: at least ten a contact time (an unstable step blows up within a few
+    contact times, before beads fly out of the box), at most every 100 steps (the check is one sum)."""
+    from .timestep import shortest_contact_time_tau
+
+    per_contact = int(0.1 * shortest_contact_time_tau(scene) / dt_tau)
+    return max(1, min(100, per_contact, n_steps))
+
+
+def suggested_dt_tau(scene) -> float:
+    """A timestep (tau) that the stress maps show stable for ``scene``: a fraction of its shortest contact time."""
+    from .timestep import shortest_contact_time_tau
+
+    return STABLE_DT_FRACTION * shortest_contact_time_tau(scene)
+
+
+def _advice(scene, dt_tau: float) -> str:
+    from .timestep import shortest_contact_time_tau
+
+    tc = shortest_contact_time_tau(scene)
+    return (f"dt = {dt_tau:g} tau is {dt_tau / tc:.2g} of the shortest Hertz contact time ({tc:.3g} tau); "
+            f"try --dt {suggested_dt_tau(scene):.3g} or --tol 1e-3")
+
+
+def instability_message(scene, engine: str, dt_tau: float, tau: float, ke_ratio: float) -> str:
+    """Why a run stopped (kinetic energy above E0 at ``tau``) and which dt would work."""
+    ratio = "is not finite" if not math.isfinite(ke_ratio) else f"reached {ke_ratio:.3g} E0"
+    return (f"{engine} run stopped at tau = {tau:.4g}: the kinetic energy {ratio}, more than the impact energy E0 "
+            f"an elastic scene can hold, so the integration is unstable; {_advice(scene, dt_tau)}")
+
+
+def lost_beads_message(scene, engine: str, dt_tau: float) -> str:
+    """Why beads left a box they cannot leave in an energy-conserving run, and which dt would work."""
+    return (f"{engine} run lost beads out of its box, which the impact energy cannot carry them to, so the "
+            f"integration is unstable; {_advice(scene, dt_tau)}")
+
+
+def drift_message(engine: str, drift: float) -> str:
+    return (f"{engine} run finished with relative energy drift {drift:.2e} (above {DRIFT_WARN:g}): "
+            f"its velocities are inaccurate; a smaller --dt (or --tol) fixes it")

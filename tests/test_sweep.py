@@ -1,0 +1,333 @@
+"""Sweeps: sweep-file validation, state-point hashes, stop and restart, failures, Dask.
+
+The runs are short (tau_end 5-20, a few beads) and use real LAMMPS; the
+stop-and-restart tests signal a real ``granlmp sweep`` process.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from granlmp import cli
+from granlmp import sweep as sw
+from granlmp.errors import SweepError
+
+SMALL = """
+base = "chain-1d"
+[run]
+tau_end = 10
+frame_every_tau = 1.0
+[[grid]]
+"v0_bar" = [1e-4, 2e-4]
+"layout.segments.0.count" = [4, 6]
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "sweep.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _cli(*args, timeout=300, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "granlmp.cli", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout, **kw)
+
+
+def _events(out: Path) -> list[dict]:
+    path = out / sw.EVENTS_FILE
+    return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+def _done_records(out: Path) -> dict[str, int]:
+    """hash -> inode of its result record, for every point that has one."""
+    return {p.parent.name: p.stat().st_ino for p in (out / sw.POINTS_DIR).glob(f"*/{sw.RESULT_FILE}")}
+
+
+# --------------------------------------------------------------------------- the sweep file
+
+def test_grid_and_points_resolve_to_validated_state_points(tmp_path):
+    path = _write(tmp_path, """
+base = "paper-heterogeneous"
+[run]
+tau_end = 20
+[[grid]]
+"kinds.light.radius_over_r1" = [0.3, 0.5]
+[grid."layout.segments"]
+paper = [{kind = "heavy", count = 7, coupled = true}, {kind = "light", count = 6},
+         {kind = "heavy", count = 5}, {kind = "heavy", count = 5, coupled = true}]
+[[points]]
+"layout.segments" = {homogeneous = [{kind = "heavy", count = 20, coupled = true}]}
+"kinds.light.radius_over_r1" = 0.3
+[[points]]
+"layout.segments" = {homogeneous = [{kind = "heavy", count = 20, coupled = true}]}
+"kinds.light.radius_over_r1" = 0.5
+""")
+    s = sw.load_sweep(path)
+    # The homogeneous layout uses no light bead: its two points are one state point.
+    assert len(s.points) == 3 and s.duplicates == 1
+    assert s.parameters == ("kinds.light.radius_over_r1", "layout.segments")
+    radii = [p.state["scene"]["kinds"]["light"]["radius_m"] for p in s.points[:2]]
+    assert radii == pytest.approx([0.3 * 0.0125, 0.5 * 0.0125])
+    assert s.points[0].parameters["layout.segments"] == "paper"
+    assert "light" not in s.points[2].state["scene"]["kinds"]
+    assert s.points[2].state["run"]["tau_end"] == 20.0
+    assert s.points[0].scene().beads_per_chain == 23
+    assert s.points[0].state["engine"] == {"name": "lammps"}
+
+
+def test_paths_aliases_tol_and_engines(tmp_path):
+    s = sw.load_sweep(_write(tmp_path, """
+base = "chain-1d"
+engine = "reference"
+method = "rk4"
+[[points]]
+v0_m_s = 0.5
+"run.tol" = 1e-4
+"run.tau_end" = 50
+"layout.segments.0.count" = 7
+[[points]]
+"engine" = "lammps"
+"run.dt_tau" = 0.02
+"""))
+    first, second = (p.state for p in s.points)
+    assert first["scene"]["excitation"] == {"chain": 1, "index": 1, "v0_m_s": 0.5}   # v0_bar gone
+    assert first["scene"]["layout"]["segments"][0]["count"] == 7
+    assert first["run"]["tol"] == 1e-4 and first["run"]["dt_tau"] < 0.5
+    assert first["engine"] == {"name": "reference", "method": "rk4"}
+    # the lammps point may not inherit the reference's method
+    with pytest.raises(SweepError, match="applies to engine"):
+        sw.sweep_from_dict({"base": "chain-1d", "engine": "lammps", "method": "rk4"})
+    assert second["run"]["dt_tau"] == 0.02
+
+
+@pytest.mark.parametrize("text, message", [
+    ("base = 'chain-1d'\nbogus = 1\n", "'bogus' is not a valid key of a sweep file. Please choose from: name, base"),
+    ("[[grid]]\nv0_bar = [1e-4]\n", "missing key 'base'"),
+    ("base = 'no-such-scene'\n", "neither a preset"),
+    ("base = 'chain-1d'\n[[grid]]\n'kinds.hevy.radius_m' = [0.01]\n",
+     "'hevy' is not a valid key of kinds. Please choose from: heavy"),
+    ("base = 'chain-1d'\n[[grid]]\n'kinds.heavy.radius' = [0.01]\n", "radius_m, radius_over_r1"),
+    ("base = 'chain-1d'\n[[grid]]\n'colour' = [1]\n", "'colour' is not a valid parameter. Please choose from:"),
+    ("base = 'chain-1d'\n[[grid]]\n'run.steps' = [1]\n", "Please choose from: dt_tau, tau_end, frame_every_tau, tol"),
+    ("base = 'chain-1d'\n[[grid]]\n'layout.segments.3.count' = [1]\n", "0-based position 0..0"),
+    ("base = 'chain-1d'\n[[grid]]\nv0_bar = []\n", "non-empty list"),
+    ("base = 'chain-1d'\n[[grid]]\n'kinds.heavy' = [1]\n", "is a table; vary one of its keys"),
+    ("base = 'chain-1d'\nengine = 'gromacs'\n", "engine 'gromacs' is not valid"),
+    # a scene that cannot be built: found before anything runs, and the point is named
+    ("base = 'paper-heterogeneous'\n[[grid]]\n'kinds.light.radius_over_r1' = [0.5, 1.5]\n",
+     "point 2 (kinds.light.radius_over_r1 = 1.5)"),
+    ("base = 'chain-1d'\n[run]\ndt_tau = -1\n", "dt_tau must be > 0"),
+    ("base = 'chain-1d'\n[grid\n", "not valid TOML"),
+])
+def test_bad_sweep_files_exit_2_with_one_line(tmp_path, capsys, text, message):
+    path = _write(tmp_path, text)
+    out = tmp_path / "out"
+    assert cli.main(["sweep", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("granlmp: error: ")
+    assert message in err
+    assert not out.exists()   # nothing is created before every point is valid
+
+
+def test_cli_usage_errors(tmp_path, capsys):
+    assert cli.main(["sweep", str(_write(tmp_path, SMALL))]) == 2          # no --out
+    assert "--out DIR" in capsys.readouterr().err
+    assert cli.main(["sweep", "--status", str(tmp_path)]) == 2              # not a sweep directory
+    assert "not a sweep directory" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- hashes
+
+HASH_SCRIPT = ("import sys; from granlmp.sweep import load_sweep; "
+               "print(' '.join(p.hash for p in load_sweep(sys.argv[1]).points))")
+
+
+def test_state_point_hash_is_stable_across_processes(tmp_path):
+    path = _write(tmp_path, SMALL)
+    here = [p.hash for p in sw.load_sweep(path).points]
+    for seed in ("0", "12345"):
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        run = subprocess.run([sys.executable, "-c", HASH_SCRIPT, str(path)], capture_output=True, text=True,
+                             env=env, check=True, timeout=120)
+        assert run.stdout.split() == here
+    # canonical JSON (sorted keys, no spaces, float repr), sha256, 16 hex digits: a change of any shows here
+    state = {"scene": {"name": "x", "excitation": {"v0_bar": 1e-4, "chain": 1}},
+             "run": {"tau_end": 10.0, "dt_tau": 0.01}, "engine": {"name": "lammps"}}
+    assert sw.canonical_json(state) == ('{"engine":{"name":"lammps"},"run":{"dt_tau":0.01,"tau_end":10.0},'
+                                        '"scene":{"excitation":{"chain":1,"v0_bar":0.0001},"name":"x"}}')
+    assert sw.state_hash(state) == "04bb73bd30cc3d53"
+    assert sw.state_hash({"b": 1, "a": [1.5, "x"]}) == sw.state_hash({"a": [1.5, "x"], "b": 1})
+    assert len(here[0]) == sw.HASH_LENGTH and len(set(here)) == 4
+
+
+# --------------------------------------------------------------------------- running, stopping, restarting
+
+KILL = """
+base = "chain-1d"
+[run]
+tau_end = 60
+frame_every_tau = 1.0
+[[grid]]
+"v0_bar" = [1e-4, 1.5e-4, 2e-4, 2.5e-4, 3e-4, 3.5e-4, 4e-4, 4.5e-4]
+"layout.segments.0.count" = [10, 12]
+"""
+
+
+def _start_and_signal(sweep_file: Path, out: Path, sig: int, after_done: int) -> tuple[int, str]:
+    """Start a sweep process, send ``sig`` once ``after_done`` points are finished; (exit status, stdout)."""
+    proc = subprocess.Popen([sys.executable, "-m", "granlmp.cli", "sweep", str(sweep_file), "--out", str(out),
+                             "--jobs", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len(_done_records(out)) < after_done and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert proc.poll() is None, "the sweep finished before it could be stopped; make its points longer"
+    proc.send_signal(sig)
+    stdout, _ = proc.communicate(timeout=60)
+    return proc.returncode, stdout
+
+
+def _assert_consistent(out: Path) -> None:
+    """Every point that looks finished is: its series and result are complete and readable."""
+    from granlmp.series import Series
+    for h in _done_records(out):
+        point_dir = out / sw.POINTS_DIR / h
+        result = json.loads((point_dir / sw.RESULT_FILE).read_text())
+        assert result["hash"] == h
+        assert Series.from_h5(point_dir / "series.h5").n_frames == result["n_frames"]
+        assert json.loads((point_dir / sw.POINT_FILE).read_text())["hash"] == h
+
+
+def test_stopped_sweep_resumes_and_runs_each_point_once(tmp_path, lammps_module):
+    sweep_file = _write(tmp_path, KILL)
+    out = tmp_path / "out"
+    n_points = len(sw.load_sweep(sweep_file).points)
+
+    # Ctrl-C: stops cleanly, says what finished, keeps it
+    rc, stdout = _start_and_signal(sweep_file, out, signal.SIGINT, after_done=3)
+    assert rc == 130
+    assert "sweep interrupted" in stdout and "not finished" in stdout
+    first = _done_records(out)
+    assert 3 <= len(first) < n_points
+    _assert_consistent(out)
+    rows = list(csv.DictReader(open(out / sw.SUMMARY_CSV)))
+    assert len(rows) == n_points and sum(r["state"] == "done" for r in rows) == len(first)
+
+    # SIGKILL of the sweep process: no chance to clean up, still nothing that looks finished and is not
+    rc, _ = _start_and_signal(sweep_file, out, signal.SIGKILL, after_done=len(first) + 2)
+    assert rc == -signal.SIGKILL
+    time.sleep(1.5)   # its workers notice and stop
+    second = _done_records(out)
+    _assert_consistent(out)
+    assert all(second[h] == ino for h, ino in first.items())   # finished points were not redone
+
+    run = _cli("sweep", sweep_file, "--out", out, "--jobs", "2", "--quiet")
+    assert run.returncode == 0, run.stderr
+    final = _done_records(out)
+    assert len(final) == n_points
+    assert all(final[h] == ino for h, ino in second.items())
+    done_events = [e["hash"] for e in _events(out) if e["state"] == "done"]
+    assert sorted(done_events) == sorted(final)   # every point finished exactly once
+    assert not [p for p in (out / sw.POINTS_DIR).iterdir() if p.name.startswith(".")]  # no leftovers
+    rows = list(csv.DictReader(open(out / sw.SUMMARY_CSV)))
+    assert len(rows) == n_points and all(r["state"] == "done" and float(r["peak_force_n"]) >= 0 for r in rows)
+
+    again = _cli("sweep", sweep_file, "--out", out, "--quiet")
+    assert again.returncode == 0 and "0 point(s) done now, 16 already done" in again.stdout
+    assert _done_records(out) == final
+
+
+def test_failed_point_is_recorded_and_the_others_finish(tmp_path, lammps_module):
+    # v0_bar = 1 throws a bead out of the 3-bead chain: the solver rejects the run
+    # (ModelBreakdown), which no validation of the scene can foresee.
+    sweep_file = _write(tmp_path, """
+base = "chain-1d"
+[run]
+tau_end = 20
+[[points]]
+engine = "lammps"
+v0_bar = 1e-4
+"layout.segments.0.count" = 3
+[[points]]
+engine = "reference"
+method = "rk4"
+v0_bar = 1.0
+"layout.segments.0.count" = 3
+[[points]]
+engine = "reference"
+method = "rk4"
+v0_bar = 1e-4
+"layout.segments.0.count" = 3
+""")
+    out = tmp_path / "out"
+    run = _cli("sweep", sweep_file, "--out", out, "--jobs", "2", "--quiet")
+    assert run.returncode == 1, run.stderr
+    assert "2 point(s) done now, 0 already done, 1 failed" in run.stdout
+    states = sw.sweep_status(out)
+    assert len(states["done"]) == 2 and len(states["failed"]) == 1 and not states["pending"]
+    error = states["failed"][0]["error"]
+    assert error["type"] == "ModelBreakdown" and "moved" in error["message"]
+    assert states["failed"][0]["parameters"]["excitation.v0_bar"] == 1.0
+    engines = sorted(item["result"]["engine"] for item in states["done"])
+    assert engines == ["lammps", "reference-rk4"]
+    status = _cli("sweep", "--status", out)
+    assert status.returncode == 0
+    assert "1 failed" in status.stdout and "ModelBreakdown" in status.stdout
+    rows = list(csv.DictReader(open(out / sw.SUMMARY_CSV)))
+    assert [r["state"] for r in rows].count("failed") == 1
+    assert next(r for r in rows if r["state"] == "failed")["error"].startswith("a bead moved")
+    # a re-run retries the failed point only
+    again = _cli("sweep", sweep_file, "--out", out, "--quiet")
+    assert again.returncode == 1 and "0 point(s) done now, 2 already done, 1 failed" in again.stdout
+
+
+def test_summary_tables_and_plots(tmp_path, lammps_module):
+    import h5py
+    out = tmp_path / "out"
+    sweep = sw.load_sweep(_write(tmp_path, SMALL))
+    report = sw.run_sweep(sweep, out, jobs=2, progress=False, log=lambda m: None)
+    assert len(report.done) == 4 and not report.failed
+    with h5py.File(out / sw.SUMMARY_H5) as f:
+        g = f["points"]
+        assert g["peak_force_n"].attrs["units"] == "N"
+        assert len(g["hash"]) == 4 and (g["state"].asstr()[()] == "done").all()
+        assert list(g["excitation.v0_bar"][()]) == [1e-4, 1e-4, 2e-4, 2e-4]
+    lines = sw.plot_sweep(out, "attenuation_total", "v0_bar")
+    heat = sw.plot_sweep(out, "peak_force_tau", "v0_bar", "layout.segments.0.count", path=tmp_path / "heat.png")
+    assert lines.stat().st_size > 0 and heat.exists()
+    with pytest.raises(SweepError, match="Please choose one of: peak_force_n"):
+        sw.plot_sweep(out, "force", "v0_bar")
+    with pytest.raises(SweepError, match="not a parameter of this sweep"):
+        sw.plot_sweep(out, "peak_force_n", "kinds.heavy.radius_m")
+
+
+# --------------------------------------------------------------------------- Dask
+
+def test_dask_local_cluster_runs_the_same_sweep(tmp_path, lammps_module):
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "out"
+    sweep = sw.load_sweep(_write(tmp_path, SMALL))
+    # one thread per worker: a LAMMPS run changes its process's working directory
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        report = sw.run_sweep(sweep, out, executor=client.get_executor(), progress=False, log=lambda m: None)
+        # the command line reaches the same cluster by its address
+        other = _write(tmp_path, SMALL.replace("[1e-4, 2e-4]", "[3e-4]"), "other.toml")
+        run = _cli("sweep", other, "--out", tmp_path / "cli", "--scheduler", cluster.scheduler_address, "--quiet")
+        assert run.returncode == 0, run.stderr
+        assert "2 point(s) done now" in run.stdout
+    assert len(report.done) == 4 and not report.failed
+    assert set(_done_records(out)) == {p.hash for p in sweep.points}
+    # the local pool sees the points as finished: the product is the same whoever made it
+    again = sw.run_sweep(sweep, out, jobs=1, progress=False, log=lambda m: None)
+    assert again.skipped == 4 and not again.done

@@ -1,0 +1,128 @@
+"""Timestep from a tolerance: contact times, the choice of dt, and `granlmp run --tol`."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from granlmp import RunSettings, Series, preset
+from granlmp.cli import main
+from granlmp.compare import compare
+from granlmp.errors import SettingsError
+from granlmp.reference import series_from_frames, solve
+from granlmp.scene import BeadKind, paper_heterogeneous, paper_homogeneous
+from granlmp.timestep import (VERLET_ERROR_CONSTANT, contact_times, dt_for_tolerance, error_constant,
+                              hertz_contact_time_s, on_frame_grid, predicted_error, scene_class,
+                              heavy_contact_time_tau)
+
+
+def test_contact_time_is_johnsons_formula_and_scales_as_v_to_minus_one_fifth():
+    t = hertz_contact_time_s(1.0, 0.01, 1e11, 0.1)
+    assert t == pytest.approx(2.868 * (1.0 / (0.01 * 1e22 * 0.1)) ** 0.2)
+    assert hertz_contact_time_s(1.0, 0.01, 1e11, 3.2) == pytest.approx(t * 32.0 ** -0.2)
+
+
+def test_contact_time_matches_a_solved_two_bead_collision():
+    # relative coordinate of two equal beads: mu x'' = -k x^1.5 from x' = v; contact lasts until x = 0 again
+    scene = preset("chain-1d")
+    c = next(c for c in contact_times(scene) if c.label == "heavy-heavy" and c.speed_m_s == scene.v0_m_s)
+    k = 4.0 / 3.0 * c.e_eff_pa * math.sqrt(c.r_eff_m)
+    from scipy.integrate import solve_ivp
+
+    def separated(t, y):
+        return y[0] if t > 0 else 1.0
+    separated.terminal, separated.direction = True, -1
+    tc_s = c.time_tau / math.sqrt(scene.zeta)
+    hit = solve_ivp(lambda t, y: [y[1], -k / c.m_eff_kg * max(y[0], 0.0) ** 1.5], (0, 2 * tc_s),
+                    [0.0, c.speed_m_s], events=separated, rtol=1e-10, atol=1e-16, max_step=tc_s / 2000)
+    duration_tau = hit.t_events[0][0] * math.sqrt(scene.zeta)
+    assert duration_tau == pytest.approx(c.time_tau, rel=2e-3)
+
+
+def test_the_shortest_contact_is_the_light_one():
+    hom = contact_times(preset("paper-homogeneous"))
+    assert hom[0].label == "coupling-heavy"
+    assert contact_times(preset("chain-1d"))[0].label == "heavy-heavy"
+    assert scene_class(preset("paper-heterogeneous")) == "coupled"
+    assert scene_class(preset("chain-1d")) == "uncoupled"
+
+
+def quarter_light():
+    r1 = 0.0125
+    return paper_heterogeneous(kinds=(BeadKind("heavy", r1, "steel"), BeadKind("light", r1 / 4, "steel"),
+                                      BeadKind("coupling", (2**0.5 - 1) * r1, "steel")))
+
+
+def test_tighter_tolerance_faster_impact_lighter_beads_give_smaller_dt():
+    hom = preset("paper-homogeneous")
+    assert dt_for_tolerance(hom, 1e-6, 400) < dt_for_tolerance(hom, 1e-4, 400) < dt_for_tolerance(hom, 1e-3, 400)
+    assert dt_for_tolerance(hom, 1e-3, 50) > dt_for_tolerance(hom, 1e-3, 400)  # the error grows with time
+    assert dt_for_tolerance(paper_homogeneous(v0_bar=1e-3), 1e-3, 400) < dt_for_tolerance(hom, 1e-3, 400)
+    assert dt_for_tolerance(paper_homogeneous(v0_bar=1e-5), 1e-3, 400) > dt_for_tolerance(hom, 1e-3, 400)
+    het = preset("paper-heterogeneous")
+    assert dt_for_tolerance(quarter_light(), 1e-3, 400) < dt_for_tolerance(het, 1e-3, 400)
+
+
+def test_dt_is_the_model_inverted():
+    hom = preset("paper-homogeneous")
+    for tol, tau_end in ((1e-3, 400.0), (1e-6, 30.0), (1e-2, 2000.0)):
+        assert predicted_error(hom, dt_for_tolerance(hom, tol, tau_end), tau_end) == pytest.approx(tol)
+
+
+def test_error_constant_is_monotone_and_extrapolates_upwards():
+    for kind, table in VERLET_ERROR_CONSTANT.items():
+        ts = np.geomspace(0.1, 3 * table[-1][0], 200)
+        cs = [error_constant(kind, t) for t in ts]
+        assert np.all(np.diff(cs) >= 0) and all(c > 0 for c in cs)
+
+
+def test_on_frame_grid():
+    assert on_frame_grid(0.013, 0.5) == pytest.approx(0.5 / 39)
+    assert on_frame_grid(0.01, 0.5) == pytest.approx(0.01)
+    assert on_frame_grid(0.7, 0.5) == 0.7
+    for dt in (0.0003, 0.0123, 0.26, 0.49):
+        g = on_frame_grid(dt, 0.5)
+        assert g <= dt and abs(0.5 / g - round(0.5 / g)) < 1e-9
+
+
+@pytest.mark.parametrize("bad", ["0", "-1e-3", "nan", "1", "2", "inf"])
+def test_bad_tol_is_one_line_exit_2(bad, capsys, tmp_path):
+    assert main(["run", "chain-1d", f"--tol={bad}", "--out", str(tmp_path / "run"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--tol" in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_tol_and_dt_together_is_an_error(capsys, tmp_path):
+    assert main(["run", "chain-1d", "--tol", "1e-3", "--dt", "0.01", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--dt" in err and "--tol" in err
+
+
+def test_tolerance_checks_in_python():
+    with pytest.raises(SettingsError):
+        dt_for_tolerance(preset("chain-1d"), 0.0, 10)
+    with pytest.raises(SettingsError):
+        dt_for_tolerance(preset("chain-1d"), 1e-3, math.nan)
+
+
+@pytest.mark.usefixtures("lammps_module")
+@pytest.mark.parametrize("name, tau_end", [("paper-homogeneous", 20.0), ("chain-1d", 40.0)])
+def test_loose_tolerance_is_met_on_a_short_run(name, tau_end, tmp_path, capsys):
+    tol = 1e-3
+    out = tmp_path / "run"
+    assert main(["run", name, "--tol", str(tol), "--tau-end", str(tau_end), "--out", str(out), "--quiet"]) == 0
+    assert "from --tol" in capsys.readouterr().out
+    series = Series.from_h5(out / "series.h5")
+    scene = series.scene
+    dt = series.attrs["dt_tau"]
+    assert dt == pytest.approx(on_frame_grid(dt_for_tolerance(scene, tol, tau_end), 0.5))
+    fine = RunSettings(dt_tau=heavy_contact_time_tau(scene) / 4000, tau_end=tau_end, frame_every_tau=0.5)
+    fine = RunSettings(dt_tau=on_frame_grid(fine.dt_tau, 0.5), tau_end=tau_end, frame_every_tau=0.5)
+    truth = series_from_frames(scene, fine, *solve(scene, fine, "rk4"), "rk4")
+    err = compare(series, truth).max_dv_heavy
+    assert err <= tol
+    # and the choice is not needlessly small: twice that dt would not be far below the tolerance
+    assert err > tol / 40
