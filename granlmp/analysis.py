@@ -53,10 +53,21 @@ def peak_transmitted_force(series) -> tuple[float, float]:
     return refined_peak(series.tau, f)
 
 
+def pulse_arrived(series) -> bool:
+    """Whether a pulse reached the right wall: the peak force exceeds 1e-6 E0 / R1.
+
+    E0 / R1 (about 0.08 N for the paper's beads) is the force scale of the
+    impact; the contacts of t = 0 carry forces of rounding size (1e-15 N)
+    before the pulse arrives.
+    """
+    force, _ = peak_transmitted_force(series)
+    return math.isfinite(force) and force > 1e-6 * impact_energy(series) / series.scene.r1_m
+
+
 def primary_window(series) -> np.ndarray:
     """Boolean mask of the frames of the primary pulse (up to the peak transmitted force)."""
-    force, t_peak = peak_transmitted_force(series)
-    if not math.isfinite(t_peak) or force <= 0.0:  # no right wall, or the pulse has not reached it
+    _, t_peak = peak_transmitted_force(series)
+    if not pulse_arrived(series):  # no right wall, or the pulse has not reached it
         return np.ones(series.n_frames, dtype=bool)
     return series.tau <= t_peak
 

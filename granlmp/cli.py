@@ -91,7 +91,8 @@ def _cmd_run(args) -> int:
     if args.tol is not None:
         settings, how = _settings_for_tolerance(scene, settings, args)
     out = Path(args.out) if args.out else Path("runs") / scene.name
-    series = run_lammps(scene, out, settings, force=args.force, progress=not args.quiet, resume=args.resume)
+    series = run_lammps(scene, out, settings, force=args.force, progress=not args.quiet, resume=args.resume,
+                        n_ranks=args.np)
     if args.resume and series.attrs.get("resumed"):
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
@@ -149,17 +150,18 @@ def _number_list(text, flag):
 
 
 def _summary(scene, settings, series, engine_line: str, out: Path) -> str:
-    import numpy as np
-
+    from .analysis import pulse_arrived
     from .analysis import refined_peak as peak
     from .compare import energy_drift
     from .pipeline import SERIES_FILE
 
     lines = [f"{scene.name}: {series.n_frames} frames to tau = {series.tau[-1]:.6g}, {engine_line}",
              f"  max relative energy drift {energy_drift(series):.2e}"]
-    if np.isfinite(series.transmitted_force).any():
+    if pulse_arrived(series):
         f, t = peak(series.tau, series.transmitted_force)
         lines.append(f"  peak transmitted force {f:.4g} N at tau = {t:.4g}")
+    elif "right" in scene.walls:
+        lines.append(f"  the pulse has not reached the right wall by tau = {series.tau[-1]:.4g}")
     lines.append(f"  wrote {out / SERIES_FILE}")
     return "\n".join(lines)
 
@@ -329,6 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="choose dt so that max |dv| / V0 on heavy beads stays under TOL, in (0, 1) "
                         "(from the scene's shortest Hertz contact time and velocity Verlet's measured "
                         "error constant); not with --dt")
+    p.add_argument("--np", type=int, default=1, metavar="N",
+                   help="MPI ranks (default 1: in this process; N > 1: mpiexec -n N lmp)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("bench", help="work-precision benchmark: LAMMPS dt, RK4 dt and DOP853 rtol "

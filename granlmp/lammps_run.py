@@ -21,6 +21,11 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import functools
+import re
+import shutil
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 from .deck import INPUT_FILE, LOG_FILE
@@ -196,3 +201,88 @@ def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True) -> float
                                     float(session.lmp.extract_variable("ke_ratio")))
                 bar.update(steps)
         return time.perf_counter() - start
+
+
+def mpi_launcher() -> tuple[str, str]:
+    """Paths of ``mpiexec`` (mpich wheel) and the ``lmp`` entry point (lammps wheel).
+
+    Both are installed beside the running Python; PATH is the fallback.
+    """
+    here = Path(sys.executable).parent
+    found = []
+    for name in ("mpiexec", "lmp"):
+        path = here / name if (here / name).is_file() else shutil.which(name)
+        if path is None:
+            raise LammpsUnavailableError(f"{name} is not installed beside {sys.executable} nor on PATH; "
+                                         "install it with: pip install 'lammps[mpi]' mpich")
+        found.append(str(path))
+    return found[0], found[1]
+
+
+_HALT = re.compile(r"Fix halt condition for fix-id guard met on step (\d+) with value (\S+)")
+_LOOP = re.compile(r"Loop time of (\S+) on (\d+) procs for (\d+) steps")
+
+
+def run_deck_mpi(deck_dir: str | Path, n_steps: int, n_ranks: int, dt_s: float, progress: bool = True) -> float:
+    """Run the deck with ``mpiexec -n n_ranks lmp -in in.granlmp``; return LAMMPS's loop time (s).
+
+    The deck runs unchanged (its own ``run ${nsteps}``). The progress bar
+    follows the thermo lines of the log. ``dt_s`` converts the step the
+    energy guard stopped at into a time.
+
+    Raises
+    ------
+    LammpsError
+        If LAMMPS exits with an error (message from the log's ERROR line).
+    GuardHalt
+        If the deck's energy guard stopped the run.
+    """
+    from tqdm import tqdm
+
+    mpiexec, lmp = mpi_launcher()
+    deck_dir = Path(deck_dir).resolve()
+    log = deck_dir / LOG_FILE
+    cmd = [mpiexec, "-n", str(n_ranks), lmp, "-in", INPUT_FILE, "-var", STEPS_VARIABLE, str(n_steps),
+           "-log", LOG_FILE, "-screen", "none", "-nocite"]
+    proc = subprocess.Popen(cmd, cwd=deck_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        with tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=not progress,
+                  desc=f"LAMMPS x{n_ranks}", leave=False) as bar:
+            while proc.poll() is None:
+                time.sleep(0.25)
+                if progress:
+                    step = _last_thermo_step(log)
+                    if step is not None and step > bar.n:
+                        bar.update(min(step, n_steps) - bar.n)
+        output = proc.stdout.read()
+    except BaseException:
+        proc.terminate()
+        proc.wait(timeout=30)
+        raise
+    text = log.read_text(encoding="utf-8", errors="replace") if log.is_file() else ""
+    if proc.returncode != 0 or "ERROR" in text:
+        errors = [line for line in (text + "\n" + output).splitlines() if "ERROR" in line]
+        message = errors[0] if errors else f"mpiexec exited with status {proc.returncode}: {output.strip()[-300:]}"
+        raise LammpsError(message, deck_dir, log_tail(log))
+    halt = _HALT.search(text)
+    if halt:
+        step = int(halt.group(1))
+        raise GuardHalt(step, step * dt_s, float(halt.group(2)))
+    loops = _LOOP.findall(text)
+    return float(loops[-1][0]) if loops else float("nan")
+
+
+def _last_thermo_step(log: Path) -> int | None:
+    """The step of the last thermo line of a log being written ('Step Time c_ke' columns)."""
+    try:
+        with open(log, "rb") as f:
+            f.seek(0, 2)
+            f.seek(max(0, f.tell() - 4096))
+            lines = f.read().decode("utf-8", "replace").splitlines()
+    except OSError:
+        return None
+    for line in reversed(lines):
+        words = line.split()
+        if len(words) == 3 and words[0].isdigit():
+            return int(words[0])
+    return None

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Iterator
 
 from .deck import DUMP_FILE, render_deck
-from .errors import LammpsError, OutputExistsError
+from .errors import LammpsError, OutputExistsError, SettingsError
 from .guards import DRIFT_WARN, InstabilityError, drift_message, instability_message, lost_beads_message
 from .scene import RunSettings, Scene
 
@@ -124,7 +124,7 @@ def _resume(out, scene: Scene, settings: RunSettings, engine: str):
 
 
 def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSettings | None = None, *,
-               force: bool = False, progress: bool = True, resume: bool = False):
+               force: bool = False, progress: bool = True, resume: bool = False, n_ranks: int = 1):
     """Run ``scene`` with LAMMPS and return its :class:`~granlmp.series.Series`.
 
     Parameters
@@ -142,12 +142,17 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
     resume : bool
         If ``out`` already holds this finished run, return it without running; if an
         interrupted run left a temporary directory, remove it and run from the start.
+    n_ranks : int
+        MPI ranks: 1 runs in this process through the lammps module; more run the
+        deck with ``mpiexec -n n_ranks lmp`` (the wheels' launcher and executable).
     """
     from .dump import read_dump
-    from .lammps_run import GuardHalt, lammps_version, load_lammps, run_deck
+    from .lammps_run import GuardHalt, lammps_version, load_lammps, run_deck, run_deck_mpi
     from .series import Series
 
     settings = settings or RunSettings()
+    if isinstance(n_ranks, bool) or not isinstance(n_ranks, int) or n_ranks < 1:
+        raise SettingsError(f"--np must be a whole number >= 1, got {n_ranks!r}")
     if resume and out is not None and not force:
         done = _resume(out, scene, settings, "lammps")
         if done is not None:
@@ -164,7 +169,10 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         deck.write(run_dir)
         (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
         try:
-            loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
+            if n_ranks > 1:
+                loop_s = run_deck_mpi(run_dir, deck.n_steps, n_ranks, deck.dt_s, progress=progress)
+            else:
+                loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
         except GuardHalt as halt:
             raise InstabilityError(instability_message(scene, "LAMMPS", settings.dt_tau,
                                                        halt.time_s * math.sqrt(scene.zeta), halt.ke_ratio)) from None
@@ -176,6 +184,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress)
         series = Series.from_lammps_dump(raw, scene, deck, attrs={
             "lammps_version": lammps_version(), "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
+            "mpi_ranks": n_ranks,
             "tau_end_requested": settings.tau_end})
         series.to_h5(run_dir / SERIES_FILE)
     warn_drift(series, "LAMMPS")
