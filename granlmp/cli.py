@@ -7,6 +7,7 @@
     granlmp compare A.h5 B.h5 [--json]      error metrics of A against B (and an overlay plot)
     granlmp plot SERIES.h5 --out DIR        the paper's figures of a series
     granlmp summary SERIES.h5 [--json]      peak force, equipartition bead, energy attenuation, ...
+    granlmp stress SCENE [--out DIR]        where integration stays right and where it breaks
     granlmp sweep SWEEP.toml --out DIR      run a sweep's points in parallel; --status DIR, --plot DIR
     granlmp bench SCENE [--out DIR]         work-precision benchmark of LAMMPS, RK4 and DOP853
 
@@ -134,6 +135,33 @@ def _cmd_bench(args) -> int:
     log = (lambda message: None) if args.quiet else (lambda message: print(message, file=sys.stderr, flush=True))
     result = run_bench(scene, config, log=log)
     paths = write_outputs(result, out, stem=scene.name)
+    print("\n".join(summary_lines(result)))
+    print(f"  wrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+def _cmd_stress(args) -> int:
+    import math
+
+    from .scene import load
+    from .stress import ENGINES, STUDIES, run_stress, summary_lines, write_outputs
+
+    scene, _ = load(args.scene)
+    studies = [x.strip() for x in args.studies.split(",") if x.strip()]
+    engines = [x.strip() for x in args.engines.split(",") if x.strip()]
+    for given, valid, flag in ((studies, STUDIES, "--studies"), (engines, ENGINES, "--engines")):
+        bad = [x for x in given if x not in valid]
+        if bad or not given:
+            raise SettingsError(f"{flag}: {', '.join(bad) or 'nothing'} is not valid. Please choose from: "
+                                f"{', '.join(valid)}")
+    for value, flag in ((args.tau_end, "--tau-end"), (args.long_tau_end, "--long-tau-end")):
+        if not (math.isfinite(value) and value > 0):
+            raise SettingsError(f"{flag} must be a finite number > 0, got {value!r}")
+    out = Path(args.out) if args.out else Path("runs") / f"{scene.name}-stress"
+    log = (lambda message: None) if args.quiet else (lambda message: print(message, file=sys.stderr, flush=True))
+    result, curves = run_stress(scene, studies=studies, engines=engines, tau_end=args.tau_end,
+                                long_tau_end=args.long_tau_end, report=log)
+    paths = write_outputs(result, curves, out, stem=scene.name)
     print("\n".join(summary_lines(result)))
     print(f"  wrote {', '.join(str(p) for p in paths)}")
     return 0
@@ -350,6 +378,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     debug_option(p)
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("stress", help="stability map: dt, impact speed, mass ratio and long runs, "
+                                      "on LAMMPS and the reference RK4 (CSV, JSON, PNG)")
+    p.add_argument("scene", metavar="SCENE", help="preset name (see 'granlmp scenes') or scene .toml file")
+    p.add_argument("--out", metavar="DIR", help="output directory (default runs/<scene name>-stress)")
+    p.add_argument("--studies", default="dt,v0,mass,long", metavar="LIST",
+                   help="which studies, comma-separated, of dt, v0, mass, long (default all)")
+    p.add_argument("--engines", default="lammps,rk4", metavar="LIST", help="lammps, rk4 or both (default)")
+    p.add_argument("--tau-end", type=float, default=200.0, metavar="T",
+                   help="duration in tau of the dt, v0 and mass studies (default 200)")
+    p.add_argument("--long-tau-end", type=float, default=1e4, metavar="T",
+                   help="duration in tau of the long runs (default 1e4)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    debug_option(p)
+    p.set_defaults(func=_cmd_stress)
 
     p = sub.add_parser("reference", help="solve a scene with the reference ODE solver and write series.h5")
     scene_options(p, out_required=False)

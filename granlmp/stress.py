@@ -110,12 +110,17 @@ def run_engine(engine: str, scene: Scene, settings: RunSettings):
     from .pipeline import run_lammps, run_reference
     from .reference import ModelBreakdown
 
+    import warnings
+
     start = time.perf_counter()
     try:
-        if engine == "lammps":
-            series = run_lammps(scene, None, settings, progress=False)
-        else:
-            series = run_reference(scene, None, settings, method="rk4")
+        with warnings.catch_warnings():
+            # the drift of an inaccurate run is a result here, recorded in the point
+            warnings.simplefilter("ignore", RuntimeWarning)
+            if engine == "lammps":
+                series = run_lammps(scene, None, settings, progress=False)
+            else:
+                series = run_reference(scene, None, settings, method="rk4")
     except InstabilityError as exc:
         return None, "unstable", str(exc), time.perf_counter() - start
     except ModelBreakdown as exc:
@@ -168,6 +173,8 @@ def dt_study(scene: Scene, tau_end: float, engines=ENGINES, report: Callable = p
     from .timestep import shortest_contact_time_tau
 
     tc = shortest_contact_time_tau(scene)
+    # every dt's frames (at multiples of max(dt, GRID_TAU)) must end where the truth's do
+    tau_end = math.ceil(tau_end / max(DT_STUDY_TAU)) * max(DT_STUDY_TAU)
     ref = truth(scene, tau_end)
     points = []
     for engine in engines:
@@ -186,19 +193,22 @@ def dt_study(scene: Scene, tau_end: float, engines=ENGINES, report: Callable = p
 
 
 def v0_study(scene: Scene, tau_end: float, engines=ENGINES, fixed_dt: float = 0.01, tol: float = 1e-3,
-             report: Callable = print) -> list[StressPoint]:
+             report: Callable = print, v0_bars=V0_BARS) -> list[StressPoint]:
     """V0_bar from 1e-6 to 1e-2 at a fixed dt and at the dt that ``--tol`` picks."""
     from .timestep import dt_for_tolerance, on_frame_grid, shortest_contact_time_tau
 
     points = []
     base_v0 = scene.v0_bar
-    for v0 in V0_BARS:
+    for v0 in v0_bars:
         variant = scene.with_changes(excitation=replace(scene.excitation, v0_bar=v0, v0_m_s=None))
         # the same number of contact times as tau_end at the scene's own V0
         t_end = tau_end * (v0 / base_v0) ** -0.2
         tc = shortest_contact_time_tau(variant)
-        ref = truth(variant, t_end)
         tol_dt = on_frame_grid(dt_for_tolerance(variant, tol, t_end), GRID_TAU)
+        if tol_dt > GRID_TAU:  # a whole number of tau, so that its frames fall on the truth's
+            tol_dt = float(math.floor(tol_dt))
+        t_end = math.ceil(t_end / max(tol_dt, GRID_TAU)) * max(tol_dt, GRID_TAU)
+        ref = truth(variant, t_end)
         for engine in engines:
             for choice, dt in (("fixed", fixed_dt), (f"tol {tol:g}", tol_dt)):
                 settings = _grid_settings(dt, t_end)
@@ -231,7 +241,7 @@ def lighter_variants(scene: Scene) -> list[tuple[str, Callable[[float], Scene]]]
             mat = scene.material(kind.material)
             r = ref.radius_m * (ratio * heavy_mass_density / mat.density_kg_m3) ** (1 / 3)
             kinds = tuple(replace(k, radius_m=r) if k.name == kind.name else k for k in scene.kinds)
-            return scene.with_changes(kinds=kinds, name=f"{scene.name}-{kind.name}-m{ratio:g}")
+            return scene.with_changes(kinds=kinds, name=f"{scene.name}-{kind.name}-m{ratio:g}".replace(".", "p"))
         variants.append((f"{kind.name} beads smaller", shrink))
     if scene.coupling_kind and any(b.chain == CHAIN_COUPLING for b in scene.beads):
         ck = scene.kind(scene.coupling_kind)
@@ -243,13 +253,14 @@ def lighter_variants(scene: Scene) -> list[tuple[str, Callable[[float], Scene]]]
             light = Material(f"{mat.name}-light", mat.youngs_modulus_pa, mat.poisson_ratio, rho)
             kinds = tuple(replace(k, material=light.name) if k.name == ck.name else k for k in scene.kinds)
             return scene.with_changes(materials=scene.materials + (light,), kinds=kinds,
-                                      name=f"{scene.name}-coupling-m{ratio:g}")
+                                      name=f"{scene.name}-coupling-m{ratio:g}".replace(".", "p"))
         base = (ck.radius_m / ref.radius_m) ** 3 * scene.material(ck.material).density_kg_m3 / heavy_mass_density
         variants.append((f"coupling beads lighter (now {base:.3g})", lighten))
     return variants
 
 
-def mass_study(scene: Scene, tau_end: float, engines=ENGINES, report: Callable = print) -> list[StressPoint]:
+def mass_study(scene: Scene, tau_end: float, engines=ENGINES, report: Callable = print,
+               ratios=MASS_RATIOS) -> list[StressPoint]:
     """Largest stable dt as the light beads get lighter (down to 1e-3 of the heavy mass)."""
     import warnings
 
@@ -258,7 +269,7 @@ def mass_study(scene: Scene, tau_end: float, engines=ENGINES, report: Callable =
 
     points = []
     for label, make in lighter_variants(scene):
-        for ratio in MASS_RATIOS:
+        for ratio in ratios:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", UnitsWarning)  # light materials are the point here
                 try:
@@ -358,6 +369,22 @@ def run_stress(scene: Scene, studies=STUDIES, engines=ENGINES, tau_end: float = 
         result.points += pts
     result.summary = summarize_points(result.points)
     return result, curves
+
+
+def summary_lines(result: StressResult) -> list[str]:
+    """The stress map in a few lines: stable and accurate dt per engine, the drift of long runs."""
+    s = result.summary
+    lines = [f"{result.scene}: shortest Hertz contact time t_c = {s.get('tc_tau', math.nan):.3g} tau"]
+    for engine in ENGINES:
+        if f"{engine}_largest_stable_dt_tau" in s:
+            lines.append(f"  {engine:6s} largest stable dt {s[f'{engine}_largest_stable_dt_tau']:g} tau "
+                         f"({s[f'{engine}_largest_stable_dt_over_tc']:.3g} t_c), largest accurate (1e-2 V0) "
+                         f"{s[f'{engine}_largest_accurate_dt_tau']:g} tau "
+                         f"({s[f'{engine}_largest_accurate_dt_over_tc']:.3g} t_c)")
+        if f"{engine}_long_drift" in s:
+            lines.append(f"  {engine:6s} energy drift to tau = {s[f'{engine}_long_tau_end']:g}: "
+                         f"{s[f'{engine}_long_drift']:.2e}")
+    return lines
 
 
 # --------------------------------------------------------------------------- output
