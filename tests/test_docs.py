@@ -11,8 +11,12 @@ from granlmp.scene import load
 README = Path(__file__).resolve().parent.parent / "README.md"
 
 
+def toml_blocks() -> list[str]:
+    return re.findall(r"```toml\n(.*?)```", README.read_text(), re.S)
+
+
 def test_readme_scene_file_is_the_heterogeneous_preset(tmp_path):
-    block = re.search(r"```toml\n(.*?)```", README.read_text(), re.S).group(1)
+    block = next(b for b in toml_blocks() if b.startswith('name = "paper-heterogeneous"'))
     path = tmp_path / "scene.toml"
     path.write_text(block)
     scene, settings = load(path)
@@ -39,3 +43,13 @@ def test_readme_python_example_runs(tmp_path, lammps_module):
     assert "energy attenuation" in r.stdout
     assert (tmp_path / "runs" / "mine" / "figures" / "velocities.png").is_file()
     assert (tmp_path / "runs" / "mine" / "overlay.png").is_file()
+
+
+def test_readme_sweep_file_is_a_valid_sweep(tmp_path):
+    from granlmp.sweep import load_sweep
+
+    block = next(b for b in toml_blocks() if "[[grid]]" in b)
+    path = tmp_path / "sweep.toml"
+    path.write_text(block)
+    sweep = load_sweep(path)
+    assert len(sweep.points) == 2 * 2 * 1 + 1     # the grid's 4 and one explicit point
