@@ -488,7 +488,7 @@ def plot_stress(result: StressResult, curves: dict, out: Path, stem: str) -> lis
                 stable = {}
                 for p in mass_pts:
                     if p.engine == engine and p.dt_choice == label and p.status == "ok":
-                        stable[p.mass_ratio] = max(stable.get(p.mass_ratio, 0.0), p.dt_tau), p.tc_tau
+                        stable[p.mass_ratio] = (max(stable.get(p.mass_ratio, (0.0,))[0], p.dt_tau), p.tc_tau)
                 if not stable:
                     continue
                 ratios = sorted(stable)
