@@ -12,8 +12,6 @@ is compared with the current deck's: the choices must not change the result.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import re
 import shutil
 import statistics
@@ -115,9 +113,9 @@ def measure(label, scene, settings, repeat, work: Path) -> list[str]:
 
 
 def machine() -> str:
-    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                if line.startswith("model name")), platform.processor())
-    return f"{os.cpu_count()} cores (nproc), {cpu}, Python {platform.python_version()}"
+    from granlmp.bench import machine_text
+
+    return machine_text()
 
 
 def main():

@@ -14,8 +14,6 @@ the runs; the paper's values are the ones it states in its text.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import tempfile
 import time
 from dataclasses import replace
@@ -23,7 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-import granlmp
 from granlmp import RunSettings, analysis, plots, preset, run_lammps, run_reference
 from granlmp.compare import compare
 
@@ -35,15 +32,9 @@ SHORT = {"paper-homogeneous": "hom", "paper-heterogeneous": "het", "chain-1d": "
 
 
 def machine() -> str:
-    model = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{os.cpu_count()} cores, {model}; Python {platform.python_version()}, granlmp {granlmp.__version__}"
+    from granlmp.bench import machine_text
+
+    return machine_text()
 
 
 def run_all(root: Path) -> dict:

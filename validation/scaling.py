@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
-import platform
 import resource
 import statistics
 import subprocess
@@ -28,7 +26,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import granlmp
 from granlmp import RunSettings, chain_1d, two_chain
 from granlmp.pipeline import run_lammps
 
@@ -39,12 +36,9 @@ CHAIN_N = (20, 200, 2000, 20000, 40000)
 
 
 def machine() -> str:
-    model = "unknown CPU"
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            model = line.split(":", 1)[1].strip()
-            break
-    return f"{os.cpu_count()} cores, {model}; Python {platform.python_version()}, granlmp {granlmp.__version__}"
+    from granlmp.bench import machine_text
+
+    return machine_text()
 
 
 def scenes(quick: bool):
