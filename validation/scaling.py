@@ -1,7 +1,7 @@
 """Time per bead-step from the paper's 59 beads to about 40,000, serial and on 2 MPI ranks.
 
     python validation/scaling.py                 # about 10 minutes on 2 cores; writes scaling.md/.csv/.png
-    python validation/scaling.py --quick         # a smoke run of the same code on small scenes
+    python validation/scaling.py --quick         # a smoke run on small scenes (scaling-quick.*, not kept)
 
 Scenes: the paper's two coupled chains lengthened (2 N heavy beads + N - 1
 coupling beads) and single 1D chains of N beads, up to about 40,000 beads.
