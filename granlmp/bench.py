@@ -158,6 +158,14 @@ def machine_info() -> dict:
             "platform": platform.platform()}
 
 
+def machine_text() -> str:
+    """One line naming the machine a timing ran on: cores, CPU model, Python, granlmp."""
+    from . import __version__
+
+    m = machine_info()
+    return f"{m['nproc']} cores, {m['cpu_model']}; Python {m['python']}, granlmp {__version__}"
+
+
 def _timed(fn: Callable[[], object], repeats: int):
     """(median, min, max) of the wall times of ``repeats`` calls, and the last call's result."""
     times, result = [], None
@@ -172,7 +180,11 @@ def _errors(point: BenchPoint, series, truth, heavy: np.ndarray) -> None:
     """Fill ``point``'s errors from ``series`` against ``truth``; mark it failed if they are unusable."""
     from .compare import compare
 
-    c = compare(series, truth)
+    try:
+        c = compare(series, truth)
+    except GranlmpError as exc:  # e.g. a step longer than the run leaves frames the truth does not have
+        point.status, point.reason = "failed", str(exc).splitlines()[0]
+        return
     point.max_dv_heavy, point.max_dv_all = c.max_dv_heavy, c.max_dv_all
     point.peak_force_rel_error, point.energy_drift = c.peak_force_rel_error, c.energy_drift_a
     if not (math.isfinite(c.max_dv_all) and math.isfinite(c.max_dv_heavy)):

@@ -20,6 +20,37 @@ changes (velocities as V0, times as V0^(-1/5)); measuring dt and tau_end in
 units of contact times makes the model exact for a change of V0 and leaves
 mass ratios and layouts to the choice of the contact and its speed.
 
+The timestep aims at ``tol / SAFETY_FACTOR`` (:data:`SAFETY_FACTOR`), not at
+``tol``: C is the largest of the calibration presets' curves, but the late,
+exponential error growth of scenes with light beads depends on their light
+segment (one with light aluminium beads grows 2-3 times faster than the steel
+presets at 1e-6 V0), and the dt^2 law means that a margin of 1.5 in error
+costs only sqrt(1.5) = 1.22 in dt, which leaves the choice within a factor 2
+of the largest dt that meets the tolerance whenever the model holds to
+within a factor 4 / 1.5 = 2.7 in error.
+
+Two limits the model does not capture (validation/work_precision/tolerance.md):
+
+- Light beads outside the coupling network (a light segment on the chain axis)
+  make t_c shorter than the calibration's coupling-heavy contact, and dt
+  shrinks with it, although the measured heavy-bead error hardly changes:
+  their share of the heavy beads' momentum is small (with light beads of
+  R1/4, mass 1/64, the largest dt that meets 1e-3 is that of the R1/2
+  preset, and the choice is more than 2 times below it).
+- Round-off. LAMMPS integrates in SI units, micrometre overlaps on positions
+  of 0.1 m, and its double-precision round-off grows as dt shrinks (more
+  steps); the scenes' exponential error growth amplifies it like the
+  truncation error. On paper-heterogeneous to tau = 60 the heavy-bead error
+  is 1.8e-9 V0 at dt 0.0004 tau and 1.2e-8 at dt 0.00005; to tau = 400 on
+  paper-homogeneous it is 8.3e-7 at dt 0.000399, 1.1e-6 at 0.000326 and 1.0e-6
+  at 0.000163, and on light aluminium beads 3.6e-6 at 0.0004 and 2.6e-6 at
+  0.0002. Near 1e-6 V0 over a few hundred tau on the 2D scenes no dt is
+  reliably below the tolerance, and a smaller dt does not help.
+
+Measure the constants again with ``python validation/tolerance_check.py
+--measure`` (it prints :data:`VERLET_ERROR_CONSTANT`); check the rule with
+``python validation/tolerance_check.py``.
+
 Pure functions of the scene; nothing here runs LAMMPS or the solver.
 """
 
@@ -37,6 +68,8 @@ from .scene import CHAIN_COUPLING, Scene
 
 #: Johnson's prefactor of the two-sphere contact time.
 CONTACT_TIME_FACTOR = 2.868
+#: The timestep aims at tol / SAFETY_FACTOR (see the module docstring): 1.5 in error, 1.22 in dt.
+SAFETY_FACTOR = 1.5
 #: Peak bead velocity of the leading solitary wave of a chain struck by a bead of equal mass, in V0 (SPEC).
 SOLITARY_WAVE_PEAK = 0.682
 
@@ -223,7 +256,7 @@ def predicted_error(scene: Scene, dt_tau: float, tau_end: float) -> float:
 
 
 def dt_for_tolerance(scene: Scene, tol: float, tau_end: float) -> float:
-    """The largest LAMMPS timestep (tau) whose heavy-bead velocity error stays under ``tol``.
+    """The LAMMPS timestep (tau) whose heavy-bead velocity error stays under ``tol``, with a margin.
 
     Parameters
     ----------
@@ -236,13 +269,15 @@ def dt_for_tolerance(scene: Scene, tol: float, tau_end: float) -> float:
     Returns
     -------
     float
-        dt in tau, from dt = t_c sqrt(tol / C(tau_end / t_ref)) (see the module docstring).
+        dt in tau, from dt = t_c sqrt(tol / (SAFETY_FACTOR C(tau_end / t_ref))) (see the module
+        docstring): the model's predicted error at that dt is tol / SAFETY_FACTOR.
     """
     tol = check_tolerance(tol)
     if not (math.isfinite(tau_end) and tau_end > 0):
         raise SettingsError(f"tau_end must be a finite number > 0, got {tau_end!r}")
     tc = heavy_contact_time_tau(scene)
-    return tc * math.sqrt(tol / error_constant(scene_class(scene), tau_end / reference_contact_time_tau(scene)))
+    c = error_constant(scene_class(scene), tau_end / reference_contact_time_tau(scene))
+    return tc * math.sqrt(tol / (SAFETY_FACTOR * c))
 
 
 def on_frame_grid(dt_tau: float, frame_every_tau: float) -> float:

@@ -13,7 +13,7 @@ from granlmp.compare import compare
 from granlmp.errors import SettingsError
 from granlmp.reference import series_from_frames, solve
 from granlmp.scene import BeadKind, paper_heterogeneous, paper_homogeneous
-from granlmp.timestep import (VERLET_ERROR_CONSTANT, contact_times, dt_for_tolerance, error_constant,
+from granlmp.timestep import (SAFETY_FACTOR, VERLET_ERROR_CONSTANT, contact_times, dt_for_tolerance, error_constant,
                               hertz_contact_time_s, on_frame_grid, predicted_error, scene_class,
                               heavy_contact_time_tau)
 
@@ -68,7 +68,12 @@ def test_tighter_tolerance_faster_impact_lighter_beads_give_smaller_dt():
 def test_dt_is_the_model_inverted():
     hom = preset("paper-homogeneous")
     for tol, tau_end in ((1e-3, 400.0), (1e-6, 30.0), (1e-2, 2000.0)):
-        assert predicted_error(hom, dt_for_tolerance(hom, tol, tau_end), tau_end) == pytest.approx(tol)
+        assert predicted_error(hom, dt_for_tolerance(hom, tol, tau_end), tau_end) == pytest.approx(tol / SAFETY_FACTOR)
+
+
+def test_safety_factor_leaves_room_for_the_2x_window():
+    # dt^2: a factor 2 in dt is 4 in error, so the margin must stay well below 4 to keep the choice within 2x
+    assert 1.0 < SAFETY_FACTOR < 2.0
 
 
 def test_error_constant_is_monotone_and_extrapolates_upwards():
@@ -123,6 +128,8 @@ def test_loose_tolerance_is_met_on_a_short_run(name, tau_end, tmp_path, capsys):
     fine = RunSettings(dt_tau=on_frame_grid(fine.dt_tau, 0.5), tau_end=tau_end, frame_every_tau=0.5)
     truth = series_from_frames(scene, fine, *solve(scene, fine, "rk4"), "rk4")
     err = compare(series, truth).max_dv_heavy
-    assert err <= tol
+    # the margin is honoured: the error stays below the tolerance by the safety factor (C is the largest
+    # of the calibration curves, so on the calibration presets the model is an upper bound)
+    assert err <= tol / SAFETY_FACTOR
     # and the choice is not needlessly small: twice that dt would not be far below the tolerance
     assert err > tol / 40

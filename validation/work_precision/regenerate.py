@@ -2,6 +2,7 @@
 
     python validation/work_precision/regenerate.py                   # about 25 minutes on 2 cores
     python validation/work_precision/regenerate.py --skip-tolerance  # the benchmark only (about 8 minutes)
+    python validation/work_precision/regenerate.py --tau-end 10 --repeats 1 --out /tmp/wp  # a smoke test
 
 For each preset it does what `granlmp bench PRESET --tau-end 400 --out validation/work_precision`
 does (PRESET.csv, PRESET.json, PRESET.png), then writes README.md from the results (machine, the cheapest
@@ -117,18 +118,21 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tau-end", type=float, default=400.0)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--presets", default=",".join(PRESETS), help="comma-separated presets (default: all three)")
+    parser.add_argument("--out", type=Path, default=HERE, help="output directory (default: this one)")
     parser.add_argument("--skip-tolerance", action="store_true", help="do not run validation/tolerance_check.py")
     args = parser.parse_args()
     results = {}
-    for name in PRESETS:
+    for name in [n.strip() for n in args.presets.split(",") if n.strip()]:
         result = run_bench(preset(name), BenchConfig(tau_end=args.tau_end, repeats=args.repeats),
                            log=lambda m: print(m, file=sys.stderr, flush=True))
-        write_outputs(result, HERE, stem=name)
+        write_outputs(result, args.out, stem=name)
         print("\n".join(summary_lines(result)), flush=True)
         results[name] = result
-    (HERE / "README.md").write_text(readme(results, args.tau_end, args.repeats), encoding="utf-8")
+    (args.out / "README.md").write_text(readme(results, args.tau_end, args.repeats), encoding="utf-8")
     if not args.skip_tolerance:
-        return subprocess.call([sys.executable, str(HERE.parent / "tolerance_check.py")])
+        return subprocess.call([sys.executable, str(HERE.parent / "tolerance_check.py"), "--tau-end",
+                                f"{args.tau_end:g}", "--repeats", str(args.repeats), "--out", str(args.out)])
     return 0
 
 
