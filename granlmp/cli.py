@@ -363,37 +363,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="MPI ranks (default 1: in this process; N > 1: mpiexec -n N lmp)")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("bench", help="work-precision benchmark: LAMMPS dt, RK4 dt and DOP853 rtol "
-                                     "against a tight reference (CSV, JSON, PNG)")
-    p.add_argument("scene", metavar="SCENE", help="preset name (see 'granlmp scenes') or scene .toml file")
-    p.add_argument("--out", metavar="DIR", help="output directory (default runs/<scene name>-bench); "
-                                                "writes SCENE.csv, SCENE.json and SCENE.png there")
-    p.add_argument("--tau-end", type=float, default=400.0, metavar="T", help="simulated duration in tau (default 400)")
-    p.add_argument("--frame-every", type=float, default=0.5, metavar="TAU",
-                   help="frame interval in tau of the error comparison (default 0.5)")
-    p.add_argument("--repeats", type=int, default=3, metavar="N", help="timed repeats per point (default 3)")
-    p.add_argument("--lammps-dt", metavar="DT,...", help="LAMMPS timesteps in tau (default 0.002 to 0.5; '' skips)")
-    p.add_argument("--rk4-dt", metavar="DT,...", help="reference RK4 steps in tau (default 0.005 to 0.5; '' skips)")
-    p.add_argument("--rtol", metavar="RTOL,...", help="DOP853 tolerances (default 1e-4 to 1e-12; '' skips)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    debug_option(p)
-    p.set_defaults(func=_cmd_bench)
-
-    p = sub.add_parser("stress", help="stability map: dt, impact speed, mass ratio and long runs, "
-                                      "on LAMMPS and the reference RK4 (CSV, JSON, PNG)")
-    p.add_argument("scene", metavar="SCENE", help="preset name (see 'granlmp scenes') or scene .toml file")
-    p.add_argument("--out", metavar="DIR", help="output directory (default runs/<scene name>-stress)")
-    p.add_argument("--studies", default="dt,v0,mass,long", metavar="LIST",
-                   help="which studies, comma-separated, of dt, v0, mass, long (default all)")
-    p.add_argument("--engines", default="lammps,rk4", metavar="LIST", help="lammps, rk4 or both (default)")
-    p.add_argument("--tau-end", type=float, default=200.0, metavar="T",
-                   help="duration in tau of the dt, v0 and mass studies (default 200)")
-    p.add_argument("--long-tau-end", type=float, default=1e4, metavar="T",
-                   help="duration in tau of the long runs (default 1e4)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    debug_option(p)
-    p.set_defaults(func=_cmd_stress)
-
     p = sub.add_parser("reference", help="solve a scene with the reference ODE solver and write series.h5")
     scene_options(p, out_required=False)
     p.add_argument("--method", choices=("rk4", "dop853"), default="dop853",
@@ -426,6 +395,37 @@ def build_parser() -> argparse.ArgumentParser:
                    help="tolerance of the equipartition bead: chains' peak vx within this fraction (default 0.05)")
     debug_option(p)
     p.set_defaults(func=_cmd_summary)
+
+    p = sub.add_parser("bench", help="work-precision benchmark: LAMMPS dt, RK4 dt and DOP853 rtol "
+                                     "against a tight reference (CSV, JSON, PNG)")
+    p.add_argument("scene", metavar="SCENE", help="preset name (see 'granlmp scenes') or scene .toml file")
+    p.add_argument("--out", metavar="DIR", help="output directory (default runs/<scene name>-bench); "
+                                                "writes SCENE.csv, SCENE.json and SCENE.png there")
+    p.add_argument("--tau-end", type=float, default=400.0, metavar="T", help="simulated duration in tau (default 400)")
+    p.add_argument("--frame-every", type=float, default=0.5, metavar="TAU",
+                   help="frame interval in tau of the error comparison (default 0.5)")
+    p.add_argument("--repeats", type=int, default=3, metavar="N", help="timed repeats per point (default 3)")
+    p.add_argument("--lammps-dt", metavar="DT,...", help="LAMMPS timesteps in tau (default 0.002 to 0.5; '' skips)")
+    p.add_argument("--rk4-dt", metavar="DT,...", help="reference RK4 steps in tau (default 0.005 to 0.5; '' skips)")
+    p.add_argument("--rtol", metavar="RTOL,...", help="DOP853 tolerances (default 1e-4 to 1e-12; '' skips)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    debug_option(p)
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("stress", help="stability map: dt, impact speed, mass ratio and long runs, "
+                                      "on LAMMPS and the reference RK4 (CSV, JSON, PNG)")
+    p.add_argument("scene", metavar="SCENE", help="preset name (see 'granlmp scenes') or scene .toml file")
+    p.add_argument("--out", metavar="DIR", help="output directory (default runs/<scene name>-stress)")
+    p.add_argument("--studies", default="dt,v0,mass,long", metavar="LIST",
+                   help="which studies, comma-separated, of dt, v0, mass, long (default all)")
+    p.add_argument("--engines", default="lammps,rk4", metavar="LIST", help="lammps, rk4 or both (default)")
+    p.add_argument("--tau-end", type=float, default=200.0, metavar="T",
+                   help="duration in tau of the dt, v0 and mass studies (default 200)")
+    p.add_argument("--long-tau-end", type=float, default=1e4, metavar="T",
+                   help="duration in tau of the long runs (default 1e4)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    debug_option(p)
+    p.set_defaults(func=_cmd_stress)
 
     p = sub.add_parser("sweep", help="run a sweep file's points in parallel (finished points are kept), "
                                      "or show a sweep directory's status or plot its summary")
