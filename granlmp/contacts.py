@@ -121,6 +121,88 @@ class ContactNetwork:
         u = displacement[..., self.wall_bead, :]
         return -self.wall_gap_m - np.sum(u * self.wall_normal, axis=-1)
 
+    def motion_energies(self, positions: np.ndarray, ux: np.ndarray, uy: np.ndarray, n_beads: int,
+                        block_elements: int = 1 << 18):
+        """Contact energies of a motion, computed a block of frames at a time.
+
+        The same numbers as :meth:`pair_overlaps`, :meth:`wall_overlaps`,
+        :meth:`near_overlaps` and :meth:`energy` applied to the whole
+        (n_frames, n_beads, 2) displacement array, operation for operation,
+        but without its (n_frames, n_contacts, 2) temporaries: a block of
+        frames holds about ``block_elements`` contacts, so the temporaries stay
+        in cache instead of costing gigabytes of page faults on large scenes.
+
+        Parameters
+        ----------
+        positions : (n_beads, 2) m at t = 0
+        ux, uy : (n_frames, n_beads) m, displacements from t = 0
+
+        Returns
+        -------
+        pair_energy : (n_frames, n_pairs) J
+        wall_energy : (n_frames, n_wall_contacts) J
+        potential : (n_frames, n_beads) J
+            Per bead: half of each of its pairs' energy plus its wall contacts' energy, summed in the
+            order ``np.add.at`` over pair_i, then pair_j, then wall_bead would sum them.
+        closing : (n_near,) m
+            The largest overlap over frames of each near, non-network pair.
+        """
+        n_frames = ux.shape[0]
+        n_p, n_w, n_near = self.n_pairs, self.n_wall_contacts, len(self.near_i)
+        pair_energy = np.empty((n_frames, n_p))
+        wall_energy = np.empty((n_frames, n_w))
+        potential = np.zeros((n_frames, n_beads))
+        closing = np.full(n_near, -np.inf)
+        pair_d0 = positions[self.pair_j] - positions[self.pair_i]
+        near_d0 = positions[self.near_j] - positions[self.near_i]
+        pair_c, wall_c = 0.4 * self.pair_k, 0.4 * self.wall_k
+        neg_gap = -self.wall_gap_m
+        table = self._bead_terms(n_beads)
+        # np.take along axis 1 gathers columns several times faster than fancy indexing does.
+        take = np.take
+        step = max(1, block_elements // max(1, n_p + n_near + n_w))
+        for lo in range(0, n_frames, step):
+            f = slice(lo, min(lo + step, n_frames))
+            bx, by = ux[f], uy[f]
+            dx = pair_d0[:, 0] + (take(bx, self.pair_j, axis=1) - take(bx, self.pair_i, axis=1))
+            dy = pair_d0[:, 1] + (take(by, self.pair_j, axis=1) - take(by, self.pair_i, axis=1))
+            delta = self.pair_contact_m - np.sqrt(dx * dx + dy * dy)
+            pe = pair_energy[f]
+            np.multiply(pair_c, np.maximum(delta, 0.0) ** 2.5, out=pe)
+            wd = neg_gap - (take(bx, self.wall_bead, axis=1) * self.wall_normal[:, 0]
+                            + take(by, self.wall_bead, axis=1) * self.wall_normal[:, 1])
+            we = wall_energy[f]
+            np.multiply(wall_c, np.maximum(wd, 0.0) ** 2.5, out=we)
+            if n_near:
+                dx = near_d0[:, 0] + (take(bx, self.near_j, axis=1) - take(bx, self.near_i, axis=1))
+                dy = near_d0[:, 1] + (take(by, self.near_j, axis=1) - take(by, self.near_i, axis=1))
+                near = self.near_contact_m - np.sqrt(dx * dx + dy * dy)
+                np.maximum(closing, near.max(axis=0), out=closing)
+            half = 0.5 * pe
+            # Every contribution, then a zero column that pads beads with fewer terms (x + 0.0 is x).
+            terms = np.concatenate([half, half, we, np.zeros((half.shape[0], 1))], axis=1)
+            pot = potential[f]
+            for column in table:
+                pot += take(terms, column, axis=1)
+        return pair_energy, wall_energy, potential, closing
+
+    def _bead_terms(self, n_beads: int) -> np.ndarray:
+        """(n_ranks, n_beads) positions, in [pair_i, pair_j, wall_bead] concatenated, of each bead's terms.
+
+        Row r holds each bead's r-th term in the order ``np.add.at`` over pair_i, then pair_j, then
+        wall_bead adds them, or the padding position (one past the last term) if it has fewer.
+        """
+        beads = np.concatenate([self.pair_i, self.pair_j, self.wall_bead])
+        if not len(beads):
+            return np.zeros((0, n_beads), dtype=np.int64)
+        order = np.argsort(beads, kind="stable")
+        sorted_beads = beads[order]
+        first = np.r_[0, np.flatnonzero(sorted_beads[1:] != sorted_beads[:-1]) + 1]
+        rank = np.arange(len(beads)) - np.repeat(first, np.diff(np.r_[first, len(beads)]))
+        table = np.full((int(rank.max()) + 1, n_beads), len(beads), dtype=np.int64)
+        table[rank, sorted_beads] = order
+        return table
+
     @staticmethod
     def energy(k: np.ndarray, delta: np.ndarray) -> np.ndarray:
         """Hertz potential energy (2/5) k delta_+^(5/2), J."""

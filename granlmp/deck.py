@@ -10,6 +10,7 @@ This module renders; it does not run LAMMPS.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -210,6 +211,17 @@ def _neighbour_check_every(scene: Scene, settings: RunSettings, skin: float) -> 
     return int(max(1, min(1000, math.floor(0.25 * skin / (v_max * dt_s)))))
 
 
+@functools.lru_cache(maxsize=None)
+def _template(name: str):
+    """A compiled template, compiled once per process: a sweep renders hundreds of decks."""
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(template_dir()), undefined=jinja2.StrictUndefined,
+                             keep_trailing_newline=True, trim_blocks=True, lstrip_blocks=True,
+                             autoescape=False)
+    return env.get_template(name)
+
+
 def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: bool = True) -> Deck:
     """Render the deck of ``scene`` under ``settings`` (default :class:`RunSettings`).
 
@@ -218,8 +230,6 @@ def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: boo
     the run (see :func:`_wall_fixes`); ``prune=False`` gives every wall on
     every bead, the same trajectory at a higher cost.
     """
-    import jinja2
-
     settings = settings or RunSettings()
     b = bead_arrays(scene)
     material_types: dict[str, int] = {}
@@ -272,10 +282,7 @@ def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: boo
         "excitation": {"chain": exc.chain, "index": exc.index, "atom_id": scene.excited_bead + 1,
                        "v0": _num(scene.v0_m_s), "v0_bar": _num(scene.v0_bar)},
     }
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(template_dir()), undefined=jinja2.StrictUndefined,
-                             keep_trailing_newline=True, trim_blocks=True, lstrip_blocks=True,
-                             autoescape=False)
-    files = {INPUT_FILE: env.get_template("in.granlmp.j2").render(context),
-             DATA_FILE: env.get_template("data.granlmp.j2").render(context)}
+    files = {INPUT_FILE: _template("in.granlmp.j2").render(context),
+             DATA_FILE: _template("data.granlmp.j2").render(context)}
     return Deck(files=files, n_steps=settings.n_steps, frame_stride=settings.frame_stride, dt_s=dt_s,
                 dump_columns=columns, wall_fixes=tuple(walls))

@@ -167,12 +167,15 @@ class GuardHalt(GranlmpError):
         super().__init__(f"the energy guard stopped the run at step {step}: kinetic energy {ke_ratio:.3g} E0")
 
 
-def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True) -> float:
+def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower=None) -> float:
     """Run the deck in ``deck_dir`` for ``n_steps`` steps; return the wall time (s) of the steps.
 
     The deck's own ``run ${nsteps}`` is made a ``run 0`` (setup and the frame
     at t = 0); the steps follow in chunks continuing the same integration.
     A progress bar appears on stderr for runs that last more than 2 s.
+    A ``follower`` (:class:`granlmp.dump.DumpFollower`) parses the dump in a
+    thread during the steps, and is stopped when they end or fail (the
+    instance is closed, and the dump with it, only after that).
 
     Raises
     ------
@@ -184,8 +187,12 @@ def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True) -> float
     from tqdm import tqdm
 
     chunk = max(1000, n_steps // 100)
-    with LammpsSession(deck_dir, variables={STEPS_VARIABLE: "0"}) as session:
+    with LammpsSession(deck_dir, variables={STEPS_VARIABLE: "0"}) as session, \
+            contextlib.ExitStack() as following:
         session.file(INPUT_FILE)
+        if follower is not None:
+            following.callback(follower.stop)
+            follower.start()
         start = time.perf_counter()
         with tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=not progress,
                   desc="LAMMPS", leave=False) as bar:

@@ -146,7 +146,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         MPI ranks: 1 runs in this process through the lammps module; more run the
         deck with ``mpiexec -n n_ranks lmp`` (the wheels' launcher and executable).
     """
-    from .dump import read_dump
+    from .dump import DumpFollower, read_dump
     from .lammps_run import GuardHalt, lammps_version, load_lammps, run_deck, run_deck_mpi
     from .series import Series
 
@@ -168,11 +168,16 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             run_dir = stack.enter_context(staged_directory(out, force))
         deck.write(run_dir)
         (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
+        expected_frames = deck.n_steps // deck.frame_stride + 1
+        follower = None
+        if n_ranks == 1 and follow_dump(expected_frames * len(scene.beads) * len(deck.dump_columns)):
+            follower = DumpFollower(run_dir / DUMP_FILE, deck.dump_columns, expected_frames)
+            stack.callback(follower.close)
         try:
             if n_ranks > 1:
                 loop_s = run_deck_mpi(run_dir, deck.n_steps, n_ranks, deck.dt_s, progress=progress)
             else:
-                loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
+                loop_s = run_deck(run_dir, deck.n_steps, progress=progress, follower=follower)
         except GuardHalt as halt:
             raise InstabilityError(instability_message(scene, "LAMMPS", settings.dt_tau,
                                                        halt.time_s * math.sqrt(scene.zeta), halt.ke_ratio)) from None
@@ -181,7 +186,10 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
                 # Beads cannot leave the box of an energy-conserving run (deck.box_bounds): an unstable one.
                 raise InstabilityError(lost_beads_message(scene, "LAMMPS", settings.dt_tau)) from None
             raise
-        raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress)
+        if follower is not None:
+            raw = follower.result(progress=progress)
+        else:
+            raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress, expected_frames=expected_frames)
         series = Series.from_lammps_dump(raw, scene, deck, attrs={
             "lammps_version": lammps_version(), "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
             "mpi_ranks": n_ranks,
@@ -189,6 +197,28 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         series.to_h5(run_dir / SERIES_FILE)
     warn_drift(series, "LAMMPS")
     return series
+
+
+#: Dumps of at least this many numbers are parsed while LAMMPS runs (about 0.3 s of parsing):
+#: below it a thread would save little.
+FOLLOW_MIN_NUMBERS = 2_000_000
+
+
+def follow_dump(n_numbers: int) -> bool:
+    """Whether to parse a dump of ``n_numbers`` numbers in a thread while LAMMPS writes it.
+
+    Only big dumps, and only when this process may use more than one core:
+    on one core the thread would only take turns with LAMMPS. (Small runs,
+    such as sweep points, never follow; big runs on a fully loaded machine
+    lose nothing measurable, see validation/overhead.md.)
+    """
+    if n_numbers < FOLLOW_MIN_NUMBERS:
+        return False
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return cores > 1
 
 
 def warn_drift(series, engine: str) -> None:

@@ -130,25 +130,17 @@ class Series:
         """
         network = network or build_network(scene)
         b = bead_arrays(scene)
-        u = np.stack([ux, uy], axis=-1)
-        pair_delta = network.pair_overlaps(b["position"], u)
-        wall_delta = network.wall_overlaps(u)
-        pair_energy = ContactNetwork.energy(network.pair_k, pair_delta)
-        wall_energy = ContactNetwork.energy(network.wall_k, wall_delta)
         n_beads = len(scene.beads)
-        potential = np.zeros((len(time_s), n_beads))
-        # Each pair's energy is split equally between its beads so that the bead sum is the total.
-        np.add.at(potential, (slice(None), network.pair_i), 0.5 * pair_energy)
-        np.add.at(potential, (slice(None), network.pair_j), 0.5 * pair_energy)
-        np.add.at(potential, (slice(None), network.wall_bead), wall_energy)
+        # Frame block by frame block: the whole-array form needs (frames x contacts x 2) temporaries,
+        # gigabytes for thousands of beads; the numbers are the same.
+        pair_energy, wall_energy, potential, closing_max = network.motion_energies(b["position"], ux, uy, n_beads)
         kinetic = 0.5 * b["mass"] * (vx**2 + vy**2)
         # Energies cover the network of t = 0; say so if a pair outside it came into contact.
-        closing = network.near_overlaps(b["position"], u)
         attrs = dict(attrs or {})
-        if closing.size and closing.max() > 0.0:
-            n = int(np.argmax(closing.max(axis=0)))
+        if len(time_s) and closing_max.size and closing_max.max() > 0.0:
+            n = int(np.argmax(closing_max))
             p, q = scene.beads[network.near_i[n]], scene.beads[network.near_j[n]]
-            attrs["contacts_outside_network"] = int(np.sum(closing.max(axis=0) > 0.0))
+            attrs["contacts_outside_network"] = int(np.sum(closing_max > 0.0))
             warnings.warn(f"chain {p.chain} bead {p.index} and chain {q.chain} bead {q.index} came into contact "
                           f"though they were apart at t = 0; the potential energy leaves such contacts out",
                           RuntimeWarning, stacklevel=2)

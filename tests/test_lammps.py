@@ -285,3 +285,104 @@ def test_dump_reader_reports_a_truncated_dump(tmp_path):
         read_dump(tmp_path / "cut.dump", deck.dump_columns)
     with pytest.raises(GranlmpError, match="no column"):
         read_dump(tmp_path / DUMP_FILE, ["id", "x"])
+
+
+def test_dump_follower_equals_reading_afterwards(tmp_path, monkeypatch):
+    """Parsing the dump while LAMMPS writes it gives the arrays of reading the finished dump."""
+    import granlmp.dump as dump
+    from granlmp.dump import DumpFollower
+
+    monkeypatch.setattr(dump._SpareCore, "__call__", lambda self: True)  # follow even on a busy machine
+
+    deck = render_deck(preset("paper-heterogeneous"), RunSettings(tau_end=40.0, frame_every_tau=0.1))
+    deck.write(tmp_path)
+    follower = DumpFollower(tmp_path / DUMP_FILE, deck.dump_columns, poll_s=0.001)
+    follower.FOLLOW_BATCH_BYTES = 5000  # many small runs of frames, while the file grows
+    run_deck(tmp_path, deck.n_steps, progress=False, follower=follower)
+    followed = follower.result()
+    after = read_dump(tmp_path / DUMP_FILE, deck.dump_columns)
+    assert followed.n_frames == after.n_frames == 401
+    np.testing.assert_array_equal(followed.steps, after.steps)
+    for column in deck.dump_columns:
+        assert followed.columns[column].tobytes() == after.columns[column].tobytes(), column
+
+
+def test_dump_follower_never_parses_a_frame_being_written(tmp_path, monkeypatch):
+    """A dump that grows by a few bytes at a time, cut mid-line and mid-header, is read whole and exact."""
+    import time
+
+    import granlmp.dump as dump
+    from granlmp.dump import DumpFollower
+
+    monkeypatch.setattr(dump._SpareCore, "__call__", lambda self: True)
+
+    deck = render_deck(preset("chain-1d"), RunSettings(tau_end=10.0, frame_every_tau=0.5))
+    deck.write(tmp_path)
+    run_deck(tmp_path, deck.n_steps, progress=False)
+    text = (tmp_path / DUMP_FILE).read_bytes()
+    growing = tmp_path / "growing.dump"
+    follower = DumpFollower(growing, deck.dump_columns, poll_s=0.0005)
+    follower.FOLLOW_BATCH_BYTES = 1
+    with open(growing, "wb", buffering=0) as f:
+        follower.start()
+        rng = np.random.default_rng(3)
+        at = 0
+        while at < len(text):
+            n = int(rng.integers(1, 400))
+            f.write(text[at:at + n])
+            at += n
+            time.sleep(0.0002)
+        time.sleep(0.05)
+        follower.stop()
+    assert follower._stream.parser.n_frames == 20  # all but the last, which only the end of the run completes
+    followed = follower.result()
+    after = read_dump(growing, deck.dump_columns)
+    assert followed.n_frames == after.n_frames == 21
+    for column in deck.dump_columns:
+        assert followed.columns[column].tobytes() == after.columns[column].tobytes(), column
+
+
+def test_dump_reader_handles_a_truncated_final_frame(tmp_path):
+    """A dump cut inside its last frame: reading it is an error naming that frame, followed or not."""
+    from granlmp.dump import DumpFollower
+    from granlmp.errors import GranlmpError
+
+    deck = render_deck(preset("chain-1d"), RunSettings(tau_end=5.0, frame_every_tau=1.0))
+    deck.write(tmp_path)
+    run_deck(tmp_path, deck.n_steps, progress=False)
+    text = (tmp_path / DUMP_FILE).read_bytes()
+    last = text.rfind(b"ITEM: TIMESTEP")
+    body = text.find(b"\n", text.find(b"ITEM: ATOMS", last)) + 1
+    for cut in (len(text) - 40, len(text) - 1, body + 50, body):
+        (tmp_path / "cut.dump").write_bytes(text[:cut])
+        with pytest.raises(GranlmpError, match="frame 6 .*incomplete"):
+            read_dump(tmp_path / "cut.dump", deck.dump_columns)
+        follower = DumpFollower(tmp_path / "cut.dump", deck.dump_columns).start()
+        with pytest.raises(GranlmpError, match="frame 6 .*incomplete"):
+            follower.result()
+    # cut right after a frame's last line: the frames before it are all there
+    (tmp_path / "cut.dump").write_bytes(text[:last])
+    cut = read_dump(tmp_path / "cut.dump", deck.dump_columns)
+    whole = read_dump(tmp_path / DUMP_FILE, deck.dump_columns)
+    assert cut.n_frames == whole.n_frames - 1 == 5
+    for column in deck.dump_columns:
+        assert cut.columns[column].tobytes() == whole.columns[column][:5].tobytes(), column
+
+
+def test_dump_reader_batches_equal_frame_by_frame(tmp_path):
+    """Frames parsed many to a numpy call, or one by one (batches of one frame), give the same doubles."""
+    import granlmp.dump as dump
+
+    deck = render_deck(preset("paper-homogeneous"), RunSettings(tau_end=20.0, frame_every_tau=0.1))
+    deck.write(tmp_path)
+    run_deck(tmp_path, deck.n_steps, progress=False)
+    batched = read_dump(tmp_path / DUMP_FILE, deck.dump_columns)
+    original = dump.BLOCK_BYTES
+    try:
+        dump.BLOCK_BYTES = 2000  # smaller than a frame: every block holds at most one frame start
+        single = read_dump(tmp_path / DUMP_FILE, deck.dump_columns)
+    finally:
+        dump.BLOCK_BYTES = original
+    assert batched.n_frames == single.n_frames == 201
+    for column in deck.dump_columns:
+        assert batched.columns[column].tobytes() == single.columns[column].tobytes(), column

@@ -114,41 +114,38 @@ def write_report(args, rows: list[dict]) -> None:
     args.out.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
-#: From a cProfile of one paper-homogeneous point (tau_end 400, frames every 0.5 tau) on this machine.
-ANALYSIS = """## Where the overhead goes
+#: From the stages of one paper-homogeneous point (tau_end 400, frames every 0.5 tau) on this machine
+#: (validation/overhead.py) and side-by-side measurements of each change.
+ANALYSIS = """## Where the overhead goes, and what was done
 
 The sweep machinery (one process, workers forked once that each load LAMMPS
-once, results as small JSON files, the summary table) costs 2-3 % of the
-wall time. The rest is per run, outside the LAMMPS loop; a profile of one
-point (1.44 s, of which 0.95 s LAMMPS loop):
+once, results as small JSON files, the summary table) costs 2-4 % of the
+wall time. The rest is per run, outside the LAMMPS loop. Before the changes
+below the ratio was 1.47x (frames every 0.5 tau) and 1.30x (every 2 tau), a
+point 1.44 s of which 0.95 s LAMMPS loop. Changes, each measured side by
+side with the code before it (series arrays bit-identical):
 
-| stage | time (s) | where |
-|---|---|---|
-| reading the text dump (801 frames, one `np.loadtxt` per frame) | 0.29 | `granlmp/dump.py` `read_dump` |
-| rendering the deck (a new Jinja2 environment compiles both templates on every call) | 0.08 | `granlmp/deck.py` `render_deck` |
-| series from the dump, `series.h5` | 0.10 | `granlmp/series.py` |
-| creating and closing the LAMMPS instance | 0.005 | `granlmp/lammps_run.py` |
-| the summary (`granlmp.analysis.summarize`) | 0.01 | |
+| stage of a point | before | now | change |
+|---|---|---|---|
+| reading the text dump (801 frames) | 0.17 s in a stage run (0.124 s side by side; 0.29 s under cProfile) | 0.13 s (0.104 s side by side) | atom lines of many frames to one `np.loadtxt` call (`granlmp/dump.py`) |
+| rendering the deck | 22 ms | 4 ms | Jinja2 environment and templates compiled once per process (`granlmp/deck.py`) |
+| series from the dump | 0.03 s | 0.014 s | contact energies a block of frames at a time, `np.take`, no `np.add.at` (`granlmp/contacts.py`) |
+| series.h5 | 0.05 s | 0.05 s | unchanged (compression costs more time than it saves, validation/overhead.md) |
 
-The LAMMPS instance is not the cost (5 ms a run). The dump is: LAMMPS
+Parsing the dump in a thread while LAMMPS runs (`granlmp/dump.py`
+`DumpFollower`) is not used for sweep points: their dumps are small (under
+2 million numbers), and with --jobs equal to the cores there is no core for
+the thread; on a busy machine it slowed the LAMMPS loop by more than it hid.
+
+What is left at the default frame interval is mostly the dump: LAMMPS
 formats every frame as `%.17g` text inside its loop (which is why the loop
-times of the two frame intervals above differ) and granlmp parses it back.
-Changes that would bring the default frame interval under 1.3x:
-
-- `lammps_run.run_deck` + `pipeline.run_lammps`: take the frames from the
-  running instance instead of a dump, i.e. run in chunks of `frame_stride`
-  steps and after each gather `x`, `v` (`lmp.numpy.extract_atom`, or
-  `gather_atoms` across ranks) and the wall fixes' per-atom forces
-  (`lmp.numpy.extract_fix(ID, LMP_STYLE_ATOM, LMP_TYPE_ARRAY)`) into
-  preallocated float64 arrays, handed to `Series.from_motion`; keep writing the
-  dump only when asked (`keep_dump`). This removes both the text formatting in
-  the loop and the 0.29 s of parsing.
-- `deck.render_deck`: build the Jinja2 environment once (a module-level
-  `functools.lru_cache` on a function returning it) so templates compile
-  once per process, not per run (about 0.02-0.05 s of the 0.08 s).
-- `dump.read_dump`, if the dump stays: parse the whole file's numeric lines
-  with one `np.loadtxt` / `np.fromstring` call and reshape by frame, instead
-  of one call per frame.
+times of the two frame intervals above differ) and granlmp parses it back
+(about 0.1 s a point, number by number at about 140 ns). Taking the frames
+from the running instance instead (run in chunks of `frame_stride` steps;
+gather `x`, `v` and the wall fixes' per-atom forces with
+`lmp.numpy.extract_atom` / `extract_fix`) would remove both, but the run
+directory's dump is part of the interface contract and `lmp -in in.granlmp`
+must keep writing it, so the dump would have to be written anyway.
 """
 
 

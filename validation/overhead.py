@@ -44,7 +44,8 @@ def wall(cmd, cwd=None) -> float:
 def stages(scene_spec: str, work: Path) -> dict[str, float]:
     """Seconds of each stage of one in-process run (the same calls as granlmp run)."""
     from granlmp.deck import DUMP_FILE, render_deck
-    from granlmp.dump import read_dump
+    from granlmp.dump import DumpFollower, read_dump
+    from granlmp.pipeline import follow_dump
     from granlmp.lammps_run import load_lammps, run_deck
     from granlmp.scene import RunSettings, load
     from granlmp.series import Series
@@ -59,10 +60,19 @@ def stages(scene_spec: str, work: Path) -> dict[str, float]:
     deck = render_deck(scene, settings)
     d = deck.write(work / "stages", overwrite=True)
     t["render and write deck"] = time.perf_counter() - start
-    t["LAMMPS steps (loop)"] = run_deck(d, deck.n_steps, progress=False)
+    expected = deck.n_steps // deck.frame_stride + 1
+    follower = None
+    if follow_dump(expected * len(scene.beads) * len(deck.dump_columns)):
+        follower = DumpFollower(d / DUMP_FILE, deck.dump_columns, expected)
+    t["LAMMPS steps (loop)"] = run_deck(d, deck.n_steps, progress=False, follower=follower)
     start = time.perf_counter()
-    raw = read_dump(d / DUMP_FILE, deck.dump_columns)
-    t["read dump"] = time.perf_counter() - start
+    if follower is not None:
+        followed = follower._stream.parser.n_frames if follower._stream is not None else 0
+        raw = follower.result()
+        t["frames parsed during the loop"] = followed
+    else:
+        raw = read_dump(d / DUMP_FILE, deck.dump_columns, expected_frames=expected)
+    t["read dump (after the loop)"] = time.perf_counter() - start
     start = time.perf_counter()
     series = Series.from_lammps_dump(raw, scene, deck)
     t["build series"] = time.perf_counter() - start
@@ -137,23 +147,54 @@ def main():
 NOTES = """
 ## Where the time went, and what was done
 
-- Dump reading was MDAnalysis's DumpReader: about 1 s to import MDAnalysis (it pulls in scipy) and a
-  Python loop over every atom line (about 1.2 s for paper-homogeneous's 801 frames; minutes for 4,000 beads
-  with 1,000 frames). granlmp/dump.py now streams the dump in 8 MB blocks and parses each frame with
-  `np.loadtxt` (numpy's C parser, correctly rounded: the same doubles as MDAnalysis's float64
-  `additional_columns`, checked bit for bit by tests/test_lammps.py), so neither MDAnalysis nor scipy is
-  imported by `granlmp run`; parsing `%.17g` text (about 100 ns a number) is now the cost of reading.
-- The dump lost its x y z columns (positions are x0 + u), which cuts LAMMPS's Output time and the text to
-  parse by about a third (validation/deck_choices.md).
-- Series building (energies from the contact network, granlmp/series.py from_motion and
-  granlmp/contacts.py) and series.h5 writing are vectorized numpy over frames already; for the 4,000-bead
-  scene they take the seconds shown above.
+Earlier: dump reading moved from MDAnalysis (a Python loop over atom lines, and 1 s of imports) to numpy's
+C parser (`np.loadtxt`, correctly rounded: the same doubles as MDAnalysis's float64 `additional_columns`,
+checked bit for bit by tests/test_lammps.py), and the dump lost its x y z columns (positions are x0 + u).
 
-Targets were ratio <= 2.5 on paper-homogeneous (met) and <= 1.2 on the 4,000-bead scene (not met: the
-dump's 1,001 frames x 5,999 atoms of `%.17g` text take about 8 s to parse and the series' energies about
-7 s, against about 30 s of LAMMPS). What would close the gap: parsing frames in a second thread while
-LAMMPS writes them (the lammps module's ctypes calls release the GIL), and computing the series' contact
-overlaps (granlmp/contacts.py pair_overlaps / near_overlaps) frame block by frame block.
+Then, measured side by side in one script on this machine (2 cores shared with other CPU-heavy jobs, so
+medians of repeats, range in brackets; every change leaves the series arrays bit-identical, checked on
+both scenes with `np.array_equal` against the arrays of the code before it):
+
+- **Series building** (granlmp/contacts.py `ContactNetwork.motion_energies`, used by
+  granlmp/series.py `from_motion`): the pair, wall and near-pair overlaps and energies are computed a
+  block of frames at a time (about 2^18 contacts a block) with `np.take` along the bead axis, and the
+  per-bead potential energy is summed through a (rank x bead) table of each bead's terms instead of
+  `np.add.at`, in the order `np.add.at` summed them. 4,000-bead scene: 6.6-8.7 s -> 1.1-1.6 s (the
+  whole-array form made (1001 x 18,457 x 2) temporaries for the near pairs alone, 300 MB each).
+- **Dump parsing** (granlmp/dump.py): frames are still checked header by header, but their atom lines
+  go to `np.loadtxt` many frames to a call (a run of frames up to the 8 MB block). paper-homogeneous:
+  0.124 -> 0.104 s for the 801 frames (the per-call cost was a fifth); 4,000-bead frames (294 kB
+  each): no change (0.97 vs 0.94 s per 40 MB), since there the cost is the parsing of `%.17g` numbers
+  itself, about 140 ns each. `np.fromstring(sep=" ")` and `float()` of `bytes.split()` give the same
+  doubles but are 20-40 % slower than `np.loadtxt`, so they were dropped. A frame whose last line lacks
+  its newline is now reported as incomplete (its last number may have been cut short) instead of read.
+- **Parsing while LAMMPS runs** (`DumpFollower`, started by granlmp/lammps_run.py `run_deck` for
+  `granlmp run` when the dump will hold at least 2 million numbers, so never for the paper's scenes or
+  sweep points): a thread parses the frames that the next frame's `ITEM: TIMESTEP` shows complete;
+  the last frame, or all of them should the thread fail, is read after the run. 4,000-bead scene at
+  tau_end 25 (the same 294 MB dump, in-process `run_lammps`, alternating, 2 pairs):
+  - with a core free: 32.1 s with the thread (4.0 s after the loop) against 44.0 s without
+    (15.8 s after the loop): the parse is hidden.
+  - with both cores busy (other jobs), the first version of the thread made things worse: 54.8 s
+    (49.1-60.6) against 47.1 s (45.0-49.3), the loop itself slowing by 20 s. So the thread now parses
+    only while /proc/stat shows an idle core (counting its own use), and otherwise waits and leaves the
+    frames to after the run: busy machine 48.8 s against 45.7 s (one pair; the loop 31.3 vs 29.7 s).
+    In the table's in-process stage run the machine was busy and the thread parsed 4 frames.
+- **Deck rendering** (granlmp/deck.py): the Jinja2 environment and templates are compiled once per
+  process (`functools.lru_cache`): 22 ms -> 4 ms a deck (paper-homogeneous, median of 20). It matters
+  for sweeps, not here.
+- **series.h5**: left contiguous and uncompressed. On the 4,000-bead arrays (400 MB, mostly exact
+  zeros ahead of the wave) contiguous took 0.69-0.86 s, gzip level 1 0.99 s (9 MB), lzf 2.1 s (17 MB):
+  compression does not save time, though gzip 1 would save disk.
+
+Targets: ratio <= 2.5 on paper-homogeneous: met (1.79). Ratio <= 1.2 on the 4,000-bead scene: **not met**
+on this machine (median 1.40; the best run, with a core free, 1.24). What remains after the LAMMPS loop
+is parsing the 294 MB of `%.17g` text (about 8 s on one core), hidden only when a core is free; the
+series (1.5 s), series.h5 (0.7-1.2 s) and process start-up (about 1 s) alone are about 3.5 s, i.e. 1.12x
+of a 29 s loop. Closing the gap on a busy machine needs less text to parse: a faster exact decimal
+parser (numba, already a dependency, could run an Eisel-Lemire conversion at 20-30 ns a number, but a
+correctly rounded one needs care and its own tests), or frames taken from the running instance (see
+validation/bench_sweep.md) with the dump kept only as the contract's record.
 """
 
 
