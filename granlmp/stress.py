@@ -35,7 +35,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import GranlmpError, LammpsError
+from .errors import GranlmpError, LammpsError, SettingsError
 from .guards import InstabilityError
 from .scene import CHAIN_COUPLING, Material, RunSettings, Scene
 
@@ -60,7 +60,8 @@ class StressPoint:
 
     ``status``: 'ok' (finished, error <= 1e-2 V0 where measured), 'inaccurate'
     (finished, error above), 'unstable' (stopped by the energy guard, lost atoms,
-    or not finite), 'model' (left the system the equations describe), 'failed'.
+    or not finite), 'model' (left the system the equations describe), 'failed',
+    'refused' (``--tol`` refused the tolerance as below the rounding floor; not run).
     """
 
     study: str
@@ -204,13 +205,22 @@ def v0_study(scene: Scene, tau_end: float, engines=ENGINES, fixed_dt: float = 0.
         # the same number of contact times as tau_end at the scene's own V0
         t_end = tau_end * (v0 / base_v0) ** -0.2
         tc = shortest_contact_time_tau(variant)
-        tol_dt = on_frame_grid(dt_for_tolerance(variant, tol, t_end), GRID_TAU)
-        if tol_dt > GRID_TAU:  # a whole number of tau, so that its frames fall on the truth's
+        try:
+            tol_dt = on_frame_grid(dt_for_tolerance(variant, tol, t_end), GRID_TAU)
+        except SettingsError as exc:   # below the rounding floor at this speed: recorded, not run
+            tol_dt, refused = None, str(exc)
+        if tol_dt is not None and tol_dt > GRID_TAU:  # a whole number of tau: its frames fall on the truth's
             tol_dt = float(math.floor(tol_dt))
-        t_end = math.ceil(t_end / max(tol_dt, GRID_TAU)) * max(tol_dt, GRID_TAU)
+        t_end = math.ceil(t_end / max(tol_dt or GRID_TAU, GRID_TAU)) * max(tol_dt or GRID_TAU, GRID_TAU)
         ref = truth(variant, t_end)
         for engine in engines:
             for choice, dt in (("fixed", fixed_dt), (f"tol {tol:g}", tol_dt)):
+                if dt is None:
+                    settings = _grid_settings(fixed_dt, t_end)
+                    points.append(_point("v0", engine, variant, settings, tc, status="refused", message=refused,
+                                         dt_choice=choice))
+                    report(f"  v0 {engine:6s} V0_bar = {v0:<6g} ({choice}): refused, {refused}")
+                    continue
                 settings = _grid_settings(dt, t_end)
                 series, status, message, wall = run_engine(engine, variant, settings)
                 p = _point("v0", engine, variant, settings, tc, status=status, message=message, wall_s=wall,

@@ -17,11 +17,14 @@ with t_ref the heavy-heavy contact time at V0, the time scale of the pulse,
 and C a measured curve (:data:`VERLET_ERROR_CONSTANT`). Every contact time
 scales as v^(-1/5), and so does the whole motion of a Hertz system when V0
 changes (velocities as V0, times as V0^(-1/5)); measuring dt and tau_end in
-units of contact times makes the model exact for a change of V0 and leaves
-mass ratios and layouts to the choice of the contact and its speed.
+units of contact times makes the model exact for a change of V0 up to the
+chaotic spread of the late error growth (paper-homogeneous at V0_bar 1e-3 has
+twice the C of V0_bar 1e-4 at T = 41, which C covers), and leaves mass ratios
+and layouts to the choice of the contact and its speed.
 
 The timestep aims at ``tol / SAFETY_FACTOR`` (:data:`SAFETY_FACTOR`), not at
-``tol``: C is the largest of the calibration presets' curves, but the late,
+``tol``: C is the largest of the calibration scenes' curves of the scene's
+class (:func:`scene_class`), but the late,
 exponential error growth of scenes with light beads depends on their light
 segment (one with light aluminium beads grows 2-3 times faster than the steel
 presets at 1e-6 V0), and the dt^2 law means that a margin of 1.5 in error
@@ -29,26 +32,30 @@ costs only sqrt(1.5) = 1.22 in dt, which leaves the choice within a factor 2
 of the largest dt that meets the tolerance whenever the model holds to
 within a factor 4 / 1.5 = 2.7 in error.
 
-Two limits the model does not capture (validation/work_precision/tolerance.md):
+The rounding floor. LAMMPS integrates in SI doubles, micrometre overlaps on
+positions of 0.5 m; its rounding grows with the number of steps, and the
+scenes' error growth amplifies it like the truncation error, so below some dt
+the error rises again (paper-homogeneous to tau = 400: 8.3e-7 V0 at dt
+0.000399 tau, 1.1e-6 at 0.000326, 1.0e-6 at 0.000163). The smallest error any
+dt reaches, :data:`ROUNDING_FLOOR`, grows with tau_end like C (about 8e-7 V0 at
+tau 400 on the coupled presets, 4e-4 at tau 800); :func:`dt_for_tolerance`
+refuses a tol below SAFETY_FACTOR times it (:func:`check_reachable`), since no
+dt can then keep the margin: ask for a larger tol, run shorter, or use the
+reference solver (RK4 reaches about 1e-8 V0).
 
-- Light beads outside the coupling network (a light segment on the chain axis)
-  make t_c shorter than the calibration's coupling-heavy contact, and dt
-  shrinks with it, although the measured heavy-bead error hardly changes:
-  their share of the heavy beads' momentum is small (with light beads of
-  R1/4, mass 1/64, the largest dt that meets 1e-3 is that of the R1/2
-  preset, and the choice is more than 2 times below it).
-- Round-off. LAMMPS integrates in SI units, micrometre overlaps on positions
-  of 0.1 m, and its double-precision round-off grows as dt shrinks (more
-  steps); the scenes' exponential error growth amplifies it like the
-  truncation error. On paper-heterogeneous to tau = 60 the heavy-bead error
-  is 1.8e-9 V0 at dt 0.0004 tau and 1.2e-8 at dt 0.00005; to tau = 400 on
-  paper-homogeneous it is 8.3e-7 at dt 0.000399, 1.1e-6 at 0.000326 and 1.0e-6
-  at 0.000163, and on light aluminium beads 3.6e-6 at 0.0004 and 2.6e-6 at
-  0.0002. Near 1e-6 V0 over a few hundred tau on the 2D scenes no dt is
-  reliably below the tolerance, and a smaller dt does not help.
+A limit the model does not capture: light beads outside the coupling network
+(a light segment on the chain axis) make t_c shorter than the calibration's
+coupling-heavy contact, and dt shrinks with it, although the measured
+heavy-bead error hardly changes: their share of the heavy beads' momentum is
+small (with light beads of R1/4, mass 1/64, the largest dt that meets 1e-3 is
+that of the R1/2 preset, and the choice is more than 2 times below it). This
+errs on the safe side; a rule weighting contacts by the momentum they pass to
+heavy beads would give lighter beads a larger dt, which the rule keeps the
+other way round on purpose (a light segment can only add error).
 
-Measure the constants again with ``python validation/tolerance_check.py
---measure`` (it prints :data:`VERLET_ERROR_CONSTANT`); check the rule with
+Measure the curves again with ``python validation/tolerance_check.py
+--measure`` (it prints :data:`VERLET_ERROR_CONSTANT` and
+:data:`ROUNDING_FLOOR`); check the rule with
 ``python validation/tolerance_check.py``.
 
 Pure functions of the scene; nothing here runs LAMMPS or the solver.
@@ -75,36 +82,79 @@ SOLITARY_WAVE_PEAK = 0.682
 
 #: C(T) of the error model, T = tau_end / t_ref: (T, C) pairs, C the heavy-bead error
 #: max |dv| / V0 over tau <= tau_end divided by (dt / t_c)^2, for LAMMPS velocity Verlet
-#: against a tight RK4 solution. Two curves: scenes with coupling beads, whose light
+#: against a tight RK4 solution. Three curves: scenes with coupling beads, whose light
 #: beads rattle between four heavy neighbours and make the error grow exponentially
-#: after the first transit, and scenes without, whose error grows about linearly.
-#: Measured with the benchmark on the presets to tau = 800 (LAMMPS dt 0.002, 0.005, 0.01 tau; the
-#: largest C over those dt at each T):  python validation/tolerance_check.py --measure  prints this
-#: table; one preset's curve is the ``verlet_error_constant`` entry of the JSON of
-#:     granlmp bench PRESET --tau-end 800 --lammps-dt 0.002,0.005,0.01 --rk4-dt '' --rtol ''
-#: C is flat in dt (velocity Verlet's dt^2) to within 30 % while the error stays below about 1e-2 V0;
-#: beyond, the larger dt saturate, and the largest C is the smaller dt's.
+#: after the first transit; those that also have a light segment on the chains, whose
+#: trapped, rattling light beads make it grow faster still beyond T ~ 30 (paper-heterogeneous
+#: is 19 times paper-homogeneous at T = 41); and scenes without coupling beads, whose error
+#: grows slowly. Measured on the presets to tau = 800 (T = 52) with LAMMPS dt 0.001, 0.002,
+#: 0.004 tau; 'coupled' is the largest of paper-homogeneous and of the same scene at V0_bar 1e-3
+#: (to T = 52) and 1e-5 (to T = 26), 'coupled-light' the largest of those and paper-heterogeneous,
+#: 'uncoupled' chain-1d:  python validation/tolerance_check.py --measure  prints this table and
+#: ROUNDING_FLOOR. At each T, C is the largest over the dt whose error is below 1e-2 V0 (beyond,
+#: the error saturates) and at least twice the smallest error of the runs at half that dt or less
+#: (otherwise rounding, not dt^2, makes it; see ROUNDING_FLOOR).
 VERLET_ERROR_CONSTANT: dict[str, tuple[tuple[float, float], ...]] = {
-    # paper-homogeneous and paper-heterogeneous (the larger C of the two at each T); t_c = 7.27 tau,
-    # t_ref = 15.4 tau
     "coupled": (
-        (0.487, 0.144), (0.553, 0.144), (0.619, 0.144), (0.681, 0.144), (0.78, 0.144), (0.879, 0.206),
-        (0.974, 0.242), (1.11, 0.247), (1.27, 0.247), (1.43, 0.247), (1.59, 0.29), (1.79, 0.29), (2.01, 0.29),
-        (2.27, 0.305), (2.57, 0.305), (2.89, 0.309), (3.28, 0.309), (3.67, 0.309), (4.16, 0.309), (4.68, 0.309),
-        (5.29, 0.342), (5.96, 0.342), (6.71, 0.396), (7.56, 1.48), (8.56, 2.03), (9.64, 2.03), (10.9, 5.48),
-        (12.2, 5.62), (13.8, 9.99), (15.6, 11.6), (17.6, 42), (19.9, 144), (22.4, 172), (25.2, 262), (28.5, 693),
-        (32.1, 1.13e+03), (36.2, 6.55e+03), (40.9, 4.36e+04), (46.1, 5.8e+04), (52, 8.26e+04),
+        (0.5, 0.145), (0.563, 0.145), (0.634, 0.145), (0.715, 0.145), (0.805, 0.168), (0.907, 0.223),
+        (1.02, 0.265), (1.15, 0.267), (1.3, 0.267), (1.46, 0.283), (1.64, 0.313), (1.85, 0.319), (2.09, 0.32),
+        (2.35, 0.333), (2.65, 0.333), (2.98, 0.333), (3.36, 0.333), (3.79, 0.338), (4.26, 0.338), (4.8, 0.338),
+        (5.41, 0.338), (6.1, 0.35), (6.87, 0.382), (7.74, 1.54), (8.71, 2.03), (9.82, 2.03), (11.1, 5.59),
+        (12.5, 5.59), (14, 10.1), (15.8, 13.9), (17.8, 42), (20.1, 143), (22.6, 172), (25.4, 261), (28.7, 657),
+        (32.3, 686), (36.4, 1.71e+03), (41, 6.06e+03), (46.2, 1.38e+04), (52, 4.89e+04),
     ),
-    # chain-1d; t_c = t_ref = 15.4 tau
+    "coupled-light": (
+        (0.5, 0.145), (0.563, 0.145), (0.634, 0.145), (0.715, 0.145), (0.805, 0.168), (0.907, 0.223),
+        (1.02, 0.265), (1.15, 0.267), (1.3, 0.267), (1.46, 0.283), (1.64, 0.313), (1.85, 0.319), (2.09, 0.32),
+        (2.35, 0.333), (2.65, 0.333), (2.98, 0.333), (3.36, 0.333), (3.79, 0.338), (4.26, 0.338), (4.8, 0.342),
+        (5.41, 0.342), (6.1, 0.35), (6.87, 0.396), (7.74, 1.54), (8.71, 2.03), (9.82, 2.03), (11.1, 5.62),
+        (12.5, 5.62), (14, 10.1), (15.8, 13.9), (17.8, 42), (20.1, 143), (22.6, 172), (25.4, 261), (28.7, 691),
+        (32.3, 1.13e+03), (36.4, 8.12e+03), (41, 5.49e+04), (46.2, 7.33e+04), (52, 1.06e+05),
+    ),
     "uncoupled": (
-        (1.01, 1.18), (1.14, 1.18), (1.23, 1.18), (1.36, 1.18), (1.53, 1.35), (1.69, 1.41), (1.85, 1.41),
-        (2.05, 1.54), (2.27, 1.6), (2.5, 1.6), (2.76, 1.77), (3.05, 1.88), (3.38, 1.93), (3.74, 2.09),
-        (4.16, 2.24), (4.58, 2.41), (5.07, 2.55), (5.62, 2.7), (6.21, 2.85), (6.86, 3.02), (7.6, 3.33),
-        (8.42, 3.54), (9.29, 3.8), (10.3, 7.39), (11.4, 7.39), (12.6, 7.39), (13.9, 7.39), (15.4, 9.9),
-        (17.1, 11.3), (18.9, 12.1), (20.9, 21.8), (23.1, 21.8), (25.6, 21.8), (28.3, 21.8), (31.4, 25),
-        (34.7, 25.7), (38.4, 25.7), (42.5, 25.7), (47, 25.7), (52, 25.7),
+        (0.5, 0.565), (0.563, 0.565), (0.634, 0.565), (0.715, 0.565), (0.805, 0.62), (0.907, 0.969),
+        (1.02, 1.19), (1.15, 1.19), (1.3, 1.19), (1.46, 1.19), (1.64, 1.42), (1.85, 1.42), (2.09, 1.62),
+        (2.35, 1.63), (2.65, 1.77), (2.98, 1.77), (3.36, 1.93), (3.79, 2.14), (4.26, 2.33), (4.8, 2.53),
+        (5.41, 2.67), (6.1, 3.01), (6.87, 3.05), (7.74, 3.55), (8.71, 3.8), (9.82, 6.36), (11.1, 7.46),
+        (12.5, 7.46), (14, 7.46), (15.8, 7.46), (17.8, 8.26), (20.1, 14.5), (22.6, 21.8), (25.4, 21.8),
+        (28.7, 21.8), (32.3, 21.8), (36.4, 21.8), (41, 21.8), (46.2, 21.8), (52, 21.8),
     ),
 }
+
+#: ROUNDING_FLOOR(T): the smallest heavy-bead error max |dv| / V0 to tau_end = T t_ref over the
+#: LAMMPS dt 0.0002 to 0.004 tau, at the calibration's V0_bar = 1e-4. LAMMPS integrates in SI
+#: doubles, micrometre overlaps on positions of 0.5 m; its rounding grows with the number of steps
+#: and the scenes' error growth amplifies it like the truncation error, so below some dt the error
+#: rises again and there is a floor that grows with tau_end. 'coupled': the larger of the two coupled
+#: presets (it applies to every scene with coupling beads); 'uncoupled': chain-1d. Same command as C.
+ROUNDING_FLOOR: dict[str, tuple[tuple[float, float], ...]] = {
+    "coupled": (
+        (0.5, 1.14e-10), (0.563, 1.18e-10), (0.634, 1.63e-10), (0.715, 2.16e-10), (0.805, 3.1e-10),
+        (0.907, 3.82e-10), (1.02, 4.04e-10), (1.15, 4.04e-10), (1.3, 4.56e-10), (1.46, 5.75e-10),
+        (1.64, 6.13e-10), (1.85, 7.92e-10), (2.09, 1.17e-09), (2.35, 1.46e-09), (2.65, 1.46e-09),
+        (2.98, 1.58e-09), (3.36, 1.76e-09), (3.79, 1.84e-09), (4.26, 3.69e-09), (4.8, 4.45e-09),
+        (5.41, 4.45e-09), (6.1, 4.45e-09), (6.87, 6.23e-09), (7.74, 1.27e-08), (8.71, 1.81e-08),
+        (9.82, 2.39e-08), (11.1, 4.79e-08), (12.5, 4.79e-08), (14, 5.08e-08), (15.8, 8.78e-08),
+        (17.8, 1.68e-07), (20.1, 5.13e-07), (22.6, 5.13e-07), (25.4, 6.7e-07), (28.7, 2.38e-06),
+        (32.3, 7.21e-06), (36.4, 3.2e-05), (41, 0.000213), (46.2, 0.000279), (52, 0.000426),
+    ),
+    "uncoupled": (
+        (0.5, 1.05e-10), (0.563, 1.18e-10), (0.634, 1.51e-10), (0.715, 1.83e-10), (0.805, 2.73e-10),
+        (0.907, 3.43e-10), (1.02, 4e-10), (1.15, 4.4e-10), (1.3, 4.97e-10), (1.46, 4.97e-10), (1.64, 4.97e-10),
+        (1.85, 6.87e-10), (2.09, 1.39e-09), (2.35, 1.57e-09), (2.65, 1.61e-09), (2.98, 1.84e-09),
+        (3.36, 2.15e-09), (3.79, 2.21e-09), (4.26, 2.29e-09), (4.8, 3.17e-09), (5.41, 4.05e-09), (6.1, 4.1e-09),
+        (6.87, 4.54e-09), (7.74, 4.54e-09), (8.71, 4.71e-09), (9.82, 7.08e-09), (11.1, 8.18e-09),
+        (12.5, 9.46e-08), (14, 1.24e-07), (15.8, 1.63e-07), (17.8, 1.95e-07), (20.1, 2.78e-07),
+        (22.6, 2.78e-07), (25.4, 3.62e-07), (28.7, 3.62e-07), (32.3, 4.22e-07), (36.4, 4.34e-07),
+        (41, 4.34e-07), (46.2, 4.35e-07), (52, 4.35e-07),
+    ),
+}
+#: The V0_bar ROUNDING_FLOOR was measured at, and how the floor scales with V0_bar: rounding relative
+#: to the overlaps (which scale as V0^(4/5)) grows as V0^(-4/5), and rounding b that grows as the number
+#: of steps 1/dt against truncation a dt^2 makes a smallest error of order a^(1/3) b^(2/3), so
+#: V0^(-8/15). Measured: 3 to 7 times the floor at V0_bar 1e-5 for T = 5 to 26 (this law: 3.4).
+FLOOR_V0_BAR = 1e-4
+FLOOR_V0_EXPONENT = -8.0 / 15.0
 
 
 @dataclass(frozen=True)
@@ -220,26 +270,81 @@ def reference_contact_time_tau(scene: Scene) -> float:
 
 
 def scene_class(scene: Scene) -> str:
-    """'coupled' if the scene has coupling beads, else 'uncoupled': which error curve applies."""
-    return "coupled" if any(b.chain == CHAIN_COUPLING for b in scene.beads) else "uncoupled"
+    """Which error curve applies: 'uncoupled' without coupling beads; with them 'coupled-light' if
+    beads of a kind other than the heavy (reference) one sit on the chains (a light segment), else
+    'coupled'."""
+    if not any(b.chain == CHAIN_COUPLING for b in scene.beads):
+        return "uncoupled"
+    light = any(b.chain != CHAIN_COUPLING and b.kind != scene.reference_kind for b in scene.beads)
+    return "coupled-light" if light else "coupled"
+
+
+def _curve_value(table, t: float) -> float:
+    """A measured (T, value) curve at T: log-linear between points, the first point's value before
+    them, and beyond the last an exponential in T at the mean rate of the table's second half (the
+    fastest growth the measurement shows)."""
+    ts = np.array([p for p, _ in table])
+    logv = np.log([v for _, v in table])
+    if t <= ts[-1]:
+        return float(np.exp(np.interp(t, ts, logv)))
+    mid = int(np.searchsorted(ts, ts[-1] / 2))
+    slope = (logv[-1] - logv[mid]) / (ts[-1] - ts[mid])
+    return float(np.exp(logv[-1] + max(slope, 0.0) * (t - ts[-1])))
 
 
 def error_constant(scene_kind: str, t_over_tc: float) -> float:
-    """C(T) of the error model for ``scene_kind`` ('coupled' or 'uncoupled') at T = tau_end / t_ref.
+    """C(T) of the error model for ``scene_kind`` (:func:`scene_class`) at T = tau_end / t_ref.
 
     Interpolated log-linearly in T between the measured points; before the
     first point C is taken as that point's (the error only grows with time);
     beyond the last it is extrapolated exponentially in T at the mean rate of
     the table's second half, the fastest growth the measurement shows.
     """
-    table = VERLET_ERROR_CONSTANT[scene_kind]
-    ts = np.array([t for t, _ in table])
-    logc = np.log([c for _, c in table])
-    if t_over_tc <= ts[-1]:
-        return float(np.exp(np.interp(t_over_tc, ts, logc)))
-    mid = int(np.searchsorted(ts, ts[-1] / 2))
-    slope = (logc[-1] - logc[mid]) / (ts[-1] - ts[mid])
-    return float(np.exp(logc[-1] + max(slope, 0.0) * (t_over_tc - ts[-1])))
+    return _curve_value(VERLET_ERROR_CONSTANT[scene_kind], t_over_tc)
+
+
+def rounding_floor(scene: Scene, tau_end: float) -> float:
+    """The smallest heavy-bead error max |dv| / V0 that LAMMPS reaches at any dt on ``scene`` to ``tau_end``.
+
+    :data:`ROUNDING_FLOOR` at T = tau_end / t_ref (read like C, :func:`error_constant`), scaled from the
+    calibration's V0_bar to the scene's as V0_bar^(-8/15) (:data:`FLOOR_V0_EXPONENT`), at most 2.
+    """
+    kind = "uncoupled" if scene_class(scene) == "uncoupled" else "coupled"
+    floor = _curve_value(ROUNDING_FLOOR[kind], tau_end / reference_contact_time_tau(scene))
+    # capped where the extrapolation loses meaning: the heavy beads' speeds stay below about V0
+    # (energy), so two solutions differ by at most about 2 V0
+    return min(floor * (scene.v0_bar / FLOOR_V0_BAR) ** FLOOR_V0_EXPONENT, 2.0)
+
+
+def check_reachable(scene: Scene, tol: float, tau_end: float) -> None:
+    """SettingsError if ``tol`` is below SAFETY_FACTOR times the rounding floor of ``scene`` to ``tau_end``.
+
+    No dt meets such a tolerance with the margin the timestep promises: a smaller dt only adds rounding
+    (:func:`rounding_floor`). The message gives the floor, the tolerance and the longest run that would
+    be accepted, and the reference solver as the way to errors below it.
+    """
+    floor = rounding_floor(scene, tau_end)
+    if tol >= SAFETY_FACTOR * floor:
+        return
+    # the longest run whose floor still admits tol (the floor only grows with tau_end)
+    lo, hi = 0.0, tau_end
+    for _ in range(50):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if tol >= SAFETY_FACTOR * rounding_floor(scene, mid) else (lo, mid)
+    if lo > 0.01 * tau_end:
+        digits = 10.0 ** (math.floor(math.log10(lo)) - 2)  # rounded down to three digits, so that it is accepted
+        shorter = f"a --tau-end of at most {math.floor(lo / digits) * digits:.3g}"
+    else:
+        shorter = "a much shorter --tau-end"
+    # the tolerance to suggest, rounded up to two digits so that it is accepted
+    step = 10.0 ** (math.floor(math.log10(SAFETY_FACTOR * floor)) - 1)
+    need = math.ceil(SAFETY_FACTOR * floor / step * (1 - 1e-12)) * step
+    raise SettingsError(
+        f"--tol {tol:g} is below what LAMMPS can reach on this scene to tau {tau_end:g}: its heavy-bead error "
+        f"does not fall below about {floor:.2g} V0 at any dt (double-precision rounding of the SI positions, "
+        f"amplified over the run like any error), and --tol needs {SAFETY_FACTOR:g} times that; ask for "
+        f"--tol {need:.2g} or more, {shorter}, or use `granlmp reference --method rk4`, "
+        f"which reaches about 1e-8 V0")
 
 
 def check_tolerance(tol) -> float:
@@ -255,7 +360,7 @@ def predicted_error(scene: Scene, dt_tau: float, tau_end: float) -> float:
     return error_constant(scene_class(scene), tau_end / reference_contact_time_tau(scene)) * (dt_tau / tc) ** 2
 
 
-def dt_for_tolerance(scene: Scene, tol: float, tau_end: float) -> float:
+def dt_for_tolerance(scene: Scene, tol: float, tau_end: float, *, check_floor: bool = True) -> float:
     """The LAMMPS timestep (tau) whose heavy-bead velocity error stays under ``tol``, with a margin.
 
     Parameters
@@ -265,6 +370,9 @@ def dt_for_tolerance(scene: Scene, tol: float, tau_end: float) -> float:
         Tolerance on max |dv| / V0 over heavy beads and over tau <= tau_end, in (0, 1).
     tau_end : float
         Duration of the run, in tau (the error grows with it).
+    check_floor : bool
+        Refuse (SettingsError, :func:`check_reachable`) a tol below SAFETY_FACTOR times the rounding
+        floor; False returns the model's dt regardless (for checking the refusal).
 
     Returns
     -------
@@ -275,6 +383,8 @@ def dt_for_tolerance(scene: Scene, tol: float, tau_end: float) -> float:
     tol = check_tolerance(tol)
     if not (math.isfinite(tau_end) and tau_end > 0):
         raise SettingsError(f"tau_end must be a finite number > 0, got {tau_end!r}")
+    if check_floor:
+        check_reachable(scene, tol, tau_end)
     tc = heavy_contact_time_tau(scene)
     c = error_constant(scene_class(scene), tau_end / reference_contact_time_tau(scene))
     return tc * math.sqrt(tol / (SAFETY_FACTOR * c))

@@ -13,9 +13,9 @@ from granlmp.compare import compare
 from granlmp.errors import SettingsError
 from granlmp.reference import series_from_frames, solve
 from granlmp.scene import BeadKind, paper_heterogeneous, paper_homogeneous
-from granlmp.timestep import (SAFETY_FACTOR, VERLET_ERROR_CONSTANT, contact_times, dt_for_tolerance, error_constant,
-                              hertz_contact_time_s, on_frame_grid, predicted_error, scene_class,
-                              heavy_contact_time_tau)
+from granlmp.timestep import (ROUNDING_FLOOR, SAFETY_FACTOR, VERLET_ERROR_CONSTANT, check_reachable, contact_times,
+                              dt_for_tolerance, error_constant, hertz_contact_time_s, on_frame_grid, predicted_error,
+                              rounding_floor, scene_class, heavy_contact_time_tau)
 
 
 def test_contact_time_is_johnsons_formula_and_scales_as_v_to_minus_one_fifth():
@@ -45,7 +45,8 @@ def test_the_shortest_contact_is_the_light_one():
     hom = contact_times(preset("paper-homogeneous"))
     assert hom[0].label == "coupling-heavy"
     assert contact_times(preset("chain-1d"))[0].label == "heavy-heavy"
-    assert scene_class(preset("paper-heterogeneous")) == "coupled"
+    assert scene_class(preset("paper-homogeneous")) == "coupled"
+    assert scene_class(preset("paper-heterogeneous")) == "coupled-light"
     assert scene_class(preset("chain-1d")) == "uncoupled"
 
 
@@ -57,7 +58,7 @@ def quarter_light():
 
 def test_tighter_tolerance_faster_impact_lighter_beads_give_smaller_dt():
     hom = preset("paper-homogeneous")
-    assert dt_for_tolerance(hom, 1e-6, 400) < dt_for_tolerance(hom, 1e-4, 400) < dt_for_tolerance(hom, 1e-3, 400)
+    assert dt_for_tolerance(hom, 1e-5, 400) < dt_for_tolerance(hom, 1e-4, 400) < dt_for_tolerance(hom, 1e-3, 400)
     assert dt_for_tolerance(hom, 1e-3, 50) > dt_for_tolerance(hom, 1e-3, 400)  # the error grows with time
     assert dt_for_tolerance(paper_homogeneous(v0_bar=1e-3), 1e-3, 400) < dt_for_tolerance(hom, 1e-3, 400)
     assert dt_for_tolerance(paper_homogeneous(v0_bar=1e-5), 1e-3, 400) > dt_for_tolerance(hom, 1e-3, 400)
@@ -68,7 +69,8 @@ def test_tighter_tolerance_faster_impact_lighter_beads_give_smaller_dt():
 def test_dt_is_the_model_inverted():
     hom = preset("paper-homogeneous")
     for tol, tau_end in ((1e-3, 400.0), (1e-6, 30.0), (1e-2, 2000.0)):
-        assert predicted_error(hom, dt_for_tolerance(hom, tol, tau_end), tau_end) == pytest.approx(tol / SAFETY_FACTOR)
+        dt = dt_for_tolerance(hom, tol, tau_end, check_floor=False)  # 1e-2 to tau 2000 is below the floor
+        assert predicted_error(hom, dt, tau_end) == pytest.approx(tol / SAFETY_FACTOR)
 
 
 def test_safety_factor_leaves_room_for_the_2x_window():
@@ -81,6 +83,56 @@ def test_error_constant_is_monotone_and_extrapolates_upwards():
         ts = np.geomspace(0.1, 3 * table[-1][0], 200)
         cs = [error_constant(kind, t) for t in ts]
         assert np.all(np.diff(cs) >= 0) and all(c > 0 for c in cs)
+    # a light segment only adds error
+    for t in np.geomspace(0.1, 100, 50):
+        assert error_constant("coupled-light", t) >= error_constant("coupled", t)
+
+
+def test_rounding_floor_grows_with_the_run_and_with_smaller_v0():
+    for table in ROUNDING_FLOOR.values():
+        assert all(b[1] >= a[1] for a, b in zip(table, table[1:]))
+    hom = preset("paper-homogeneous")
+    floors = [rounding_floor(hom, t) for t in (100, 200, 300, 400, 800, 1600)]
+    assert np.all(np.diff(floors) > 0) and floors[0] < 1e-7
+    # Hertz scaling: the same number of contact times at a smaller V0 has larger overlaps' rounding
+    assert rounding_floor(paper_homogeneous(v0_bar=1e-5), 400 * 10**0.2) > rounding_floor(hom, 400)
+
+
+@pytest.mark.parametrize("name, tol, tau_end, refused", [
+    ("paper-homogeneous", 1e-6, 400, True),    # measured best over dt: 8.3e-7 (a dt of 0.000399)
+    ("paper-heterogeneous", 1e-6, 400, True),
+    ("paper-homogeneous", 1e-6, 100, False),
+    ("paper-homogeneous", 1e-3, 800, False),
+    ("chain-1d", 1e-6, 400, False),            # measured 6.8e-7 at the chosen dt
+])
+def test_a_tolerance_below_the_rounding_floor_is_refused(name, tol, tau_end, refused):
+    scene = preset(name)
+    assert (tol < SAFETY_FACTOR * rounding_floor(scene, tau_end)) == refused
+    if not refused:
+        check_reachable(scene, tol, tau_end)
+        assert dt_for_tolerance(scene, tol, tau_end) == dt_for_tolerance(scene, tol, tau_end, check_floor=False)
+        return
+    with pytest.raises(SettingsError) as info:
+        dt_for_tolerance(scene, tol, tau_end)
+    message = str(info.value)
+    assert "\n" not in message and "rounding" in message and "--tau-end" in message
+    assert "granlmp reference --method rk4" in message and f"{rounding_floor(scene, tau_end):.2g}" in message
+    # the model's dt is still there for whoever checks the refusal
+    assert dt_for_tolerance(scene, tol, tau_end, check_floor=False) > 0
+    # the remedies it offers are accepted: the tolerance it names, and the run length it names
+    need = float(message.split("ask for --tol ")[1].split()[0])
+    dt_for_tolerance(scene, need * 1.01, tau_end)
+    shorter = float(message.split("a --tau-end of at most ")[1].split(",")[0])
+    assert 0 < shorter < tau_end
+    dt_for_tolerance(scene, tol, shorter)
+
+
+def test_refused_tolerance_is_one_line_exit_2_before_running(capsys, tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "paper-homogeneous", "--tol", "1e-6", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "rounding" in err
+    assert "--tau-end" in err and not out.exists()
 
 
 def test_on_frame_grid():

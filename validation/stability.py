@@ -51,8 +51,10 @@ def v0_table(data: dict) -> list[str]:
                 return next(p for p in pts if p["v0_bar"] == v0 and p["engine"] == engine
                             and p["dt_choice"].startswith(choice))
             lf, lt, rf = pick("lammps", "fixed"), pick("lammps", "tol"), pick("rk4", "fixed")
+            tol_cell = ("refused (below the rounding floor)" if lt["status"] == "refused"
+                        else f"{f(lt['error_heavy'], '.1e')} ({lt['dt_tau']:.3g})")
             rows.append(f"| {name} | {v0:g} | {f(rf['max_overlap_r1'], '.2e')} | {f(lf['error_heavy'], '.1e')} | "
-                        f"{f(lt['error_heavy'], '.1e')} ({lt['dt_tau']:.3g}) | {f(rf['error_heavy'], '.1e')} |")
+                        f"{tol_cell} | {f(rf['error_heavy'], '.1e')} |")
     return rows
 
 
@@ -79,7 +81,8 @@ def report(data: dict) -> str:
     hom = data["paper-homogeneous"]["summary"]
     one = data["chain-1d"]["summary"]
     v0_pts = [p for d in data.values() for p in d["points"] if p["study"] == "v0"]
-    tol_errors = [p["error_heavy"] for p in v0_pts if p["engine"] == "lammps" and p["dt_choice"].startswith("tol")]
+    tol_errors = [p["error_heavy"] for p in v0_pts if p["engine"] == "lammps" and p["dt_choice"].startswith("tol")
+                  and p["status"] != "refused"]
     overlaps = [p["max_overlap_r1"] for p in v0_pts]
     mass_pts = [p for d in data.values() for p in d["points"] if p["study"] == "mass" and p["status"] == "ok"]
     stable_fraction = {}

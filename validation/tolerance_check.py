@@ -1,7 +1,7 @@
 """Does `granlmp run --tol` pick a timestep that meets the tolerance, and not a needlessly small one?
 
     python validation/tolerance_check.py            # the tables; about 10 minutes on 2 cores
-    python validation/tolerance_check.py --measure  # the error constant of granlmp/timestep.py (3 minutes)
+    python validation/tolerance_check.py --measure  # the C and floor curves of granlmp/timestep.py (5 minutes)
     python validation/tolerance_check.py --tau-end 20 --scenes chain-1d --repeats 1 --out /tmp/t  # smoke test
 
 For each scene (the three presets and scenes of other mass ratios, light
@@ -14,11 +14,16 @@ chosen dt within a factor 2 and bisecting that bracket's log width.
 Then run time and error of paper-homogeneous at the default dt and at
 --tol 1e-3 and 1e-6. Writes validation/work_precision/tolerance.md.
 
-``--measure`` runs the benchmark's LAMMPS sweep (dt 0.002, 0.005, 0.01 tau)
-on the presets to tau = 800 and prints VERLET_ERROR_CONSTANT for
-granlmp/timestep.py: per class of scene, the largest C(T) over its presets.
-The same curve is in the ``verlet_error_constant`` entry of the JSON that
-``granlmp bench SCENE --tau-end 800 --lammps-dt 0.002,0.005,0.01 --rk4-dt '' --rtol ''`` writes.
+A tolerance that ``dt_for_tolerance`` refuses (below 1.5 times the rounding
+floor of the scene and run) is reported as refused, and the refusal checked:
+no dt tried around the model's dt (half, same, twice, and the bisection
+towards smaller dt) may meet tol / 1.5, the margin `--tol` promises.
+
+``--measure`` runs LAMMPS at dt 0.0002 to 0.004 tau on the presets to tau = 800 (and the
+homogeneous scene at V0_bar 1e-3 and 1e-5 over the same number of contact times, or half
+of it) against a tight RK4 solution, keeps the running heavy-bead errors in
+``--measure-dir`` (reused when present), and prints VERLET_ERROR_CONSTANT and
+ROUNDING_FLOOR for granlmp/timestep.py (see :func:`measure`).
 """
 
 from __future__ import annotations
@@ -33,12 +38,13 @@ from pathlib import Path
 import numpy as np
 
 from granlmp import RunSettings, preset, run_lammps
-from granlmp.bench import TRUTH_STEPS_PER_CONTACT, BenchConfig, machine_info, run_bench, running_heavy_error
+from granlmp.bench import TRUTH_STEPS_PER_CONTACT, machine_info, running_heavy_error
 from granlmp.compare import compare
 from granlmp.reference import series_from_frames, solve
 from granlmp.scene import STEEL, BeadKind, Excitation, Material, Scene, Segment, coupling_radius, two_chain
-from granlmp.timestep import (dt_for_tolerance, on_frame_grid, predicted_error, scene_class,
-                              heavy_contact_time_tau)
+from granlmp.errors import SettingsError
+from granlmp.timestep import (SAFETY_FACTOR, dt_for_tolerance, heavy_contact_time_tau, on_frame_grid,
+                              predicted_error, rounding_floor, scene_class)
 
 HERE = Path(__file__).parent / "work_precision"
 TAU_END = 400.0
@@ -159,6 +165,34 @@ def largest_passing(scene, truth, tol, n_chosen, cache, max_steps=MAX_STEPS, ste
     return passing
 
 
+def refused_row(label, tc, tol, floor, scene, truth, n, cache, max_steps) -> str:
+    """The row of a tolerance that ``dt_for_tolerance`` refuses (below SAFETY_FACTOR times the rounding floor).
+
+    The refusal is right if no dt meets tol / SAFETY_FACTOR, the margin --tol promises (and none
+    meets tol itself, unless by the floor's noise): the model's dt without the floor check (n steps
+    per frame), twice and half of it, and whatever ``largest_passing`` tries from there.
+    """
+    head = f"| {label} | {tc:.3g} | {tol:g} | refused: below the rounding floor {floor:.2g} | "
+    tried = [m for m in (max(1, round(n / 2)), n, 2 * n) if m * TAU_END / FRAME <= max_steps]
+    if not tried:
+        return head + f"| not checked ({n * TAU_END / FRAME:.2g} steps) | | |"
+    for m in tried:
+        lammps_error(scene, truth, m, cache)
+    if min(cache[m] for m in tried) > tol:  # the bisection from the model's dt, on the smaller dt
+        largest_passing(scene, truth, tol, n, cache, max_steps)
+    best = min(cache, key=cache.get)
+    # --tol promises tol / SAFETY_FACTOR: refusing is right if no dt reaches that; if one reaches tol, only
+    # at a dt no model foresees (the floor is noise around its trend), say so
+    if cache[best] > tol:
+        verdict = "right: none meets tol"
+    elif cache[best] > tol / SAFETY_FACTOR:
+        verdict = f"right: none meets tol / {SAFETY_FACTOR:g}, this dt meets tol"
+    else:
+        verdict = f"**wrong**: meets tol / {SAFETY_FACTOR:g}"
+    return head + (f"| best error {cache[best]:.2e} at dt {FRAME / best:.4g} (of the {len(cache)} dt run on this "
+                   f"scene, {FRAME / max(cache):.4g} to {FRAME / min(cache):.4g}) | - | refusal {verdict} |")
+
+
 def tolerance_rows(selected=None, max_steps=MAX_STEPS) -> list[str]:
     rows = []
     for label, scene in scenes():
@@ -169,8 +203,16 @@ def tolerance_rows(selected=None, max_steps=MAX_STEPS) -> list[str]:
         truth = truth_of(scene)
         cache: dict[int, float] = {}
         for tol in TOLERANCES:
-            dt = on_frame_grid(dt_for_tolerance(scene, tol, TAU_END), FRAME)
+            try:
+                dt_for_tolerance(scene, tol, TAU_END)
+                refused = None
+            except SettingsError:
+                refused = rounding_floor(scene, TAU_END)
+            dt = on_frame_grid(dt_for_tolerance(scene, tol, TAU_END, check_floor=False), FRAME)
             n = round(FRAME / dt)
+            if refused is not None:
+                rows.append(refused_row(label, tc, tol, refused, scene, truth, n, cache, max_steps))
+                continue
             head = f"| {label} | {tc:.3g} | {tol:g} | {dt:.4g} | {predicted_error(scene, dt, TAU_END):.2e} "
             if TAU_END / dt > max_steps:
                 rows.append(head + f"| not run ({TAU_END / dt:.2g} steps) | | |")
@@ -188,19 +230,36 @@ def tolerance_rows(selected=None, max_steps=MAX_STEPS) -> list[str]:
             # the first failing dt above the largest passing one: the bracket the bisection ended in
             above = [FRAME / m for m in failing if m < best]
             bracket = f"; {min(above):.4g} fails" if above else "; no larger dt tried"
-            within = "yes" if err <= tol and dt_best <= 2 * dt * (1 + 1e-9) else "**no**"
+            within = ("yes" if dt_best <= 2 * dt * (1 + 1e-9) else "**no**, on the safe side") if err <= tol else "**no**"
             rows.append(head + f"| {err:.2e} ({verdict}) | {dt_best:.4g} (error {cache[best]:.2e}{bracket}) | "
                         f"{dt_best / dt:.2f} ({within}) |")
     return rows
+
+
+FLOOR_TAUS = (100.0, 200.0, 300.0, 400.0, 800.0)
+
+
+def floor_rows() -> list[str]:
+    """The rounding floor of the model at a few tau_end, for the scenes of the tolerance table."""
+    return [f"| {label} | " + " | ".join(f"{rounding_floor(scene, t):.2g}" for t in FLOOR_TAUS) + " |"
+            for label, scene in scenes()]
 
 
 def readme_rows(repeats: int = 3) -> list[str]:
     scene = preset("paper-homogeneous")
     truth = truth_of(scene)
     rows = []
-    for how, dt in (("default (`--dt 0.01`)", 0.01),
-                    *((f"`--tol {tol:g}`", on_frame_grid(dt_for_tolerance(scene, tol, TAU_END), FRAME))
-                      for tol in TOLERANCES)):
+    choices = [("default (`--dt 0.01`)", 0.01)]
+    for tol in TOLERANCES:
+        try:
+            choices.append((f"`--tol {tol:g}`", on_frame_grid(dt_for_tolerance(scene, tol, TAU_END), FRAME)))
+        except SettingsError:
+            choices.append((f"`--tol {tol:g}`", None))
+    for how, dt in choices:
+        if dt is None:
+            rows.append(f"| {how} | refused: below the rounding floor {rounding_floor(scene, TAU_END):.2g} "
+                        f"| | | | | | |")
+            continue
         s = RunSettings(dt_tau=dt, tau_end=TAU_END, frame_every_tau=FRAME)
         whole, loops = [], []
         for _ in range(repeats):
@@ -215,23 +274,122 @@ def readme_rows(repeats: int = 3) -> list[str]:
     return rows
 
 
-def measure() -> int:
-    """Print VERLET_ERROR_CONSTANT: per class, the largest C(T) over the presets of that class."""
-    curves: dict[str, list] = {}
-    for name in ("paper-homogeneous", "paper-heterogeneous", "chain-1d"):
-        scene = preset(name)
-        config = BenchConfig(tau_end=2 * TAU_END, lammps_dt_tau=(0.002, 0.005, 0.01), rk4_dt_tau=(),
-                             dop853_rtol=(), repeats=1)
-        result = run_bench(scene, config, log=lambda m: print(m, file=sys.stderr, flush=True))
-        curves.setdefault(scene_class(scene), []).append(result.verlet_constant_curve)
-    print("VERLET_ERROR_CONSTANT = {")
-    for kind, cs in curves.items():
-        # the presets of a class share t_c, so their curves share the T grid up to the frame rounding
-        ts = np.array([t for t, _ in cs[0]])
-        env = np.max([np.interp(ts, [t for t, _ in c], [v for _, v in c]) for c in cs], axis=0)
-        pairs = ", ".join(f"({t:.3g}, {c:.3g})" for t, c in zip(ts, env))
-        print(f'    "{kind}": ({pairs}),')
-    print("}")
+#: --measure: LAMMPS timesteps (tau) of the C curves; at each T the largest C among those whose error is
+#: still below MEASURE_SATURATION (beyond, the error saturates and stops following dt^2).
+MEASURE_C_DT = (0.001, 0.002, 0.004)
+#: --measure: further, smaller timesteps for the rounding floor (the minimum over all of these of the
+#: heavy-bead error at each T); below about 0.0004 tau the 2D scenes' error rises again as dt shrinks.
+MEASURE_FLOOR_DT = (0.0002, 0.0004, 0.0008)
+MEASURE_SATURATION = 1e-2
+#: --measure: the scenes: the presets, and the homogeneous scene at other V0, which checks how the
+#: floor scales with V0 (the curves printed are the presets').
+MEASURE_SCENES = ("paper-homogeneous", "paper-heterogeneous", "chain-1d", "v0-1e-3", "v0-1e-5")
+
+
+def _measure_scene(name: str):
+    return two_chain([("heavy", 20, True)], v0_bar=float(name[3:]),
+                     name=f"homogeneous-{name}") if name.startswith("v0-") else preset(name)
+
+
+def _measure_one(name: str, tau_end: float, out: Path) -> Path:
+    """Truth and LAMMPS runs of one measured scene to ``tau_end``; their running heavy-bead errors in an npz."""
+    from granlmp.timestep import reference_contact_time_tau
+
+    scene = _measure_scene(name)
+    path = out / f"{name}.npz"
+    if path.exists():  # a previous --measure's runs (delete the directory to run them again)
+        return path
+    if name.startswith("v0-"):
+        # the presets' run in units of contact time (they scale as V0^(-1/5)); at V0_bar 1e-5 that is
+        # 1270 tau, and half of it (T = 26) shows the floor's scaling with V0
+        tau_end *= (scene.v0_bar / preset("paper-homogeneous").v0_bar) ** -0.2 * (1.0 if scene.v0_bar > 1e-4 else 0.5)
+    tc = heavy_contact_time_tau(scene)
+    s = RunSettings(dt_tau=on_frame_grid(tc / TRUTH_STEPS_PER_CONTACT, FRAME), tau_end=tau_end, frame_every_tau=FRAME)
+    truth = series_from_frames(scene, s, *solve(scene, s, "rk4"), "rk4")
+    dts = sorted(set(MEASURE_C_DT + MEASURE_FLOOR_DT))
+    errs = []
+    for dt in dts:
+        series = run_lammps(scene, None, RunSettings(dt_tau=dt, tau_end=tau_end, frame_every_tau=FRAME),
+                            progress=False)
+        tau, err = running_heavy_error(series, truth, heavy_mask(scene))
+        errs.append(err)
+        print(f"  {name} dt {dt:g}: heavy error {err[-1]:.3e}", file=sys.stderr, flush=True)
+    np.savez(path, tau=tau, dt=np.array(dts), err=np.array(errs), t_c=tc, t_ref=reference_contact_time_tau(scene),
+             kind=scene_class(scene), v0_bar=scene.v0_bar)
+    return path
+
+
+def measure_curves(data: dict) -> tuple[list, list]:
+    """(C curve, floor curve) of one measured scene, each [(T, value), ...] on 40 T from 0.5 to the end.
+
+    C at a T: the largest C over the MEASURE_C_DT runs whose error there is below MEASURE_SATURATION and
+    at least twice the smallest error of the runs at half that dt or less (otherwise rounding, not
+    velocity Verlet's dt^2, makes that error); then the running maximum over T (an error to tau_end
+    only grows with tau_end). The floor at a T: the smallest error over all runs.
+    """
+    tau, dts, err = data["tau"], data["dt"], data["err"]
+    t_over = tau / float(data["t_ref"])
+    ts = np.geomspace(0.5, t_over[-1], 40)
+    idx = np.clip(np.searchsorted(t_over, ts * (1 + 1e-9), side="right") - 1, 0, len(tau) - 1)
+    c_rows = [r for r, dt in enumerate(dts) if any(abs(dt - c) < 1e-12 for c in MEASURE_C_DT)]
+    c_curve, floor_curve = [], []
+    for t, k in zip(ts, idx):
+        cs = [err[r, k] / (dts[r] / float(data["t_c"])) ** 2 for r in c_rows
+              if err[r, k] < MEASURE_SATURATION
+              and err[r, k] >= 2 * min(err[q, k] for q in range(len(dts)) if dts[q] <= dts[r] / 2 * (1 + 1e-9))]
+        if cs:
+            c_curve.append((float(t), max([max(cs)] + [c for _, c in c_curve[-1:]])))
+        floor_curve.append((float(t), float(err[:, k].min())))
+    return c_curve, floor_curve
+
+
+def _envelope_of(curves, pick) -> list:
+    """``pick`` (e.g. max) at each T over curves sampled on the same T grid up to the frame rounding."""
+    ts = [t for t, _ in curves[0]]
+    return [(t, pick(np.interp(t, [a for a, _ in c], [v for _, v in c]) for c in curves)) for t in ts]
+
+
+def measure(tau_end: float, out: Path, jobs: int = 2) -> int:
+    """Print VERLET_ERROR_CONSTANT and ROUNDING_FLOOR for granlmp/timestep.py from the presets' runs.
+
+    Per class of scene (:func:`granlmp.timestep.scene_class`) the largest curve of its presets: C of
+    paper-homogeneous for 'coupled', of both coupled presets for 'coupled-light', of chain-1d for
+    'uncoupled'; the floor of both coupled presets for every coupled scene, of chain-1d otherwise.
+    """
+    import concurrent.futures
+    import multiprocessing
+
+    out.mkdir(parents=True, exist_ok=True)
+    with concurrent.futures.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        paths = list(pool.map(_measure_one, MEASURE_SCENES, [tau_end] * len(MEASURE_SCENES),
+                              [out] * len(MEASURE_SCENES)))
+    c_by_kind: dict[str, list] = {}
+    floor_by_kind: dict[str, list] = {}
+    for name, path in zip(MEASURE_SCENES, paths):
+        data = dict(np.load(path))
+        c_curve, floor_curve = measure_curves(data)
+        print(f"# {name}: t_c {float(data['t_c']):.3g} tau, t_ref {float(data['t_ref']):.3g} tau, "
+              f"V0_bar {float(data['v0_bar']):g}")
+        print("#   C:     " + ", ".join(f"({t:.3g}, {c:.3g})" for t, c in c_curve))
+        print("#   floor: " + ", ".join(f"({t:.3g}, {f:.3g})" for t, f in floor_curve))
+        kind = scene_class(_measure_scene(name))
+        if name.startswith("v0-"):
+            # the homogeneous scene at other V0: Hertz scaling makes its C(T) that of paper-homogeneous,
+            # up to the chaotic spread of the late error growth (2x at T = 41), which C must cover
+            for k in ("coupled", "coupled-light"):
+                c_by_kind.setdefault(k, []).append(c_curve)
+            continue
+        # a scene with a light segment also has coupled segments like paper-homogeneous: its curve is the
+        # larger of both; the floor, set by the rattling coupling beads, is one for all coupled scenes
+        for k in (("coupled", "coupled-light") if kind == "coupled" else (kind,)):
+            c_by_kind.setdefault(k, []).append(c_curve)
+        floor_by_kind.setdefault("uncoupled" if kind == "uncoupled" else "coupled", []).append(floor_curve)
+    for title, by_kind in (("VERLET_ERROR_CONSTANT", c_by_kind), ("ROUNDING_FLOOR", floor_by_kind)):
+        print(f"{title} = {{")
+        for kind, curves in by_kind.items():
+            env = _envelope_of(curves, max)
+            print(f'    "{kind}": ({", ".join(f"({t:.3g}, {v:.3g})" for t, v in env)}),')
+        print("}")
     return 0
 
 
@@ -244,15 +402,22 @@ def main() -> int:
     parser.add_argument("--max-steps", type=int, default=MAX_STEPS, help="skip runs of more steps")
     parser.add_argument("--repeats", type=int, default=3, help="timed repeats of the run-time table")
     parser.add_argument("--out", type=Path, default=HERE, help="directory of tolerance.md")
+    parser.add_argument("--measure-dir", type=Path, default=Path("runs/tolerance-measure"),
+                        help="--measure: where the runs' errors are kept (npz per scene)")
+    parser.add_argument("--jobs", type=int, default=2, help="--measure: scenes measured at once")
     args = parser.parse_args()
     TAU_END = args.tau_end
     if args.measure:
-        return measure()
+        return measure(2 * TAU_END, args.measure_dir, args.jobs)
     t0 = time.perf_counter()
     selected = [k.strip() for k in args.scenes.split(",") if k.strip()]
     tol_rows = tolerance_rows(selected, args.max_steps)
     readme = readme_rows(args.repeats)
     m = machine_info()
+    floor_c, floor_u = (rounding_floor(preset(name), TAU_END) for name in ("paper-homogeneous", "chain-1d"))
+    accept_c, accept_u = SAFETY_FACTOR * floor_c, SAFETY_FACTOR * floor_u
+    tc_quarter = heavy_contact_time_tau(dict(scenes())["heterogeneous, light beads R1/4 (mass 1/64)"])
+    tc_het = heavy_contact_time_tau(preset("paper-heterogeneous"))
     text = f"""# Timestep from a tolerance: `granlmp run SCENE --tol TOL`
 
 Regenerate: `python validation/tolerance_check.py` ({m['nproc']} cores, {m['cpu_model']}; this run took
@@ -266,11 +431,32 @@ beads and frames against RK4 at t_c / {TRUTH_STEPS_PER_CONTACT} (one truth per s
 "Largest passing dt": over dt = 0.5 / N tau (N whole), the bracket around the chosen dt found by doubling
 (or halving) it, then {BISECTION_STEPS} bisections of its log width (to 2^(1/{2**BISECTION_STEPS}) =
 {2 ** (1 / 2**BISECTION_STEPS):.2f}); runs of more than {args.max_steps:.2g} steps are not made.
-The ratio must lie in [1, 2].
+The ratio must lie in [1, 2]. A tol below 1.5 times the scene's rounding floor to tau = {TAU_END:g} (the
+smallest heavy-bead error LAMMPS reaches at any dt, double-precision rounding amplified over the run;
+`granlmp.timestep.rounding_floor`) is refused by `--tol` with a one-line error; for those rows the model's dt
+without that check, twice and half of it and the bisection towards smaller dt are run, and the refusal is
+right if none of them meets tol / 1.5, the margin `--tol` promises (whether one meets tol itself is said).
 
 | scene | t_c (tau) | tol | chosen dt (tau) | predicted error | measured error | largest passing dt | ratio (within 2x) |
 |---|---|---|---|---|---|---|---|
 {chr(10).join(tol_rows)}
+
+The refusals: the floor of the coupled scenes to tau = {TAU_END:g} is {floor_c:.2g} V0, so `--tol` accepts
+{accept_c:.2g} or more there (and {accept_u:.2g} on chain-1d). Where one of the dt tried meets 1e-6 itself, it
+does so by the floor's noise: below dt ~ 0.0004 tau the error is rounding, not monotone in dt, so no rule can
+pick such a dt with the margin `--tol` promises.
+
+Light beads of R1/4: `--tol` takes t_c from the shortest contact with a heavy bead, here light-heavy
+({tc_quarter:.3g} tau against {tc_het:.3g} on paper-heterogeneous), while the heavy-bead error hardly depends on
+it (the largest passing dt is that of paper-heterogeneous); the choice is conservative, on the safe side, by
+the ratio shown. The rule keeps lighter beads at a smaller dt on purpose (granlmp/timestep.py).
+
+Rounding floor (`granlmp.timestep.rounding_floor`, measured with `python validation/tolerance_check.py --measure`:
+the smallest heavy-bead error over LAMMPS dt 0.0002 to 0.004 tau), in V0:
+
+| scene | {" | ".join(f"tau {t:g}" for t in FLOOR_TAUS)} |
+|---|{"---|" * len(FLOOR_TAUS)}
+{chr(10).join(floor_rows())}
 
 ## paper-homogeneous: default dt against --tol
 
