@@ -41,7 +41,7 @@ dt reaches, :data:`ROUNDING_FLOOR`, grows with tau_end like C (about 8e-7 V0 at
 tau 400 on the coupled presets, 4e-4 at tau 800); :func:`dt_for_tolerance`
 refuses a tol below SAFETY_FACTOR times it (:func:`check_reachable`), since no
 dt can then keep the margin: ask for a larger tol, run shorter, or use the
-reference solver (RK4 reaches about 1e-8 V0).
+reference solver (RK4 at dt 0.01 tau: 2e-7 V0 on the paper's scenes to tau 400).
 
 A limit the model does not capture: light beads outside the coupling network
 (a light segment on the chain axis) make t_c shorter than the calibration's
@@ -343,8 +343,8 @@ def check_reachable(scene: Scene, tol: float, tau_end: float) -> None:
         f"--tol {tol:g} is below what LAMMPS can reach on this scene to tau {tau_end:g}: its heavy-bead error "
         f"does not fall below about {floor:.2g} V0 at any dt (double-precision rounding of the SI positions, "
         f"amplified over the run like any error), and --tol needs {SAFETY_FACTOR:g} times that; ask for "
-        f"--tol {need:.2g} or more, {shorter}, or use `granlmp reference --method rk4`, "
-        f"which reaches about 1e-8 V0")
+        f"--tol {need:.2g} or more, {shorter}, or use `granlmp reference --method rk4`, whose error is "
+        f"far smaller (2e-7 V0 at its default dt on the paper's scenes, 7e-8 at --dt 0.005)")
 
 
 def check_tolerance(tol) -> float:

@@ -53,6 +53,11 @@ def stability(points, method) -> str:
 
 def readme(results, tau_end, repeats) -> str:
     m = machine_info()
+    ref_name = "paper-homogeneous" if "paper-homogeneous" in results else next(iter(results))
+    at = [p for p in results[ref_name].points if p.method == "lammps" and p.status == "ok"]
+    p01 = min(at, key=lambda p: abs(p.value - 0.01)) if at else None
+    extra = p01.whole_median_s - p01.time_median_s if p01 else math.nan
+    extra_share = extra / p01.whole_median_s if p01 else math.nan
     lines = [
         "# Work-precision of LAMMPS and the reference solver",
         "",
@@ -99,9 +104,10 @@ def readme(results, tau_end, repeats) -> str:
         "about 2.5, it reaches 1e-6 V0 at a step of about 0.01 tau, where velocity Verlet (order 2) "
         "needs about 0.0005 tau on the 2D scenes. It is a reference for the equations of granlmp's "
         "scenes, not a DEM code: LAMMPS finds its own contacts and scales to large systems and to MPI.",
-        "- Among LAMMPS runs, at 1e-3 V0 the whole run is dominated by library start-up and dump I/O, so "
-        "the loop time and the whole-run time differ by a fixed second or so; at 1e-6 V0 the loop "
-        "dominates. Velocity Verlet's error falls exactly as dt^2 on every scene (the error constant "
+        f"- Among LAMMPS runs, the whole run adds an about fixed {extra:.2g} s to the loop (library start-up, "
+        f"deck, dump reading, series; {extra_share:.0%} of the whole run at dt 0.01 on {ref_name}), so it "
+        "matters at 1e-3 V0 and not at 1e-6 V0, where the loop dominates. Velocity Verlet's error falls "
+        "exactly as dt^2 on every scene (the error constant "
         "column of the CSV is flat for dt up to 0.05 tau), which is what `granlmp run --tol` relies on.",
         "- DOP853 is the most expensive at equal accuracy: the Hertz force's 3/2 power makes the "
         "right-hand side non-smooth where contacts open and close, so the adaptive high-order method "
