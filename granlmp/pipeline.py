@@ -1,10 +1,12 @@
 """The pipeline end to end: scene -> deck -> LAMMPS run -> dump -> series.h5.
 
-:func:`run_lammps` is what ``granlmp run`` does. Its output directory
-appears whole or not at all: everything is written into a temporary sibling
-directory that is renamed into place when the run has finished. A run that
-LAMMPS stops leaves its deck and log in ``DIR.failed`` for inspection, and
-nothing at ``DIR``.
+:func:`run_lammps` is what ``granlmp run`` does, :func:`run_reference` what
+``granlmp reference`` does. An output directory appears whole or not at all:
+everything is written into a temporary sibling directory that is renamed
+into place when the run has finished. A run that LAMMPS or the energy guard
+stops leaves its deck and log in ``DIR.failed`` for inspection, and nothing
+at ``DIR``; with ``resume``, a finished run of the same scene and settings
+is returned instead of run again.
 """
 
 from __future__ import annotations
