@@ -109,7 +109,9 @@ def report(data: dict) -> str:
         f"- Velocity Verlet (LAMMPS) stays stable up to about a quarter of the shortest contact time "
         f"({f(hom['lammps_largest_stable_dt_over_tc'], '.2f')} t_c in 2D, {f(one['lammps_largest_stable_dt_over_tc'], '.2f')} "
         f"t_c in 1D) and blows up at about half of it; the energy guard stops those runs at once with a "
-        "suggested dt. RK4 stays stable to twice that.",
+        "suggested dt. RK4 stays stable to twice that. Near the limit stability also depends on the run's "
+        "length: to tau = 400 the work-precision benchmark sees the chain-1d run at 0.26 t_c blow up late "
+        "(tau = 312), and 2D runs at 0.27 t_c drift by more than 1 % (work_precision/README.md).",
         f"- Accuracy, not stability, limits dt: an error of 1e-2 V0 is reached at a tenth of the stable dt "
         f"({f(hom['lammps_largest_accurate_dt_over_tc'], '.3f')} t_c = {f(hom['lammps_largest_accurate_dt_tau'], 'g')} "
         "tau in 2D for LAMMPS). Between the two, runs finish with plausible-looking but wrong velocities; only a "
