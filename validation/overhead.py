@@ -11,8 +11,6 @@ dump reading, series building, series.h5 writing). Writes validation/overhead.md
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import shutil
 import statistics
 import subprocess
@@ -103,13 +101,13 @@ def measure(label: str, spec: str, repeat: int, work: Path) -> list[str]:
     row = f"| {label} | {cell(g)} | {cell(lmp)} | {cell(ratios)} | " + \
           ", ".join(f"{k} {v:.3g}" for k, v in st.items()) + " |"
     print(row, flush=True)
-    return [row]
+    return [row], ratios
 
 
 def machine() -> str:
-    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                if line.startswith("model name")), platform.processor())
-    return f"{os.cpu_count()} cores (nproc), {cpu}, Python {platform.python_version()}"
+    from granlmp.bench import machine_text
+
+    return machine_text()
 
 
 def main():
@@ -119,13 +117,17 @@ def main():
                         help="duration of the 4,000-bead run in tau (1,000 frames either way)")
     parser.add_argument("--out", default=str(HERE / "overhead.md"))
     args = parser.parse_args()
-    rows = []
     with tempfile.TemporaryDirectory(prefix="overhead-") as work:
         work = Path(work)
-        rows += measure("paper-homogeneous (tau_end 400, 801 frames)", "paper-homogeneous", args.repeat, work)
+        rows, small = measure("paper-homogeneous (tau_end 400, 801 frames)", "paper-homogeneous", args.repeat, work)
         big = big_scene_toml(work / "two-chain-2000.toml", args.big_tau_end)
-        rows += measure(f"two-chain 2 x 2000 heavy + 1999 coupling (tau_end {args.big_tau_end:g}, 1001 frames)",
-                        str(big), args.repeat, work)
+        big_rows, large = measure(f"two-chain 2 x 2000 heavy + 1999 coupling (tau_end {args.big_tau_end:g}, "
+                                  "1001 frames)", str(big), args.repeat, work)
+        rows += big_rows
+
+    def verdict(ratios, target):
+        med = statistics.median(ratios)
+        return f"{'met' if med <= target else '**not met**'} (median {med:.2f}, best {min(ratios):.2f})"
     text = "\n".join([
         "# Overhead of `granlmp run` over bare LAMMPS",
         "",
@@ -139,6 +141,8 @@ def main():
         "| scene | granlmp run | lmp -in | ratio | stages of one run (s) |",
         "|---|---|---|---|---|",
         *rows, "",
+        f"Targets: ratio <= 2.5 on paper-homogeneous: {verdict(small, 2.5)}. Ratio <= 1.2 on the 4,000-bead "
+        f"scene: {verdict(large, 1.2)}.", "",
     ])
     Path(args.out).write_text(text + NOTES, encoding="utf-8")
     print(f"wrote {args.out}")
@@ -187,9 +191,7 @@ both scenes with `np.array_equal` against the arrays of the code before it):
   zeros ahead of the wave) contiguous took 0.69-0.86 s, gzip level 1 0.99 s (9 MB), lzf 2.1 s (17 MB):
   compression does not save time, though gzip 1 would save disk.
 
-Targets: ratio <= 2.5 on paper-homogeneous: met (1.79). Ratio <= 1.2 on the 4,000-bead scene: **not met**
-on this machine (median 1.40; the best run, with a core free, 1.24). What remains after the LAMMPS loop
-is parsing the 294 MB of `%.17g` text (about 8 s on one core), hidden only when a core is free; the
+On the 4,000-bead scene, what remains after the LAMMPS loop is parsing the 294 MB of `%.17g` text (about 8 s on one core), hidden only when a core is free; the
 series (1.5 s), series.h5 (0.7-1.2 s) and process start-up (about 1 s) alone are about 3.5 s, i.e. 1.12x
 of a 29 s loop. Closing the gap on a busy machine needs less text to parse: a faster exact decimal
 parser (numba, already a dependency, could run an Eisel-Lemire conversion at 20-30 ns a number, but a
