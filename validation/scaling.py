@@ -5,10 +5,11 @@
 
 Scenes: the paper's two coupled chains lengthened (2 N heavy beads + N - 1
 coupling beads) and single 1D chains of N beads, up to about 40,000 beads.
-Each run is `granlmp run` through the Python API (default dt = 0.01 tau,
-frames every tenth of the run) with a step count that keeps it a few seconds
-long; time per bead-step is LAMMPS's loop time / (beads x steps). Serial runs
-use the lammps module in-process (what `granlmp run` does), parallel ones
+Each run is `granlmp run` through the Python API (default dt = 0.01 tau)
+with a step count that keeps it a few seconds long, and two frames (what
+frames cost is overhead.md's subject); time per bead-step is LAMMPS's loop
+time / (beads x steps). Serial runs use the lammps module in-process (what
+`granlmp run` does), parallel ones
 `mpiexec -n 2 lmp` (`granlmp run --np 2`), side by side, alternating, median
 of the repeats. The 40,000-bead run is also made as a separate
 `granlmp run` process, whose peak memory (max RSS) is reported.
@@ -51,9 +52,11 @@ def scenes(quick: bool):
 
 
 def settings_for(n_beads: int, bead_steps: float) -> RunSettings:
-    steps = max(1000, int(round(bead_steps / n_beads / 100.0)) * 100)
+    # Two frames (t = 0 and the end): the cost of a step, not of writing frames, which depends on how
+    # often a user asks for them (validation/overhead.md measures that side).
+    steps = max(2000, int(round(bead_steps / n_beads / 100.0)) * 100)
     tau_end = steps * 0.01
-    return RunSettings(dt_tau=0.01, tau_end=tau_end, frame_every_tau=tau_end / 10)
+    return RunSettings(dt_tau=0.01, tau_end=tau_end, frame_every_tau=tau_end)
 
 
 def timed(scene, settings, ranks: int) -> float:
@@ -142,7 +145,8 @@ def plot(rows, path: Path):
 
 
 def write_report(rows, rss_mb, wall, biggest, path: Path, args):
-    serial = [r["serial_ns_per_bead_step"] for r in rows]
+    families = sorted({r["family"] for r in rows})
+    spread = {fam: [r["serial_ns_per_bead_step"] for r in rows if r["family"] == fam] for fam in families}
     big = max(rows, key=lambda r: r["beads"])
     lines = [
         "# Scaling: time per bead-step, serial and on 2 MPI ranks",
@@ -151,16 +155,19 @@ def write_report(rows, rss_mb, wall, biggest, path: Path, args):
         "",
         "LAMMPS loop time / (beads x steps), median of "
         f"{args.repeats} runs alternating serial (the lammps module in-process) and `--np 2` "
-        "(`mpiexec -n 2 lmp`); min-max in the CSV. dt = 0.01 tau, ten frames a run.",
+        "(`mpiexec -n 2 lmp`); min-max in the CSV. dt = 0.01 tau, two frames a run (t = 0 and the end).",
         "",
         "| scene | beads | steps | serial (ns/bead-step) | 2 ranks (ns/bead-step) | speed-up |",
         "|---|---|---|---|---|---|",
         *[f"| {r['family']} | {r['beads']} | {r['steps']} | {r['serial_ns_per_bead_step']:.1f} | "
           f"{r['np2_ns_per_bead_step']:.1f} | {r['speedup']:.2f} |" for r in rows],
         "",
-        f"Serial cost per bead-step varies by {max(serial) / min(serial):.2f}x over "
-        f"{min(r['beads'] for r in rows)}-{max(r['beads'] for r in rows)} beads (target: within 1.5x). "
-        f"Speed-up on 2 ranks at {big['beads']} beads: {big['speedup']:.2f} (target: at least 1.6).",
+        "Serial cost per bead-step, largest over smallest, per family (target: within 1.5x): "
+        + "; ".join(f"{fam} {max(v) / min(v):.2f}x ({min(r['beads'] for r in rows if r['family'] == fam)}-"
+                    f"{max(r['beads'] for r in rows if r['family'] == fam)} beads)" for fam, v in spread.items())
+        + ". A bead of the 2D system has more contacts (two chain neighbours, a wall, coupling beads) than one "
+        f"of a 1D chain, hence the two levels. Speed-up on 2 ranks at {big['beads']} beads: "
+        f"{big['speedup']:.2f} (target: at least 1.6).",
         "",
         f"Peak memory of `granlmp run` of the {len(biggest.beads)}-bead scene ({biggest.name}) as its own process: "
         f"{rss_mb:.0f} MB max RSS ({wall:.1f} s whole process). The dump is read in blocks, never whole.",
