@@ -34,6 +34,13 @@ WALL_NAMES = ("left", "right", "bottom", "top")
 MAX_BEADS = 10_000_000
 #: LAMMPS runs at most 2^31 - 1 steps in one run command.
 MAX_STEPS = 2**31 - 1
+#: Impacts at or above this V0_bar are refused, above WARN_V0_BAR warned about: the largest overlap
+#: goes as V0_bar^(4/5) (2e-2 R1 at 1e-2, validation/STABILITY.md), about R1 / 3 at 0.3.
+MAX_V0_BAR = 0.3
+WARN_V0_BAR = 0.03
+#: Smallest timestep accepted, in tau: far below any useful step (a contact lasts ~10 tau), and far
+#: above where dt in seconds would lose precision or underflow.
+MIN_DT_TAU = 1e-9
 CHAIN_EXCITED, CHAIN_ABSORBING, CHAIN_COUPLING = 1, 2, 3
 
 
@@ -261,6 +268,8 @@ class RunSettings:
             if value <= 0:
                 raise SettingsError(f"run setting {f.name} must be > 0, got {value!r}")
             object.__setattr__(self, f.name, float(value))
+        if self.dt_tau < MIN_DT_TAU:
+            raise SettingsError(f"run setting dt_tau must be at least {MIN_DT_TAU:g} tau, got {self.dt_tau!r}")
         if self.tau_end < self.dt_tau:
             raise SettingsError(f"run setting tau_end ({self.tau_end!r}) must be at least one timestep "
                                 f"dt_tau ({self.dt_tau!r})")
@@ -272,7 +281,8 @@ class RunSettings:
     def frame_stride(self) -> int:
         """Steps between stored frames: frame_every_tau / dt_tau rounded, at least 1, at most the run."""
         steps = max(1, round(self.tau_end / self.dt_tau))
-        return min(steps, max(1, round(self.frame_every_tau / self.dt_tau)))
+        # min before round: a frame interval of 1e308 tau overflows the division, and means "one frame"
+        return min(steps, max(1, round(min(self.frame_every_tau / self.dt_tau, steps))))
 
     @property
     def n_steps(self) -> int:
@@ -369,6 +379,15 @@ class Scene:
             if not (math.isfinite(v) and v > 0.0):
                 raise SceneError(f"the scene's {what} is {v!r}: its numbers are out of any physical range "
                                  f"(E in Pa, density in kg/m^3, radii in m)")
+        if self.v0_bar >= MAX_V0_BAR:
+            raise SceneError(f"the impact V0_bar = {self.v0_bar:.3g} (V0 = {self.v0_m_s:.3g} m/s) is not below "
+                             f"{MAX_V0_BAR:g}: overlaps would be of the order of the radius, where Hertz's "
+                             f"small-strain contact law means nothing (the paper: V0_bar = 1e-4)")
+        if self.v0_bar > WARN_V0_BAR:
+            import warnings
+            warnings.warn(f"the impact V0_bar = {self.v0_bar:.3g} gives overlaps above a few per cent of R1 "
+                          f"(2 % at V0_bar = 1e-2), beyond the small strains Hertz's law assumes", UnitsWarning,
+                          stacklevel=3)
         if self.wall_material is not None:
             self.material(self.wall_material)
         if self.excitation.chain > self.chains or not any(

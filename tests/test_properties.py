@@ -25,7 +25,7 @@ import tempfile
 from pathlib import Path
 
 import tomli_w
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from granlmp import paper_heterogeneous
@@ -155,6 +155,8 @@ flag_values = st.one_of(
 @SETTINGS
 @given(dt=st.none() | flag_values, tau_end=st.none() | flag_values, frame=st.none() | flag_values,
        preset=st.sampled_from(["paper-homogeneous", "chain-1d", "no-such-preset"]))
+@example(dt="1e-308", tau_end="1e-308", frame=None, preset="paper-homogeneous")   # dt in s underflows
+@example(dt=None, tau_end=None, frame="1e308", preset="paper-homogeneous")        # frame / dt overflows
 def test_any_run_flags_give_a_deck_or_one_line_error(dt, tau_end, frame, preset):
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "deck"
@@ -209,3 +211,16 @@ def test_empty_and_one_bead_scenes(tmp_path):
     path.write_text(tomli_w.dumps(one), encoding="utf-8")
     rc, stderr = run_cli(["deck", str(path), "--out", str(tmp_path / "empty")])
     assert rc == 2 and "at least one segment" in stderr
+
+
+def test_impacts_beyond_hertz_are_refused_or_warned(tmp_path):
+    scene = copy.deepcopy(BASE)
+    for v0_bar, rc_expected, text in ((7.7e150, 2, "small-strain contact law"), (0.3, 2, "not below 0.3"),
+                                      (0.05, 0, "beyond the small strains"), (1e-2, 0, None)):
+        scene["excitation"]["v0_bar"] = v0_bar
+        path = tmp_path / "s.toml"
+        path.write_text(tomli_w.dumps(scene), encoding="utf-8")
+        out = tmp_path / f"o-{v0_bar:g}"
+        rc, stderr = run_cli(["deck", str(path), "--out", str(out)])
+        assert rc == rc_expected, stderr
+        assert (text in stderr) if text else stderr == ""

@@ -247,8 +247,8 @@ def test_stopped_sweep_resumes_and_runs_each_point_once(tmp_path, lammps_module)
 
 
 def test_failed_point_is_recorded_and_the_others_finish(tmp_path, lammps_module):
-    # v0_bar = 1 throws a bead out of the 3-bead chain: the solver rejects the run
-    # (ModelBreakdown), which no validation of the scene can foresee.
+    # dt = 16 tau is a whole contact time: the run blows up and its energy guard stops it
+    # (InstabilityError), which no validation of the scene or settings can foresee.
     sweep_file = _write(tmp_path, """
 base = "chain-1d"
 [run]
@@ -260,7 +260,9 @@ v0_bar = 1e-4
 [[points]]
 engine = "reference"
 method = "rk4"
-v0_bar = 1.0
+v0_bar = 1e-4
+"run.dt_tau" = 16.0
+"run.tau_end" = 160.0
 "layout.segments.0.count" = 3
 [[points]]
 engine = "reference"
@@ -275,16 +277,16 @@ v0_bar = 1e-4
     states = sw.sweep_status(out)
     assert len(states["done"]) == 2 and len(states["failed"]) == 1 and not states["pending"]
     error = states["failed"][0]["error"]
-    assert error["type"] == "ModelBreakdown" and "moved" in error["message"]
-    assert states["failed"][0]["parameters"]["excitation.v0_bar"] == 1.0
+    assert error["type"] == "InstabilityError" and "unstable" in error["message"]
+    assert states["failed"][0]["parameters"]["run.dt_tau"] == 16.0
     engines = sorted(item["result"]["engine"] for item in states["done"])
     assert engines == ["lammps", "reference-rk4"]
     status = _cli("sweep", "--status", out)
     assert status.returncode == 0
-    assert "1 failed" in status.stdout and "ModelBreakdown" in status.stdout
+    assert "1 failed" in status.stdout and "InstabilityError" in status.stdout
     rows = list(csv.DictReader(open(out / sw.SUMMARY_CSV)))
     assert [r["state"] for r in rows].count("failed") == 1
-    assert next(r for r in rows if r["state"] == "failed")["error"].startswith("a bead moved")
+    assert next(r for r in rows if r["state"] == "failed")["error"].startswith("reference rk4 run stopped")
     # a re-run retries the failed point only
     again = _cli("sweep", sweep_file, "--out", out, "--quiet")
     assert again.returncode == 1 and "0 point(s) done now, 2 already done, 1 failed" in again.stdout
