@@ -89,8 +89,18 @@ class UnitsWarning(UserWarning):
 #: E below 1 GPa is a soft polymer or rubber, not a metal or glass; diamond is 1.1e12 Pa.
 #: Density: aerogels ~1e2, osmium 2.3e4 kg/m^3.
 PLAUSIBLE_E_PA = (1e9, 2e12)
+#: Hard limits: outside them no material exists, and products of the scales would overflow.
+POSSIBLE_E_PA = (1.0, 1e15)
+POSSIBLE_DENSITY_KG_M3 = (1e-3, 1e6)
+POSSIBLE_RADIUS_M = (1e-9, 1e3)
 PLAUSIBLE_DENSITY_KG_M3 = (100.0, 3e4)
 PLAUSIBLE_RADIUS_M = (1e-6, 1.0)
+
+
+def _within(where: str, value: float, bounds: tuple[float, float], unit: str) -> None:
+    if not bounds[0] <= value <= bounds[1]:
+        raise SceneError(f"{where} = {value:.4g} {unit} is outside what any bead can be "
+                         f"({bounds[0]:g} to {bounds[1]:g} {unit})")
 
 
 def _magnitude_warnings(where: str, e_pa: float, density: float) -> None:
@@ -140,6 +150,8 @@ class Material:
         object.__setattr__(self, "poisson_ratio", nu)
         object.__setattr__(self, "density_kg_m3",
                            _positive(f"{where}: density_kg_m3", self.density_kg_m3))
+        _within(f"{where}: youngs_modulus_pa", self.youngs_modulus_pa, POSSIBLE_E_PA, "Pa")
+        _within(f"{where}: density_kg_m3", self.density_kg_m3, POSSIBLE_DENSITY_KG_M3, "kg/m^3")
         _magnitude_warnings(where, self.youngs_modulus_pa, self.density_kg_m3)
 
 
@@ -154,6 +166,7 @@ class BeadKind:
     def __post_init__(self):
         _name("kind name", self.name)
         object.__setattr__(self, "radius_m", _positive(f"kind {self.name!r}: radius_m", self.radius_m))
+        _within(f"kind {self.name!r}: radius_m", self.radius_m, POSSIBLE_RADIUS_M, "m")
         if not PLAUSIBLE_RADIUS_M[0] <= self.radius_m <= PLAUSIBLE_RADIUS_M[1]:
             import warnings
             warnings.warn(f"kind {self.name!r}: radius_m = {self.radius_m:.4g} m is outside "
