@@ -224,3 +224,13 @@ def test_impacts_beyond_hertz_are_refused_or_warned(tmp_path):
         rc, stderr = run_cli(["deck", str(path), "--out", str(out)])
         assert rc == rc_expected, stderr
         assert (text in stderr) if text else stderr == ""
+
+
+def test_materials_no_bead_can_be_made_of_are_refused(tmp_path):
+    for key, value in (("density_kg_m3", 4.76e136), ("youngs_modulus_pa", 1e300), ("density_kg_m3", 1e-10)):
+        scene = copy.deepcopy(BASE)
+        scene["materials"]["steel"][key] = value
+        path = tmp_path / "s.toml"
+        path.write_text(tomli_w.dumps(scene), encoding="utf-8")
+        rc, stderr = run_cli(["deck", str(path), "--out", str(tmp_path / "o")])
+        assert rc == 2 and "outside what any bead can be" in stderr, stderr
