@@ -27,6 +27,9 @@ from . import units
 INPUT_FILE = "in.granlmp"
 DATA_FILE = "data.granlmp"
 DUMP_FILE = "dump.granlmp"
+#: LAMMPS writes a dump in binary when its file name ends in .bin: exact doubles, no %.17g text to format
+#: inside the loop or to parse after it (used where the dump is not kept, e.g. sweep points).
+BINARY_DUMP_FILE = "dump.granlmp.bin"
 LOG_FILE = "log.lammps"
 
 
@@ -76,6 +79,8 @@ class Deck:
     dump_columns : tuple of str
         Columns of the dump, in order.
     wall_fixes : tuple of WallFix
+    dump_file : str
+        Name of the dump in the deck directory (text, or binary for a .bin name).
     """
 
     files: Mapping[str, str]
@@ -84,6 +89,7 @@ class Deck:
     dt_s: float
     dump_columns: tuple[str, ...]
     wall_fixes: tuple[WallFix, ...]
+    dump_file: str = DUMP_FILE
 
     def write(self, directory: str | Path, overwrite: bool = False) -> Path:
         """Write the files into ``directory`` (created if missing); refuse to replace files unless ``overwrite``."""
@@ -222,13 +228,16 @@ def _template(name: str):
     return env.get_template(name)
 
 
-def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: bool = True) -> Deck:
+def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: bool = True,
+                binary_dump: bool = False) -> Deck:
     """Render the deck of ``scene`` under ``settings`` (default :class:`RunSettings`).
 
     The deck holds only what the scene and the series need: with ``prune``
     (the default), wall fixes only for the beads that can reach a wall during
     the run (see :func:`_wall_fixes`); ``prune=False`` gives every wall on
-    every bead, the same trajectory at a higher cost.
+    every bead, the same trajectory at a higher cost. ``binary_dump`` writes
+    the dump as LAMMPS binary (:data:`BINARY_DUMP_FILE`) instead of text: the
+    same doubles, cheaper to write and to read, but not for human eyes.
     """
     settings = settings or RunSettings()
     b = bead_arrays(scene)
@@ -266,7 +275,8 @@ def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: boo
         "n_scene_walls": len(scene.wall_objects),
         "box": box_bounds(scene, settings),
         "data_file": DATA_FILE,
-        "dump_file": DUMP_FILE,
+        "dump_file": BINARY_DUMP_FILE if binary_dump else DUMP_FILE,
+        "binary_dump": binary_dump,
         "dump_columns": columns,
         "skin": _num(skin),
         "neigh_every": _neighbour_check_every(scene, settings, skin),
@@ -285,4 +295,5 @@ def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: boo
     files = {INPUT_FILE: _template("in.granlmp.j2").render(context),
              DATA_FILE: _template("data.granlmp.j2").render(context)}
     return Deck(files=files, n_steps=settings.n_steps, frame_stride=settings.frame_stride, dt_s=dt_s,
-                dump_columns=columns, wall_fixes=tuple(walls))
+                dump_columns=columns, wall_fixes=tuple(walls),
+                dump_file=BINARY_DUMP_FILE if binary_dump else DUMP_FILE)

@@ -83,6 +83,95 @@ def read_dump(path: str | Path, columns: tuple[str, ...] | list[str], progress: 
             bar.close()
 
 
+def read_binary_dump(path: str | Path, columns: tuple[str, ...] | list[str]) -> RawDump:
+    """Read ``columns`` of every frame of a LAMMPS binary ``dump custom`` (a *.bin file) as float64.
+
+    The format (LAMMPS's dump_custom.cpp, and its tools/binary2txt): per
+    frame a header (a negative length and the magic string DUMPCUSTOM, byte
+    order, format revision, step, atom count, box, values per atom, unit
+    style, time, the column names) and then chunks of doubles, one per
+    writing process. Frames are read one at a time; atoms are put in id order.
+
+    Raises
+    ------
+    GranlmpError
+        If the file is missing, is not such a dump, is cut short, or lacks a column.
+    """
+    import struct
+
+    path = Path(path)
+    if not path.is_file() or path.stat().st_size == 0:
+        raise GranlmpError(f"dump {path} is missing or empty")
+
+    def fail(why):
+        raise GranlmpError(f"dump {path}: {why}")
+
+    steps: list[int] = []
+    data: dict[str, list[np.ndarray]] = {c: [] for c in columns}
+    names: list[str] | None = None
+    with open(path, "rb") as f:
+        def read(n: int) -> bytes:
+            chunk = f.read(n)
+            if len(chunk) != n:
+                fail(f"frame {len(steps) + 1} is cut short")
+            return chunk
+
+        def ints(fmt: str):
+            return struct.unpack("<" + fmt, read(struct.calcsize("<" + fmt)))
+
+        while True:
+            first = f.read(8)
+            if not first:
+                break
+            if len(first) != 8:
+                fail(f"frame {len(steps) + 1} is cut short")
+            (magic_len,) = struct.unpack("<q", first)
+            if magic_len >= 0 or read(-magic_len) != b"DUMPCUSTOM":
+                fail(f"frame {len(steps) + 1} is not a LAMMPS binary dump custom frame")
+            endian, revision = ints("ii")
+            if endian != 1:
+                fail("was written with another byte order")
+            step, n_atoms = ints("qq")
+            (triclinic,) = ints("i")
+            read(6 * 4 + (9 if triclinic else 6) * 8)       # boundary flags, box
+            (size_one,) = ints("i")
+            frame_names = None
+            if revision > 1:
+                (unit_len,) = ints("i")
+                read(unit_len)
+                if read(1) != b"\0":
+                    read(8)                                   # the time, when written
+                (names_len,) = ints("i")
+                frame_names = read(names_len).decode("ascii", "replace").split()
+            if names is None:
+                names = frame_names or []
+                missing = [c for c in columns if c not in names]
+                if missing:
+                    fail(f"no column {', '.join(missing)}")
+                index = [names.index(c) for c in columns]
+                id_col = names.index("id") if "id" in names else None
+            elif frame_names is not None and frame_names != names:
+                fail(f"frame {len(steps) + 1} has other columns than the first")
+            (n_chunks,) = ints("i")
+            parts = []
+            for _ in range(n_chunks):
+                (n,) = ints("i")
+                parts.append(np.frombuffer(read(8 * n), dtype="<f8"))
+            values = np.concatenate(parts).reshape(-1, size_one) if parts else np.empty((0, size_one))
+            if values.shape[0] != n_atoms or size_one != len(names):
+                fail(f"frame {len(steps) + 1} (step {step}) holds {values.shape[0]} atoms of {n_atoms}")
+            if id_col is not None:
+                ids = values[:, id_col]
+                if not (ids[1:] > ids[:-1]).all():
+                    values = values[np.argsort(ids, kind="stable")]
+            steps.append(step)
+            for c, k in zip(columns, index):
+                data[c].append(values[:, k])
+    if not steps:
+        fail("holds no frame")
+    return RawDump(steps=np.array(steps, dtype=np.int64), columns={c: np.stack(v) for c, v in data.items()})
+
+
 class DumpFollower:
     """Parses a dump in a background thread while LAMMPS writes it; :meth:`result` reads the rest.
 

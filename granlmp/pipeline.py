@@ -126,7 +126,8 @@ def _resume(out, scene: Scene, settings: RunSettings, engine: str):
 
 
 def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSettings | None = None, *,
-               force: bool = False, progress: bool = True, resume: bool = False, n_ranks: int = 1):
+               force: bool = False, progress: bool = True, resume: bool = False, n_ranks: int = 1,
+               binary_dump: bool = False):
     """Run ``scene`` with LAMMPS and return its :class:`~granlmp.series.Series`.
 
     Parameters
@@ -147,8 +148,11 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
     n_ranks : int
         MPI ranks: 1 runs in this process through the lammps module; more run the
         deck with ``mpiexec -n n_ranks lmp`` (the wheels' launcher and executable).
+    binary_dump : bool
+        Write the dump as LAMMPS binary (``dump.granlmp.bin``): the same series, less time
+        formatting and parsing text; for runs whose dump nobody reads (sweep points).
     """
-    from .dump import DumpFollower, read_dump
+    from .dump import DumpFollower, read_binary_dump, read_dump
     from .lammps_run import GuardHalt, lammps_version, load_lammps, run_deck, run_deck_mpi
     from .series import Series
 
@@ -162,7 +166,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
     if out is not None:
         check_output_dir(out, force)
     load_lammps()  # fail before anything is written if LAMMPS is missing
-    deck = render_deck(scene, settings)
+    deck = render_deck(scene, settings, binary_dump=binary_dump)
     with contextlib.ExitStack() as stack:
         if out is None:
             run_dir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="granlmp-")))
@@ -172,7 +176,8 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
         expected_frames = deck.n_steps // deck.frame_stride + 1
         follower = None
-        if n_ranks == 1 and follow_dump(expected_frames * len(scene.beads) * len(deck.dump_columns)):
+        if (n_ranks == 1 and not binary_dump
+                and follow_dump(expected_frames * len(scene.beads) * len(deck.dump_columns))):
             follower = DumpFollower(run_dir / DUMP_FILE, deck.dump_columns, expected_frames)
             stack.callback(follower.close)
         try:
@@ -190,6 +195,8 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             raise
         if follower is not None:
             raw = follower.result(progress=progress)
+        elif binary_dump:
+            raw = read_binary_dump(run_dir / deck.dump_file, deck.dump_columns)
         else:
             raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress, expected_frames=expected_frames)
         series = Series.from_lammps_dump(raw, scene, deck, attrs={

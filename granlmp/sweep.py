@@ -95,6 +95,7 @@ ERROR_FILE = "error.json"
 SUMMARY_CSV = "summary.csv"
 SUMMARY_H5 = "summary.h5"
 DUMP_FILE = "dump.granlmp"
+BINARY_DUMP_FILE = "dump.granlmp.bin"
 
 DONE, FAILED, PENDING = "done", "failed", "pending"
 
@@ -606,7 +607,9 @@ def run_point(task: Mapping[str, Any]) -> dict:
         settings = RunSettings(**{k: v for k, v in state["run"].items() if k != "tol"})
         engine = state["engine"]
         if engine["name"] == "lammps":
-            series = run_lammps(scene, point_dir, settings, force=True, progress=False)
+            # A dump that is deleted afterwards is written in binary: nothing to format or parse.
+            series = run_lammps(scene, point_dir, settings, force=True, progress=False,
+                                binary_dump=not task.get("keep_dump", False))
             loop_s = float(series.attrs["loop_time_s"])
         else:
             series = run_reference(scene, point_dir, settings, method=engine["method"],
@@ -614,7 +617,8 @@ def run_point(task: Mapping[str, Any]) -> dict:
             loop_s = float(series.attrs["solve_time_s"])
         summary = summarize(series)
         if not task.get("keep_dump", False):
-            (point_dir / DUMP_FILE).unlink(missing_ok=True)   # series.h5 holds all of it, at twice the density
+            for name in (DUMP_FILE, BINARY_DUMP_FILE):   # series.h5 holds all of it
+                (point_dir / name).unlink(missing_ok=True)
         shutil.rmtree(point_dir.with_name(point_dir.name + ".failed"), ignore_errors=True)
         _write_json(point_dir / POINT_FILE, record)
         result = {

@@ -16,7 +16,7 @@ from granlmp import RunSettings, Series, chain_1d, preset, render_deck, run_lamm
 from granlmp.contacts import bead_arrays, build_network, effective_modulus
 from granlmp.deck import DUMP_FILE, INPUT_FILE, LOG_FILE
 from granlmp.dump import read_dump, read_dump_mdanalysis
-from granlmp.errors import LammpsError
+from granlmp.errors import GranlmpError, LammpsError
 from granlmp.lammps_run import LammpsSession, run_deck
 from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
 from granlmp.series import UNITS
@@ -182,7 +182,7 @@ def test_lammps_error_carries_message_deck_and_log(tmp_path, monkeypatch):
         "fix             integrate all nve", "fix             integrate all nve/bogus")},
         n_steps=good.n_steps, frame_stride=good.frame_stride, dt_s=good.dt_s,
         dump_columns=good.dump_columns, wall_fixes=good.wall_fixes)
-    monkeypatch.setattr(pipeline, "render_deck", lambda scene, settings: broken)
+    monkeypatch.setattr(pipeline, "render_deck", lambda scene, settings, **options: broken)
     out = tmp_path / "run"
     with pytest.raises(LammpsError) as info:
         run_lammps(preset("chain-1d"), out, RunSettings(tau_end=1.0), progress=False)
@@ -386,3 +386,28 @@ def test_dump_reader_batches_equal_frame_by_frame(tmp_path):
     assert batched.n_frames == single.n_frames == 201
     for column in deck.dump_columns:
         assert batched.columns[column].tobytes() == single.columns[column].tobytes(), column
+
+
+def test_binary_dump_gives_the_text_dumps_series(tmp_path):
+    """The binary dump (sweep points) holds the very doubles the %.17g text holds, on one rank and on two."""
+    from granlmp.deck import BINARY_DUMP_FILE
+    from granlmp.dump import read_binary_dump
+
+    scene, settings = preset("paper-heterogeneous"), RunSettings(tau_end=30.0, frame_every_tau=1.0)
+    text = run_lammps(scene, tmp_path / "text", settings, progress=False)
+    binary = run_lammps(scene, tmp_path / "bin", settings, progress=False, binary_dump=True)
+    assert (tmp_path / "bin" / BINARY_DUMP_FILE).is_file() and not (tmp_path / "bin" / DUMP_FILE).exists()
+    assert "format float" not in (tmp_path / "bin" / "in.granlmp").read_text()
+    for name in ("vx", "vy", "ux", "uy", "transmitted_force", "kinetic_energy", "potential_energy"):
+        assert np.array_equal(getattr(text, name), getattr(binary, name)), name
+    two = run_lammps(scene, tmp_path / "bin2", settings, progress=False, binary_dump=True, n_ranks=2)
+    assert np.abs(two.vx - text.vx).max() <= 1e-10 * np.abs(text.vx).max()
+    # cut short, or not a binary dump at all: one clear error
+    data = (tmp_path / "bin" / BINARY_DUMP_FILE).read_bytes()
+    (tmp_path / "cut.bin").write_bytes(data[:-100])
+    with pytest.raises(GranlmpError, match="cut short"):
+        read_binary_dump(tmp_path / "cut.bin", ["vx"])
+    with pytest.raises(GranlmpError, match="not a LAMMPS binary dump"):
+        read_binary_dump(tmp_path / "text" / DUMP_FILE, ["vx"])
+    with pytest.raises(GranlmpError, match="no column f_nothing"):
+        read_binary_dump(tmp_path / "bin" / BINARY_DUMP_FILE, ["f_nothing"])

@@ -137,15 +137,16 @@ Parsing the dump in a thread while LAMMPS runs (`granlmp/dump.py`
 2 million numbers), and with --jobs equal to the cores there is no core for
 the thread; on a busy machine it slowed the LAMMPS loop by more than it hid.
 
-What is left at the default frame interval is mostly the dump: LAMMPS
-formats every frame as `%.17g` text inside its loop (which is why the loop
-times of the two frame intervals above differ) and granlmp parses it back
-(about 0.1 s a point, number by number at about 140 ns). Taking the frames
-from the running instance instead (run in chunks of `frame_stride` steps;
-gather `x`, `v` and the wall fixes' per-atom forces with
-`lmp.numpy.extract_atom` / `extract_fix`) would remove both, but the run
-directory's dump is part of the interface contract and `lmp -in in.granlmp`
-must keep writing it, so the dump would have to be written anyway.
+Sweep points now write their dump in LAMMPS's binary format (the dump is
+deleted once series.h5 is written, so nobody reads its text): the same
+doubles, with no `%.17g` formatting inside the LAMMPS loop and no parsing
+after it (tests/test_lammps.py checks the series are bit-identical). Measured
+side by side on paper-homogeneous to tau 100: the loop 0.13 -> 0.079 s; the
+64-point sweep's wall time 26.6 -> 16.7 s at 0.5 tau frames. The ratio to
+the ideal hardly moves (1.36x -> 1.34x), because the loop, the ideal's
+measure, shrinks as much as the work around it: what is left is about
+0.1 s a point of fixed cost (a LAMMPS instance reading its data file and
+setting up, the deck, series.h5, the summary), against a 0.4 s loop.
 """
 
 
