@@ -93,7 +93,7 @@ def _cmd_run(args) -> int:
         settings, how = _settings_for_tolerance(scene, settings, args)
     out = Path(args.out) if args.out else Path("runs") / scene.name
     series = run_lammps(scene, out, settings, force=args.force, progress=not args.quiet, resume=args.resume,
-                        n_ranks=args.np)
+                        n_ranks=args.np, binary_dump=args.binary_dump)
     if args.resume and series.attrs.get("resumed"):
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
@@ -361,6 +361,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "error constant); not with --dt")
     p.add_argument("--np", type=int, default=1, metavar="N",
                    help="MPI ranks (default 1: in this process; N > 1: mpiexec -n N lmp)")
+    p.add_argument("--binary-dump", action="store_true",
+                   help="write the dump in LAMMPS's binary format (dump.granlmp.bin): the same series, faster "
+                        "for big scenes; read it as text with LAMMPS's tools/binary2txt")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("reference", help="solve a scene with the reference ODE solver and write series.h5")

@@ -39,10 +39,10 @@ def wall(cmd, cwd=None) -> float:
     return time.perf_counter() - start
 
 
-def stages(scene_spec: str, work: Path) -> dict[str, float]:
-    """Seconds of each stage of one in-process run (the same calls as granlmp run)."""
+def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float]:
+    """Seconds of each stage of one in-process run (the same calls as granlmp run [--binary-dump])."""
     from granlmp.deck import DUMP_FILE, render_deck
-    from granlmp.dump import DumpFollower, read_dump
+    from granlmp.dump import DumpFollower, read_binary_dump, read_dump
     from granlmp.pipeline import follow_dump
     from granlmp.lammps_run import load_lammps, run_deck
     from granlmp.scene import RunSettings, load
@@ -55,12 +55,13 @@ def stages(scene_spec: str, work: Path) -> dict[str, float]:
     scene, settings = load(scene_spec)
     settings = settings or RunSettings()
     start = time.perf_counter()
-    deck = render_deck(scene, settings)
+    deck = render_deck(scene, settings, binary_dump=binary)
+    shutil.rmtree(work / "stages", ignore_errors=True)
     d = deck.write(work / "stages", overwrite=True)
     t["render and write deck"] = time.perf_counter() - start
     expected = deck.n_steps // deck.frame_stride + 1
     follower = None
-    if follow_dump(expected * len(scene.beads) * len(deck.dump_columns)):
+    if not binary and follow_dump(expected * len(scene.beads) * len(deck.dump_columns)):
         follower = DumpFollower(d / DUMP_FILE, deck.dump_columns, expected)
     t["LAMMPS steps (loop)"] = run_deck(d, deck.n_steps, progress=False, follower=follower)
     start = time.perf_counter()
@@ -68,6 +69,8 @@ def stages(scene_spec: str, work: Path) -> dict[str, float]:
         followed = follower._stream.parser.n_frames if follower._stream is not None else 0
         raw = follower.result()
         t["frames parsed during the loop"] = followed
+    elif binary:
+        raw = read_binary_dump(d / deck.dump_file, deck.dump_columns)
     else:
         raw = read_dump(d / DUMP_FILE, deck.dump_columns, expected_frames=expected)
     t["read dump (after the loop)"] = time.perf_counter() - start
@@ -77,15 +80,16 @@ def stages(scene_spec: str, work: Path) -> dict[str, float]:
     start = time.perf_counter()
     series.to_h5(d / "series.h5")
     t["write series.h5"] = time.perf_counter() - start
-    t["dump size (MB)"] = (d / DUMP_FILE).stat().st_size / 1e6
+    t["dump size (MB)"] = (d / deck.dump_file).stat().st_size / 1e6
     return t
 
 
-def measure(label: str, spec: str, repeat: int, work: Path) -> list[str]:
+def measure(label: str, spec: str, repeat: int, work: Path, binary: bool = False) -> list[str]:
     out = work / label
     g, lmp = [], []
+    flags = ["--binary-dump"] if binary else []
     for _ in range(repeat):
-        g.append(wall([GRANLMP, "run", spec, "--out", str(out), "--force", "--quiet"]))
+        g.append(wall([GRANLMP, "run", spec, "--out", str(out), "--force", "--quiet", *flags]))
         copy = work / f"{label}-lmp"
         shutil.rmtree(copy, ignore_errors=True)
         copy.mkdir()
@@ -93,7 +97,7 @@ def measure(label: str, spec: str, repeat: int, work: Path) -> list[str]:
             shutil.copy(out / name, copy / name)
         lmp.append(wall([LMP, "-in", "in.granlmp"], cwd=copy))
     ratios = [a / b for a, b in zip(g, lmp)]
-    st = stages(spec, work)
+    st = stages(spec, work, binary)
 
     def cell(v):
         return f"{statistics.median(v):.3g} ({min(v):.3g}-{max(v):.3g})"
@@ -124,6 +128,9 @@ def main():
         big_rows, large = measure(f"two-chain 2 x 2000 heavy + 1999 coupling (tau_end {args.big_tau_end:g}, "
                                   "1001 frames)", str(big), args.repeat, work)
         rows += big_rows
+        bin_rows, large_bin = measure(f"the same with `--binary-dump` (tau_end {args.big_tau_end:g}, 1001 frames)",
+                                      str(big), args.repeat, work, binary=True)
+        rows += bin_rows
 
     def verdict(ratios, target):
         med = statistics.median(ratios)
@@ -142,7 +149,8 @@ def main():
         "|---|---|---|---|---|",
         *rows, "",
         f"Targets: ratio <= 2.5 on paper-homogeneous: {verdict(small, 2.5)}. Ratio <= 1.2 on the 4,000-bead "
-        f"scene: {verdict(large, 1.2)}.", "",
+        f"scene: {verdict(large, 1.2)} with the default text dump, {verdict(large_bin, 1.2)} with "
+        "`--binary-dump`.", "",
     ])
     Path(args.out).write_text(text + NOTES, encoding="utf-8")
     print(f"wrote {args.out}")
@@ -191,7 +199,11 @@ both scenes with `np.array_equal` against the arrays of the code before it):
   zeros ahead of the wave) contiguous took 0.69-0.86 s, gzip level 1 0.99 s (9 MB), lzf 2.1 s (17 MB):
   compression does not save time, though gzip 1 would save disk.
 
-On the 4,000-bead scene, what remains after the LAMMPS loop is parsing the 294 MB of `%.17g` text (about 8 s on one core), hidden only when a core is free; the
+With `--binary-dump` the 4,000-bead run takes a third of the time (LAMMPS spends two thirds of its text-dump
+run formatting `%.17g` numbers, and nothing is left to parse), but its ratio to bare `lmp` grows, because bare
+`lmp` of the binary deck is as much faster and granlmp's fixed costs (series, series.h5, start-up, deck) stay.
+
+On the 4,000-bead scene with the text dump, what remains after the LAMMPS loop is parsing the 294 MB of `%.17g` text (about 8 s on one core), hidden only when a core is free; the
 series (1.5 s), series.h5 (0.7-1.2 s) and process start-up (about 1 s) alone are about 3.5 s, i.e. 1.12x
 of a 29 s loop. Closing the gap on a busy machine needs less text to parse: a faster exact decimal
 parser (numba, already a dependency, could run an Eisel-Lemire conversion at 20-30 ns a number, but a
