@@ -411,3 +411,13 @@ def test_binary_dump_gives_the_text_dumps_series(tmp_path):
         read_binary_dump(tmp_path / "text" / DUMP_FILE, ["vx"])
     with pytest.raises(GranlmpError, match="no column f_nothing"):
         read_binary_dump(tmp_path / "bin" / BINARY_DUMP_FILE, ["f_nothing"])
+
+
+def test_cli_binary_dump(tmp_path):
+    from granlmp.deck import BINARY_DUMP_FILE
+
+    r = subprocess.run([sys.executable, "-m", "granlmp.cli", "run", "chain-1d", "--tau-end", "20", "--binary-dump",
+                        "--out", str(tmp_path / "run"), "--quiet"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "run" / BINARY_DUMP_FILE).is_file() and (tmp_path / "run" / "series.h5").is_file()
+    assert not (tmp_path / "run" / DUMP_FILE).exists()
