@@ -102,6 +102,9 @@ def read_binary_dump(path: str | Path, columns: tuple[str, ...] | list[str]) -> 
     path = Path(path)
     if not path.is_file() or path.stat().st_size == 0:
         raise GranlmpError(f"dump {path} is missing or empty")
+    fast = _fixed_record_dump(path, columns)
+    if fast is not None:
+        return fast
 
     def fail(why):
         raise GranlmpError(f"dump {path}: {why}")
@@ -170,6 +173,68 @@ def read_binary_dump(path: str | Path, columns: tuple[str, ...] | list[str]) -> 
     if not steps:
         fail("holds no frame")
     return RawDump(steps=np.array(steps, dtype=np.int64), columns={c: np.stack(v) for c, v in data.items()})
+
+
+#: Byte offset of the step number in a binary frame: after the magic length (8), DUMPCUSTOM (10),
+#: byte order (4) and format revision (4).
+_BINARY_STEP_AT = 26
+
+
+def _fixed_record_dump(path: Path, columns) -> RawDump | None:
+    """The binary dump read as fixed-size records in one pass, or None to read it frame by frame.
+
+    A serial run with ``sort id`` writes every frame with the same header
+    (step number aside) and one chunk of the same size: the file is then an
+    array of records, viewed through a memory map. Anything else (several
+    chunks from MPI ranks, a cut-short file, a header that changes) is left
+    to the frame-by-frame reader, which also words the errors.
+    """
+    import struct
+
+    with open(path, "rb") as f:
+        head = f.read(1 << 16)
+    try:
+        (magic_len,) = struct.unpack_from("<q", head, 0)
+        if magic_len != -10 or head[8:18] != b"DUMPCUSTOM":
+            return None
+        at = 18
+        endian, revision, step, n_atoms, triclinic = struct.unpack_from("<iiqqi", head, at)
+        at += 28 + 24 + (9 if triclinic else 6) * 8
+        (size_one,) = struct.unpack_from("<i", head, at)
+        at += 4
+        if endian != 1 or revision < 2:
+            return None
+        (unit_len,) = struct.unpack_from("<i", head, at)
+        at += 4 + unit_len
+        if head[at] != 0:
+            return None                                   # time written: not needed here, keep it simple
+        at += 1
+        (names_len,) = struct.unpack_from("<i", head, at)
+        names = head[at + 4:at + 4 + names_len].decode("ascii", "replace").split()
+        at += 4 + names_len
+        n_chunks, n = struct.unpack_from("<ii", head, at)
+        at += 8
+    except (struct.error, IndexError):
+        return None
+    if n_chunks != 1 or n != n_atoms * size_one or len(names) != size_one or any(c not in names for c in columns):
+        return None
+    record = at + 8 * n
+    size = path.stat().st_size
+    if size % record:
+        return None
+    frames = np.memmap(path, dtype=np.uint8, mode="r", shape=(size // record, record))
+    header = np.asarray(frames[:, :at])
+    same = np.ones(at, dtype=bool)
+    same[_BINARY_STEP_AT:_BINARY_STEP_AT + 8] = False
+    if not (header[:, same] == header[0, same]).all():
+        return None
+    steps = np.ascontiguousarray(header[:, _BINARY_STEP_AT:_BINARY_STEP_AT + 8]).view("<i8").ravel().astype(np.int64)
+    values = np.asarray(frames[:, at:]).view("<f8").reshape(len(steps), n_atoms, size_one)
+    if "id" in names:
+        ids = values[:, :, names.index("id")]
+        if not (ids[:, 1:] > ids[:, :-1]).all():
+            values = np.take_along_axis(values, np.argsort(ids, axis=1, kind="stable")[:, :, None], axis=1)
+    return RawDump(steps=steps, columns={c: np.ascontiguousarray(values[:, :, names.index(c)]) for c in columns})
 
 
 class DumpFollower:

@@ -402,6 +402,19 @@ def test_binary_dump_gives_the_text_dumps_series(tmp_path):
         assert np.array_equal(getattr(text, name), getattr(binary, name)), name
     two = run_lammps(scene, tmp_path / "bin2", settings, progress=False, binary_dump=True, n_ranks=2)
     assert np.abs(two.vx - text.vx).max() <= 1e-10 * np.abs(text.vx).max()
+    # the record-array fast path and the frame-by-frame reader read the same arrays
+    import granlmp.dump as dump_module
+    path = tmp_path / "bin" / BINARY_DUMP_FILE
+    fast = read_binary_dump(path, ["vx", "c_u[1]"])
+    assert dump_module._fixed_record_dump(path, ["vx"]) is not None
+    original = dump_module._fixed_record_dump
+    dump_module._fixed_record_dump = lambda *args: None
+    try:
+        slow = read_binary_dump(path, ["vx", "c_u[1]"])
+    finally:
+        dump_module._fixed_record_dump = original
+    assert np.array_equal(fast.steps, slow.steps)
+    assert all(np.array_equal(fast.columns[c], slow.columns[c]) for c in ("vx", "c_u[1]"))
     # cut short, or not a binary dump at all: one clear error
     data = (tmp_path / "bin" / BINARY_DUMP_FILE).read_bytes()
     (tmp_path / "cut.bin").write_bytes(data[:-100])
