@@ -142,11 +142,14 @@ deleted once series.h5 is written, so nobody reads its text): the same
 doubles, with no `%.17g` formatting inside the LAMMPS loop and no parsing
 after it (tests/test_lammps.py checks the series are bit-identical). Measured
 side by side on paper-homogeneous to tau 100: the loop 0.13 -> 0.079 s; the
-64-point sweep's wall time 26.6 -> 16.7 s at 0.5 tau frames. The ratio to
-the ideal hardly moves (1.36x -> 1.34x), because the loop, the ideal's
-measure, shrinks as much as the work around it: what is left is about
-0.1 s a point of fixed cost (a LAMMPS instance reading its data file and
-setting up, the deck, series.h5, the summary), against a 0.4 s loop.
+64-point sweep's wall time 26.6 -> 16.7 s at 0.5 tau frames. That alone
+hardly moved the ratio (1.36x -> 1.34x): the loop, the ideal's measure,
+shrank as much as the work around it, and reading the binary frame by frame
+still cost 0.09 s a point (Python per frame). A serial run's binary dump is
+an array of equal records (the same header but the step, one chunk), so it
+is now read through one memory map: 0.8 ms for 801 frames. Left per point:
+about 0.07 s (a LAMMPS instance reading its data file and setting up, the
+deck, series.h5, the summary) against a 0.4 s loop.
 """
 
 
