@@ -126,11 +126,11 @@ def impact_energy(series) -> float:
     return float(series.kinetic_energy[0].sum())
 
 
-def bead_contact_energy(series, column: int) -> np.ndarray:
+def bead_contact_energy(series, column: int, network=None) -> np.ndarray:
     """Whole Hertz energy (J) of every contact of one bead, walls included, per frame."""
     from .contacts import build_network
 
-    net = build_network(series.scene)
+    net = network or build_network(series.scene)
     pairs = (net.pair_i == column) | (net.pair_j == column)
     walls = net.wall_bead == column
     return series.pair_energy[:, pairs].sum(axis=1) + series.wall_energy[:, walls].sum(axis=1)
@@ -138,13 +138,16 @@ def bead_contact_energy(series, column: int) -> np.ndarray:
 
 def end_energies(series) -> dict[str, np.ndarray]:
     """Energy series (J) of the excited chain's first and last beads: kinetic, and kinetic plus contact energy."""
+    from .contacts import build_network
+
     first = series.bead(CHAIN_EXCITED, 1)
     last = series.bead(CHAIN_EXCITED, series.scene.beads_per_chain)
+    net = build_network(series.scene)
     return {
         "first_kinetic": series.kinetic_energy[:, first],
-        "first_total": series.kinetic_energy[:, first] + bead_contact_energy(series, first),
+        "first_total": series.kinetic_energy[:, first] + bead_contact_energy(series, first, net),
         "last_kinetic": series.kinetic_energy[:, last],
-        "last_total": series.kinetic_energy[:, last] + bead_contact_energy(series, last),
+        "last_total": series.kinetic_energy[:, last] + bead_contact_energy(series, last, net),
     }
 
 

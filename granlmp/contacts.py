@@ -232,6 +232,18 @@ def bead_arrays(scene) -> dict[str, np.ndarray]:
     }
 
 
+def speed_bounds(scene) -> np.ndarray:
+    """The fastest each bead can ever move (n_beads,), m/s: V0 sqrt(m_struck / m_i).
+
+    With all contacts at rest at t = 0 and no dissipation, no bead's kinetic
+    energy exceeds the struck bead's 1/2 m_struck V0^2. The box, the walls a
+    bead can reach, the neighbour checks and the expected impact speeds all
+    rest on this bound.
+    """
+    mass = bead_arrays(scene)["mass"]
+    return scene.v0_m_s * np.sqrt(mass[scene.excited_bead] / mass)
+
+
 def _candidate_pairs(pos: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
     """All pairs (i < j) with |x_i - x_j| <= cutoff and |y_i - y_j| <= cutoff.
 

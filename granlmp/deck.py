@@ -18,7 +18,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .contacts import bead_arrays, effective_modulus
+from .contacts import bead_arrays, effective_modulus, speed_bounds
 from .errors import OutputExistsError
 from .guards import KE_GUARD_RTOL, check_every
 from .scene import RunSettings, Scene
@@ -107,14 +107,11 @@ class Deck:
 def box_bounds(scene: Scene, settings: RunSettings) -> dict[str, str]:
     """A box that no bead can leave during the run.
 
-    Energy bounds speed: with all contacts at rest at t = 0 and no
-    dissipation, bead i never moves faster than V0 sqrt(m_struck / m_i), so
-    it stays within V0 sqrt(m_struck / m_i) * t_end of where it started.
+    Each bead stays within its speed bound (:func:`~granlmp.contacts.speed_bounds`)
+    times the run's duration of where it started.
     """
     b = bead_arrays(scene)
-    t_end_s = settings.tau_end * units.seconds_per_tau(scene.zeta)
-    v_bound = scene.v0_m_s * math.sqrt(b["mass"][scene.excited_bead] / b["mass"].min())
-    margin = v_bound * t_end_s + b["radius"].max()
+    margin = speed_bounds(scene).max() * run_duration_s(scene, settings) + b["radius"].max()
     pos, rad = b["position"], b["radius"]
     lo = (pos - rad[:, None]).min(axis=0) - margin
     hi = (pos + rad[:, None]).max(axis=0) + margin
@@ -128,16 +125,14 @@ def box_bounds(scene: Scene, settings: RunSettings) -> dict[str, str]:
 REACH_SAFETY = 2.0
 
 
-def bead_reach(scene: Scene, settings: RunSettings) -> np.ndarray:
-    """How far (m) each bead can travel during the run, an upper bound with a safety factor.
+def run_duration_s(scene: Scene, settings: RunSettings) -> float:
+    """Simulated time of the deck's run, s: its steps, rounded up to whole frames, not just tau_end."""
+    return settings.n_steps * settings.dt_tau * units.seconds_per_tau(scene.zeta)
 
-    With all contacts at rest at t = 0 and no dissipation, bead i's kinetic
-    energy never exceeds the struck bead's 1/2 m_s V0^2, so it moves at most
-    V0 sqrt(m_s / m_i) * t_end.
-    """
-    b = bead_arrays(scene)
-    t_end_s = settings.n_steps * settings.dt_tau * units.seconds_per_tau(scene.zeta)
-    return REACH_SAFETY * scene.v0_m_s * np.sqrt(b["mass"][scene.excited_bead] / b["mass"]) * t_end_s
+
+def bead_reach(scene: Scene, settings: RunSettings) -> np.ndarray:
+    """How far (m) each bead can travel during the run: its speed bound times the duration, with a safety factor."""
+    return REACH_SAFETY * speed_bounds(scene) * run_duration_s(scene, settings)
 
 
 def _id_ranges(ids) -> str:
@@ -211,8 +206,7 @@ def _neighbour_check_every(scene: Scene, settings: RunSettings, skin: float) -> 
     checking less often only saves the check, never misses a contact, as long
     as no bead covers half the skin between two checks.
     """
-    b = bead_arrays(scene)
-    v_max = scene.v0_m_s * math.sqrt(b["mass"][scene.excited_bead] / b["mass"].min())
+    v_max = speed_bounds(scene).max()
     dt_s = settings.dt_tau * units.seconds_per_tau(scene.zeta)
     return int(max(1, min(1000, math.floor(0.25 * skin / (v_max * dt_s)))))
 

@@ -26,8 +26,9 @@ from .errors import GranlmpError
 KE_GUARD_RTOL = 0.01
 #: A finished run whose max |E/E0 - 1| exceeds this gets a warning.
 DRIFT_WARN = 1e-3
-#: A timestep of this fraction of the shortest Hertz contact time is stable for both engines
-#: in the presets' stress maps (validation/STABILITY.md), with a margin of about 2.
+#: A timestep of this fraction of the shortest Hertz contact time is stable for both engines: the
+#: stress maps (validation/STABILITY.md) find the largest stable fraction 0.2-0.3 for LAMMPS from
+#: m/m1 = 1 to 1e-3, so this keeps a margin of at least 4.
 STABLE_DT_FRACTION = 0.05
 
 

@@ -126,10 +126,8 @@ def run_engine(engine: str, scene: Scene, settings: RunSettings):
         return None, "unstable", str(exc), time.perf_counter() - start
     except ModelBreakdown as exc:
         return None, "model", str(exc), time.perf_counter() - start
-    except LammpsError as exc:
-        # an unstable Verlet step flings beads out of the box before any guard sees the energy
-        status = "unstable" if "lost atoms" in str(exc).lower() or "halt" in str(exc).lower() else "failed"
-        return None, status, str(exc), time.perf_counter() - start
+    except LammpsError as exc:   # lost atoms and guard stops already arrive as InstabilityError
+        return None, "failed", str(exc), time.perf_counter() - start
     wall = time.perf_counter() - start
     e = series.total_energy
     if not np.all(np.isfinite(e)) or not np.all(np.isfinite(series.vx)):

@@ -69,6 +69,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
+from .deck import BINARY_DUMP_FILE, DUMP_FILE
 from .errors import GranlmpError, SceneError, SettingsError, SweepError
 from .scene import PRESETS, RunSettings, Scene, load, settings_to_dict
 
@@ -94,8 +95,6 @@ RESULT_FILE = "result.json"
 ERROR_FILE = "error.json"
 SUMMARY_CSV = "summary.csv"
 SUMMARY_H5 = "summary.h5"
-DUMP_FILE = "dump.granlmp"
-BINARY_DUMP_FILE = "dump.granlmp.bin"
 
 DONE, FAILED, PENDING = "done", "failed", "pending"
 

@@ -69,7 +69,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import units
-from .contacts import bead_arrays, build_network, effective_modulus
+from .contacts import bead_arrays, build_network, effective_modulus, speed_bounds
 from .errors import SettingsError
 from .scene import CHAIN_COUPLING, Scene
 
@@ -199,12 +199,10 @@ def expected_speeds(scene: Scene) -> np.ndarray:
     times it, so light beads are faster. Energy caps any bead at
     V0 sqrt(M / m).
     """
-    b = bead_arrays(scene)
-    mass = b["mass"]
+    mass = bead_arrays(scene)["mass"]
     struck_mass = mass[scene.excited_bead]
     v0 = scene.v0_m_s
-    speeds = np.minimum(2.0 * struck_mass / (struck_mass + mass) * SOLITARY_WAVE_PEAK * v0,
-                        v0 * np.sqrt(struck_mass / mass))
+    speeds = np.minimum(2.0 * struck_mass / (struck_mass + mass) * SOLITARY_WAVE_PEAK * v0, speed_bounds(scene))
     speeds[scene.excited_bead] = v0
     return speeds
 

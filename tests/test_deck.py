@@ -13,6 +13,8 @@ from granlmp.deck import DATA_FILE, INPUT_FILE, box_bounds, template_dir
 from granlmp.errors import OutputExistsError
 from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
 
+from scenes import light_channel
+
 from conftest import STATIC
 
 
@@ -101,15 +103,6 @@ def test_write_refuses_to_overwrite(tmp_path):
     with pytest.raises(OutputExistsError):
         deck.write(tmp_path / "d")
     deck.write(tmp_path / "d", overwrite=True)
-
-
-def light_channel():
-    """Light beads (R1/2) in a channel sized for heavy ones: no bead can reach the bottom or top wall."""
-    steel = Material("steel", 193e9, 0.3, 7930.0)
-    return Scene(name="light-channel", materials=(steel,),
-                 kinds=(BeadKind("heavy", 0.0125, "steel"), BeadKind("light", 0.00625, "steel")),
-                 segments=(Segment("light", 6),), chains=1, walls=("bottom", "top", "right"),
-                 excitation=Excitation(v0_bar=1e-4))
 
 
 def wall_commands(deck):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -18,7 +19,6 @@ from granlmp.pipeline import SERIES_FILE, run_lammps, run_reference
 
 def test_too_large_dt_is_stopped_by_the_lammps_guard(tmp_path, lammps_module):
     scene = paper_homogeneous()
-    start = time.perf_counter()
     with pytest.raises(InstabilityError) as info:
         run_lammps(scene, tmp_path / "run", RunSettings(dt_tau=4.0, tau_end=400.0), progress=False)
     message = str(info.value)
@@ -26,8 +26,11 @@ def test_too_large_dt_is_stopped_by_the_lammps_guard(tmp_path, lammps_module):
     assert f"try --dt {suggested_dt_tau(scene):.3g}" in message
     assert not (tmp_path / "run").exists()
     assert (tmp_path / "run.failed" / "log.lammps").is_file()       # kept for inspection
-    assert "Fix halt condition" in (tmp_path / "run.failed" / "log.lammps").read_text()
-    assert time.perf_counter() - start < 120  # generous: the point is that it stops early, not the speed
+    log = (tmp_path / "run.failed" / "log.lammps").read_text()
+    assert "Fix halt condition" in log
+    # it stopped early: the halt came within the first tenth of the run's 100 steps
+    halted = re.search(r"Fix halt condition for fix-id guard met on step (\d+)", log)
+    assert halted and int(halted.group(1)) <= 10
 
 
 def test_the_suggested_dt_runs(tmp_path, lammps_module):

@@ -21,6 +21,8 @@ from granlmp.lammps_run import LammpsSession, run_deck
 from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
 from granlmp.series import UNITS
 
+from scenes import light_channel
+
 pytestmark = pytest.mark.usefixtures("lammps_module")
 
 
@@ -195,15 +197,6 @@ def test_lammps_error_carries_message_deck_and_log(tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["run.failed"]
 
 
-def light_channel():
-    """Light beads (R1/2) in a channel sized for heavy ones: the bottom and top walls are out of reach."""
-    steel = Material("steel", 193e9, 0.3, 7930.0)
-    return Scene(name="light-channel", materials=(steel,),
-                 kinds=(BeadKind("heavy", 0.0125, "steel"), BeadKind("light", 0.00625, "steel")),
-                 segments=(Segment("light", 6),), chains=1, walls=("bottom", "top", "right"),
-                 excitation=Excitation(v0_bar=1e-4))
-
-
 def deck_series(scene, settings, directory, **render):
     deck = render_deck(scene, settings, **render)
     deck.write(directory)
@@ -271,20 +264,6 @@ def test_dump_reader_equals_mdanalysis(tmp_path):
     for column in deck.dump_columns:
         assert ours.columns[column].tobytes() == theirs.columns[column].tobytes(), column
         assert small_blocks.columns[column].tobytes() == theirs.columns[column].tobytes(), column
-
-
-def test_dump_reader_reports_a_truncated_dump(tmp_path):
-    from granlmp.errors import GranlmpError
-
-    deck = render_deck(preset("chain-1d"), RunSettings(tau_end=5.0, frame_every_tau=1.0))
-    deck.write(tmp_path)
-    run_deck(tmp_path, deck.n_steps, progress=False)
-    text = (tmp_path / DUMP_FILE).read_text()
-    (tmp_path / "cut.dump").write_text(text[: len(text) - 40])
-    with pytest.raises(GranlmpError, match="incomplete"):
-        read_dump(tmp_path / "cut.dump", deck.dump_columns)
-    with pytest.raises(GranlmpError, match="no column"):
-        read_dump(tmp_path / DUMP_FILE, ["id", "x"])
 
 
 def test_dump_follower_equals_reading_afterwards(tmp_path, monkeypatch):
@@ -367,6 +346,8 @@ def test_dump_reader_handles_a_truncated_final_frame(tmp_path):
     assert cut.n_frames == whole.n_frames - 1 == 5
     for column in deck.dump_columns:
         assert cut.columns[column].tobytes() == whole.columns[column][:5].tobytes(), column
+    with pytest.raises(GranlmpError, match="no column"):
+        read_dump(tmp_path / DUMP_FILE, ["id", "x"])
 
 
 def test_dump_reader_batches_equal_frame_by_frame(tmp_path):
