@@ -16,7 +16,7 @@ Quick start::
     from granlmp.compare import compare
     print(compare(series, reference).text())
 
-Heavy modules (MDAnalysis, h5py, the lammps module) load only when used.
+Heavy modules (numpy, MDAnalysis, h5py, the lammps module) load only when used.
 """
 
 from __future__ import annotations
@@ -24,19 +24,32 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from .errors import GranlmpError, LammpsError, LammpsUnavailableError, OutputExistsError, SceneError, SettingsError
-from .scene import (PRESETS, BeadKind, Excitation, Material, RunSettings, Scene, Segment, chain_1d, load,
-                    paper_heterogeneous, paper_homogeneous, preset, two_chain)
-from .contacts import ContactNetwork, build_network
-from .deck import Deck, render_deck
-from .pipeline import run_lammps, run_reference
+
+# Everything else loads on first use (PEP 562): `import granlmp` stays free of numpy, so that the
+# LAMMPS worker process (granlmp/lammps_worker.py), which imports granlmp.lammps_run, stays free of it too.
+_LAZY = {
+    **dict.fromkeys(["PRESETS", "BeadKind", "Excitation", "Material", "RunSettings", "Scene", "Segment", "chain_1d",
+                     "load", "paper_heterogeneous", "paper_homogeneous", "preset", "two_chain"], "scene"),
+    **dict.fromkeys(["ContactNetwork", "build_network"], "contacts"),
+    **dict.fromkeys(["Deck", "render_deck"], "deck"),
+    **dict.fromkeys(["run_lammps", "run_reference"], "pipeline"),
+    "Series": "series",
+}
 
 
 def __getattr__(name):
-    # Series pulls in h5py only when asked for.
-    if name == "Series":
-        from .series import Series
-        return Series
-    raise AttributeError(f"module 'granlmp' has no attribute {name!r}")
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'granlmp' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
 
 
 __all__ = [

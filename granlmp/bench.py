@@ -37,7 +37,6 @@ import csv
 import json
 import math
 import os
-import platform
 import statistics
 import time
 from dataclasses import asdict, dataclass, field
@@ -47,6 +46,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import GranlmpError, SettingsError
+from .machine import machine_info, machine_text  # noqa: F401 (re-exported for the validation scripts)
 from .scene import RunSettings, Scene
 
 #: Timesteps (tau): divisors or multiples of the 0.5 tau frame interval, so that every run's frames
@@ -141,29 +141,6 @@ class BenchResult:
                 "verlet_error_constant": {"scene_class": self.scene_class, "t_c_tau": self.contact_time_tau,
                                           "curve_tau_end_over_tref_and_C": self.verlet_constant_curve},
                 "scene_toml": self.scene_toml}
-
-
-def machine_info() -> dict:
-    """nproc, CPU model, Python and platform, for the record of a timing."""
-    model = platform.processor() or "unknown"
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return {"nproc": len(os.sched_getaffinity(0)), "cpu_model": model, "python": platform.python_version(),
-            "platform": platform.platform()}
-
-
-def machine_text() -> str:
-    """One line naming the machine a timing ran on: cores, CPU model, Python, granlmp."""
-    from . import __version__
-
-    m = machine_info()
-    return f"{m['nproc']} cores, {m['cpu_model']}; Python {m['python']}, granlmp {__version__}"
 
 
 def _timed(fn: Callable[[], object], repeats: int):

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SceneError
+from .machine import usable_cores
 
 #: Relative tolerance (of the radius sum) within which surfaces count as touching.
 TOUCH_RTOL = 1e-9
@@ -122,7 +123,7 @@ class ContactNetwork:
         return -self.wall_gap_m - np.sum(u * self.wall_normal, axis=-1)
 
     def motion_energies(self, positions: np.ndarray, ux: np.ndarray, uy: np.ndarray, n_beads: int,
-                        block_elements: int = 1 << 18):
+                        block_elements: int = 1 << 18, threads: int | None = None):
         """Contact energies of a motion, computed a block of frames at a time.
 
         The same numbers as :meth:`pair_overlaps`, :meth:`wall_overlaps`,
@@ -131,6 +132,8 @@ class ContactNetwork:
         but without its (n_frames, n_contacts, 2) temporaries: a block of
         frames holds about ``block_elements`` contacts, so the temporaries stay
         in cache instead of costing gigabytes of page faults on large scenes.
+        Blocks run on ``threads`` threads (default: the cores this process may
+        use); the numbers do not depend on it.
 
         Parameters
         ----------
@@ -148,6 +151,8 @@ class ContactNetwork:
             The largest overlap over frames of each near, non-network pair.
         """
         n_frames = ux.shape[0]
+        if threads is None:
+            threads = usable_cores()
         n_p, n_w, n_near = self.n_pairs, self.n_wall_contacts, len(self.near_i)
         pair_energy = np.empty((n_frames, n_p))
         wall_energy = np.empty((n_frames, n_w))
@@ -160,9 +165,9 @@ class ContactNetwork:
         table = self._bead_terms(n_beads)
         # np.take along axis 1 gathers columns several times faster than fancy indexing does.
         take = np.take
-        step = max(1, block_elements // max(1, n_p + n_near + n_w))
-        for lo in range(0, n_frames, step):
-            f = slice(lo, min(lo + step, n_frames))
+
+        def block(f: slice) -> np.ndarray:
+            """Fill frames f of the outputs; return the block's largest near-pair overlaps."""
             bx, by = ux[f], uy[f]
             dx = pair_d0[:, 0] + (take(bx, self.pair_j, axis=1) - take(bx, self.pair_i, axis=1))
             dy = pair_d0[:, 1] + (take(by, self.pair_j, axis=1) - take(by, self.pair_i, axis=1))
@@ -173,17 +178,31 @@ class ContactNetwork:
                             + take(by, self.wall_bead, axis=1) * self.wall_normal[:, 1])
             we = wall_energy[f]
             np.multiply(wall_c, np.maximum(wd, 0.0) ** 2.5, out=we)
+            near = np.full(n_near, -np.inf)
             if n_near:
                 dx = near_d0[:, 0] + (take(bx, self.near_j, axis=1) - take(bx, self.near_i, axis=1))
                 dy = near_d0[:, 1] + (take(by, self.near_j, axis=1) - take(by, self.near_i, axis=1))
-                near = self.near_contact_m - np.sqrt(dx * dx + dy * dy)
-                np.maximum(closing, near.max(axis=0), out=closing)
+                near = (self.near_contact_m - np.sqrt(dx * dx + dy * dy)).max(axis=0)
             half = 0.5 * pe
             # Every contribution, then a zero column that pads beads with fewer terms (x + 0.0 is x).
             terms = np.concatenate([half, half, we, np.zeros((half.shape[0], 1))], axis=1)
             pot = potential[f]
             for column in table:
                 pot += take(terms, column, axis=1)
+            return near
+
+        step = max(1, block_elements // max(1, n_p + n_near + n_w))
+        blocks = [slice(lo, min(lo + step, n_frames)) for lo in range(0, n_frames, step)]
+        if len(blocks) > 1 and threads > 1:
+            # numpy releases the GIL in these array operations, and blocks write disjoint frames.
+            from concurrent.futures import ThreadPoolExecutor
+
+            with ThreadPoolExecutor(min(threads, len(blocks))) as pool:
+                nears = list(pool.map(block, blocks))
+        else:
+            nears = [block(f) for f in blocks]
+        for near in nears:
+            np.maximum(closing, near, out=closing)
         return pair_energy, wall_energy, potential, closing
 
     def _bead_terms(self, n_beads: int) -> np.ndarray:

@@ -23,14 +23,7 @@ from .errors import OutputExistsError
 from .guards import KE_GUARD_RTOL, check_every
 from .scene import RunSettings, Scene
 from . import units
-
-INPUT_FILE = "in.granlmp"
-DATA_FILE = "data.granlmp"
-DUMP_FILE = "dump.granlmp"
-#: LAMMPS writes a dump in binary when its file name ends in .bin: exact doubles, no %.17g text to format
-#: inside the loop or to parse after it (used where the dump is not kept, e.g. sweep points).
-BINARY_DUMP_FILE = "dump.granlmp.bin"
-LOG_FILE = "log.lammps"
+from .layout import BINARY_DUMP_FILE, DATA_FILE, DUMP_FILE, INPUT_FILE, LOG_FILE  # noqa: F401 (re-exported)
 
 
 def template_dir() -> Path:

@@ -11,7 +11,10 @@ becomes one :class:`~granlmp.errors.LammpsError` carrying the message, the
 deck directory and the log tail. :func:`run_deck` runs a deck's steps in
 chunks, so that a progress bar can follow long runs; the chunks continue one
 integration (``run N pre no``), so the trajectory is the one ``lmp -in
-in.granlmp`` computes.
+in.granlmp`` computes. :class:`LammpsWorker` runs :func:`run_deck` in a
+child process that never imports numpy (granlmp/lammps_worker.py): numpy's
+libquadmath makes the ``%.17g`` of text dumps about 30 % slower in any
+process that has loaded it.
 
 This module runs decks; it neither writes nor reads them.
 """
@@ -28,7 +31,7 @@ import sys
 import time
 from pathlib import Path
 
-from .deck import INPUT_FILE, LOG_FILE
+from .layout import INPUT_FILE, LOG_FILE
 from .errors import GranlmpError, LammpsError, LammpsUnavailableError
 
 #: The deck's step-count variable; the runner sets it to 0 and runs the steps itself.
@@ -167,7 +170,7 @@ class GuardHalt(GranlmpError):
         super().__init__(f"the energy guard stopped the run at step {step}: kinetic energy {ke_ratio:.3g} E0")
 
 
-def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower=None) -> float:
+def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower=None, on_chunk=None) -> float:
     """Run the deck in ``deck_dir`` for ``n_steps`` steps; return the wall time (s) of the steps.
 
     The deck's own ``run ${nsteps}`` is made a ``run 0`` (setup and the frame
@@ -176,6 +179,11 @@ def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower
     A ``follower`` (:class:`granlmp.dump.DumpFollower`) parses the dump in a
     thread during the steps, and is stopped when they end or fail (the
     instance is closed, and the dump with it, only after that).
+    ``on_chunk(steps_done)`` is called after every chunk.
+
+    In a process that has imported numpy, the dump's ``%.17g`` formatting is
+    about 30 % slower (granlmp/lammps_worker.py says why); :class:`LammpsWorker`
+    runs this function in a child process free of numpy.
 
     Raises
     ------
@@ -207,7 +215,126 @@ def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower
                     raise GuardHalt(reached, float(session.lmp.get_thermo("time")),
                                     float(session.lmp.extract_variable("ke_ratio")))
                 bar.update(steps)
+                if on_chunk is not None:
+                    on_chunk(done)
         return time.perf_counter() - start
+
+
+class LammpsWorker:
+    """A child process that runs one deck through the lammps module, free of numpy.
+
+    In a process that has imported numpy, glibc's printf is slow (granlmp/lammps_worker.py says why),
+    and with it LAMMPS's ``%.17g`` text dumps; the child formats them as fast as bare ``lmp``, and this
+    process can parse the dump on another core meanwhile. Start the worker early: it loads LAMMPS
+    while this process renders the deck. Then :meth:`loaded` (the LAMMPS version), then :meth:`run`
+    once. :meth:`close` (also on leaving a ``with`` block) ends it if it is still running; it also
+    dies with this process.
+    """
+
+    def __init__(self):
+        import json
+        import os
+
+        self._json = json
+        # The child gets this process's sys.path: the same granlmp and the same lammps module.
+        code = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
+                "from granlmp.lammps_worker import main; sys.exit(main(sys.argv[2:]))")
+        self._proc = subprocess.Popen([sys.executable, "-c", code, json.dumps(sys.path), str(os.getpid())],
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, encoding="utf-8",
+                                      start_new_session=True)
+        self._loaded: dict | None = None
+        self._ran = False
+
+    def __enter__(self) -> "LammpsWorker":
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """End the process (at once if it is still running) and wait for it."""
+        if self._proc.poll() is None:
+            self._proc.kill()
+        self._proc.wait()
+        for pipe in (self._proc.stdin, self._proc.stdout):
+            with contextlib.suppress(OSError):
+                pipe.close()
+
+    def _message(self) -> dict | None:
+        """The worker's next message, or None if it has exited."""
+        line = self._proc.stdout.readline()
+        return self._json.loads(line) if line else None
+
+    def _exit_status(self) -> str:
+        code = self._proc.wait()
+        if code < 0:
+            import signal
+            with contextlib.suppress(ValueError):
+                return f"killed by {signal.Signals(-code).name}"
+        return f"exit status {code}"
+
+    def loaded(self) -> dict:
+        """What the worker reported after loading LAMMPS: 'version', and whether it imported 'numpy' or
+        has 'printf_hooks' (both False unless something broke its isolation).
+
+        Raises
+        ------
+        LammpsUnavailableError
+            If the lammps module or its MPI library cannot be loaded there.
+        """
+        if self._loaded is None:
+            message = self._message()
+            if message is None:
+                raise LammpsUnavailableError(f"the LAMMPS worker process ended before loading LAMMPS "
+                                             f"({self._exit_status()})")
+            if message["event"] == "unavailable":
+                raise LammpsUnavailableError(message["message"])
+            self._loaded = message
+        return self._loaded
+
+    def run(self, deck_dir: str | Path, n_steps: int, progress: bool = True, follower=None) -> float:
+        """:func:`run_deck` in the worker: the same arguments, result and errors.
+
+        Raises
+        ------
+        LammpsError
+            LAMMPS stopped with an ERROR, or the worker process died (a crash of LAMMPS itself).
+        GuardHalt
+            The deck's energy guard stopped the run.
+        """
+        from tqdm import tqdm
+
+        if self._ran:
+            raise RuntimeError("a LammpsWorker runs one deck")
+        self._ran = True
+        self.loaded()
+        deck_dir = Path(deck_dir).resolve()
+        with contextlib.suppress(BrokenPipeError):  # a worker that has died is reported below
+            self._proc.stdin.write(self._json.dumps({"deck_dir": str(deck_dir), "n_steps": int(n_steps)}) + "\n")
+            self._proc.stdin.flush()
+        with contextlib.ExitStack() as following, \
+                tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=not progress,
+                     desc="LAMMPS", leave=False) as bar:
+            if follower is not None:
+                following.callback(follower.stop)
+                follower.start()
+            while True:
+                message = self._message()
+                if message is None:
+                    raise LammpsError(f"the LAMMPS process ended without finishing the run ({self._exit_status()})",
+                                      deck_dir, log_tail(deck_dir / LOG_FILE))
+                event = message["event"]
+                if event == "step":
+                    bar.update(message["done"] - bar.n)
+                elif event == "finished":
+                    self._proc.wait()
+                    return float(message["loop_s"])
+                elif event == "halt":
+                    raise GuardHalt(message["step"], message["time_s"], message["ke_ratio"])
+                elif event == "lammps_error":
+                    raise LammpsError(message["message"], Path(message["deck_dir"]), message["log_tail"])
+                else:  # "crash": a bug in the worker, not a LAMMPS error
+                    raise RuntimeError(f"the LAMMPS worker process failed: {message.get('message', message)}")
 
 
 def mpi_launcher() -> tuple[str, str]:

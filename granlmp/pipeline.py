@@ -22,6 +22,7 @@ from typing import Iterator
 from .deck import DUMP_FILE, render_deck
 from .errors import LammpsError, OutputExistsError, SettingsError
 from .guards import DRIFT_WARN, InstabilityError, drift_message, instability_message, lost_beads_message
+from .machine import usable_cores
 from .scene import RunSettings, Scene
 
 SERIES_FILE = "series.h5"
@@ -146,14 +147,16 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         If ``out`` already holds this finished run, return it without running; if an
         interrupted run left a temporary directory, remove it and run from the start.
     n_ranks : int
-        MPI ranks: 1 runs in this process through the lammps module; more run the
-        deck with ``mpiexec -n n_ranks lmp`` (the wheels' launcher and executable).
+        MPI ranks: 1 runs through the lammps module, in a child process free of numpy
+        (:class:`~granlmp.lammps_run.LammpsWorker`) for a text dump and in this process for
+        a binary one; more run the deck with ``mpiexec -n n_ranks lmp`` (the wheels'
+        launcher and executable).
     binary_dump : bool
         Write the dump as LAMMPS binary (``dump.granlmp.bin``): the same series, less time
         formatting and parsing text; for runs whose dump nobody reads (sweep points).
     """
     from .dump import DumpFollower, read_binary_dump, read_dump
-    from .lammps_run import GuardHalt, lammps_version, load_lammps, run_deck, run_deck_mpi
+    from .lammps_run import GuardHalt, LammpsWorker, lammps_version, run_deck, run_deck_mpi
     from .series import Series
 
     settings = settings or RunSettings()
@@ -165,13 +168,20 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             return done
     if out is not None:
         check_output_dir(out, force)
-    load_lammps()  # fail before anything is written if LAMMPS is missing
-    deck = render_deck(scene, settings, binary_dump=binary_dump)
     with contextlib.ExitStack() as stack:
+        worker = None
+        if n_ranks == 1 and not binary_dump:
+            # Text dumps run in a process free of numpy (printf is slow here); it loads LAMMPS meanwhile.
+            worker = stack.enter_context(LammpsWorker())
+        deck = render_deck(scene, settings, binary_dump=binary_dump)
+        # fail before anything is written if LAMMPS is missing
+        version = worker.loaded()["version"] if worker is not None else lammps_version()
         if out is None:
             run_dir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="granlmp-")))
         else:
             run_dir = stack.enter_context(staged_directory(out, force))
+        if worker is not None:
+            stack.callback(worker.close)  # before the directory is removed: nothing may still write into it
         deck.write(run_dir)
         (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
         expected_frames = deck.n_steps // deck.frame_stride + 1
@@ -183,8 +193,10 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         try:
             if n_ranks > 1:
                 loop_s = run_deck_mpi(run_dir, deck.n_steps, n_ranks, deck.dt_s, progress=progress)
+            elif worker is not None:
+                loop_s = worker.run(run_dir, deck.n_steps, progress=progress, follower=follower)
             else:
-                loop_s = run_deck(run_dir, deck.n_steps, progress=progress, follower=follower)
+                loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
         except GuardHalt as halt:
             raise InstabilityError(instability_message(scene, "LAMMPS", settings.dt_tau,
                                                        halt.time_s * math.sqrt(scene.zeta), halt.ke_ratio)) from None
@@ -200,7 +212,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         else:
             raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress, expected_frames=expected_frames)
         series = Series.from_lammps_dump(raw, scene, deck, attrs={
-            "lammps_version": lammps_version(), "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
+            "lammps_version": version, "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
             "mpi_ranks": n_ranks,
             "tau_end_requested": settings.tau_end})
         series.to_h5(run_dir / SERIES_FILE)
@@ -223,11 +235,7 @@ def follow_dump(n_numbers: int) -> bool:
     """
     if n_numbers < FOLLOW_MIN_NUMBERS:
         return False
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        cores = os.cpu_count() or 1
-    return cores > 1
+    return usable_cores() > 1
 
 
 def warn_drift(series, engine: str) -> None:

@@ -212,34 +212,60 @@ def contact_times(scene: Scene) -> list[ContactTime]:
 
     A pair is hit at the faster of its two beads' expected speeds
     (:func:`expected_speeds`), a wall at its bead's. Contacts of the same
-    kinds (and wall) at the same speed are listed once.
+    kinds (and wall) at the same speed are listed once, as the first of
+    them in the network's order.
     """
     net = build_network(scene)
     b = bead_arrays(scene)
     beads = scene.beads
     speeds = expected_speeds(scene)
     sqrt_zeta = math.sqrt(scene.zeta)
-    seen: dict[tuple, ContactTime] = {}
+    # Bead kinds as codes in name order, so that a pair's (smaller, larger) code is its sorted kinds.
+    names = sorted({bead.kind for bead in beads})
+    code = np.searchsorted(np.array(names), [bead.kind for bead in beads])
+    walls = scene.wall_objects
+    mats = {m.name: m for m in scene.materials}
+    times: list[ContactTime] = []
+    seen: set[tuple] = set()
 
-    def add(label, m_eff, r_eff, e_eff, speed):
-        key = (label, round(math.log(speed), 9))
-        if key not in seen:
-            t = hertz_contact_time_s(m_eff, r_eff, e_eff, speed) * sqrt_zeta
-            seen[key] = ContactTime(label, m_eff, r_eff, e_eff, speed, t)
+    def add_first(groups: np.ndarray, contact) -> None:
+        """One ContactTime per distinct row of ``groups`` (contacts in network order), from its first contact."""
+        if not len(groups):
+            return
+        _, first = np.unique(groups, axis=0, return_index=True)
+        for n in np.sort(first):
+            label, m_eff, r_eff, e_eff, speed = contact(int(n))
+            key = (label, round(math.log(speed), 9))
+            if key not in seen:
+                seen.add(key)
+                t = hertz_contact_time_s(m_eff, r_eff, e_eff, speed) * sqrt_zeta
+                times.append(ContactTime(label, m_eff, r_eff, e_eff, speed, t))
 
-    for i, j in zip(net.pair_i, net.pair_j):
+    i_all, j_all = net.pair_i, net.pair_j
+    pair_speed = np.maximum(speeds[i_all], speeds[j_all])
+
+    def pair(n):
+        i, j = int(i_all[n]), int(j_all[n])
         ki, kj = sorted((beads[i].kind, beads[j].kind))
         m_eff = b["mass"][i] * b["mass"][j] / (b["mass"][i] + b["mass"][j])
         r_eff = b["radius"][i] * b["radius"][j] / (b["radius"][i] + b["radius"][j])
         e_eff = effective_modulus(b["E"][i], b["nu"][i], b["E"][j], b["nu"][j])
-        add(f"{ki}-{kj}", m_eff, r_eff, e_eff, max(speeds[i], speeds[j]))
-    walls = scene.wall_objects
-    mats = {m.name: m for m in scene.materials}
-    for bead, w in zip(net.wall_bead, net.wall_index):
+        return f"{ki}-{kj}", m_eff, r_eff, e_eff, float(pair_speed[n])
+
+    # A kind fixes a bead's mass, radius and material, so kinds and speed fix the contact time.
+    add_first(np.column_stack([np.minimum(code[i_all], code[j_all]), np.maximum(code[i_all], code[j_all]),
+                               np.round(np.log(pair_speed), 9)]), pair)
+
+    def wall(n):
+        bead, w = int(net.wall_bead[n]), int(net.wall_index[n])
         wm = mats[walls[w].material]
         e_eff = effective_modulus(b["E"][bead], b["nu"][bead], wm.youngs_modulus_pa, wm.poisson_ratio)
-        add(f"{beads[bead].kind}-wall:{walls[w].name}", b["mass"][bead], b["radius"][bead], e_eff, speeds[bead])
-    return sorted(seen.values(), key=lambda c: c.time_tau)
+        return (f"{beads[bead].kind}-wall:{walls[w].name}", b["mass"][bead], b["radius"][bead], e_eff,
+                float(speeds[bead]))
+
+    add_first(np.column_stack([code[net.wall_bead], net.wall_index,
+                               np.round(np.log(speeds[net.wall_bead]), 9)]), wall)
+    return sorted(times, key=lambda c: c.time_tau)
 
 
 def heavy_contact_time_tau(scene: Scene) -> float:

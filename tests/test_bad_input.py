@@ -9,6 +9,7 @@ only run that could reach LAMMPS is capped at --tau-end 1.
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -346,10 +347,21 @@ def test_output_path_is_a_file(tmp_path, command):
 
 # --------------------------------------------------------------------------- LAMMPS missing
 
-def test_lammps_not_importable(tmp_path):
-    code = ("import sys; sys.modules['lammps'] = None; from granlmp.cli import main; "
-            "sys.exit(main(['run', 'chain-1d', '--out', 'x', '--tau-end', '1']))")
-    proc = run_code(tmp_path, code)
+@pytest.fixture
+def without_lammps(tmp_path_factory):
+    """An environment in which `import lammps` fails, in granlmp and in its LAMMPS worker process alike."""
+    fake = tmp_path_factory.mktemp("no-lammps")
+    (fake / "lammps").mkdir()
+    (fake / "lammps" / "__init__.py").write_text("raise ImportError('no module named lammps (simulated)')\n")
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(fake), os.environ.get("PYTHONPATH")]))}
+
+
+@pytest.mark.parametrize("flags", [[], ["--binary-dump"]], ids=["worker", "in-process"])
+def test_lammps_not_importable(tmp_path, without_lammps, flags):
+    code = ("import sys; from granlmp.cli import main; "
+            f"sys.exit(main(['run', 'chain-1d', '--out', 'x', '--tau-end', '1', *{flags!r}]))")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=without_lammps,
+                          capture_output=True, text=True, timeout=TIMEOUT_S)
     line = assert_one_line_error(proc)
     assert "LAMMPS" in line
     assert "pip install" in line and "lammps" in line.split("pip install", 1)[1]
@@ -357,11 +369,12 @@ def test_lammps_not_importable(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_lammps_not_importable_default_out(tmp_path):
+def test_lammps_not_importable_default_out(tmp_path, without_lammps):
     """Without --out the run would go to runs/chain-1d: that must not appear either."""
-    code = ("import sys; sys.modules['lammps'] = None; from granlmp.cli import main; "
-            "sys.exit(main(['run', 'chain-1d', '--tau-end', '1']))")
-    line = assert_one_line_error(run_code(tmp_path, code))
+    code = "import sys; from granlmp.cli import main; sys.exit(main(['run', 'chain-1d', '--tau-end', '1']))"
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=without_lammps,
+                          capture_output=True, text=True, timeout=TIMEOUT_S)
+    line = assert_one_line_error(proc)
     assert "LAMMPS" in line
     assert list(tmp_path.iterdir()) == []
 

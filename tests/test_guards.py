@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -82,14 +83,36 @@ def _wait_for_lammps(tmp_path, proc, timeout=120.0):
     raise AssertionError("LAMMPS did not start")
 
 
+def _worker_processes(parent_pid: int) -> list[int]:
+    """Pids of live LAMMPS worker processes started by ``parent_pid`` (the worker's last argument)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            args = (entry / "cmdline").read_bytes().split(b"\0")
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z" and any(b"granlmp.lammps_worker" in a for a in args) and str(parent_pid).encode() in args:
+            found.append(int(entry.name))
+    return found
+
+
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT])
 def test_a_killed_run_leaves_no_complete_looking_series(tmp_path, lammps_module, sig):
     out = tmp_path / "run"
     proc = _start_run(tmp_path, out)
     _wait_for_lammps(tmp_path, proc)
+    workers = _worker_processes(proc.pid)
+    assert len(workers) == 1, "granlmp run runs LAMMPS in one worker process"
     proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode != 0
+    deadline = time.monotonic() + 10
+    while _worker_processes(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _worker_processes(proc.pid), "the LAMMPS worker outlived granlmp run"
     assert not out.exists()
     assert not list(tmp_path.rglob(SERIES_FILE))
     if sig != signal.SIGKILL:

@@ -17,7 +17,7 @@ from granlmp.contacts import bead_arrays, build_network, effective_modulus
 from granlmp.deck import DUMP_FILE, INPUT_FILE, LOG_FILE
 from granlmp.dump import read_dump, read_dump_mdanalysis
 from granlmp.errors import GranlmpError, LammpsError
-from granlmp.lammps_run import LammpsSession, run_deck
+from granlmp.lammps_run import LammpsSession, LammpsWorker, run_deck
 from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
 from granlmp.series import UNITS
 
@@ -162,18 +162,52 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
 
 
 def test_python_runner_equals_lmp_executable(tmp_path):
-    """The deck runs unchanged with `lmp -in in.granlmp`, and gives the very dump granlmp's chunked run gives."""
+    """The deck runs unchanged with `lmp -in in.granlmp`, and gives the very dump granlmp's chunked run gives,
+    in this process and in the worker process alike."""
     lmp = shutil.which("lmp") or str(Path(sys.executable).with_name("lmp"))
     if not Path(lmp).exists():
         pytest.skip("no lmp executable next to this Python")
     deck = render_deck(preset("paper-heterogeneous"), RunSettings(tau_end=25.0, frame_every_tau=1.0))
-    a, b = deck.write(tmp_path / "a"), deck.write(tmp_path / "b")
+    a, b, c = deck.write(tmp_path / "a"), deck.write(tmp_path / "b"), deck.write(tmp_path / "c")
     subprocess.run([lmp, "-in", INPUT_FILE], cwd=a, check=True, capture_output=True, timeout=300)
     run_deck(b, deck.n_steps, progress=False)
-    da, db = read_dump(a / DUMP_FILE, deck.dump_columns), read_dump(b / DUMP_FILE, deck.dump_columns)
-    np.testing.assert_array_equal(da.steps, db.steps)
-    for column in deck.dump_columns:
-        np.testing.assert_array_equal(da.columns[column], db.columns[column], err_msg=column)
+    with LammpsWorker() as worker:
+        assert worker.run(c, deck.n_steps, progress=False) > 0
+    da = read_dump(a / DUMP_FILE, deck.dump_columns)
+    for other in (b, c):
+        db = read_dump(other / DUMP_FILE, deck.dump_columns)
+        np.testing.assert_array_equal(da.steps, db.steps)
+        for column in deck.dump_columns:
+            np.testing.assert_array_equal(da.columns[column], db.columns[column], err_msg=f"{other.name} {column}")
+
+
+def test_worker_process_is_free_of_numpy_and_its_printf_hooks():
+    """The point of the worker: numpy's libquadmath slows every %g of a process (granlmp/lammps_worker.py).
+    Fails if anything the worker imports (granlmp/__init__, lammps_run, errors, layout) pulls numpy in."""
+    from granlmp.lammps_worker import has_printf_hooks
+
+    with LammpsWorker() as worker:
+        info = worker.loaded()
+    assert info["version"]
+    assert info["numpy"] is False
+    assert info["printf_hooks"] is False
+    if sys.platform.startswith("linux"):
+        import importlib.util
+        libs = Path(importlib.util.find_spec("numpy").origin).parent.with_name("numpy.libs")
+        if any("quadmath" in f.name for f in libs.glob("*")):
+            assert has_printf_hooks()  # this process has imported numpy: the check sees the library
+
+
+def test_a_worker_that_dies_is_a_lammps_error(tmp_path):
+    deck = render_deck(preset("chain-1d"), RunSettings(tau_end=1.0))
+    deck.write(tmp_path)
+    worker = LammpsWorker()
+    worker.loaded()
+    worker._proc.kill()
+    with pytest.raises(LammpsError, match=r"ended without finishing the run \(killed by SIGKILL\)") as info:
+        worker.run(tmp_path, deck.n_steps, progress=False)
+    assert info.value.deck_dir == tmp_path.resolve()
+    worker.close()
 
 
 def test_lammps_error_carries_message_deck_and_log(tmp_path, monkeypatch):

@@ -44,26 +44,37 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
     from granlmp.deck import DUMP_FILE, render_deck
     from granlmp.dump import DumpFollower, read_binary_dump, read_dump
     from granlmp.pipeline import follow_dump
-    from granlmp.lammps_run import load_lammps, run_deck
+    from granlmp.lammps_run import LammpsWorker, load_lammps, run_deck
     from granlmp.scene import RunSettings, load
     from granlmp.series import Series
 
     t = {}
-    start = time.perf_counter()
-    load_lammps()
-    t["load lammps module"] = time.perf_counter() - start
     scene, settings = load(scene_spec)
     settings = settings or RunSettings()
+    start = time.perf_counter()
+    # as in granlmp.pipeline.run_lammps: a text dump runs in a worker process, which loads LAMMPS meanwhile
+    worker = None if binary else LammpsWorker()
+    if binary:
+        load_lammps()
+    t["start worker" if worker else "load lammps module"] = time.perf_counter() - start
     start = time.perf_counter()
     deck = render_deck(scene, settings, binary_dump=binary)
     shutil.rmtree(work / "stages", ignore_errors=True)
     d = deck.write(work / "stages", overwrite=True)
     t["render and write deck"] = time.perf_counter() - start
+    if worker is not None:
+        start = time.perf_counter()
+        worker.loaded()
+        t["then wait for the worker's LAMMPS"] = time.perf_counter() - start
     expected = deck.n_steps // deck.frame_stride + 1
     follower = None
     if not binary and follow_dump(expected * len(scene.beads) * len(deck.dump_columns)):
         follower = DumpFollower(d / DUMP_FILE, deck.dump_columns, expected)
-    t["LAMMPS steps (loop)"] = run_deck(d, deck.n_steps, progress=False, follower=follower)
+    if worker is not None:
+        with worker:
+            t["LAMMPS steps (loop)"] = worker.run(d, deck.n_steps, progress=False, follower=follower)
+    else:
+        t["LAMMPS steps (loop)"] = run_deck(d, deck.n_steps, progress=False)
     start = time.perf_counter()
     if follower is not None:
         followed = follower._stream.parser.n_frames if follower._stream is not None else 0
