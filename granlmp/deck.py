@@ -221,8 +221,10 @@ def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: boo
 
     The deck holds only what the scene and the series need: with ``prune``
     (the default), wall fixes only for the beads that can reach a wall during
-    the run (see :func:`_wall_fixes`); ``prune=False`` gives every wall on
-    every bead, the same trajectory at a higher cost. ``binary_dump`` writes
+    the run (see :func:`_wall_fixes`), and no ``fix enforce2d`` (nothing
+    ever moves a bead out of the plane: frictionless contacts and in-plane
+    walls have no z force and no torque); ``prune=False`` gives every wall on
+    every bead and ``fix enforce2d``, the same trajectory at a higher cost. ``binary_dump`` writes
     the dump as LAMMPS binary (:data:`BINARY_DUMP_FILE`) instead of text: the
     same doubles, cheaper to write and to read, but not for human eyes.
     """
@@ -260,6 +262,7 @@ def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: boo
         "groups": groups,
         "walls": walls,
         "n_scene_walls": len(scene.wall_objects),
+        "enforce2d": not prune,
         "box": box_bounds(scene, settings),
         "data_file": DATA_FILE,
         "dump_file": BINARY_DUMP_FILE if binary_dump else DUMP_FILE,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -164,12 +163,12 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
 def test_python_runner_equals_lmp_executable(tmp_path):
     """The deck runs unchanged with `lmp -in in.granlmp`, and gives the very dump granlmp's chunked run gives,
     in this process and in the worker process alike."""
-    lmp = shutil.which("lmp") or str(Path(sys.executable).with_name("lmp"))
-    if not Path(lmp).exists():
+    lmp = Path(sys.executable).with_name("lmp")  # this environment's, not another one's on PATH
+    if not lmp.exists():
         pytest.skip("no lmp executable next to this Python")
     deck = render_deck(preset("paper-heterogeneous"), RunSettings(tau_end=25.0, frame_every_tau=1.0))
     a, b, c = deck.write(tmp_path / "a"), deck.write(tmp_path / "b"), deck.write(tmp_path / "c")
-    subprocess.run([lmp, "-in", INPUT_FILE], cwd=a, check=True, capture_output=True, timeout=300)
+    subprocess.run([str(lmp), "-in", INPUT_FILE], cwd=a, check=True, capture_output=True, timeout=300)
     run_deck(b, deck.n_steps, progress=False)
     with LammpsWorker() as worker:
         assert worker.run(c, deck.n_steps, progress=False) > 0
@@ -254,6 +253,35 @@ def test_pruned_deck_gives_the_full_decks_series(make, tmp_path):
         b = full.wall_force[wall]
         np.testing.assert_allclose(pruned.wall_force[wall], b, rtol=0, atol=1e-12 * max(np.abs(b).max(), 1e-300))
     assert np.abs(pruned.transmitted_force).max() > 0  # the right wall is kept and pushed on
+
+
+@pytest.mark.parametrize("make", [lambda: preset("paper-heterogeneous"), lambda: preset("chain-1d")],
+                         ids=["coupled-walls", "chain-1d"])
+def test_enforce2d_changes_no_bit(make, tmp_path):
+    """The pruned deck leaves out fix enforce2d: with frictionless contacts and in-plane walls nothing moves a
+    bead out of the plane, so the dump with the fix is the dump without it, bit for bit (coupling beads
+    rattling, beads pressing on walls)."""
+    scene = make()
+    deck = render_deck(scene, RunSettings(tau_end=60.0, frame_every_tau=1.0))
+    text = deck.files[INPUT_FILE]
+    assert "fix             plane all enforce2d" not in text
+    assert "fix             plane all enforce2d" in render_deck(scene, RunSettings(tau_end=1.0), prune=False).files[
+        INPUT_FILE]
+    with_fix = type(deck)(files={**deck.files, INPUT_FILE: text.replace(
+        "fix             integrate all nve\n", "fix             integrate all nve\nfix             plane all enforce2d\n")},
+        n_steps=deck.n_steps, frame_stride=deck.frame_stride, dt_s=deck.dt_s,
+        dump_columns=deck.dump_columns, wall_fixes=deck.wall_fixes)
+    dumps = []
+    for name, d in (("without", deck), ("with", with_fix)):
+        directory = d.write(tmp_path / name)
+        run_deck(directory, d.n_steps, progress=False)
+        dumps.append(read_dump(directory / DUMP_FILE, d.dump_columns))
+    assert "enforce2d" in (tmp_path / "with" / INPUT_FILE).read_text()
+    for column in deck.dump_columns:
+        np.testing.assert_array_equal(dumps[0].columns[column], dumps[1].columns[column], err_msg=column)
+    assert np.abs(dumps[0].columns["vx"]).max() > 0
+    if scene.chains == 2:
+        assert np.abs(dumps[0].columns["vy"]).max() > 0  # the motion is two-dimensional
 
 
 def test_hertz_history_pairs_equal_granular_pairs(tmp_path):

@@ -22,12 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from granlmp import RunSettings, preset, render_deck, two_chain
+from granlmp import RunSettings, chain_1d, preset, render_deck, two_chain
 from granlmp.deck import DUMP_FILE, INPUT_FILE
 from granlmp.dump import read_dump
 
 HERE = Path(__file__).parent
-LMP = shutil.which("lmp") or str(Path(sys.executable).with_name("lmp"))
+# this Python's lmp first: a PATH entry (a pyenv shim) may belong to another environment
+LMP = str(Path(sys.executable).with_name("lmp")) if Path(sys.executable).with_name("lmp").is_file() \
+    else (shutil.which("lmp") or "lmp")
 SECTIONS = ("Pair", "Neigh", "Comm", "Output", "Modify", "Other")
 
 
@@ -53,6 +55,12 @@ def check_every_step(text: str) -> str:
     return re.sub(r"neigh_modify    delay 0 every \d+ check yes", "neigh_modify    delay 0 every 1 check yes", text)
 
 
+def with_enforce2d(text: str) -> str:
+    """fix enforce2d after fix nve, as 2D decks usually have it."""
+    return text.replace("fix             integrate all nve\n",
+                        "fix             integrate all nve\nfix             plane all enforce2d\n")
+
+
 def no_dump(text: str) -> str:
     return re.sub(r"\ndump(_modify)? .*", "", text)
 
@@ -66,13 +74,15 @@ def breakdown(log: Path) -> dict[str, float]:
 
 
 def variants(text: str) -> dict[str, str]:
-    before = check_every_step(dump_xyz(walls_on_all(granular_pairs(text))))
+    full = with_enforce2d(text)
+    before = check_every_step(dump_xyz(walls_on_all(granular_pairs(full))))
     return {
-        "before (granular pairs, walls on all beads, x y z dumped, check every step)": before,
-        "+ gran/hertz/history pairs": check_every_step(dump_xyz(walls_on_all(text))),
-        "+ wall fixes on the beads that can reach them": check_every_step(dump_xyz(text)),
-        "+ dump without x y z": check_every_step(text),
-        "+ neighbour check every N steps (= granlmp's deck)": text,
+        "before (granular pairs, walls on all beads, x y z dumped, check every step, enforce2d)": before,
+        "+ gran/hertz/history pairs": check_every_step(dump_xyz(walls_on_all(full))),
+        "+ wall fixes on the beads that can reach them": check_every_step(dump_xyz(full)),
+        "+ dump without x y z": check_every_step(full),
+        "+ neighbour check every N steps": full,
+        "+ no fix enforce2d (= granlmp's deck)": text,
         "(granlmp's deck without any dump, for scale)": no_dump(text),
     }
 
@@ -130,6 +140,8 @@ def main():
         big = two_chain([("heavy", 1000, True)], name="two-chain-1000")
         body += measure("two-chain, 1000 heavy beads per chain", big, RunSettings(tau_end=100.0), args.repeat,
                         Path(work))
+        body += measure("one chain of 40,000 beads", chain_1d(n=40000, name="chain-40000"),
+                        RunSettings(tau_end=20.0, frame_every_tau=1.0), args.repeat, Path(work))
     head = [
         "# Deck choices, measured",
         "",
@@ -170,6 +182,13 @@ NOTES = """
   t = 0 is never rebuilt either way ("Neighbor list builds = 0"); checking less often only removes the
   per-step check from "Other". The skin was measured at 0.01, 0.1 and 0.5 R_min on the 6,000-bead scene:
   the neighbour count (13,994) and the Pair time do not change, so 0.1 R_min stays.
+- **No `fix enforce2d`.** Every bead starts at z = 0 with vz = 0; frictionless Hertz pairs (delz = 0) and
+  in-plane walls give no z force and, with zero tangential stiffness and friction, no torque, so nothing ever
+  moves a bead out of the plane and the fix only zeroes zeros each step. Without it the dump is the same bit
+  for bit (tests/test_lammps.py test_enforce2d_changes_no_bit, on coupled chains with walls and on the 1D
+  chain; the table's last difference column), and the Modify row loses the fix's pass over every atom's
+  v, f, omega and torque: about 10 % of the loop of the 40,000-bead chain, where those arrays no longer fit
+  in the 8 MB cache. `render_deck(..., prune=False)` keeps it.
 - **Not changed:** `fix nve` (frictionless: no torques, nve/sphere would only add work); thermo every
   n_steps / 10 with one compute (negligible: its removal did not show in the breakdown); no `atom_modify`
   (atom sorting happens at re-neighbouring, which never occurs here); material groups no longer exist

@@ -21,8 +21,16 @@ from pathlib import Path
 
 HERE = Path(__file__).parent
 BIN = Path(sys.executable).parent
-GRANLMP = shutil.which("granlmp") or str(BIN / "granlmp")
-LMP = shutil.which("lmp") or str(BIN / "lmp")
+
+
+def beside_python(name: str) -> str:
+    """The entry point ``name`` of this Python's environment; PATH only if it has none (a PATH entry, such as
+    a pyenv shim, may run another environment's copy of granlmp)."""
+    return str(BIN / name) if (BIN / name).is_file() else (shutil.which(name) or name)
+
+
+GRANLMP = beside_python("granlmp")
+LMP = beside_python("lmp")
 
 
 def big_scene_toml(path: Path, tau_end: float) -> Path:
