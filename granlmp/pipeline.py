@@ -148,9 +148,9 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         interrupted run left a temporary directory, remove it and run from the start.
     n_ranks : int
         MPI ranks: 1 runs through the lammps module, in a child process free of numpy
-        (:class:`~granlmp.lammps_run.LammpsWorker`) for a text dump and in this process for
-        a binary one; more run the deck with ``mpiexec -n n_ranks lmp`` (the wheels'
-        launcher and executable).
+        (:class:`~granlmp.lammps_run.LammpsWorker`) for a text dump of 2 million numbers or
+        more (:func:`use_worker`) and in this process otherwise; more run the deck with
+        ``mpiexec -n n_ranks lmp`` (the wheels' launcher and executable).
     binary_dump : bool
         Write the dump as LAMMPS binary (``dump.granlmp.bin``): the same series, less time
         formatting and parsing text; for runs whose dump nobody reads (sweep points).
@@ -168,10 +168,13 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             return done
     if out is not None:
         check_output_dir(out, force)
+    expected_frames = settings.n_steps // settings.frame_stride + 1
+    # at most: id vx vy c_u[1] c_u[2] and a force column for each wall (the deck may prune some)
+    dump_numbers = expected_frames * len(scene.beads) * (5 + len(scene.wall_objects))
     with contextlib.ExitStack() as stack:
         worker = None
-        if n_ranks == 1 and not binary_dump:
-            # Text dumps run in a process free of numpy (printf is slow here); it loads LAMMPS meanwhile.
+        if n_ranks == 1 and not binary_dump and use_worker(dump_numbers):
+            # A big text dump runs in a process free of numpy (printf is slow here); it loads LAMMPS meanwhile.
             worker = stack.enter_context(LammpsWorker())
         deck = render_deck(scene, settings, binary_dump=binary_dump)
         # fail before anything is written if LAMMPS is missing
@@ -184,7 +187,6 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             stack.callback(worker.close)  # before the directory is removed: nothing may still write into it
         deck.write(run_dir)
         (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
-        expected_frames = deck.n_steps // deck.frame_stride + 1
         follower = None
         if (n_ranks == 1 and not binary_dump
                 and follow_dump(expected_frames * len(scene.beads) * len(deck.dump_columns))):
@@ -223,6 +225,17 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
 #: Dumps of at least this many numbers are parsed while LAMMPS runs (about 0.3 s of parsing):
 #: below it a thread would save little.
 FOLLOW_MIN_NUMBERS = 2_000_000
+#: Text dumps of at least this many numbers run in a LammpsWorker. In this process every dump number
+#: costs about 90 ns more (numpy's printf handlers: 0.9 s for the 9.6 million numbers of 2,000 steps
+#: of 6,000 beads with a frame every 10), and a worker costs about 0.2 s to start (Python, the lammps
+#: module, a LAMMPS instance) where this process keeps its lammps module loaded from run to run:
+#: the two break even near 2 million numbers (the paper's scenes by default have 0.38 million).
+WORKER_MIN_NUMBERS = 2_000_000
+
+
+def use_worker(n_numbers: int) -> bool:
+    """Whether a serial text-dump run of ``n_numbers`` dump numbers goes through a :class:`LammpsWorker`."""
+    return n_numbers >= WORKER_MIN_NUMBERS
 
 
 def follow_dump(n_numbers: int) -> bool:

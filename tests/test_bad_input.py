@@ -356,10 +356,16 @@ def without_lammps(tmp_path_factory):
     return {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(fake), os.environ.get("PYTHONPATH")]))}
 
 
-@pytest.mark.parametrize("flags", [[], ["--binary-dump"]], ids=["worker", "in-process"])
+# 2.4 million dump numbers: a run for the LAMMPS worker process (granlmp.pipeline.use_worker); 6,000 are not
+@pytest.mark.parametrize("flags", [["--tau-end", "10", "--frame-every", "0.002"], ["--tau-end", "1"]],
+                         ids=["worker", "in-process"])
 def test_lammps_not_importable(tmp_path, without_lammps, flags):
+    from granlmp.pipeline import use_worker
+
+    frames = round(float(flags[1]) / (float(flags[3]) if len(flags) > 2 else 0.5)) + 1
+    assert use_worker(frames * 59 * 8) == (len(flags) > 2)
     code = ("import sys; from granlmp.cli import main; "
-            f"sys.exit(main(['run', 'chain-1d', '--out', 'x', '--tau-end', '1', *{flags!r}]))")
+            f"sys.exit(main(['run', 'paper-homogeneous', '--out', 'x', *{flags!r}]))")
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=without_lammps,
                           capture_output=True, text=True, timeout=TIMEOUT_S)
     line = assert_one_line_error(proc)
