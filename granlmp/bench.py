@@ -46,7 +46,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import GranlmpError, SettingsError
-from .machine import machine_info, machine_text  # noqa: F401 (re-exported for the validation scripts)
+from .machine import machine_info
 from .scene import RunSettings, Scene
 
 #: Timesteps (tau): divisors or multiples of the 0.5 tau frame interval, so that every run's frames

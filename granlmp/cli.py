@@ -360,7 +360,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "(from the scene's shortest Hertz contact time and velocity Verlet's measured "
                         "error constant); not with --dt")
     p.add_argument("--np", type=int, default=1, metavar="N",
-                   help="MPI ranks (default 1: in this process; N > 1: mpiexec -n N lmp)")
+                   help="MPI ranks (default 1: the lammps module, in a worker process for big text dumps; "
+                        "N > 1: mpiexec -n N lmp)")
     p.add_argument("--binary-dump", action="store_true",
                    help="write the dump in LAMMPS's binary format (dump.granlmp.bin): the same series, faster "
                         "for big scenes; read it as text with LAMMPS's tools/binary2txt")

@@ -124,7 +124,7 @@ class ContactNetwork:
 
     def motion_energies(self, positions: np.ndarray, ux: np.ndarray, uy: np.ndarray, n_beads: int,
                         block_elements: int = 1 << 18, threads: int | None = None):
-        """Contact energies of a motion, computed a block of frames at a time.
+        """Contact energies of a motion, computed a block of frames at a time (:class:`MotionEnergies`).
 
         The same numbers as :meth:`pair_overlaps`, :meth:`wall_overlaps`,
         :meth:`near_overlaps` and :meth:`energy` applied to the whole
@@ -150,60 +150,9 @@ class ContactNetwork:
         closing : (n_near,) m
             The largest overlap over frames of each near, non-network pair.
         """
-        n_frames = ux.shape[0]
-        if threads is None:
-            threads = usable_cores()
-        n_p, n_w, n_near = self.n_pairs, self.n_wall_contacts, len(self.near_i)
-        pair_energy = np.empty((n_frames, n_p))
-        wall_energy = np.empty((n_frames, n_w))
-        potential = np.zeros((n_frames, n_beads))
-        closing = np.full(n_near, -np.inf)
-        pair_d0 = positions[self.pair_j] - positions[self.pair_i]
-        near_d0 = positions[self.near_j] - positions[self.near_i]
-        pair_c, wall_c = 0.4 * self.pair_k, 0.4 * self.wall_k
-        neg_gap = -self.wall_gap_m
-        table = self._bead_terms(n_beads)
-        # np.take along axis 1 gathers columns several times faster than fancy indexing does.
-        take = np.take
-
-        def block(f: slice) -> np.ndarray:
-            """Fill frames f of the outputs; return the block's largest near-pair overlaps."""
-            bx, by = ux[f], uy[f]
-            dx = pair_d0[:, 0] + (take(bx, self.pair_j, axis=1) - take(bx, self.pair_i, axis=1))
-            dy = pair_d0[:, 1] + (take(by, self.pair_j, axis=1) - take(by, self.pair_i, axis=1))
-            delta = self.pair_contact_m - np.sqrt(dx * dx + dy * dy)
-            pe = pair_energy[f]
-            np.multiply(pair_c, np.maximum(delta, 0.0) ** 2.5, out=pe)
-            wd = neg_gap - (take(bx, self.wall_bead, axis=1) * self.wall_normal[:, 0]
-                            + take(by, self.wall_bead, axis=1) * self.wall_normal[:, 1])
-            we = wall_energy[f]
-            np.multiply(wall_c, np.maximum(wd, 0.0) ** 2.5, out=we)
-            near = np.full(n_near, -np.inf)
-            if n_near:
-                dx = near_d0[:, 0] + (take(bx, self.near_j, axis=1) - take(bx, self.near_i, axis=1))
-                dy = near_d0[:, 1] + (take(by, self.near_j, axis=1) - take(by, self.near_i, axis=1))
-                near = (self.near_contact_m - np.sqrt(dx * dx + dy * dy)).max(axis=0)
-            half = 0.5 * pe
-            # Every contribution, then a zero column that pads beads with fewer terms (x + 0.0 is x).
-            terms = np.concatenate([half, half, we, np.zeros((half.shape[0], 1))], axis=1)
-            pot = potential[f]
-            for column in table:
-                pot += take(terms, column, axis=1)
-            return near
-
-        step = max(1, block_elements // max(1, n_p + n_near + n_w))
-        blocks = [slice(lo, min(lo + step, n_frames)) for lo in range(0, n_frames, step)]
-        if len(blocks) > 1 and threads > 1:
-            # numpy releases the GIL in these array operations, and blocks write disjoint frames.
-            from concurrent.futures import ThreadPoolExecutor
-
-            with ThreadPoolExecutor(min(threads, len(blocks))) as pool:
-                nears = list(pool.map(block, blocks))
-        else:
-            nears = [block(f) for f in blocks]
-        for near in nears:
-            np.maximum(closing, near, out=closing)
-        return pair_energy, wall_energy, potential, closing
+        energies = MotionEnergies(self, positions, ux.shape[0], n_beads, block_elements)
+        energies.extend(ux, uy, ux.shape[0], threads=usable_cores() if threads is None else threads)
+        return energies.result()
 
     def _bead_terms(self, n_beads: int) -> np.ndarray:
         """(n_ranks, n_beads) positions, in [pair_i, pair_j, wall_bead] concatenated, of each bead's terms.
@@ -231,6 +180,78 @@ class ContactNetwork:
     def force(k: np.ndarray, delta: np.ndarray) -> np.ndarray:
         """Hertz normal force magnitude k delta_+^(3/2), N."""
         return k * np.maximum(delta, 0.0) ** 1.5
+
+
+class MotionEnergies:
+    """The contact energies of a motion, filled in frame by frame (see :meth:`ContactNetwork.motion_energies`).
+
+    :meth:`extend` computes the frames not yet computed up to a given frame, so a motion that arrives
+    piece by piece (a dump parsed while LAMMPS writes it) can have its energies computed as it comes.
+    A frame's numbers do not depend on the blocks or the order it was computed in.
+    """
+
+    def __init__(self, network: ContactNetwork, positions: np.ndarray, n_frames: int, n_beads: int,
+                 block_elements: int = 1 << 18):
+        self.network, self.n_frames, self.done = network, n_frames, 0
+        n_p, n_w, n_near = network.n_pairs, network.n_wall_contacts, len(network.near_i)
+        self.pair_energy = np.empty((n_frames, n_p))
+        self.wall_energy = np.empty((n_frames, n_w))
+        self.potential = np.zeros((n_frames, n_beads))
+        self.closing = np.full(n_near, -np.inf)
+        self._pair_d0 = positions[network.pair_j] - positions[network.pair_i]
+        self._near_d0 = positions[network.near_j] - positions[network.near_i]
+        self._table = network._bead_terms(n_beads)
+        self._step = max(1, block_elements // max(1, n_p + n_near + n_w))
+
+    def _block(self, ux: np.ndarray, uy: np.ndarray, f: slice) -> np.ndarray:
+        """Fill frames f of the outputs; return the block's largest near-pair overlaps."""
+        net = self.network
+        # np.take along axis 1 gathers columns several times faster than fancy indexing does.
+        take = np.take
+        bx, by = ux[f], uy[f]
+        pair_d0, near_d0 = self._pair_d0, self._near_d0
+        dx = pair_d0[:, 0] + (take(bx, net.pair_j, axis=1) - take(bx, net.pair_i, axis=1))
+        dy = pair_d0[:, 1] + (take(by, net.pair_j, axis=1) - take(by, net.pair_i, axis=1))
+        delta = net.pair_contact_m - np.sqrt(dx * dx + dy * dy)
+        pe = self.pair_energy[f]
+        np.multiply(0.4 * net.pair_k, np.maximum(delta, 0.0) ** 2.5, out=pe)
+        wd = -net.wall_gap_m - (take(bx, net.wall_bead, axis=1) * net.wall_normal[:, 0]
+                                + take(by, net.wall_bead, axis=1) * net.wall_normal[:, 1])
+        we = self.wall_energy[f]
+        np.multiply(0.4 * net.wall_k, np.maximum(wd, 0.0) ** 2.5, out=we)
+        near = np.full(len(net.near_i), -np.inf)
+        if len(net.near_i):
+            dx = near_d0[:, 0] + (take(bx, net.near_j, axis=1) - take(bx, net.near_i, axis=1))
+            dy = near_d0[:, 1] + (take(by, net.near_j, axis=1) - take(by, net.near_i, axis=1))
+            near = (net.near_contact_m - np.sqrt(dx * dx + dy * dy)).max(axis=0)
+        half = 0.5 * pe
+        # Every contribution, then a zero column that pads beads with fewer terms (x + 0.0 is x).
+        terms = np.concatenate([half, half, we, np.zeros((half.shape[0], 1))], axis=1)
+        pot = self.potential[f]
+        for column in self._table:
+            pot += take(terms, column, axis=1)
+        return near
+
+    def extend(self, ux: np.ndarray, uy: np.ndarray, upto: int, threads: int = 1) -> None:
+        """Compute frames ``done`` to ``upto`` - 1 from ux, uy (m, at least ``upto`` frames), on ``threads``."""
+        upto = min(upto, self.n_frames)
+        blocks = [slice(lo, min(lo + self._step, upto)) for lo in range(self.done, upto, self._step)]
+        if len(blocks) > 1 and threads > 1:
+            # numpy releases the GIL in these array operations, and blocks write disjoint frames.
+            from concurrent.futures import ThreadPoolExecutor
+
+            with ThreadPoolExecutor(min(threads, len(blocks))) as pool:
+                nears = list(pool.map(lambda f: self._block(ux, uy, f), blocks))
+        else:
+            nears = [self._block(ux, uy, f) for f in blocks]
+        for near in nears:
+            np.maximum(self.closing, near, out=self.closing)
+        self.done = max(self.done, upto)
+
+    def result(self):
+        """(pair_energy, wall_energy, potential, closing) of the frames computed so far (all, once done)."""
+        n = self.done
+        return self.pair_energy[:n], self.wall_energy[:n], self.potential[:n], self.closing
 
 
 def bead_arrays(scene) -> dict[str, np.ndarray]:

@@ -255,12 +255,14 @@ class DumpFollower:
     FOLLOW_BATCH_BYTES = 1 << 18
 
     def __init__(self, path: str | Path, columns: tuple[str, ...] | list[str], expected_frames: int | None = None,
-                 poll_s: float = 0.1):
+                 poll_s: float = 0.1, on_frames=None):
+        """``on_frames(columns, n_frames)`` is called in the thread after it parsed frames: ``columns``
+        maps each column to an (at least n_frames, n_atoms) array whose first n_frames rows are parsed."""
         import threading
 
         # absolute: the LAMMPS session changes the process's working directory while the thread runs
         self.path, self.columns, self.expected_frames = Path(path).absolute(), list(columns), expected_frames
-        self.poll_s = poll_s
+        self.poll_s, self.on_frames, self._reported = poll_s, on_frames, 0
         self._stream: _DumpStream | None = None
         self._error: BaseException | None = None
         self._stop = threading.Event()
@@ -294,6 +296,10 @@ class DumpFollower:
                                             block_bytes=4 * self.FOLLOW_BATCH_BYTES,
                                             stop=lambda: self._stop.is_set() or not spare()):
                     self._stop.wait(self.poll_s)
+                parser = self._stream.parser
+                if self.on_frames is not None and parser.n_frames > self._reported:
+                    self.on_frames(parser.data, parser.n_frames)
+                    self._reported = parser.n_frames
         except BaseException as exc:  # read again after the run; that read reports the error, if any
             self._error = exc
 

@@ -239,11 +239,17 @@ class LammpsWorker:
         # The child gets this process's sys.path: the same granlmp and the same lammps module.
         code = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
                 "from granlmp.lammps_worker import main; sys.exit(main(sys.argv[2:]))")
-        self._proc = subprocess.Popen([sys.executable, "-c", code, json.dumps(sys.path), str(os.getpid())],
-                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, encoding="utf-8",
-                                      start_new_session=True)
+        try:
+            self._proc = subprocess.Popen([sys.executable, "-c", code, json.dumps(sys.path), str(os.getpid())],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, encoding="utf-8",
+                                          start_new_session=True)
+        except OSError as exc:
+            raise LammpsUnavailableError(f"cannot start the LAMMPS worker process ({sys.executable}): {exc}") from None
         self._loaded: dict | None = None
         self._ran = False
+        #: The worker's last message of a finished run: 'loop_s', and 'numpy' / 'printf_hooks' as they were
+        #: at the end of the run.
+        self.report: dict | None = None
 
     def __enter__(self) -> "LammpsWorker":
         return self
@@ -261,9 +267,12 @@ class LammpsWorker:
                 pipe.close()
 
     def _message(self) -> dict | None:
-        """The worker's next message, or None if it has exited."""
+        """The worker's next message, or None if it has exited (or died in the middle of a line)."""
         line = self._proc.stdout.readline()
-        return self._json.loads(line) if line else None
+        try:
+            return self._json.loads(line) if line else None
+        except ValueError:
+            return None
 
     def _exit_status(self) -> str:
         code = self._proc.wait()
@@ -286,7 +295,7 @@ class LammpsWorker:
             message = self._message()
             if message is None:
                 raise LammpsUnavailableError(f"the LAMMPS worker process ended before loading LAMMPS "
-                                             f"({self._exit_status()})")
+                                             f"({self._exit_status()}; its own message, if any, is above)")
             if message["event"] == "unavailable":
                 raise LammpsUnavailableError(message["message"])
             self._loaded = message
@@ -327,14 +336,18 @@ class LammpsWorker:
                 if event == "step":
                     bar.update(message["done"] - bar.n)
                 elif event == "finished":
-                    self._proc.wait()
+                    self.report = message
+                    try:
+                        self._proc.wait(timeout=60)
+                    except subprocess.TimeoutExpired:  # the run is complete and its dump closed
+                        self._proc.kill()
                     return float(message["loop_s"])
                 elif event == "halt":
                     raise GuardHalt(message["step"], message["time_s"], message["ke_ratio"])
                 elif event == "lammps_error":
                     raise LammpsError(message["message"], Path(message["deck_dir"]), message["log_tail"])
-                else:  # "crash": a bug in the worker, not a LAMMPS error
-                    raise RuntimeError(f"the LAMMPS worker process failed: {message.get('message', message)}")
+                else:  # "crash": a bug in the worker, not a LAMMPS error; its traceback comes along
+                    raise RuntimeError(f"the LAMMPS worker process failed:\n{message.get('traceback', message)}")
 
 
 def mpi_launcher() -> tuple[str, str]:

@@ -24,8 +24,10 @@ original stdout; file descriptor 1 itself is pointed at stderr, so that
 nothing a library prints can break a message.
 
 Started with the parent's pid as its argument; it dies with the parent
-(``PR_SET_PDEATHSIG``), so a killed ``granlmp run`` leaves no LAMMPS behind
-writing into its directory.
+(``PR_SET_PDEATHSIG`` on Linux; elsewhere it stops at the next chunk once its
+parent is gone), so a killed ``granlmp run`` leaves no LAMMPS behind writing
+into its directory. It is started by :class:`granlmp.lammps_run.LammpsWorker`
+(``python -c``, with the parent's ``sys.path``), not run as a script.
 """
 
 from __future__ import annotations
@@ -82,19 +84,23 @@ def main(argv: list[str]) -> int:
     if not line:  # the parent went away or gave up before sending a deck
         return 0
     request = json.loads(line)
+    parent_pid = int(argv[0])
+
+    def chunk_done(done: int) -> None:
+        if os.getppid() != parent_pid:  # where PR_SET_PDEATHSIG does not exist: stop with the parent
+            os._exit(1)
+        say("step", done=done)
+
     try:
-        loop_s = run_deck(request["deck_dir"], int(request["n_steps"]), progress=False,
-                          on_chunk=lambda done: say("step", done=done))
+        loop_s = run_deck(request["deck_dir"], int(request["n_steps"]), progress=False, on_chunk=chunk_done)
     except GuardHalt as halt:
         say("halt", step=halt.step, time_s=halt.time_s, ke_ratio=halt.ke_ratio)
     except LammpsError as exc:
         say("lammps_error", message=exc.lammps_message, deck_dir=str(exc.deck_dir), log_tail=exc.log_tail)
-    except Exception as exc:  # reported, not printed: the parent turns it into its own error
-        say("crash", message=f"{type(exc).__name__}: {exc}")
+    except Exception:  # reported, not printed: the parent raises it with this traceback
+        import traceback
+
+        say("crash", traceback=traceback.format_exc())
     else:
-        say("finished", loop_s=loop_s)
+        say("finished", loop_s=loop_s, numpy="numpy" in sys.modules, printf_hooks=has_printf_hooks())
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

@@ -155,6 +155,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         Write the dump as LAMMPS binary (``dump.granlmp.bin``): the same series, less time
         formatting and parsing text; for runs whose dump nobody reads (sweep points).
     """
+    from .contacts import MotionEnergies, bead_arrays, build_network
     from .dump import DumpFollower, read_binary_dump, read_dump
     from .lammps_run import GuardHalt, LammpsWorker, lammps_version, run_deck, run_deck_mpi
     from .series import Series
@@ -169,11 +170,9 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
     if out is not None:
         check_output_dir(out, force)
     expected_frames = settings.n_steps // settings.frame_stride + 1
-    # at most: id vx vy c_u[1] c_u[2] and a force column for each wall (the deck may prune some)
-    dump_numbers = expected_frames * len(scene.beads) * (5 + len(scene.wall_objects))
     with contextlib.ExitStack() as stack:
         worker = None
-        if n_ranks == 1 and not binary_dump and use_worker(dump_numbers):
+        if n_ranks == 1 and not binary_dump and use_worker(dump_numbers_at_most(scene, settings)):
             # A big text dump runs in a process free of numpy (printf is slow here); it loads LAMMPS meanwhile.
             worker = stack.enter_context(LammpsWorker())
         deck = render_deck(scene, settings, binary_dump=binary_dump)
@@ -187,10 +186,16 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             stack.callback(worker.close)  # before the directory is removed: nothing may still write into it
         deck.write(run_dir)
         (run_dir / SCENE_FILE).write_text(scene.to_toml(settings), encoding="utf-8")
-        follower = None
+        follower = energies = None
         if (n_ranks == 1 and not binary_dump
                 and follow_dump(expected_frames * len(scene.beads) * len(deck.dump_columns))):
-            follower = DumpFollower(run_dir / DUMP_FILE, deck.dump_columns, expected_frames)
+            # The contact energies of the frames parsed are computed in the follower's thread too, while
+            # LAMMPS runs; the series then needs only the last frames' (the same numbers either way).
+            energies = MotionEnergies(build_network(scene), bead_arrays(scene)["position"], expected_frames,
+                                      len(scene.beads))
+            follower = DumpFollower(run_dir / DUMP_FILE, deck.dump_columns, expected_frames,
+                                    on_frames=lambda columns, n: energies.extend(columns["c_u[1]"],
+                                                                                 columns["c_u[2]"], n))
             stack.callback(follower.close)
         try:
             if n_ranks > 1:
@@ -198,7 +203,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             elif worker is not None:
                 loop_s = worker.run(run_dir, deck.n_steps, progress=progress, follower=follower)
             else:
-                loop_s = run_deck(run_dir, deck.n_steps, progress=progress)
+                loop_s = run_deck(run_dir, deck.n_steps, progress=progress, follower=follower)
         except GuardHalt as halt:
             raise InstabilityError(instability_message(scene, "LAMMPS", settings.dt_tau,
                                                        halt.time_s * math.sqrt(scene.zeta), halt.ke_ratio)) from None
@@ -213,7 +218,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
             raw = read_binary_dump(run_dir / deck.dump_file, deck.dump_columns)
         else:
             raw = read_dump(run_dir / DUMP_FILE, deck.dump_columns, progress=progress, expected_frames=expected_frames)
-        series = Series.from_lammps_dump(raw, scene, deck, attrs={
+        series = Series.from_lammps_dump(raw, scene, deck, energies=energies, attrs={
             "lammps_version": version, "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
             "mpi_ranks": n_ranks,
             "tau_end_requested": settings.tau_end})
@@ -231,6 +236,15 @@ FOLLOW_MIN_NUMBERS = 2_000_000
 #: module, a LAMMPS instance) where this process keeps its lammps module loaded from run to run:
 #: the two break even near 2 million numbers (the paper's scenes by default have 0.38 million).
 WORKER_MIN_NUMBERS = 2_000_000
+
+
+def dump_numbers_at_most(scene: Scene, settings: RunSettings) -> int:
+    """How many numbers the text dump of ``scene`` under ``settings`` holds at most, known before the deck is
+    rendered: frames x beads x (id vx vy c_u[1] c_u[2] and a force column for each wall fix, of which there is
+    one per wall and bead material before pruning)."""
+    frames = settings.n_steps // settings.frame_stride + 1
+    materials = len({bead.material for bead in scene.beads})
+    return frames * len(scene.beads) * (5 + len(scene.wall_objects) * materials)
 
 
 def use_worker(n_numbers: int) -> bool:

@@ -27,8 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from .contacts import ContactNetwork, bead_arrays, build_network
+from .contacts import ContactNetwork, MotionEnergies, bead_arrays, build_network
 from .errors import GranlmpError
+from .machine import usable_cores
 from .scene import CHAIN_EXCITED, Scene
 
 SCHEMA_VERSION = 1
@@ -118,7 +119,7 @@ class Series:
     def from_motion(cls, scene: Scene, engine: str, dt_s: float, frame_stride: int, time_s: np.ndarray,
                     vx: np.ndarray, vy: np.ndarray, ux: np.ndarray, uy: np.ndarray,
                     wall_force: dict[str, np.ndarray], attrs: dict[str, Any] | None = None,
-                    network: ContactNetwork | None = None) -> "Series":
+                    network: ContactNetwork | None = None, energies: MotionEnergies | None = None) -> "Series":
         """Series from the motion of every bead; energies and transmitted force derived.
 
         Parameters
@@ -127,13 +128,21 @@ class Series:
         vx, vy : (n_frames, n_beads) m/s
         ux, uy : (n_frames, n_beads) m, displacements from t = 0
         wall_force : dict wall name -> (n_frames, n_beads) N, positive in compression
+        energies : MotionEnergies, optional
+            The contact energies of the first frames, computed already (while the dump was parsed);
+            the rest are computed here. Used only if it was made for n_frames frames.
         """
-        network = network or build_network(scene)
         b = bead_arrays(scene)
         n_beads = len(scene.beads)
-        # Frame block by frame block: the whole-array form needs (frames x contacts x 2) temporaries,
-        # gigabytes for thousands of beads; the numbers are the same.
-        pair_energy, wall_energy, potential, closing_max = network.motion_energies(b["position"], ux, uy, n_beads)
+        if (energies is None or energies.n_frames != len(time_s)
+                or (network is not None and network is not energies.network)):
+            # Frame block by frame block: the whole-array form needs (frames x contacts x 2) temporaries,
+            # gigabytes for thousands of beads; the numbers are the same.
+            network = network or build_network(scene)
+            energies = MotionEnergies(network, b["position"], len(time_s), n_beads)
+        network = energies.network
+        energies.extend(ux, uy, len(time_s), threads=usable_cores())
+        pair_energy, wall_energy, potential, closing_max = energies.result()
         kinetic = 0.5 * b["mass"] * (vx**2 + vy**2)
         # Energies cover the network of t = 0; say so if a pair outside it came into contact.
         attrs = dict(attrs or {})
@@ -156,8 +165,10 @@ class Series:
                    attrs=attrs)
 
     @classmethod
-    def from_lammps_dump(cls, raw, scene: Scene, deck, attrs: dict[str, Any] | None = None) -> "Series":
-        """Series from a :class:`~granlmp.dump.RawDump` of a deck rendered by :func:`granlmp.deck.render_deck`."""
+    def from_lammps_dump(cls, raw, scene: Scene, deck, attrs: dict[str, Any] | None = None,
+                         energies: MotionEnergies | None = None) -> "Series":
+        """Series from a :class:`~granlmp.dump.RawDump` of a deck rendered by :func:`granlmp.deck.render_deck`
+        (``energies``: see :meth:`from_motion`)."""
         c = raw.columns
         n_beads = len(scene.beads)
         if c["vx"].shape[1] != n_beads:
@@ -170,7 +181,7 @@ class Series:
             wall_force[fix.name] += sign * c[fix.force_column]
         return cls.from_motion(scene, engine="lammps", dt_s=deck.dt_s, frame_stride=deck.frame_stride,
                                time_s=raw.steps * deck.dt_s, vx=c["vx"], vy=c["vy"], ux=c["c_u[1]"],
-                               uy=c["c_u[2]"], wall_force=wall_force, attrs=attrs)
+                               uy=c["c_u[2]"], wall_force=wall_force, attrs=attrs, energies=energies)
 
     # ----- HDF5
     def to_h5(self, path: str | Path) -> Path:

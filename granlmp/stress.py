@@ -354,7 +354,7 @@ def summarize_points(points: list[StressPoint]) -> dict:
 def run_stress(scene: Scene, studies=STUDIES, engines=ENGINES, tau_end: float = 200.0, long_tau_end: float = 1e4,
                report: Callable = print) -> tuple[StressResult, dict]:
     """Run the chosen studies; return the result and the long runs' drift curves."""
-    from .bench import machine_info
+    from .machine import machine_info
 
     unknown = set(studies) - set(STUDIES)
     if unknown:

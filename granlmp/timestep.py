@@ -241,6 +241,13 @@ def contact_times(scene: Scene) -> list[ContactTime]:
                 t = hertz_contact_time_s(m_eff, r_eff, e_eff, speed) * sqrt_zeta
                 times.append(ContactTime(label, m_eff, r_eff, e_eff, speed, t))
 
+    def speed_keys(speed: np.ndarray) -> np.ndarray:
+        """An integer per speed, equal for speeds of equal key round(math.log(speed), 9) (the listing's key)."""
+        values, inverse = np.unique(speed, return_inverse=True)
+        keys = {}
+        ids = np.array([keys.setdefault(round(math.log(v), 9), len(keys)) for v in values.tolist()], dtype=np.int64)
+        return ids[inverse.ravel()] if len(values) else np.zeros(0, dtype=np.int64)
+
     i_all, j_all = net.pair_i, net.pair_j
     pair_speed = np.maximum(speeds[i_all], speeds[j_all])
 
@@ -254,7 +261,7 @@ def contact_times(scene: Scene) -> list[ContactTime]:
 
     # A kind fixes a bead's mass, radius and material, so kinds and speed fix the contact time.
     add_first(np.column_stack([np.minimum(code[i_all], code[j_all]), np.maximum(code[i_all], code[j_all]),
-                               np.round(np.log(pair_speed), 9)]), pair)
+                               speed_keys(pair_speed)]), pair)
 
     def wall(n):
         bead, w = int(net.wall_bead[n]), int(net.wall_index[n])
@@ -263,8 +270,7 @@ def contact_times(scene: Scene) -> list[ContactTime]:
         return (f"{beads[bead].kind}-wall:{walls[w].name}", b["mass"][bead], b["radius"][bead], e_eff,
                 float(speeds[bead]))
 
-    add_first(np.column_stack([code[net.wall_bead], net.wall_index,
-                               np.round(np.log(speeds[net.wall_bead]), 9)]), wall)
+    add_first(np.column_stack([code[net.wall_bead], net.wall_index, speed_keys(speeds[net.wall_bead])]), wall)
     return sorted(times, key=lambda c: c.time_tau)
 
 

@@ -356,14 +356,14 @@ def without_lammps(tmp_path_factory):
     return {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(fake), os.environ.get("PYTHONPATH")]))}
 
 
-# 2.4 million dump numbers: a run for the LAMMPS worker process (granlmp.pipeline.use_worker); 6,000 are not
-@pytest.mark.parametrize("flags", [["--tau-end", "10", "--frame-every", "0.002"], ["--tau-end", "1"]],
+@pytest.mark.parametrize("flags", [["--tau-end", "50", "--frame-every", "0.01"], ["--tau-end", "1"]],
                          ids=["worker", "in-process"])
 def test_lammps_not_importable(tmp_path, without_lammps, flags):
-    from granlmp.pipeline import use_worker
+    from granlmp.pipeline import dump_numbers_at_most, use_worker
+    from granlmp.scene import RunSettings
 
-    frames = round(float(flags[1]) / (float(flags[3]) if len(flags) > 2 else 0.5)) + 1
-    assert use_worker(frames * 59 * 8) == (len(flags) > 2)
+    settings = RunSettings(tau_end=float(flags[1]), **({"frame_every_tau": float(flags[3])} if len(flags) > 2 else {}))
+    assert use_worker(dump_numbers_at_most(granlmp.preset("paper-homogeneous"), settings)) == (len(flags) > 2)
     code = ("import sys; from granlmp.cli import main; "
             f"sys.exit(main(['run', 'paper-homogeneous', '--out', 'x', *{flags!r}]))")
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=without_lammps,

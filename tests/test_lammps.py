@@ -348,6 +348,39 @@ def test_dump_follower_equals_reading_afterwards(tmp_path, monkeypatch):
         assert followed.columns[column].tobytes() == after.columns[column].tobytes(), column
 
 
+def test_big_run_computes_energies_while_following_and_gets_the_same_series(tmp_path, monkeypatch):
+    """A run big enough for the worker and the follower (2.4 million dump numbers): the follower's thread
+    computes contact energies of the frames it parsed, and the series is bit for bit the series rebuilt
+    from the finished dump; the worker process stayed free of numpy to the end."""
+    import threading
+
+    import granlmp.dump as dump
+    import granlmp.lammps_run as lammps_run
+    from granlmp.contacts import MotionEnergies
+    from granlmp.pipeline import dump_numbers_at_most, use_worker
+
+    monkeypatch.setattr(dump._SpareCore, "__call__", lambda self: True)  # follow even on a busy machine
+    monkeypatch.setattr(dump.DumpFollower, "FOLLOW_BATCH_BYTES", 20_000)  # many small runs of frames
+    threads, reports = [], []
+    extend = MotionEnergies.extend
+    monkeypatch.setattr(MotionEnergies, "extend", lambda self, *a, **k: (
+        threads.append((threading.current_thread().name, self.done)), extend(self, *a, **k))[1])
+    run = lammps_run.LammpsWorker.run
+    monkeypatch.setattr(lammps_run.LammpsWorker, "run",
+                        lambda self, *a, **k: (run(self, *a, **k), reports.append(self.report))[0])
+    scene, settings = preset("paper-homogeneous"), RunSettings(tau_end=50.0, frame_every_tau=0.01)
+    assert use_worker(dump_numbers_at_most(scene, settings))
+    series = run_lammps(scene, tmp_path / "run", settings, progress=False)
+    followed = [done for name, done in threads if name == "granlmp-dump-follower"]
+    assert followed and threads[-1][0] != "granlmp-dump-follower" and threads[-1][1] > 0, threads[-3:]
+    assert reports and reports[0]["numpy"] is False and reports[0]["printf_hooks"] is False
+    deck = render_deck(scene, settings)
+    again = Series.from_lammps_dump(read_dump(tmp_path / "run" / DUMP_FILE, deck.dump_columns), scene, deck)
+    for name in ("vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy", "pair_energy", "wall_energy",
+                 "transmitted_force"):
+        assert getattr(series, name).tobytes() == getattr(again, name).tobytes(), name
+
+
 def test_dump_follower_never_parses_a_frame_being_written(tmp_path, monkeypatch):
     """A dump that grows by a few bytes at a time, cut mid-line and mid-header, is read whole and exact."""
     import time

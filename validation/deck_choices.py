@@ -123,7 +123,7 @@ def measure(label, scene, settings, repeat, work: Path) -> list[str]:
 
 
 def machine() -> str:
-    from granlmp.bench import machine_text
+    from granlmp.machine import machine_text
 
     return machine_text()
 

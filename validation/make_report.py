@@ -32,7 +32,7 @@ SHORT = {"paper-homogeneous": "hom", "paper-heterogeneous": "het", "chain-1d": "
 
 
 def machine() -> str:
-    from granlmp.bench import machine_text
+    from granlmp.machine import machine_text
 
     return machine_text()
 

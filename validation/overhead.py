@@ -51,7 +51,7 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
     """Seconds of each stage of one in-process run (the same calls as granlmp run [--binary-dump])."""
     from granlmp.deck import DUMP_FILE, render_deck
     from granlmp.dump import DumpFollower, read_binary_dump, read_dump
-    from granlmp.pipeline import follow_dump
+    from granlmp.pipeline import dump_numbers_at_most, follow_dump, use_worker
     from granlmp.lammps_run import LammpsWorker, load_lammps, run_deck
     from granlmp.scene import RunSettings, load
     from granlmp.series import Series
@@ -60,9 +60,11 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
     scene, settings = load(scene_spec)
     settings = settings or RunSettings()
     start = time.perf_counter()
-    # as in granlmp.pipeline.run_lammps: a text dump runs in a worker process, which loads LAMMPS meanwhile
-    worker = None if binary else LammpsWorker()
-    if binary:
+    # as in granlmp.pipeline.run_lammps: a big text dump runs in a worker process, which loads LAMMPS meanwhile
+    worker = None
+    if not binary and use_worker(dump_numbers_at_most(scene, settings)):
+        worker = LammpsWorker()
+    else:
         load_lammps()
     t["start worker" if worker else "load lammps module"] = time.perf_counter() - start
     start = time.perf_counter()
@@ -82,7 +84,7 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
         with worker:
             t["LAMMPS steps (loop)"] = worker.run(d, deck.n_steps, progress=False, follower=follower)
     else:
-        t["LAMMPS steps (loop)"] = run_deck(d, deck.n_steps, progress=False)
+        t["LAMMPS steps (loop)"] = run_deck(d, deck.n_steps, progress=False, follower=follower)
     start = time.perf_counter()
     if follower is not None:
         followed = follower._stream.parser.n_frames if follower._stream is not None else 0
@@ -128,7 +130,7 @@ def measure(label: str, spec: str, repeat: int, work: Path, binary: bool = False
 
 
 def machine() -> str:
-    from granlmp.bench import machine_text
+    from granlmp.machine import machine_text
 
     return machine_text()
 
@@ -199,7 +201,7 @@ both scenes with `np.array_equal` against the arrays of the code before it):
   itself, about 140 ns each. `np.fromstring(sep=" ")` and `float()` of `bytes.split()` give the same
   doubles but are 20-40 % slower than `np.loadtxt`, so they were dropped. A frame whose last line lacks
   its newline is now reported as incomplete (its last number may have been cut short) instead of read.
-- **Parsing while LAMMPS runs** (`DumpFollower`, started by granlmp/lammps_run.py `run_deck` for
+- **Parsing while LAMMPS runs** (`DumpFollower`, started by granlmp/lammps_run.py (`run_deck`, `LammpsWorker.run`) for
   `granlmp run` when the dump will hold at least 2 million numbers, so never for the paper's scenes or
   sweep points): a thread parses the frames that the next frame's `ITEM: TIMESTEP` shows complete;
   the last frame, or all of them should the thread fail, is read after the run. 4,000-bead scene at
@@ -211,6 +213,26 @@ both scenes with `np.array_equal` against the arrays of the code before it):
     only while /proc/stat shows an idle core (counting its own use), and otherwise waits and leaves the
     frames to after the run: busy machine 48.8 s against 45.7 s (one pair; the loop 31.3 vs 29.7 s).
     In the table's in-process stage run the machine was busy and the thread parsed 4 frames.
+- **LAMMPS in a process free of numpy** (granlmp/lammps_worker.py, `LammpsWorker` in granlmp/lammps_run.py).
+  The same deck through the same lammps module took 5.71 s in a process that had imported numpy and 4.83 s
+  in one that had not (2,000 steps of the 6,000-bead scene, a frame every 10 steps; LAMMPS's breakdown:
+  Output 4.1 s against 3.2 s, every other row equal). Bisected: loading numpy's bundled libquadmath alone
+  (`ctypes.CDLL`) does it, since its constructor registers printf handlers for `%f %e %g`, after which
+  glibc formats every number on its slow path; `LC_ALL=C` and one OpenBLAS thread change nothing. So a run
+  with a text dump of 2 million numbers or more goes through a worker process that imports only the
+  standard library, granlmp.lammps_run (granlmp's package import is lazy) and the lammps module; it starts
+  while the deck renders, reports progress, errors and the energy guard as the in-process run does, dies
+  with its parent (`PR_SET_PDEATHSIG`) and writes the same dump bit for bit (tests/test_lammps.py,
+  tests/test_guards.py). Smaller runs stay in-process, where the lammps module stays loaded from run to
+  run: a worker costs about 0.2 s to start, the printf handlers about 90 ns a dump number. The 6,000-bead
+  run: 33.9 s -> 28.3 s (1.41x -> 1.19x).
+- **The measurement itself.** Until this version the script ran `granlmp` and `lmp` found on PATH; on this
+  machine those were pyenv shims running another environment's, older, copy of granlmp. It now runs the
+  entry points beside the Python that runs it (validation/deck_choices.py too).
+- **Series building on two threads**: `motion_energies` hands its frame blocks to a thread pool (numpy
+  releases the GIL in them; the blocks write disjoint frames, so the numbers are the same):
+  1.13-1.58 s -> 0.55-0.94 s on the 6,000-bead scene. `timestep.contact_times` (which the energy guard's
+  check interval needs) groups the contacts with numpy instead of a Python loop: 0.19 -> 0.08 s there.
 - **Deck rendering** (granlmp/deck.py): the Jinja2 environment and templates are compiled once per
   process (`functools.lru_cache`): 22 ms -> 4 ms a deck (paper-homogeneous, median of 20). It matters
   for sweeps, not here.
@@ -218,16 +240,19 @@ both scenes with `np.array_equal` against the arrays of the code before it):
   zeros ahead of the wave) contiguous took 0.69-0.86 s, gzip level 1 0.99 s (9 MB), lzf 2.1 s (17 MB):
   compression does not save time, though gzip 1 would save disk.
 
-With `--binary-dump` the 4,000-bead run takes a third of the time (LAMMPS spends two thirds of its text-dump
-run formatting `%.17g` numbers, and nothing is left to parse), but its ratio to bare `lmp` grows, because bare
-`lmp` of the binary deck is as much faster and granlmp's fixed costs (series, series.h5, start-up, deck) stay.
+With `--binary-dump` the 4,000-bead run takes half the time (LAMMPS spends two thirds of its text-dump loop
+formatting `%.17g` numbers, and nothing is left to parse), but its ratio to bare `lmp` is larger, because
+bare `lmp` of the binary deck is as much faster and granlmp's fixed costs (series, series.h5, start-up,
+deck) stay. That is not the default output, and the target is met with the default text dump.
 
-On the 4,000-bead scene with the text dump, what remains after the LAMMPS loop is parsing the 294 MB of `%.17g` text (about 8 s on one core), hidden only when a core is free; the
-series (1.5 s), series.h5 (0.7-1.2 s) and process start-up (about 1 s) alone are about 3.5 s, i.e. 1.12x
-of a 29 s loop. Closing the gap on a busy machine needs less text to parse: a faster exact decimal
-parser (numba, already a dependency, could run an Eisel-Lemire conversion at 20-30 ns a number, but a
-correctly rounded one needs care and its own tests), or frames taken from the running instance (see
-validation/bench_sweep.md) with the dump kept only as the contract's record.
+What is left of the text run's 4.5 s over bare `lmp` (the stages column): the loop is 1.5-2 s slower than
+bare `lmp`'s while the follower parses beside it (the two cores share the 8 MB cache and the memory bus:
+the worker's loop with no follower took 23.9 s, with it 25.6 s, bare `lmp` 24.3 s, one run each), the
+series 1.2 s, series.h5 0.2-0.9 s (the same 577 MB written by h5py or by plain `write()` took anywhere from
+0.14 to 0.9 s in repeated runs: the page cache, not h5py), the deck 0.25 s and Python's start-up and
+imports about 0.3 s. Less of it needs less text to parse: a faster exact decimal parser (an Eisel-Lemire
+conversion compiled with numba, at 20-30 ns a number, with its own bit-exactness tests), or frames taken
+from the running instance with the dump kept only as the contract's record.
 """
 
 

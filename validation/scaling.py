@@ -37,7 +37,7 @@ CHAIN_N = (20, 200, 2000, 20000, 40000)
 
 
 def machine() -> str:
-    from granlmp.bench import machine_text
+    from granlmp.machine import machine_text
 
     return machine_text()
 

@@ -38,7 +38,8 @@ from pathlib import Path
 import numpy as np
 
 from granlmp import RunSettings, preset, run_lammps
-from granlmp.bench import TRUTH_STEPS_PER_CONTACT, machine_info, running_heavy_error
+from granlmp.bench import TRUTH_STEPS_PER_CONTACT, running_heavy_error
+from granlmp.machine import machine_info
 from granlmp.compare import compare
 from granlmp.reference import series_from_frames, solve
 from granlmp.scene import STEEL, BeadKind, Excitation, Material, Scene, Segment, coupling_radius, two_chain
