@@ -2,7 +2,7 @@
 
 For each scene, `granlmp run SCENE --out DIR --force --quiet` and `lmp -in in.granlmp` (in a copy of the
 deck directory granlmp wrote) run alternately, several times; the table gives median (min-max) wall
-times and their ratio, and where granlmp's time beyond the LAMMPS loop goes (one profiled in-process run:
+times and their ratio, and where granlmp's time beyond the LAMMPS loop goes (one profiled run in this process, LAMMPS in its worker process where granlmp run uses one:
 dump reading, series building, series.h5 writing). Writes validation/overhead.md.
 
     python validation/overhead.py [--repeat 3] [--big-tau-end 100]
@@ -48,7 +48,8 @@ def wall(cmd, cwd=None) -> float:
 
 
 def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float]:
-    """Seconds of each stage of one in-process run (the same calls as granlmp run [--binary-dump])."""
+    """Seconds of each stage of one run (the same calls as granlmp run [--binary-dump]), timed in this process."""
+    from granlmp.contacts import MotionEnergies, bead_arrays, build_network
     from granlmp.deck import DUMP_FILE, render_deck
     from granlmp.dump import DumpFollower, read_binary_dump, read_dump
     from granlmp.pipeline import dump_numbers_at_most, follow_dump, use_worker
@@ -77,9 +78,12 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
         worker.loaded()
         t["then wait for the worker's LAMMPS"] = time.perf_counter() - start
     expected = deck.n_steps // deck.frame_stride + 1
-    follower = None
+    follower = energies = None
     if not binary and follow_dump(expected * len(scene.beads) * len(deck.dump_columns)):
-        follower = DumpFollower(d / DUMP_FILE, deck.dump_columns, expected)
+        # as in run_lammps: the follower's thread also computes the contact energies of what it parsed
+        energies = MotionEnergies(build_network(scene), bead_arrays(scene)["position"], expected, len(scene.beads))
+        follower = DumpFollower(d / DUMP_FILE, deck.dump_columns, expected,
+                                on_frames=lambda c, n: energies.extend(c["c_u[1]"], c["c_u[2]"], n))
     if worker is not None:
         with worker:
             t["LAMMPS steps (loop)"] = worker.run(d, deck.n_steps, progress=False, follower=follower)
@@ -88,16 +92,18 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
     start = time.perf_counter()
     if follower is not None:
         followed = follower._stream.parser.n_frames if follower._stream is not None else 0
+        computed = energies.done
         raw = follower.result()
         t["frames parsed during the loop"] = followed
+        t["their energies computed during the loop"] = computed
     elif binary:
         raw = read_binary_dump(d / deck.dump_file, deck.dump_columns)
     else:
         raw = read_dump(d / DUMP_FILE, deck.dump_columns, expected_frames=expected)
     t["read dump (after the loop)"] = time.perf_counter() - start
     start = time.perf_counter()
-    series = Series.from_lammps_dump(raw, scene, deck)
-    t["build series"] = time.perf_counter() - start
+    series = Series.from_lammps_dump(raw, scene, deck, energies=energies)
+    t["build series (after the loop)"] = time.perf_counter() - start
     start = time.perf_counter()
     series.to_h5(d / "series.h5")
     t["write series.h5"] = time.perf_counter() - start
@@ -139,7 +145,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--big-tau-end", type=float, default=100.0,
-                        help="duration of the 4,000-bead run in tau (1,000 frames either way)")
+                        help="duration of the 6,000-bead run in tau (1,000 frames either way)")
     parser.add_argument("--out", default=str(HERE / "overhead.md"))
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="overhead-") as work:
@@ -164,13 +170,14 @@ def main():
         "",
         "Whole-process wall time (s), median (min-max) over runs alternating between",
         "`granlmp run SCENE --out DIR --force --quiet` and `lmp -in in.granlmp` in a copy of DIR's deck; the",
-        "machine is shared with other jobs, so single runs can be slow. Stages: seconds of one in-process run.",
+        "machine is shared with other jobs, so single runs can be slow. Stages: seconds of one run with the same calls, timed in-process.",
         "",
         "| scene | granlmp run | lmp -in | ratio | stages of one run (s) |",
         "|---|---|---|---|---|",
         *rows, "",
-        f"Targets: ratio <= 2.5 on paper-homogeneous: {verdict(small, 2.5)}. Ratio <= 1.2 on the 4,000-bead "
-        f"scene: {verdict(large, 1.2)} with the default text dump, {verdict(large_bin, 1.2)} with "
+        f"Targets: ratio <= 2.5 on paper-homogeneous: {verdict(small, 2.5)}. Ratio <= 1.2 on the 6,000-bead "
+        f"scene (2 chains of 2,000 heavy beads and 1,999 coupling beads): {verdict(large, 1.2)} with the default "
+        f"text dump, {verdict(large_bin, 1.2)} with "
         "`--binary-dump`.", "",
     ])
     Path(args.out).write_text(text + NOTES, encoding="utf-8")
@@ -192,11 +199,11 @@ both scenes with `np.array_equal` against the arrays of the code before it):
   granlmp/series.py `from_motion`): the pair, wall and near-pair overlaps and energies are computed a
   block of frames at a time (about 2^18 contacts a block) with `np.take` along the bead axis, and the
   per-bead potential energy is summed through a (rank x bead) table of each bead's terms instead of
-  `np.add.at`, in the order `np.add.at` summed them. 4,000-bead scene: 6.6-8.7 s -> 1.1-1.6 s (the
+  `np.add.at`, in the order `np.add.at` summed them. 6,000-bead scene: 6.6-8.7 s -> 1.1-1.6 s (the
   whole-array form made (1001 x 18,457 x 2) temporaries for the near pairs alone, 300 MB each).
 - **Dump parsing** (granlmp/dump.py): frames are still checked header by header, but their atom lines
   go to `np.loadtxt` many frames to a call (a run of frames up to the 8 MB block). paper-homogeneous:
-  0.124 -> 0.104 s for the 801 frames (the per-call cost was a fifth); 4,000-bead frames (294 kB
+  0.124 -> 0.104 s for the 801 frames (the per-call cost was a fifth); 6,000-bead frames (294 kB
   each): no change (0.97 vs 0.94 s per 40 MB), since there the cost is the parsing of `%.17g` numbers
   itself, about 140 ns each. `np.fromstring(sep=" ")` and `float()` of `bytes.split()` give the same
   doubles but are 20-40 % slower than `np.loadtxt`, so they were dropped. A frame whose last line lacks
@@ -204,7 +211,7 @@ both scenes with `np.array_equal` against the arrays of the code before it):
 - **Parsing while LAMMPS runs** (`DumpFollower`, started by granlmp/lammps_run.py (`run_deck`, `LammpsWorker.run`) for
   `granlmp run` when the dump will hold at least 2 million numbers, so never for the paper's scenes or
   sweep points): a thread parses the frames that the next frame's `ITEM: TIMESTEP` shows complete;
-  the last frame, or all of them should the thread fail, is read after the run. 4,000-bead scene at
+  the last frame, or all of them should the thread fail, is read after the run. 6,000-bead scene at
   tau_end 25 (the same 294 MB dump, in-process `run_lammps`, alternating, 2 pairs):
   - with a core free: 32.1 s with the thread (4.0 s after the loop) against 44.0 s without
     (15.8 s after the loop): the parse is hidden.
@@ -212,7 +219,6 @@ both scenes with `np.array_equal` against the arrays of the code before it):
     (49.1-60.6) against 47.1 s (45.0-49.3), the loop itself slowing by 20 s. So the thread now parses
     only while /proc/stat shows an idle core (counting its own use), and otherwise waits and leaves the
     frames to after the run: busy machine 48.8 s against 45.7 s (one pair; the loop 31.3 vs 29.7 s).
-    In the table's in-process stage run the machine was busy and the thread parsed 4 frames.
 - **LAMMPS in a process free of numpy** (granlmp/lammps_worker.py, `LammpsWorker` in granlmp/lammps_run.py).
   The same deck through the same lammps module took 5.71 s in a process that had imported numpy and 4.83 s
   in one that had not (2,000 steps of the 6,000-bead scene, a frame every 10 steps; LAMMPS's breakdown:
@@ -233,26 +239,32 @@ both scenes with `np.array_equal` against the arrays of the code before it):
   releases the GIL in them; the blocks write disjoint frames, so the numbers are the same):
   1.13-1.58 s -> 0.55-0.94 s on the 6,000-bead scene. `timestep.contact_times` (which the energy guard's
   check interval needs) groups the contacts with numpy instead of a Python loop: 0.19 -> 0.08 s there.
+- **Contact energies while LAMMPS runs**: the follower's thread, which is idle two thirds of the loop,
+  also computes the contact energies of the frames it has parsed (`contacts.MotionEnergies`: a frame's
+  numbers do not depend on when or in which block it is computed; tests/test_lammps.py checks the series
+  bit for bit against the one rebuilt from the finished dump). After the loop only the last frames are
+  left: the 6,000-bead run 28.6 s -> 27.8 s (1.22x -> 1.17x, medians of 5).
 - **Deck rendering** (granlmp/deck.py): the Jinja2 environment and templates are compiled once per
   process (`functools.lru_cache`): 22 ms -> 4 ms a deck (paper-homogeneous, median of 20). It matters
   for sweeps, not here.
-- **series.h5**: left contiguous and uncompressed. On the 4,000-bead arrays (400 MB, mostly exact
+- **series.h5**: left contiguous and uncompressed. On the 6,000-bead arrays (400 MB, mostly exact
   zeros ahead of the wave) contiguous took 0.69-0.86 s, gzip level 1 0.99 s (9 MB), lzf 2.1 s (17 MB):
   compression does not save time, though gzip 1 would save disk.
 
-With `--binary-dump` the 4,000-bead run takes half the time (LAMMPS spends two thirds of its text-dump loop
+With `--binary-dump` the 6,000-bead run takes half the time (LAMMPS spends two thirds of its text-dump loop
 formatting `%.17g` numbers, and nothing is left to parse), but its ratio to bare `lmp` is larger, because
 bare `lmp` of the binary deck is as much faster and granlmp's fixed costs (series, series.h5, start-up,
 deck) stay. That is not the default output, and the target is met with the default text dump.
 
-What is left of the text run's 4.5 s over bare `lmp` (the stages column): the loop is 1.5-2 s slower than
+What is left of the text run's 4 s over bare `lmp` (the stages column): the loop is 1-1.5 s slower than
 bare `lmp`'s while the follower parses beside it (the two cores share the 8 MB cache and the memory bus:
 the worker's loop with no follower took 23.9 s, with it 25.6 s, bare `lmp` 24.3 s, one run each), the
-series 1.2 s, series.h5 0.2-0.9 s (the same 577 MB written by h5py or by plain `write()` took anywhere from
-0.14 to 0.9 s in repeated runs: the page cache, not h5py), the deck 0.25 s and Python's start-up and
-imports about 0.3 s. Less of it needs less text to parse: a faster exact decimal parser (an Eisel-Lemire
-conversion compiled with numba, at 20-30 ns a number, with its own bit-exactness tests), or frames taken
-from the running instance with the dump kept only as the contract's record.
+series.h5 0.2-0.9 s (the same 577 MB written by h5py or by plain `write()` took anywhere from 0.14 to
+0.9 s in repeated runs: the page cache, not h5py), the rest of the series (kinetic energies, wall forces,
+the last frames' contact energies) about 0.3 s, the deck 0.25 s and Python's start-up and imports about
+0.3 s. Less of it needs less text to parse: a faster exact decimal parser (an Eisel-Lemire conversion
+compiled with numba, at 20-30 ns a number, with its own bit-exactness tests), or frames taken from the
+running instance with the dump kept only as the contract's record.
 """
 
 

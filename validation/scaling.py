@@ -144,10 +144,29 @@ def plot(rows, path: Path):
     plt.close(fig)
 
 
+NOTES = """What limits the 2-rank speed-up of the coupled chains (measured on the 40,001-bead deck with LAMMPS's own
+breakdown, `mpiexec -n 2 lmp -in in.granlmp` against `lmp -in in.granlmp`, 2,000 steps):
+
+- Uneven pair work. The beads touch at t = 0 with zero overlap, so whether a pair counts as touching
+  (distance below the sum of the radii, and then costs a full force evaluation) is decided by the rounding
+  of its positions: 13,340 of the 46,667 pairs in the left half of the box and 25,710 of the 46,665 in the
+  right half, where the coordinates are larger. The two ranks own 20,000 beads each but spend 2.2 s and
+  3.5 s in Pair; the faster one waits for the other in Comm (up to 1.4 s). `fix balance ... weight time`
+  moves the cut but then unbalances the per-atom fixes (6.76 s against 6.81 s); splitting in y instead of x
+  makes every coupling bead a ghost (13.6 s).
+- Shared memory bandwidth. The per-atom fixes (nve, the wall fixes) are streaming loops: 5.1 s serial,
+  3.0 s per rank on two (not 2.6), as both cores share one 8 MB L3 and one memory bus.
+- The wall fixes' `contacts` arrays, which give every bead's wall force for the dump, are rewritten every
+  step: without them the serial loop takes 8.2 s instead of 10.7 s and the speed-up is 1.60. They are kept:
+  the wall forces in series.h5 are LAMMPS's own.
+
+The one-chain family has no coupling beads and no side walls, so of the three only the second applies to it.
+"""
+
+
 def write_report(rows, rss_mb, wall, biggest, path: Path, args):
     families = sorted({r["family"] for r in rows})
     spread = {fam: [r["serial_ns_per_bead_step"] for r in rows if r["family"] == fam] for fam in families}
-    big = max(rows, key=lambda r: r["beads"])
     lines = [
         "# Scaling: time per bead-step, serial and on 2 MPI ranks",
         "",
@@ -166,9 +185,11 @@ def write_report(rows, rss_mb, wall, biggest, path: Path, args):
         + "; ".join(f"{fam} {max(v) / min(v):.2f}x ({min(r['beads'] for r in rows if r['family'] == fam)}-"
                     f"{max(r['beads'] for r in rows if r['family'] == fam)} beads)" for fam, v in spread.items())
         + ". A bead of the 2D system has more contacts (two chain neighbours, a wall, coupling beads) than one "
-        f"of a 1D chain, hence the two levels. Speed-up on 2 ranks at {big['beads']} beads: "
-        f"{big['speedup']:.2f} (target: at least 1.6).",
+        "of a 1D chain, hence the two levels. Speed-up on 2 ranks at the largest size (target: at least 1.6): "
+        + "; ".join(f"{fam} {r['speedup']:.2f} ({r['beads']} beads)" for fam in families
+                    for r in [max((r for r in rows if r["family"] == fam), key=lambda r: r["beads"])]) + ".",
         "",
+        NOTES,
         f"Peak memory of `granlmp run` of the {len(biggest.beads)}-bead scene ({biggest.name}) as its own process: "
         f"{rss_mb:.0f} MB max RSS ({wall:.1f} s whole process). The dump is read in blocks, never whole.",
         "",
