@@ -271,7 +271,8 @@ class LammpsWorker:
         line = self._proc.stdout.readline()
         try:
             return self._json.loads(line) if line else None
-        except ValueError:
+        except ValueError:  # not one of its messages: it is dying or broken; make sure it is gone
+            self._proc.kill()
             return None
 
     def _exit_status(self) -> str:
