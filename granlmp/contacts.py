@@ -196,7 +196,7 @@ class MotionEnergies:
         n_p, n_w, n_near = network.n_pairs, network.n_wall_contacts, len(network.near_i)
         self.pair_energy = np.empty((n_frames, n_p))
         self.wall_energy = np.empty((n_frames, n_w))
-        self.potential = np.zeros((n_frames, n_beads))
+        self.potential = np.empty((n_frames, n_beads))
         self.closing = np.full(n_near, -np.inf)
         self._pair_d0 = positions[network.pair_j] - positions[network.pair_i]
         self._near_d0 = positions[network.near_j] - positions[network.near_i]
@@ -228,6 +228,7 @@ class MotionEnergies:
         # Every contribution, then a zero column that pads beads with fewer terms (x + 0.0 is x).
         terms = np.concatenate([half, half, we, np.zeros((half.shape[0], 1))], axis=1)
         pot = self.potential[f]
+        pot.fill(0.0)  # a block computed again (after a failure half-way) must not add its terms twice
         for column in self._table:
             pot += take(terms, column, axis=1)
         return near

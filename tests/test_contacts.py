@@ -117,3 +117,28 @@ def test_contact_outside_the_network_is_reported():
         series = Series.from_motion(scene, "synthetic", 1e-7, 1, np.arange(frames) * 1e-7, zeros, zeros,
                                     zeros, uy, wall_force={})
     assert series.attrs["contacts_outside_network"] >= 1
+
+
+def test_motion_energies_do_not_depend_on_blocks_threads_or_order():
+    """Energies of frames computed piece by piece (as the dump follower does), on threads, or again after a
+    piece was done twice, are the whole computation's bit for bit."""
+    from granlmp.contacts import MotionEnergies, bead_arrays
+
+    scene = preset("paper-heterogeneous")
+    net = build_network(scene)
+    pos = bead_arrays(scene)["position"]
+    rng = np.random.default_rng(3)
+    n_frames, n = 60, len(scene.beads)
+    ux, uy = (rng.uniform(-1, 1, (n_frames, n)) * 2e-6 for _ in range(2))
+    whole = net.motion_energies(pos, ux, uy, n, threads=1)
+    assert whole[0].max() > 0 and whole[1].max() > 0  # contacts overlap: the numbers are not all zero
+    tiny = MotionEnergies(net, pos, n_frames, n, block_elements=1)   # one frame a block
+    for upto in (1, 7, 8, 30, n_frames):
+        tiny.extend(ux, uy, upto, threads=2)
+    again = MotionEnergies(net, pos, n_frames, n)
+    again.extend(ux, uy, 40)
+    again.done = 20          # as if the last extend had failed half-way: those frames are computed again
+    again.extend(ux, uy, n_frames)
+    for other in (net.motion_energies(pos, ux, uy, n, threads=2, block_elements=100), tiny.result(), again.result()):
+        for a, b in zip(whole, other):
+            assert a.tobytes() == b.tobytes()
