@@ -18,7 +18,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .contacts import bead_arrays, effective_modulus, speed_bounds
+from .contacts import bead_arrays, build_network, effective_modulus, speed_bounds
 from .errors import OutputExistsError
 from .guards import KE_GUARD_RTOL, check_every
 from .scene import RunSettings, Scene
@@ -215,8 +215,39 @@ def _template(name: str):
     return env.get_template(name)
 
 
+#: The cost, in bead-steps, of a pair that touches at t = 0 against one that does not: 52 ns more a
+#: step against 134 ns a bead-step in all (40,001-bead coupled chains, LAMMPS's Pair rows on 2 ranks).
+TOUCHING_PAIR_COST = 0.4
+#: MPI decks of at least this many beads balance the ranks' work (:func:`bead_costs`). Below it two
+#: ranks barely pay (0.6x-1.4x on 59 to 2,999 beads, validation/scaling.md) and moving the cut by a
+#: few beads saves nothing measurable, so small decks keep LAMMPS's even split.
+BALANCE_MIN_BEADS = 1000
+
+
+def bead_costs(scene: Scene) -> np.ndarray:
+    """Work per bead of a LAMMPS step, in bead-steps: 1 plus TOUCHING_PAIR_COST / 2 for each network pair
+    of the bead that LAMMPS takes as touching at t = 0.
+
+    The beads of a scene touch with zero overlap, so whether LAMMPS evaluates a pair's force (its test:
+    dx^2 + dy^2 < (r_i + r_j)^2 in doubles) is a matter of rounding, which differs along the box: on
+    40,001 beads 13,340 pairs touch in the left half and 25,710 in the right. The test is repeated here on
+    the same doubles as the data file's.
+    """
+    b = bead_arrays(scene)
+    net = build_network(scene)
+    x, y, r = b["position"][:, 0], b["position"][:, 1], 0.5 * (2.0 * b["radius"])
+    i, j = net.pair_i, net.pair_j
+    dx, dy = x[i] - x[j], y[i] - y[j]
+    radsum = r[i] + r[j]
+    touching = (dx * dx + dy * dy + 0.0) < radsum * radsum
+    costs = np.ones(len(scene.beads))
+    np.add.at(costs, i, 0.5 * TOUCHING_PAIR_COST * touching)
+    np.add.at(costs, j, 0.5 * TOUCHING_PAIR_COST * touching)
+    return costs
+
+
 def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: bool = True,
-                binary_dump: bool = False) -> Deck:
+                binary_dump: bool = False, n_ranks: int = 1) -> Deck:
     """Render the deck of ``scene`` under ``settings`` (default :class:`RunSettings`).
 
     The deck holds only what the scene and the series need: with ``prune``
@@ -227,6 +258,9 @@ def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: boo
     every bead and ``fix enforce2d``, the same trajectory at a higher cost. ``binary_dump`` writes
     the dump as LAMMPS binary (:data:`BINARY_DUMP_FILE`) instead of text: the
     same doubles, cheaper to write and to read, but not for human eyes.
+    For ``n_ranks`` > 1 and at least BALANCE_MIN_BEADS beads the deck balances
+    the MPI ranks' work before the run (:func:`bead_costs`); the trajectory is
+    the same (to the rounding of a different summation order).
     """
     settings = settings or RunSettings()
     b = bead_arrays(scene)
@@ -263,6 +297,8 @@ def render_deck(scene: Scene, settings: RunSettings | None = None, *, prune: boo
         "walls": walls,
         "n_scene_walls": len(scene.wall_objects),
         "enforce2d": not prune,
+        "costs": [_num(c) for c in bead_costs(scene)] if n_ranks > 1 and len(scene.beads) >= BALANCE_MIN_BEADS
+        else None,
         "box": box_bounds(scene, settings),
         "data_file": DATA_FILE,
         "dump_file": BINARY_DUMP_FILE if binary_dump else DUMP_FILE,

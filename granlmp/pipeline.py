@@ -175,7 +175,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         if n_ranks == 1 and not binary_dump and use_worker(dump_numbers_at_most(scene, settings)):
             # A big text dump runs in a process free of numpy (printf is slow here); it loads LAMMPS meanwhile.
             worker = stack.enter_context(LammpsWorker())
-        deck = render_deck(scene, settings, binary_dump=binary_dump)
+        deck = render_deck(scene, settings, binary_dump=binary_dump, n_ranks=n_ranks)
         # fail before anything is written if LAMMPS is missing
         version = worker.loaded()["version"] if worker is not None else lammps_version()
         if out is None:

@@ -8,19 +8,25 @@ import sys
 import numpy as np
 import pytest
 
-from granlmp import RunSettings, paper_heterogeneous, paper_homogeneous
+from granlmp import RunSettings, paper_heterogeneous, paper_homogeneous, two_chain
+from granlmp.deck import BALANCE_MIN_BEADS
 from granlmp.guards import InstabilityError
 from granlmp.pipeline import run_lammps
 
 SHORT = RunSettings(tau_end=60.0, frame_every_tau=1.0)
 
 
-@pytest.mark.parametrize("make", [paper_homogeneous, paper_heterogeneous])
+@pytest.mark.parametrize("make", [paper_homogeneous, paper_heterogeneous,
+                                  lambda: two_chain([("heavy", 500, True)], name="two-chain-500")],
+                         ids=["homogeneous", "heterogeneous", "balanced-1499-beads"])
 def test_two_ranks_give_the_serial_series(make, tmp_path, lammps_module):
     scene = make()
     one = run_lammps(scene, tmp_path / "one", SHORT, progress=False)
     two = run_lammps(scene, tmp_path / "two", SHORT, progress=False, n_ranks=2)
-    assert "on 2 procs" in (tmp_path / "two" / "log.lammps").read_text()
+    log = (tmp_path / "two" / "log.lammps").read_text()
+    assert "on 2 procs" in log
+    # a deck of 1,000 beads or more moves the ranks' cut to balance their work (deck.bead_costs)
+    assert ("initial/final imbalance factor" in log) == (len(scene.beads) >= BALANCE_MIN_BEADS)
     assert two.attrs["mpi_ranks"] == 2
     for name in ("vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy"):
         a, b = getattr(one, name), getattr(two, name)
@@ -42,3 +48,26 @@ def test_bad_rank_counts(tmp_path, value):
                         str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_bead_costs_count_the_pairs_lammps_takes_as_touching():
+    """The balance weights repeat LAMMPS's touching test on the data file's doubles: a pair touches when
+    dx^2 + dy^2 < (r_i + r_j)^2; the beads of the scene are placed in exact contact, so that is rounding."""
+    from granlmp.contacts import build_network
+    from granlmp.deck import DATA_FILE, TOUCHING_PAIR_COST, bead_costs, render_deck
+
+    scene = two_chain([("heavy", 500, True)], name="two-chain-500")
+    text = render_deck(scene, SHORT, n_ranks=2).files[DATA_FILE]
+    atoms = text.split("Atoms # sphere\n\n", 1)[1].split("\n\nCosts\n\n", 1)
+    rows = np.array([[float(v) for v in line.split()] for line in atoms[0].strip().splitlines()])
+    costs = np.array([float(line.split()[1]) for line in atoms[1].strip().splitlines()])
+    x, y, r = rows[:, 4], rows[:, 5], 0.5 * rows[:, 2]
+    net = build_network(scene)
+    touching = 0
+    for i, j in zip(net.pair_i, net.pair_j):
+        dx, dy = float(x[i] - x[j]), float(y[i] - y[j])
+        touching += dx * dx + dy * dy < (float(r[i]) + float(r[j])) ** 2
+    assert 0 < touching < net.n_pairs  # rounding makes some, not all, exact contacts touch
+    assert costs.sum() == pytest.approx(len(scene.beads) + TOUCHING_PAIR_COST * touching, rel=1e-12)
+    np.testing.assert_array_equal(costs, bead_costs(scene))
+    assert "Costs" not in render_deck(scene, SHORT).files[DATA_FILE]  # serial decks have no weights
