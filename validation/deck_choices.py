@@ -189,6 +189,12 @@ NOTES = """
   chain; the table's last difference column), and the Modify row loses the fix's pass over every atom's
   v, f, omega and torque: about 10 % of the loop of the 40,000-bead chain, where those arrays no longer fit
   in the 8 MB cache. `render_deck(..., prune=False)` keeps it.
+- **MPI decks (1,000 beads or more) balance the ranks' work, not their bead counts.** Zero-overlap
+  contacts that rounding places a hair inside each other cost a full force evaluation, and there are twice
+  as many of them in the right half of a long box as in the left. Each bead's cost (1 + 0.4 per half of
+  such a pair, from the data file's own doubles) goes into the data file, and `balance 1.0 shift x 20 1.0
+  weight var cost` moves the cut before the run: 40,001 beads on 2 ranks 6.8 s -> 5.7-5.9 s
+  (validation/scaling.md). Serial decks have neither.
 - **Not changed:** `fix nve` (frictionless: no torques, nve/sphere would only add work); thermo every
   n_steps / 10 with one compute (negligible: its removal did not show in the breakdown); no `atom_modify`
   (atom sorting happens at re-neighbouring, which never occurs here); material groups no longer exist
