@@ -15,6 +15,7 @@ LAMMPS finds its own contacts.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -256,7 +257,13 @@ class MotionEnergies:
 
 
 def bead_arrays(scene) -> dict[str, np.ndarray]:
-    """Per-bead arrays of a scene: position (n, 2) m, radius (n,) m, E (Pa), nu, rho (kg/m^3), mass (kg)."""
+    """Per-bead arrays of a scene: position (n, 2) m, radius (n,) m, E (Pa), nu, rho (kg/m^3), mass (kg).
+
+    Read-only arrays, remembered per scene like :func:`build_network`'s (a new dict each call)."""
+    return dict(_per_scene(_bead_arrays, scene))
+
+
+def _bead_arrays(scene) -> dict[str, np.ndarray]:
     beads = scene.beads
     mats = {m.name: m for m in scene.materials}
     radius = np.array([b.radius_m for b in beads])
@@ -319,7 +326,31 @@ def build_network(scene, rtol: float = TOUCH_RTOL) -> ContactNetwork:
     scene : granlmp.scene.Scene
     rtol : float
         Surfaces closer than rtol * (R_i + R_j) (or rtol * R for a wall) count as touching.
+
+    A run asks for the network of its scene several times (deck, energy guard, series, series.h5): the
+    last few scenes' networks are kept, with read-only arrays, so it is built once (70 ms on 6,000 beads).
     """
+    return _per_scene(_build_network, scene, rtol)
+
+
+def _per_scene(build, scene, *args):
+    """``build(scene, *args)``, remembered for the last few (hashable, frozen) scenes."""
+    try:
+        return _remembered(build, scene, *args)
+    except TypeError:  # an unhashable scene-like object: build it each time
+        return build(scene, *args)
+
+
+@functools.lru_cache(maxsize=8)
+def _remembered(build, scene, *args):
+    value = build(scene, *args)
+    for a in (value.values() if isinstance(value, dict) else vars(value).values()):
+        if isinstance(a, np.ndarray):
+            a.flags.writeable = False
+    return value
+
+
+def _build_network(scene, rtol: float) -> ContactNetwork:
     b = bead_arrays(scene)
     pos, rad = b["position"], b["radius"]
     beads = scene.beads
