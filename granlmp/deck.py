@@ -215,8 +215,9 @@ def _template(name: str):
     return env.get_template(name)
 
 
-#: The cost, in bead-steps, of a pair that touches at t = 0 against one that does not: 52 ns more a
-#: step against 134 ns a bead-step in all (40,001-bead coupled chains, LAMMPS's Pair rows on 2 ranks).
+#: The cost, in bead-steps, of a pair that touches at t = 0 against one that does not. From the even
+#: split of validation/mpi_balance.md: Pair max - min = 3.16 - 1.97 s for 12,363 more touching pairs
+#: over 2,000 steps is 48 ns a pair-step, against 125 ns a bead-step serial (9.97 s / 40,001 / 2,000).
 TOUCHING_PAIR_COST = 0.4
 #: MPI decks of at least this many beads balance the ranks' work (:func:`bead_costs`). Below it two
 #: ranks barely pay (0.6x-1.4x on 59 to 2,999 beads, validation/scaling.md) and moving the cut by a
@@ -224,14 +225,13 @@ TOUCHING_PAIR_COST = 0.4
 BALANCE_MIN_BEADS = 1000
 
 
-def bead_costs(scene: Scene) -> np.ndarray:
-    """Work per bead of a LAMMPS step, in bead-steps: 1 plus TOUCHING_PAIR_COST / 2 for each network pair
-    of the bead that LAMMPS takes as touching at t = 0.
+def touching_pairs(scene: Scene) -> np.ndarray:
+    """Which network pairs (bool, in network order) LAMMPS takes as touching at t = 0.
 
     The beads of a scene touch with zero overlap, so whether LAMMPS evaluates a pair's force (its test:
-    dx^2 + dy^2 < (r_i + r_j)^2 in doubles) is a matter of rounding, which differs along the box: on
-    40,001 beads 13,340 pairs touch in the left half and 25,710 in the right. The test is repeated here on
-    the same doubles as the data file's.
+    dx^2 + dy^2 + dz^2 < (r_i + r_j)^2 in doubles, with dz = 0 and r = diameter / 2) is a matter of
+    rounding, which differs along the box: on 40,001 beads 13,347 pairs touch in the left half and 25,710
+    in the right (validation/mpi_balance.md). The test is repeated here on the data file's doubles.
     """
     b = bead_arrays(scene)
     net = build_network(scene)
@@ -239,10 +239,17 @@ def bead_costs(scene: Scene) -> np.ndarray:
     i, j = net.pair_i, net.pair_j
     dx, dy = x[i] - x[j], y[i] - y[j]
     radsum = r[i] + r[j]
-    touching = (dx * dx + dy * dy + 0.0) < radsum * radsum
+    return (dx * dx + dy * dy + 0.0) < radsum * radsum
+
+
+def bead_costs(scene: Scene) -> np.ndarray:
+    """Work per bead of a LAMMPS step, in bead-steps: 1 plus TOUCHING_PAIR_COST / 2 for each network pair
+    of the bead that LAMMPS takes as touching at t = 0 (:func:`touching_pairs`)."""
+    net = build_network(scene)
+    half = 0.5 * TOUCHING_PAIR_COST * touching_pairs(scene)
     costs = np.ones(len(scene.beads))
-    np.add.at(costs, i, 0.5 * TOUCHING_PAIR_COST * touching)
-    np.add.at(costs, j, 0.5 * TOUCHING_PAIR_COST * touching)
+    np.add.at(costs, net.pair_i, half)
+    np.add.at(costs, net.pair_j, half)
     return costs
 
 

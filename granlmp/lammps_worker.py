@@ -6,8 +6,8 @@ with glibc; from then on every ``printf`` of the process takes glibc's slow
 path. LAMMPS formats each dump number with ``%.17g``, so in a process that
 has imported numpy its dump output is about 30 % slower (two coupled chains
 of 2,000 beads, 2,000 steps with a frame every 10: the Output row of the
-LAMMPS timing breakdown 3.2 s in a plain process against 4.1 s after
-``import numpy``; every other row unchanged). This process imports only the
+LAMMPS timing breakdown 1.53 s in a plain process against 1.97 s after
+``import numpy``; validation/printf_check.md). This process imports only the
 standard library, ``granlmp.lammps_run`` (which imports no numpy either)
 and the lammps module, so its LAMMPS formats as fast as bare ``lmp``, and
 the parent's dump parsing runs beside it on another core without sharing a

@@ -148,7 +148,7 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
         interrupted run left a temporary directory, remove it and run from the start.
     n_ranks : int
         MPI ranks: 1 runs through the lammps module, in a child process free of numpy
-        (:class:`~granlmp.lammps_run.LammpsWorker`) for a text dump of 2 million numbers or
+        (:class:`~granlmp.lammps_run.LammpsWorker`) for a text dump of 4 million numbers or
         more (:func:`use_worker`) and in this process otherwise; more run the deck with
         ``mpiexec -n n_ranks lmp`` (the wheels' launcher and executable).
     binary_dump : bool
@@ -231,11 +231,11 @@ def run_lammps(scene: Scene, out: str | Path | None = None, settings: RunSetting
 #: below it a thread would save little.
 FOLLOW_MIN_NUMBERS = 2_000_000
 #: Text dumps of at least this many numbers run in a LammpsWorker. In this process every dump number
-#: costs about 90 ns more (numpy's printf handlers: 0.9 s for the 9.6 million numbers of 2,000 steps
-#: of 6,000 beads with a frame every 10), and a worker costs about 0.2 s to start (Python, the lammps
+#: costs about 45 ns more (numpy's printf handlers: Output 1.97 s against 1.53 s for the 9.6 million
+#: numbers of validation/printf_check.md), and a worker costs about 0.2 s to start (Python, the lammps
 #: module, a LAMMPS instance) where this process keeps its lammps module loaded from run to run:
-#: the two break even near 2 million numbers (the paper's scenes by default have 0.38 million).
-WORKER_MIN_NUMBERS = 2_000_000
+#: the two break even near 4 million numbers (the paper's scenes by default have 0.38 million).
+WORKER_MIN_NUMBERS = 4_000_000
 
 
 def dump_numbers_at_most(scene: Scene, settings: RunSettings) -> int:

@@ -356,7 +356,7 @@ def without_lammps(tmp_path_factory):
     return {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(fake), os.environ.get("PYTHONPATH")]))}
 
 
-@pytest.mark.parametrize("flags", [["--tau-end", "50", "--frame-every", "0.01"], ["--tau-end", "1"]],
+@pytest.mark.parametrize("flags", [["--tau-end", "100", "--frame-every", "0.01"], ["--tau-end", "1"]],
                          ids=["worker", "in-process"])
 def test_lammps_not_importable(tmp_path, without_lammps, flags):
     from granlmp.pipeline import dump_numbers_at_most, use_worker

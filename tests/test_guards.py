@@ -67,7 +67,7 @@ def test_beads_leaving_the_initial_arrangement_do_not_crash_a_run(lammps_module)
 def _start_run(tmp_path, out):
     env = dict(os.environ)
     return subprocess.Popen([sys.executable, "-m", "granlmp.cli", "run", "paper-homogeneous", "--out", str(out),
-                             "--tau-end", "4000", "--quiet"], cwd=tmp_path, env=env,
+                             "--tau-end", "4000", "--frame-every", "0.25", "--quiet"], cwd=tmp_path, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

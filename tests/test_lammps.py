@@ -349,7 +349,7 @@ def test_dump_follower_equals_reading_afterwards(tmp_path, monkeypatch):
 
 
 def test_big_run_computes_energies_while_following_and_gets_the_same_series(tmp_path, monkeypatch):
-    """A run big enough for the worker and the follower (2.4 million dump numbers): the follower's thread
+    """A run big enough for the worker and the follower (4.7 million dump numbers): the follower's thread
     computes contact energies of the frames it parsed, and the series is bit for bit the series rebuilt
     from the finished dump; the worker process stayed free of numpy to the end."""
     import threading
@@ -368,7 +368,7 @@ def test_big_run_computes_energies_while_following_and_gets_the_same_series(tmp_
     run = lammps_run.LammpsWorker.run
     monkeypatch.setattr(lammps_run.LammpsWorker, "run",
                         lambda self, *a, **k: (run(self, *a, **k), reports.append(self.report))[0])
-    scene, settings = preset("paper-homogeneous"), RunSettings(tau_end=50.0, frame_every_tau=0.01)
+    scene, settings = preset("paper-homogeneous"), RunSettings(tau_end=100.0, frame_every_tau=0.01)
     assert use_worker(dump_numbers_at_most(scene, settings))
     series = run_lammps(scene, tmp_path / "run", settings, progress=False)
     followed = [done for name, done in threads if name == "granlmp-dump-follower"]

@@ -193,8 +193,8 @@ NOTES = """
   contacts that rounding places a hair inside each other cost a full force evaluation, and there are twice
   as many of them in the right half of a long box as in the left. Each bead's cost (1 + 0.4 per half of
   such a pair, from the data file's own doubles) goes into the data file, and `balance 1.0 shift x 20 1.0
-  weight var cost` moves the cut before the run: 40,001 beads on 2 ranks 6.8 s -> 5.7-5.9 s
-  (validation/scaling.md). Serial decks have neither.
+  weight var cost` moves the cut before the run: 40,001 beads on 2 ranks, loop 6.04 s (5.59-6.73) ->
+  5.63 s (5.52-5.84) (validation/mpi_balance.md). Serial decks have neither.
 - **Not changed:** `fix nve` (frictionless: no torques, nve/sphere would only add work); thermo every
   n_steps / 10 with one compute (negligible: its removal did not show in the breakdown); no `atom_modify`
   (atom sorting happens at re-neighbouring, which never occurs here); material groups no longer exist

@@ -220,25 +220,25 @@ both scenes with `np.array_equal` against the arrays of the code before it):
     only while /proc/stat shows an idle core (counting its own use), and otherwise waits and leaves the
     frames to after the run: busy machine 48.8 s against 45.7 s (one pair; the loop 31.3 vs 29.7 s).
 - **LAMMPS in a process free of numpy** (granlmp/lammps_worker.py, `LammpsWorker` in granlmp/lammps_run.py).
-  The same deck through the same lammps module took 5.71 s in a process that had imported numpy and 4.83 s
-  in one that had not (2,000 steps of the 6,000-bead scene, a frame every 10 steps; LAMMPS's breakdown:
-  Output 4.1 s against 3.2 s, every other row equal). Bisected: loading numpy's bundled libquadmath alone
-  (`ctypes.CDLL`) does it, since its constructor registers printf handlers for `%f %e %g`, after which
-  glibc formats every number on its slow path; `LC_ALL=C` and one OpenBLAS thread change nothing. So a run
-  with a text dump of 2 million numbers or more goes through a worker process that imports only the
+  The same deck through the same lammps module spends 1.97 s in LAMMPS's Output row in a process that has
+  imported numpy and 1.53 s in one that has not (2,000 steps of the 6,000-bead scene, a frame every 10
+  steps; validation/printf_check.md, `python validation/printf_check.py`). Loading numpy's bundled
+  libquadmath alone does it: its constructor registers printf handlers for `%f %e %g`, after which glibc
+  formats every number on its slow path. So a run with a text dump of 4 million numbers or more goes
+  through a worker process that imports only the
   standard library, granlmp.lammps_run (granlmp's package import is lazy) and the lammps module; it starts
   while the deck renders, reports progress, errors and the energy guard as the in-process run does, dies
   with its parent (`PR_SET_PDEATHSIG`) and writes the same dump bit for bit (tests/test_lammps.py,
   tests/test_guards.py). Smaller runs stay in-process, where the lammps module stays loaded from run to
-  run: a worker costs about 0.2 s to start, the printf handlers about 90 ns a dump number. The 6,000-bead
+  run: a worker costs about 0.2 s to start, the printf handlers about 45 ns a dump number. The 6,000-bead
   run: 33.9 s -> 28.3 s (1.41x -> 1.19x).
 - **The measurement itself.** Until this version the script ran `granlmp` and `lmp` found on PATH; on this
   machine those were pyenv shims running another environment's, older, copy of granlmp. It now runs the
   entry points beside the Python that runs it (validation/deck_choices.py too).
 - **Series building on two threads**: `motion_energies` hands its frame blocks to a thread pool (numpy
-  releases the GIL in them; the blocks write disjoint frames, so the numbers are the same):
-  1.13-1.58 s -> 0.55-0.94 s on the 6,000-bead scene. `timestep.contact_times` (which the energy guard's
-  check interval needs) groups the contacts with numpy instead of a Python loop: 0.19 -> 0.08 s there.
+  releases the GIL in them; the blocks write disjoint frames, so the numbers are the same).
+  `timestep.contact_times` (which the energy guard's check interval needs) groups the contacts with numpy
+  instead of a Python loop.
 - **Contact energies while LAMMPS runs**: the follower's thread, which is idle two thirds of the loop,
   also computes the contact energies of the frames it has parsed (`contacts.MotionEnergies`: a frame's
   numbers do not depend on when or in which block it is computed; tests/test_lammps.py checks the series
@@ -256,14 +256,12 @@ formatting `%.17g` numbers, and nothing is left to parse), but its ratio to bare
 bare `lmp` of the binary deck is as much faster and granlmp's fixed costs (series, series.h5, start-up,
 deck) stay. That is not the default output, and the target is met with the default text dump.
 
-What is left of the text run's 4 s over bare `lmp` (the stages column): the loop is 1-1.5 s slower than
-bare `lmp`'s while the follower parses beside it (the two cores share the 8 MB cache and the memory bus:
-the worker's loop with no follower took 23.9 s, with it 25.6 s, bare `lmp` 24.3 s, one run each), the
-series.h5 0.2-0.9 s (the same 577 MB written by h5py or by plain `write()` took anywhere from 0.14 to
-0.9 s in repeated runs: the page cache, not h5py), the rest of the series (kinetic energies, wall forces,
-the last frames' contact energies) about 0.3 s, the deck 0.25 s and Python's start-up and imports about
-0.3 s. Less of it needs less text to parse: a faster exact decimal parser (an Eisel-Lemire conversion
-compiled with numba, at 20-30 ns a number, with its own bit-exactness tests), or frames taken from the
+What is left of the text run's time over bare `lmp` is in the stages column: the loop is slower than bare
+`lmp`'s whole run while the follower parses beside it (the two cores share the 8 MB cache and the memory
+bus), then series.h5 (its time varies from run to run with the page cache, not with h5py), the rest of
+the series (kinetic energies, wall forces, the last frames' contact energies), the deck, and Python's
+start-up and imports. Less of it needs less text to parse: a faster exact decimal parser (an
+Eisel-Lemire conversion compiled with numba, with its own bit-exactness tests), or frames taken from the
 running instance with the dump kept only as the contract's record.
 """
 

@@ -144,25 +144,22 @@ def plot(rows, path: Path):
     plt.close(fig)
 
 
-NOTES = """What limited the 2-rank speed-up of the coupled chains, and what was done (the 40,001-bead deck,
-LAMMPS's own breakdown, `mpiexec -n 2 lmp -in in.granlmp` against `lmp -in in.granlmp`, 2,000 steps):
+NOTES = """What limited the 2-rank speed-up of the coupled chains, and what was done (validation/mpi_balance.md,
+`python validation/mpi_balance.py`: the 40,001-bead deck, LAMMPS's own timings, serial and on 2 ranks):
 
 - Uneven pair work. The beads touch at t = 0 with zero overlap, so whether a pair counts as touching
   (distance below the sum of the radii, and then costs a full force evaluation) is decided by the rounding
-  of its positions: 13,340 of the 46,667 pairs in the left half of the box and 25,710 of the 46,665 in the
-  right half, where the coordinates are larger. With LAMMPS's even split the two ranks own 20,000 beads
-  each but spend 2.2 s and 3.5 s in Pair, the faster one waiting in Comm: 6.8 s, a speed-up of 1.57.
-  `fix balance ... weight time` moves the cut but then unbalances the per-atom fixes (6.76 s); splitting
-  in y instead of x makes every coupling bead a ghost (13.6 s). **Done:** MPI decks of 1,000 beads or more
-  weigh each bead 1 + 0.4 per half of a touching pair (granlmp/deck.py `bead_costs`, LAMMPS's own test
-  repeated on the data file's doubles; 0.4 from the Pair rows: 52 ns more a step for a touching pair
-  against 134 ns a bead-step) and run `balance 1.0 shift x 20 1.0 weight var cost` before the run: 5.7-5.9 s
-  against 10.2 s serial in side-by-side runs, a speed-up of 1.73-1.78. The series stays the serial one to
-  1e-10 (tests/test_mpi.py).
-- Shared memory bandwidth. The per-atom fixes (nve, the wall fixes) are streaming loops: 5.1 s serial,
-  3.0 s per rank on two (not 2.6), as both cores share one 8 MB L3 and one memory bus.
+  of its positions: 13,347 of the 46,667 pairs in the left half of the box and 25,710 of the 46,665 in the
+  right half, where the coordinates are larger. With LAMMPS's even split the ranks own 20,000 beads each
+  but their Pair times differ by 1.2 s, the faster one waiting in Comm. MPI decks of 1,000 beads or more
+  therefore weigh each bead 1 + 0.4 per half of a touching pair (granlmp/deck.py `bead_costs`, LAMMPS's own
+  test repeated on the data file's doubles) and run `balance 1.0 shift x 20 1.0 weight var cost` before
+  the run: there, loop 6.04 s (5.59-6.73) with the even split and 5.63 s (5.52-5.84) balanced, against
+  9.97 s serial. The series stays the serial one to 1e-10 (tests/test_mpi.py).
+- Shared memory bandwidth. The per-atom fixes (nve, the wall fixes) are streaming loops, and on 2 ranks
+  each takes more than half the serial Modify time: both cores share one 8 MB L3 and one memory bus.
 - The wall fixes' `contacts` arrays, which give every bead's wall force for the dump, are rewritten every
-  step (2.5 s of the 10.7 s serial loop). They are kept: the wall forces in series.h5 are LAMMPS's own.
+  step. They are kept: the wall forces in series.h5 are LAMMPS's own.
 
 The one-chain family has no coupling beads and no side walls, so of the three only the second applies to it.
 """
