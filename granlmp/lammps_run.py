@@ -170,6 +170,21 @@ class GuardHalt(GranlmpError):
         super().__init__(f"the energy guard stopped the run at step {step}: kinetic energy {ke_ratio:.3g} E0")
 
 
+@contextlib.contextmanager
+def _stepping(n_steps: int, progress: bool, follower=None, desc: str = "LAMMPS"):
+    """The progress bar of a run's steps (shown for runs over 2 s), with ``follower`` parsing the dump
+    meanwhile: started on entry, stopped on exit, however the steps end."""
+    from tqdm import tqdm
+
+    with contextlib.ExitStack() as following, \
+            tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=not progress,
+                 desc=desc, leave=False) as bar:
+        if follower is not None:
+            following.callback(follower.stop)
+            follower.start()
+        yield bar
+
+
 def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower=None, on_chunk=None) -> float:
     """Run the deck in ``deck_dir`` for ``n_steps`` steps; return the wall time (s) of the steps.
 
@@ -191,19 +206,11 @@ def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower
         If the deck's energy guard stopped a chunk early (``error soft`` ends the
         chunk and lets the script go on; a chunk that ends short is the sign).
     """
-    import time
-    from tqdm import tqdm
-
     chunk = max(1000, n_steps // 100)
-    with LammpsSession(deck_dir, variables={STEPS_VARIABLE: "0"}) as session, \
-            contextlib.ExitStack() as following:
+    with LammpsSession(deck_dir, variables={STEPS_VARIABLE: "0"}) as session:
         session.file(INPUT_FILE)
-        if follower is not None:
-            following.callback(follower.stop)
-            follower.start()
         start = time.perf_counter()
-        with tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=not progress,
-                  desc="LAMMPS", leave=False) as bar:
+        with _stepping(n_steps, progress, follower) as bar:
             done = 0
             while done < n_steps:
                 steps = min(chunk, n_steps - done)
@@ -312,8 +319,6 @@ class LammpsWorker:
         GuardHalt
             The deck's energy guard stopped the run.
         """
-        from tqdm import tqdm
-
         if self._ran:
             raise RuntimeError("a LammpsWorker runs one deck")
         self._ran = True
@@ -322,12 +327,7 @@ class LammpsWorker:
         with contextlib.suppress(BrokenPipeError):  # a worker that has died is reported below
             self._proc.stdin.write(self._json.dumps({"deck_dir": str(deck_dir), "n_steps": int(n_steps)}) + "\n")
             self._proc.stdin.flush()
-        with contextlib.ExitStack() as following, \
-                tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=not progress,
-                     desc="LAMMPS", leave=False) as bar:
-            if follower is not None:
-                following.callback(follower.stop)
-                follower.start()
+        with _stepping(n_steps, progress, follower) as bar:
             while True:
                 message = self._message()
                 if message is None:
@@ -385,8 +385,6 @@ def run_deck_mpi(deck_dir: str | Path, n_steps: int, n_ranks: int, dt_s: float, 
     GuardHalt
         If the deck's energy guard stopped the run.
     """
-    from tqdm import tqdm
-
     mpiexec, lmp = mpi_launcher()
     deck_dir = Path(deck_dir).resolve()
     log = deck_dir / LOG_FILE
@@ -394,8 +392,7 @@ def run_deck_mpi(deck_dir: str | Path, n_steps: int, n_ranks: int, dt_s: float, 
            "-log", LOG_FILE, "-screen", "none", "-nocite"]
     proc = subprocess.Popen(cmd, cwd=deck_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        with tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=not progress,
-                  desc=f"LAMMPS x{n_ranks}", leave=False) as bar:
+        with _stepping(n_steps, progress, desc=f"LAMMPS x{n_ranks}") as bar:
             while proc.poll() is None:
                 time.sleep(0.25)
                 if progress:
