@@ -41,8 +41,8 @@ def check_every(scene, dt_tau: float, n_steps: int) -> int:
     contact times, before beads fly out of the box), at most every 100 steps (the check is one sum)."""
     from .timestep import shortest_contact_time_tau
 
-    per_contact = int(0.1 * shortest_contact_time_tau(scene) / dt_tau)
-    return max(1, min(100, per_contact, n_steps))
+    per_contact = 0.1 * shortest_contact_time_tau(scene) / dt_tau   # infinite if nothing touches
+    return max(1, int(min(100, per_contact, n_steps)))
 
 
 def suggested_dt_tau(scene) -> float:
@@ -56,6 +56,8 @@ def _advice(scene, dt_tau: float) -> str:
     from .timestep import shortest_contact_time_tau
 
     tc = shortest_contact_time_tau(scene)
+    if not math.isfinite(tc):
+        return "nothing touches at t = 0, so no contact time bounds the timestep: the start state is at fault"
     return (f"dt = {dt_tau:g} tau is {dt_tau / tc:.2g} of the shortest Hertz contact time ({tc:.3g} tau); "
             f"try --dt {suggested_dt_tau(scene):.3g} or --tol 1e-3")
 

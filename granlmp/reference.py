@@ -142,7 +142,7 @@ def initial_state(scene: Scene) -> np.ndarray:
 
 
 def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4",
-          rtol: float = 1e-12, atol: float | None = None, compiled: bool = True):
+          rtol: float = 1e-12, atol: float | None = None, compiled: bool = True, y0: np.ndarray | None = None):
     """Solve the scene's equations; return frames (tau (n_f,), y (n_f, 4 n)) on the settings' frame grid.
 
     Parameters
@@ -153,18 +153,22 @@ def solve(scene: Scene, settings: RunSettings | None = None, method: str = "rk4"
     compiled : bool
         Use the numba kernels of :mod:`granlmp._compiled` (default); False runs the
         numpy definition, step by step with :func:`rk4_step`.
+    y0 : array (4 n,), optional
+        The state to start from (layout of :func:`initial_state`); default the scene's impact. The
+        energy guard bounds the kinetic energy by the scene's impact energy either way.
     """
     settings = settings or RunSettings()
     if method not in METHODS:
         raise GranlmpError(f"{method!r} is not a valid method. Please choose one of: {', '.join(METHODS)}")
     eq = Equations.of(scene)
-    y0 = initial_state(scene)
+    impact = initial_state(scene)
+    y0 = impact if y0 is None else np.asarray(y0, dtype=float)
     stride, n_steps = settings.frame_stride, settings.n_steps
     h = settings.dt_tau
     taus = np.arange(0, n_steps + 1, stride) * h
     n = eq.n
     mbar = 1.0 / eq.inv_mbar
-    ke_limit = (1.0 + KE_GUARD_RTOL) * kinetic_energy(y0, mbar)
+    ke_limit = (1.0 + KE_GUARD_RTOL) * kinetic_energy(impact, mbar)
     if method == "rk4" and compiled:
         from . import _compiled
         qs, ps, n_done = _compiled.rk4_frames(y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2), h, len(taus),
@@ -207,7 +211,8 @@ def _guard(scene: Scene, method: str, dt_tau: float, taus: np.ndarray, frames: n
     bad = ~(ke <= ke_limit)
     if bad.any():
         k = int(np.argmax(bad))
-        ratio = float(ke[k] / ke[0]) if ke[0] > 0 else math.inf
+        e0 = ke_limit / (1.0 + KE_GUARD_RTOL)
+        ratio = float(ke[k] / e0) if e0 > 0 else math.inf
         raise InstabilityError(instability_message(scene, f"reference {method}", dt_tau, float(taus[k]), ratio))
 
 

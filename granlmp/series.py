@@ -134,6 +134,9 @@ class Series:
         """
         b = bead_arrays(scene)
         n_beads = len(scene.beads)
+        # C order, as series.h5 gives them back: sums over beads (the total energy) then add in the same
+        # order whether a series was just computed (DOP853's frames are a transposed array) or read.
+        vx, vy, ux, uy = (np.ascontiguousarray(a, dtype=float) for a in (vx, vy, ux, uy))
         if (energies is None or energies.n_frames != len(time_s)
                 or (network is not None and network is not energies.network)):
             # Frame block by frame block: the whole-array form needs (frames x contacts x 2) temporaries,

@@ -279,6 +279,8 @@ def heavy_contact_time_tau(scene: Scene) -> float:
     bead (the reference kind), in tau; the shortest of all if no contact has one."""
     ref = scene.reference_kind
     times = contact_times(scene)
+    if not times:  # no bead touches anything at t = 0: no contact sets a time scale
+        return math.inf
     return next((c.time_tau for c in times if ref in c.label.split(":")[0].split("-")), times[0].time_tau)
 
 
@@ -286,9 +288,10 @@ def shortest_contact_time_tau(scene: Scene) -> float:
     """The shortest contact time of any contact in the scene, in tau: the scale of the stable timestep.
 
     Stability follows the lightest, stiffest contact (validation/STABILITY.md), accuracy on the heavy
-    beads follows :func:`heavy_contact_time_tau`.
+    beads follows :func:`heavy_contact_time_tau`. Infinite for a scene in which nothing touches at t = 0.
     """
-    return contact_times(scene)[0].time_tau
+    times = contact_times(scene)
+    return times[0].time_tau if times else math.inf
 
 
 def reference_contact_time_tau(scene: Scene) -> float:

@@ -28,13 +28,13 @@ def pulse(center, height=1.0, width=WIDTH):
     return height * np.exp(-((TAU - center) / width) ** 2)
 
 
-def synthetic(scene, a1, a2, last_ux_m=0.0, vy_near=0.0):
+def synthetic(scene, a1, a2, last_ux_m=0.0, vy_near=0.0, vy_beads=None):
     """Bead i of chain 1 (2) carries a vx pulse of height a1[i] (a2[i]) * V0 at tau = 5 + 7 i.
 
     The struck bead starts at V0 (so E0 = 1/2 m V0^2); the right wall pushes
     back on the last bead with a Gaussian of PEAK_N at PEAK_TAU; the last
     bead is pressed ``last_ux_m`` into the right wall while its pulse passes;
-    beads 2-5 of the excited chain get a vy pulse of ``vy_near`` V0.
+    beads 2-5 of the excited chain get a vy pulse of ``vy_near`` V0, or bead i one of ``vy_beads[i]`` V0.
     """
     n_beads = len(scene.beads)
     v0 = scene.v0_m_s
@@ -49,8 +49,8 @@ def synthetic(scene, a1, a2, last_ux_m=0.0, vy_near=0.0):
     vx[0, first] = v0
     last = scene.bead_position(CHAIN_EXCITED, n)
     ux[:, last] = last_ux_m * pulse(5.0 + 7.0 * n)
-    for i in range(2, 6):
-        vy[:, scene.bead_position(CHAIN_EXCITED, i)] = pulse(5.0 + 7.0 * i, vy_near * v0)
+    for i, height in (vy_beads or {i: vy_near for i in range(2, 6)}).items():
+        vy[:, scene.bead_position(CHAIN_EXCITED, i)] = pulse(5.0 + 7.0 * i, height * v0)
     walls = {w: z.copy() for w in scene.walls}
     walls["right"][:, last] = pulse(PEAK_TAU, PEAK_N)
     time_s = TAU / math.sqrt(scene.zeta)
@@ -151,3 +151,13 @@ def test_transverse_reach_and_summary(scene):
     json.dumps(d, allow_nan=False)   # nan/inf are not JSON: they must come out as None
     assert d["vy_near_over_far"] is None
     assert "equipartition" in summary.text()
+
+
+def test_s_wave_reach_is_the_ratio_of_mean_amplitudes(scene):
+    """vy_near_over_far = mean max|vy| of beads 2-5 over that of the last 5 beads (analysis module): with
+    amplitudes 0.1-0.4 V0 near the impact and 0.01-0.05 V0 at the far end it is 0.25 / 0.03 (by hand;
+    max over max would give 8, max over mean 13.3)."""
+    near = {2: 0.1, 3: 0.2, 4: 0.3, 5: 0.4}
+    far = {16: 0.01, 17: 0.02, 18: 0.03, 19: 0.04, 20: 0.05}
+    s = synthetic(scene, *crossing_peaks(), vy_beads={**near, **far})
+    assert analysis.summarize(s).vy_near_over_far == pytest.approx(0.25 / 0.03, rel=1e-9)

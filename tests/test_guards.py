@@ -10,12 +10,17 @@ import sys
 import time
 from pathlib import Path
 
+import math
+
 import numpy as np
 import pytest
 
-from granlmp import RunSettings, chain_1d, paper_homogeneous
+from granlmp import RunSettings, chain_1d, paper_homogeneous, render_deck
+from granlmp.deck import INPUT_FILE
 from granlmp.guards import InstabilityError, suggested_dt_tau
+from granlmp.lammps_run import LammpsSession
 from granlmp.pipeline import SERIES_FILE, run_lammps, run_reference
+from granlmp.reference import initial_state, solve
 
 
 def test_too_large_dt_is_stopped_by_the_lammps_guard(tmp_path, lammps_module):
@@ -47,10 +52,60 @@ def test_too_large_dt_is_stopped_by_the_reference_guard():
                       method="rk4")
 
 
-def test_energy_drift_above_the_bound_warns(lammps_module):
-    with pytest.warns(RuntimeWarning, match="energy drift .*above 0.001"):
-        run_lammps(paper_homogeneous(), None, RunSettings(dt_tau=2.0, tau_end=100.0, frame_every_tau=2.0),
-                   progress=False)
+# The guard's threshold, as behaviour: a lone free bead keeps its kinetic energy exactly, so starting it at
+# 1.015 E0 (0.005 E0) above the impact energy its scene defines makes a run that has gained 1.5 % (0.5 %).
+# KE_GUARD_RTOL = 1 % (granlmp.guards) must stop the first and let the second finish.
+LONE_BEAD = chain_1d(n=1, walls=())
+GAINS = [(1.015, True), (1.005, False)]
+
+
+@pytest.mark.parametrize("gain, stopped", GAINS)
+def test_lammps_guard_stops_a_run_that_gained_more_than_one_per_cent(gain, stopped, tmp_path, lammps_module):
+    deck = render_deck(LONE_BEAD, RunSettings(tau_end=10.0))
+    deck.write(tmp_path)
+    with LammpsSession(tmp_path, variables={"nsteps": "0"}) as session:
+        session.file(INPUT_FILE)
+        session.command(f"set atom 1 vx {LONE_BEAD.v0_m_s * math.sqrt(gain)!r}")
+        session.command(f"run {deck.n_steps}")
+        reached = int(session.lmp.get_thermo("step"))
+    assert (reached < deck.n_steps) == stopped, f"reached step {reached} of {deck.n_steps}"
+
+
+@pytest.mark.parametrize("gain, stopped", GAINS)
+@pytest.mark.parametrize("compiled", [True, False])
+def test_reference_guard_stops_a_run_that_gained_more_than_one_per_cent(gain, stopped, compiled):
+    settings = RunSettings(tau_end=10.0)
+    y0 = initial_state(LONE_BEAD) * np.r_[1.0, 1.0, math.sqrt(gain), 1.0]
+    if stopped:
+        with pytest.raises(InstabilityError, match=r"stopped at tau = 0: the kinetic energy reached 1\.0\d E0"):
+            solve(LONE_BEAD, settings, "rk4", compiled=compiled, y0=y0)
+    else:
+        taus, _ = solve(LONE_BEAD, settings, "rk4", compiled=compiled, y0=y0)
+        assert taus[-1] == pytest.approx(10.0)
+
+
+# The drift warning's threshold DRIFT_WARN = 1e-3, as behaviour: runs whose drift max |E/E0 - 1| lies on
+# either side of it (timesteps chosen from measured drifts, which grow as dt^2: chain-1d to tau 100 with
+# LAMMPS, 6.8e-4 at dt 0.5 and 2.6e-3 at dt 1; to tau 120 with RK4, 2.4e-4 at dt 1 and 5.9e-3 at dt 2).
+@pytest.mark.parametrize("engine, dt_tau, tau_end, warns", [
+    ("lammps", 0.5, 100.0, False), ("lammps", 1.0, 100.0, True), ("rk4", 1.0, 120.0, False), ("rk4", 2.0, 120.0, True),
+])
+def test_energy_drift_above_one_in_a_thousand_warns(engine, dt_tau, tau_end, warns, lammps_module):
+    import warnings
+
+    from granlmp.analysis import energy_drift
+
+    settings = RunSettings(dt_tau=dt_tau, tau_end=tau_end, frame_every_tau=dt_tau)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if engine == "lammps":
+            series = run_lammps(chain_1d(), None, settings, progress=False)
+        else:
+            series = run_reference(chain_1d(), None, settings, method="rk4")
+    drift = energy_drift(series)
+    assert (1.5e-3 < drift < 8e-3) if warns else (1e-4 < drift < 8e-4), drift   # the run is what it should be
+    drift_warnings = [w for w in caught if "energy drift" in str(w.message)]
+    assert bool(drift_warnings) == warns, [str(w.message) for w in caught]
 
 
 def test_beads_leaving_the_initial_arrangement_do_not_crash_a_run(lammps_module):

@@ -92,7 +92,9 @@ def test_cli_plot_and_summary(runs, tmp_path):
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["scene"] == "chain-1d" and d["equipartition_bead"] is None
-    assert 250 < d["peak_force_n"] < 350 and 100 < d["peak_force_tau"] < 200   # the 1D chain's ~308 N
+    # LAMMPS on the same scene: 307.8 N at tau = 152.7 (validation/REPORT.md; the engines' peaks agree to 4e-7,
+    # tests/test_engines_agree.py), printed there to 4 digits
+    assert d["peak_force_n"] == pytest.approx(307.8, abs=0.05) and d["peak_force_tau"] == pytest.approx(152.7, abs=0.05)
     r = cli("summary", str(runs["root"] / "hom" / "series.h5"))
     assert r.returncode == 0 and "energy attenuation" in r.stdout
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import io
+import re
 import math
 import tempfile
 from pathlib import Path
@@ -118,7 +119,8 @@ def assert_clean_outcome(rc, stderr, out: Path):
         lines = [line for line in stderr.splitlines() if line.strip()]
         non_warning = [line for line in lines if not line.startswith("granlmp: warning:")]
         assert len(non_warning) == 1, stderr
-        assert non_warning[0].startswith("granlmp: error:") or "error:" in non_warning[0]
+        # granlmp's own one-line error, or argparse's for a bad flag ("granlmp deck: error: ...")
+        assert re.match(r"granlmp( deck)?: error: \S", non_warning[0]), non_warning[0]
         assert not out.exists(), "a failed command left its output directory"
         assert not list(out.parent.glob(f".{out.name}.tmp-*")), "a failed command left a temporary directory"
 

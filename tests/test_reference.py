@@ -230,3 +230,20 @@ def test_a_new_contact_is_reported():
     frames[1, 2 * lower + 1] = 0.0
     with pytest.raises(ModelBreakdown, match="moved"):
         check_model(scene, frames)
+
+
+@pytest.mark.parametrize("method", ["rk4", "dop853"])
+def test_series_time_step_and_frames_are_in_seconds(method, tmp_path):
+    """dt and the frame times in series.h5 are in s: dt_tau / sqrt(zeta), with SPEC's zeta of eq. 5
+    computed here from the steel constants (sqrt(zeta) = 1.388e5 1/s, SPEC sec. 2)."""
+    import h5py
+
+    sqrt_zeta = math.sqrt(E / (2 * math.sqrt(2) * math.pi * RHO * R1**2 * (1 - NU**2)))
+    assert sqrt_zeta == pytest.approx(1.388e5, rel=1e-3)
+    settings = RunSettings(dt_tau=0.02, tau_end=10.0, frame_every_tau=0.5)
+    run_reference(preset("chain-1d"), tmp_path / "run", settings, method=method)
+    with h5py.File(tmp_path / "run" / "series.h5") as f:
+        assert f.attrs["dt"] == pytest.approx(0.02 / sqrt_zeta, rel=1e-12)
+        assert f.attrs["zeta"] == pytest.approx(sqrt_zeta**2, rel=1e-12)
+        np.testing.assert_allclose(f["series/time"][()], np.arange(21) * 0.5 / sqrt_zeta, rtol=1e-12)
+        np.testing.assert_allclose(f["series/tau"][()], np.arange(21) * 0.5, rtol=1e-12)

@@ -44,7 +44,7 @@ def test_v0_study_covers_the_overlaps(lammps_module, tmp_path):
     ratio = rk4_fixed[1e-3].max_overlap_r1 / rk4_fixed[1e-5].max_overlap_r1
     assert ratio == pytest.approx(100 ** 0.8, rel=0.05)
     tol_runs = [p for p in points if p.dt_choice.startswith("tol") and p.engine == "lammps"]
-    assert all(p.error_heavy <= 1e-3 for p in tol_runs)
+    assert len(tol_runs) == 2 and all(p.status == "ok" and p.error_heavy <= 1e-3 for p in tol_runs)
 
 
 def test_mass_study_follows_the_lightest_bead(small_het, lammps_module, tmp_path):

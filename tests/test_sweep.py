@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from granlmp import cli
@@ -310,6 +311,48 @@ def test_summary_tables_and_plots(tmp_path, lammps_module):
         sw.plot_sweep(out, "force", "v0_bar")
     with pytest.raises(SweepError, match="not a parameter of this sweep"):
         sw.plot_sweep(out, "peak_force_n", "kinds.heavy.radius_m")
+
+
+def test_each_point_runs_its_own_settings_and_its_summary_is_its_series(tmp_path, lammps_module):
+    """A point's run settings reach its run (frame times of its series.h5, its dt), whatever engine runs it;
+    and the summary table holds, for every point, what `granlmp summary` reads from that point's series."""
+    import math
+
+    sweep_file = _write(tmp_path, """
+base = "paper-homogeneous"
+[[grid]]
+"layout.segments.0.count" = [5]
+engine = ["lammps", "reference"]
+"run.tau_end" = [40.0, 60.0]
+"run.dt_tau" = [0.01, 0.025]
+"run.frame_every_tau" = [0.5, 2.0]
+""")
+    sweep = sw.load_sweep(sweep_file)
+    out = tmp_path / "out"
+    report = sw.run_sweep(sweep, out, jobs=2, progress=False, log=lambda m: None)
+    assert len(report.done) == 16 and not report.failed
+    from granlmp.series import Series
+
+    rows = {r["hash"]: r for r in csv.DictReader(open(out / sw.SUMMARY_CSV))}
+    for point in sweep.points:
+        run = point.state["run"]
+        series = Series.from_h5(out / sw.POINTS_DIR / point.hash / "series.h5")
+        # every tau_end here is a whole number of frames and every frame interval a whole number of steps
+        n_frames = round(run["tau_end"] / run["frame_every_tau"]) + 1
+        assert series.n_frames == n_frames, point.parameters
+        assert series.tau == pytest.approx(np.arange(n_frames) * run["frame_every_tau"], rel=1e-12, abs=1e-12)
+        assert series.attrs["dt_tau"] == run["dt_tau"]
+        assert series.dt_s == pytest.approx(run["dt_tau"] / math.sqrt(series.scene.zeta), rel=1e-12)
+        assert series.engine == {"lammps": "lammps", "reference": "reference-dop853"}[point.state["engine"]["name"]]
+        own = _cli("summary", out / sw.POINTS_DIR / point.hash / "series.h5", "--json")
+        assert own.returncode == 0, own.stderr
+        for metric, value in json.loads(own.stdout).items():
+            if metric in sw.METRICS:
+                cell = rows[point.hash][metric]
+                assert (cell == "" if value is None else float(cell) == value), (metric, cell, value)
+    # the pulse reached the far wall in every point, so the metrics are not their trivial values
+    assert all(0 < float(r["attenuation_total"]) < float(r["attenuation_kinetic"]) < 1 for r in rows.values())
+    assert all(float(r["peak_force_n"]) > 10 for r in rows.values())
 
 
 # --------------------------------------------------------------------------- Dask

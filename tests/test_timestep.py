@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from granlmp import RunSettings, Series, preset
+from granlmp import RunSettings, Series, preset, run_lammps
 from granlmp.cli import main
 from granlmp.compare import compare
 from granlmp.errors import SettingsError
@@ -183,5 +183,8 @@ def test_loose_tolerance_is_met_on_a_short_run(name, tau_end, tmp_path, capsys):
     # the margin is honoured: the error stays below the tolerance by the safety factor (C is the largest
     # of the calibration curves, so on the calibration presets the model is an upper bound)
     assert err <= tol / SAFETY_FACTOR
-    # and the choice is not needlessly small: twice that dt would not be far below the tolerance
-    assert err > tol / 40
+    # and the choice is within 2x of the largest dt that meets the tolerance (README, tolerance.md): twice
+    # the chosen dt misses it (measured: 1.2e-3 V0 on paper-homogeneous, 1.9e-3 on chain-1d)
+    twice = run_lammps(scene, None, RunSettings(dt_tau=2 * dt, tau_end=tau_end, frame_every_tau=max(0.5, 2 * dt)),
+                       progress=False)
+    assert compare(twice, truth).max_dv_heavy > tol
