@@ -1,10 +1,15 @@
 """granlmp: LAMMPS-backed DEM of 1D and 2D granular chains of Hertzian spheres.
 
-The pipeline, one module per stage::
+The layers, a folder each (ARCHITECTURE.md draws them)::
 
-    scene -> contacts -> deck -> lammps_run -> dump -> series (series.h5)
-    scene -> contacts -> reference (RK4, DOP853)     -> series (series.h5)
-    series x series -> compare
+    model     what is simulated: materials, layouts, scenes, run settings, presets, units
+    physics   the contact law, the prepared scene, energies, timesteps, guards
+    engines   one interface and registry: lammps (deck, run), rk4 and dop853 (the reference solver)
+    io        run directories, atomic writes, dumps, series.h5
+    analysis  summary quantities, comparison
+    studies   bench, stress, sweep
+    plots     figures
+    cli       the granlmp command
 
 Quick start::
 
@@ -13,7 +18,7 @@ Quick start::
     series = granlmp.run_lammps(scene, "runs/hom", granlmp.RunSettings(tau_end=400))
     series = granlmp.Series.from_h5("runs/hom/series.h5")
     reference = granlmp.run_reference(scene, "runs/hom-ref")      # the same equations, no LAMMPS
-    from granlmp.compare import compare
+    from granlmp.analysis import compare
     print(compare(series, reference).text())
 
 Heavy modules (numpy, MDAnalysis, h5py, the lammps module) load only when used.
@@ -23,18 +28,22 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from .errors import GranlmpError, LammpsError, LammpsUnavailableError, OutputExistsError, SceneError, SettingsError
+from .errors import (GranlmpError, InstabilityError, LammpsError, LammpsUnavailableError, OutputExistsError,
+                     SceneError, SettingsError)
 
 # Everything else loads on first use (PEP 562): `import granlmp` stays free of numpy, so that the
-# LAMMPS worker process (granlmp/lammps_worker.py), which imports granlmp.lammps_run, stays free of it too.
+# LAMMPS worker process (granlmp/engines/lammps/worker.py) stays free of it too.
 _LAZY = {
-    **dict.fromkeys(["PRESETS", "BeadKind", "Excitation", "Material", "RunSettings", "Scene", "Segment", "chain_1d",
-                     "load", "paper_heterogeneous", "paper_homogeneous", "preset", "two_chain"], "scene"),
-    **dict.fromkeys(["ContactNetwork", "build_network"], "contacts"),
-    **dict.fromkeys(["Deck", "render_deck"], "deck"),
-    **dict.fromkeys(["run_lammps", "run_reference"], "pipeline"),
-    "Series": "series",
+    **dict.fromkeys(["PRESETS", "BeadKind", "ChannelLayout", "Excitation", "Material", "RunSettings", "Scene",
+                     "Segment", "chain_1d", "load", "paper_heterogeneous", "paper_homogeneous", "preset",
+                     "two_chain"], "model"),
+    **dict.fromkeys(["PreparedScene", "prepare", "HERTZ"], "physics"),
+    **dict.fromkeys(["run", "run_lammps", "run_reference", "get_engine"], "engines"),
+    "render_deck": "engines.lammps.deck",
+    "Deck": "engines.lammps.deck",
+    "Series": "io.series",
 }
+_RENAMED = {"get_engine": "get"}
 
 
 def __getattr__(name):
@@ -43,7 +52,7 @@ def __getattr__(name):
         raise AttributeError(f"module 'granlmp' has no attribute {name!r}")
     import importlib
 
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    value = getattr(importlib.import_module(f".{module}", __name__), _RENAMED.get(name, name))
     globals()[name] = value
     return value
 
@@ -52,9 +61,5 @@ def __dir__():
     return sorted(set(globals()) | set(_LAZY))
 
 
-__all__ = [
-    "GranlmpError", "LammpsError", "LammpsUnavailableError", "OutputExistsError", "SceneError", "SettingsError",
-    "PRESETS", "BeadKind", "Excitation", "Material", "RunSettings", "Scene", "Segment", "chain_1d", "load",
-    "paper_heterogeneous", "paper_homogeneous", "preset", "two_chain", "ContactNetwork", "build_network",
-    "Deck", "render_deck", "run_lammps", "run_reference", "Series", "__version__",
-]
+__all__ = ["GranlmpError", "InstabilityError", "LammpsError", "LammpsUnavailableError", "OutputExistsError",
+           "SceneError", "SettingsError", "__version__", *_LAZY]

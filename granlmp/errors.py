@@ -4,6 +4,9 @@ Every error a user can cause (a bad scene, a bad option, an output directory
 in the way, LAMMPS missing or failing) is a :class:`GranlmpError`; the CLI
 prints its message on one line and exits with status 2. Anything else is a
 bug and keeps its traceback.
+
+Messages speak the library's terms (``run setting dt_tau``, ``n_ranks``); the
+command line says which of its flags that was.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ class SceneError(GranlmpError, ValueError):
 
 
 class SettingsError(GranlmpError, ValueError):
-    """Run settings (dt, tau_end, frame interval) that are invalid."""
+    """Run settings (dt, tau_end, frame interval, tolerance, engine options) that are invalid."""
 
 
 class OutputExistsError(GranlmpError, FileExistsError):
@@ -31,7 +34,14 @@ class LammpsUnavailableError(GranlmpError, ImportError):
     """The `lammps` Python module (or the MPI library it needs) cannot be loaded."""
 
 
-class LammpsError(GranlmpError, RuntimeError):
+class RunError(GranlmpError, RuntimeError):
+    """A run that started and failed. Its directory is kept for inspection (as ``DIR.failed``);
+    ``deck_dir`` says where, once it is known."""
+
+    deck_dir: Path | None = None
+
+
+class LammpsError(RunError):
     """LAMMPS stopped with an ERROR.
 
     Attributes
@@ -54,6 +64,14 @@ class LammpsError(GranlmpError, RuntimeError):
         # deck_dir may move (a failed run is kept as DIR.failed): the message follows it.
         first = self.lammps_message.splitlines()[0] if self.lammps_message else "unknown error"
         return f"LAMMPS failed: {first} (deck and log in {self.deck_dir})"
+
+
+class InstabilityError(RunError):
+    """A run's kinetic energy rose above the impact energy: the integration went unstable."""
+
+    def __str__(self) -> str:
+        message = self.args[0] if self.args else "the integration is unstable"
+        return message if self.deck_dir is None else f"{message} (deck and log in {self.deck_dir})"
 
 
 class SweepError(GranlmpError, ValueError):

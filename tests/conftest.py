@@ -11,7 +11,7 @@ STATIC = Path(__file__).parent / "static"
 
 def _lammps_or_skip():
     from granlmp.errors import LammpsUnavailableError
-    from granlmp.lammps_run import load_lammps
+    from granlmp.engines.lammps.library import load_lammps
     try:
         return load_lammps()
     except LammpsUnavailableError as exc:

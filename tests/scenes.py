@@ -1,6 +1,6 @@
 """Small scenes that several test files use."""
 
-from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
+from granlmp.model import BeadKind, ChannelLayout, Excitation, Material, Scene, Segment
 
 
 def light_channel() -> Scene:
@@ -8,5 +8,5 @@ def light_channel() -> Scene:
     steel = Material("steel", 193e9, 0.3, 7930.0)
     return Scene(name="light-channel", materials=(steel,),
                  kinds=(BeadKind("heavy", 0.0125, "steel"), BeadKind("light", 0.00625, "steel")),
-                 segments=(Segment("light", 6),), chains=1, walls=("bottom", "top", "right"),
+                 layout=ChannelLayout((Segment("light", 6),), chains=1), walls=("bottom", "top", "right"),
                  excitation=Excitation(v0_bar=1e-4))

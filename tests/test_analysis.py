@@ -2,7 +2,7 @@
 
 The motions are synthetic (Gaussian pulses placed at chosen times and
 heights on the geometry of the paper's homogeneous scene), passed through
-Series.from_motion like any engine's output, so the energies come from the
+series_from_motion like any engine's output, so the energies come from the
 same code path as a real run's.
 """
 
@@ -14,9 +14,12 @@ import math
 import numpy as np
 import pytest
 
-from granlmp import Series, analysis, paper_homogeneous
-from granlmp.contacts import effective_modulus
-from granlmp.scene import CHAIN_ABSORBING, CHAIN_EXCITED
+from granlmp import analysis, paper_homogeneous
+from granlmp.physics import prepare
+from granlmp.physics.motion import series_from_motion
+
+# The channel's chain numbers (granlmp.model.layouts.ChannelLayout): 1 is struck, 2 absorbs.
+CHAIN_EXCITED, CHAIN_ABSORBING = 1, 2
 
 TAU = np.arange(0.0, 200.0 + 1e-9, 0.5)
 PEAK_TAU = 151.3            # between frames on purpose
@@ -40,7 +43,7 @@ def synthetic(scene, a1, a2, last_ux_m=0.0, vy_near=0.0, vy_beads=None):
     v0 = scene.v0_m_s
     z = np.zeros((len(TAU), n_beads))
     vx, vy, ux = z.copy(), z.copy(), z.copy()
-    n = scene.beads_per_chain
+    n = scene.layout.beads_per_chain
     for i in range(1, n + 1):
         vx[:, scene.bead_position(CHAIN_EXCITED, i)] = pulse(5.0 + 7.0 * i, a1[i - 1] * v0)
         vx[:, scene.bead_position(CHAIN_ABSORBING, i)] = pulse(5.0 + 7.0 * i, a2[i - 1] * v0)
@@ -54,7 +57,7 @@ def synthetic(scene, a1, a2, last_ux_m=0.0, vy_near=0.0, vy_beads=None):
     walls = {w: z.copy() for w in scene.walls}
     walls["right"][:, last] = pulse(PEAK_TAU, PEAK_N)
     time_s = TAU / math.sqrt(scene.zeta)
-    return Series.from_motion(scene, "synthetic", dt_s=time_s[1], frame_stride=1, time_s=time_s,
+    return series_from_motion(prepare(scene), "synthetic", dt_s=time_s[1], frame_stride=1, time_s=time_s,
                               vx=vx, vy=vy, ux=ux, uy=z.copy(), wall_force=walls)
 
 
@@ -101,7 +104,7 @@ def test_pulses_after_the_peak_force_are_outside_the_primary_window(scene):
 
 
 def test_no_equipartition_when_peaks_never_meet(scene):
-    n = scene.beads_per_chain
+    n = scene.layout.beads_per_chain
     s = synthetic(scene, np.full(n, 0.8), np.full(n, 0.2))
     assert analysis.equipartition_bead(s) is None
     assert math.isnan(analysis.equipartition_crossing(s))
@@ -116,8 +119,8 @@ def test_attenuation_under_both_definitions(scene):
     assert att["kinetic"] == pytest.approx(1.0 - a1[-1] ** 2, rel=1e-9)
     # the wall contact's energy 2/5 k_w d^2.5 adds at the same instant (the pair contacts open as it moves right)
     steel = scene.material("steel")
-    k_w = 4.0 / 3.0 * effective_modulus(steel.youngs_modulus_pa, steel.poisson_ratio,
-                                        steel.youngs_modulus_pa, steel.poisson_ratio) * math.sqrt(scene.r1_m)
+    # eq. 3 written out, the wall of the bead's steel: k_w = 4/3 E / (2 (1 - nu^2)) sqrt(R1)
+    k_w = 4.0 / 3.0 * steel.youngs_modulus_pa / (2 * (1 - steel.poisson_ratio**2)) * math.sqrt(scene.r1_m)
     e0 = 0.5 * s.scene.beads[0].radius_m ** 3 * 4.0 / 3.0 * math.pi * steel.density_kg_m3 * s.v0_m_s ** 2
     assert analysis.impact_energy(s) == pytest.approx(e0, rel=1e-12)
     expected_total = 1.0 - (a1[-1] ** 2 * e0 + 0.4 * k_w * d ** 2.5) / e0

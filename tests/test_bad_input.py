@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 import granlmp
-from granlmp.scene import PRESETS
+from granlmp.model import PRESETS
 
 OUT = "out"
 TIMEOUT_S = 120
@@ -359,8 +359,8 @@ def without_lammps(tmp_path_factory):
 @pytest.mark.parametrize("flags", [["--tau-end", "100", "--frame-every", "0.01"], ["--tau-end", "1"]],
                          ids=["worker", "in-process"])
 def test_lammps_not_importable(tmp_path, without_lammps, flags):
-    from granlmp.pipeline import dump_numbers_at_most, use_worker
-    from granlmp.scene import RunSettings
+    from granlmp.engines.lammps.engine import dump_numbers_at_most, use_worker
+    from granlmp.model import RunSettings
 
     settings = RunSettings(tau_end=float(flags[1]), **({"frame_every_tau": float(flags[3])} if len(flags) > 2 else {}))
     assert use_worker(dump_numbers_at_most(granlmp.preset("paper-homogeneous"), settings)) == (len(flags) > 2)

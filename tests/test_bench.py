@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from granlmp.bench import BenchConfig
+from granlmp.studies.bench import BenchConfig
 from granlmp.cli import main
 from granlmp.errors import SettingsError
 

@@ -10,9 +10,9 @@ import sys
 import numpy as np
 import pytest
 
-from granlmp import RunSettings, Series, chain_1d, preset
-from granlmp.compare import common_frames, compare, peak
-from granlmp.pipeline import run_reference
+from granlmp import RunSettings, Series, chain_1d, preset, run_reference
+from granlmp.analysis.compare import common_frames, compare, peak
+from granlmp.physics.motion import series_from_motion
 
 
 def cli(cwd, *args):
@@ -43,8 +43,8 @@ def test_common_frames_of_nested_grids():
 def test_compare_a_series_with_a_perturbed_copy():
     scene = preset("chain-1d")
     a = run_reference(scene, None, RunSettings(tau_end=200.0, frame_every_tau=0.5), method="rk4")
-    b = Series.from_motion(scene, "synthetic", a.dt_s, a.frame_stride, a.time_s, a.vx.copy(), a.vy, a.ux, a.uy,
-                           wall_force={"right": a.wall_force["right"] * 1.01})
+    b = series_from_motion(a.prepared, "synthetic", a.dt_s, a.frame_stride, a.time_s, a.vx.copy(), a.vy, a.ux,
+                           a.uy, wall_force={"right": a.wall_force["right"] * 1.01})
     col = scene.bead_position(1, 7)
     b.vx[:, col] += 3e-3 * scene.v0_m_s
     c = compare(b, a)

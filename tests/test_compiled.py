@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from granlmp import RunSettings, preset
-from granlmp import _compiled
-from granlmp.reference import Equations, solve
+from granlmp.engines.reference import kernels as _compiled
+from granlmp.engines.reference.equations import Equations
+from granlmp.engines.reference.integrators import solve
 
 
 @pytest.mark.parametrize("name", ["paper-homogeneous", "paper-heterogeneous", "chain-1d"])

@@ -7,8 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from granlmp.contacts import build_network
-from granlmp.scene import BeadKind, Material, Scene, Segment, Excitation, preset
+from granlmp.model import BeadKind, ChannelLayout, Excitation, Material, Scene, Segment, preset
+from granlmp.physics import prepare
+
+
+def build_network(scene):
+    return prepare(scene).network
 
 E, NU, R1 = 193e9, 0.3, 0.0125
 R2 = (math.sqrt(2) - 1) * R1
@@ -82,7 +86,7 @@ def test_two_materials():
     soft = Material("soft", 70e9, 0.33, 2700.0)
     scene = Scene(name="mixed", materials=(Material("steel", E, NU, 7930.0), soft),
                   kinds=(BeadKind("heavy", R1, "steel"), BeadKind("light", R3, "soft")),
-                  segments=(Segment("heavy", 2), Segment("light", 2)), chains=1, walls=("right",),
+                  layout=ChannelLayout((Segment("heavy", 2), Segment("light", 2)), chains=1), walls=("right",),
                   wall_material="steel", excitation=Excitation(v0_bar=1e-4))
     net = build_network(scene)
     assert net.pair_k[1] == pytest.approx(k_pair(R1, R3, E, NU, 70e9, 0.33), rel=1e-13)
@@ -106,7 +110,7 @@ def test_overlaps_from_displacements_keep_precision():
 
 def test_contact_outside_the_network_is_reported():
     """Energies cover the t = 0 network; a pair that closes later must not pass silently."""
-    from granlmp import Series
+    from granlmp.physics.motion import series_from_motion
 
     scene = preset("paper-heterogeneous")
     n, frames = len(scene.beads), 3
@@ -114,7 +118,7 @@ def test_contact_outside_the_network_is_reported():
     uy = zeros.copy()
     uy[-1, scene.bead_position(2, 10)] = -1.1 * R1  # light bead of chain 2 pushed onto its partner in chain 1
     with pytest.warns(RuntimeWarning, match="came into contact"):
-        series = Series.from_motion(scene, "synthetic", 1e-7, 1, np.arange(frames) * 1e-7, zeros, zeros,
+        series = series_from_motion(prepare(scene), "synthetic", 1e-7, 1, np.arange(frames) * 1e-7, zeros, zeros,
                                     zeros, uy, wall_force={})
     assert series.attrs["contacts_outside_network"] >= 1
 
@@ -122,23 +126,21 @@ def test_contact_outside_the_network_is_reported():
 def test_motion_energies_do_not_depend_on_blocks_threads_or_order():
     """Energies of frames computed piece by piece (as the dump follower does), on threads, or again after a
     piece was done twice, are the whole computation's bit for bit."""
-    from granlmp.contacts import MotionEnergies, bead_arrays
+    from granlmp.physics.energies import MotionEnergies, motion_energies
 
-    scene = preset("paper-heterogeneous")
-    net = build_network(scene)
-    pos = bead_arrays(scene)["position"]
+    p = prepare(preset("paper-heterogeneous"))
     rng = np.random.default_rng(3)
-    n_frames, n = 60, len(scene.beads)
+    n_frames, n = 60, p.n_beads
     ux, uy = (rng.uniform(-1, 1, (n_frames, n)) * 2e-6 for _ in range(2))
-    whole = net.motion_energies(pos, ux, uy, n, threads=1)
+    whole = motion_energies(p, ux, uy, threads=1)
     assert whole[0].max() > 0 and whole[1].max() > 0  # contacts overlap: the numbers are not all zero
-    tiny = MotionEnergies(net, pos, n_frames, n, block_elements=1)   # one frame a block
+    tiny = MotionEnergies(p, n_frames, block_elements=1)   # one frame a block
     for upto in (1, 7, 8, 30, n_frames):
         tiny.extend(ux, uy, upto, threads=2)
-    again = MotionEnergies(net, pos, n_frames, n)
+    again = MotionEnergies(p, n_frames)
     again.extend(ux, uy, 40)
     again.done = 20          # as if the last extend had failed half-way: those frames are computed again
     again.extend(ux, uy, n_frames)
-    for other in (net.motion_energies(pos, ux, uy, n, threads=2, block_elements=100), tiny.result(), again.result()):
+    for other in (motion_energies(p, ux, uy, threads=2, block_elements=100), tiny.result(), again.result()):
         for a, b in zip(whole, other):
             assert a.tobytes() == b.tobytes()

@@ -8,10 +8,11 @@ import jinja2
 import pytest
 
 from granlmp import PRESETS, RunSettings, preset, render_deck
-from granlmp.contacts import bead_arrays
-from granlmp.deck import DATA_FILE, INPUT_FILE, box_bounds, template_dir
+from granlmp.physics import prepare
+from granlmp.engines.lammps.contract import DATA_FILE, INPUT_FILE
+from granlmp.engines.lammps.deck import box_bounds, template_dir
 from granlmp.errors import OutputExistsError
-from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
+from granlmp.model import BeadKind, ChannelLayout, Excitation, Material, Scene, Segment
 
 from scenes import light_channel
 
@@ -76,7 +77,7 @@ def test_wall_fix_gives_eq3_for_a_different_wall_material():
     soft = Material("soft", 70e9, 0.33, 2700.0)
     steel = Material("steel", 193e9, 0.3, 7930.0)
     scene = Scene(name="mixed", materials=(steel, soft),
-                  kinds=(BeadKind("heavy", 0.0125, "steel"),), segments=(Segment("heavy", 3),), chains=1,
+                  kinds=(BeadKind("heavy", 0.0125, "steel"),), layout=ChannelLayout((Segment("heavy", 3),), chains=1),
                   walls=("right",), wall_material="soft", excitation=Excitation(v0_bar=1e-4))
     deck = render_deck(scene, RunSettings(tau_end=1.0))
     fix = next(c for c in commands(deck.files[INPUT_FILE]) if c[:2] == ["fix", "wall_right"])
@@ -143,7 +144,7 @@ def test_pair_style_follows_the_bead_materials():
     steel = Material("steel", 193e9, 0.3, 7930.0)
     mixed = Scene(name="mixed", materials=(steel, soft),
                   kinds=(BeadKind("heavy", 0.0125, "steel"), BeadKind("light", 0.00625, "soft")),
-                  segments=(Segment("heavy", 3), Segment("light", 3)), chains=1, walls=("right",),
+                  layout=ChannelLayout((Segment("heavy", 3), Segment("light", 3)), chains=1), walls=("right",),
                   excitation=Excitation(v0_bar=1e-4))
     cmds = commands(render_deck(mixed, RunSettings(tau_end=1.0)).files[INPUT_FILE])
     assert next(c for c in cmds if c[0] == "pair_style") == ["pair_style", "granular"]
@@ -157,8 +158,8 @@ def test_neighbour_checks_are_frequent_enough():
             skin = float(next(c for c in cmds if c[0] == "neighbor")[1])
             every = int(next(c for c in cmds if c[0] == "neigh_modify")[4])
             # no bead covers half the skin between two checks (fastest bead: the energy bound)
-            b = bead_arrays(scene)
-            v_max = scene.v0_m_s * math.sqrt(b["mass"][scene.excited_bead] / b["mass"].min())
+            mass = prepare(scene).mass
+            v_max = scene.v0_m_s * math.sqrt(mass[scene.excited_bead] / mass.min())
             assert every * v_max * settings.dt_tau / math.sqrt(scene.zeta) <= 0.5 * skin
             assert 1 <= every <= 1000
 

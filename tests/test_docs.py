@@ -6,7 +6,7 @@ import re
 from pathlib import Path
 
 from granlmp import RunSettings, preset
-from granlmp.scene import load
+from granlmp.model import load
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 
@@ -46,7 +46,7 @@ def test_readme_python_example_runs(tmp_path, lammps_module):
 
 
 def test_readme_sweep_file_is_a_valid_sweep(tmp_path):
-    from granlmp.sweep import load_sweep
+    from granlmp.studies.sweep import load_sweep
 
     block = next(b for b in toml_blocks() if "[[grid]]" in b)
     path = tmp_path / "sweep.toml"

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from granlmp import RunSettings, preset, run_lammps, run_reference
-from granlmp.compare import compare
+from granlmp.analysis import compare
 
 #: tau 250 takes the leading pulse to the right wall (peak at tau 153-168 on the presets) and past it.
 SETTINGS = RunSettings(tau_end=250.0, frame_every_tau=0.5)
@@ -48,6 +48,6 @@ def test_every_walls_force_agrees_in_size_and_sign(both):
 
 def test_transmitted_force_is_the_right_walls_force_on_the_struck_chains_last_bead(both):
     scene, lammps, reference = both
-    last = scene.bead_position(scene.excitation.chain, scene.beads_per_chain)
+    last = scene.bead_position(scene.excitation.chain, scene.layout.beads_per_chain)
     for series in (lammps, reference):
         np.testing.assert_array_equal(series.transmitted_force, series.wall_force["right"][:, last])

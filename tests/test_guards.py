@@ -16,11 +16,14 @@ import numpy as np
 import pytest
 
 from granlmp import RunSettings, chain_1d, paper_homogeneous, render_deck
-from granlmp.deck import INPUT_FILE
-from granlmp.guards import InstabilityError, suggested_dt_tau
-from granlmp.lammps_run import LammpsSession
-from granlmp.pipeline import SERIES_FILE, run_lammps, run_reference
-from granlmp.reference import initial_state, solve
+from granlmp.engines.lammps.contract import INPUT_FILE
+from granlmp.errors import InstabilityError
+from granlmp.physics.guards import suggested_dt_tau
+from granlmp.engines.lammps.session import LammpsSession
+from granlmp import run_lammps, run_reference
+from granlmp.io.rundir import SERIES_FILE
+from granlmp.engines.reference.equations import initial_state
+from granlmp.engines.reference.integrators import solve
 
 
 def test_too_large_dt_is_stopped_by_the_lammps_guard(tmp_path, lammps_module):
@@ -29,7 +32,7 @@ def test_too_large_dt_is_stopped_by_the_lammps_guard(tmp_path, lammps_module):
         run_lammps(scene, tmp_path / "run", RunSettings(dt_tau=4.0, tau_end=400.0), progress=False)
     message = str(info.value)
     assert "kinetic energy reached" in message and "unstable" in message
-    assert f"try --dt {suggested_dt_tau(scene):.3g}" in message
+    assert f"try dt_tau = {suggested_dt_tau(scene):.3g} or tol = 1e-3" in message   # the library's terms
     assert not (tmp_path / "run").exists()
     assert (tmp_path / "run.failed" / "log.lammps").is_file()       # kept for inspection
     log = (tmp_path / "run.failed" / "log.lammps").read_text()
@@ -37,6 +40,14 @@ def test_too_large_dt_is_stopped_by_the_lammps_guard(tmp_path, lammps_module):
     # it stopped early: the halt came within the first tenth of the run's 100 steps
     halted = re.search(r"Fix halt condition for fix-id guard met on step (\d+)", log)
     assert halted and int(halted.group(1)) <= 10
+
+
+def test_the_command_line_says_it_in_its_flags(tmp_path, lammps_module):
+    r = subprocess.run([sys.executable, "-m", "granlmp.cli", "run", "paper-homogeneous", "--dt", "4", "--out",
+                        str(tmp_path / "run"), "--quiet"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert f"try --dt {suggested_dt_tau(paper_homogeneous()):.3g} or --tol 1e-3" in r.stderr
+    assert "dt_tau" not in r.stderr
 
 
 def test_the_suggested_dt_runs(tmp_path, lammps_module):
@@ -149,7 +160,7 @@ def _worker_processes(parent_pid: int) -> list[int]:
             state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
         except OSError:
             continue
-        if state != "Z" and any(b"granlmp.lammps_worker" in a for a in args) and str(parent_pid).encode() in args:
+        if state != "Z" and any(b"granlmp.engines.lammps.worker" in a for a in args) and str(parent_pid).encode() in args:
             found.append(int(entry.name))
     return found
 
@@ -188,6 +199,6 @@ def test_a_killed_run_leaves_no_complete_looking_series(tmp_path, lammps_module,
     r = rerun("--resume")
     assert r.returncode == 0 and "nothing to do" in r.stdout
     r = rerun()
-    assert r.returncode == 2 and "already exists; use --force" in r.stderr
+    assert r.returncode == 2 and "already exists; --force replaces it" in r.stderr
     r = rerun("--force")
     assert r.returncode == 0 and (out / SERIES_FILE).is_file()

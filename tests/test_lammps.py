@@ -12,13 +12,15 @@ import numpy as np
 import pytest
 
 from granlmp import RunSettings, Series, chain_1d, preset, render_deck, run_lammps
-from granlmp.contacts import bead_arrays, build_network, effective_modulus
-from granlmp.deck import DUMP_FILE, INPUT_FILE, LOG_FILE
-from granlmp.dump import read_dump, read_dump_mdanalysis
+from granlmp.engines.lammps.engine import series_from_dump
+from granlmp.physics import prepare
+from granlmp.engines.lammps.contract import DUMP_FILE, INPUT_FILE, LOG_FILE
+from granlmp.io.dump import read_dump, read_dump_mdanalysis
 from granlmp.errors import GranlmpError, LammpsError
-from granlmp.lammps_run import LammpsSession, LammpsWorker, run_deck
-from granlmp.scene import BeadKind, Excitation, Material, Scene, Segment
-from granlmp.series import UNITS
+from granlmp.engines.lammps.session import LammpsSession, run_deck
+from granlmp.engines.lammps.worker import LammpsWorker
+from granlmp.model import BeadKind, ChannelLayout, Excitation, Material, Scene, Segment
+from granlmp.io.series import UNITS
 
 from scenes import light_channel
 
@@ -27,8 +29,8 @@ pytestmark = pytest.mark.usefixtures("lammps_module")
 
 def network_forces(scene, u):
     """Hertz forces (n_beads, 2) of the contact network at displacements u (n_beads, 2), in N."""
-    net = build_network(scene)
-    pos = bead_arrays(scene)["position"]
+    net = prepare(scene).network
+    pos = prepare(scene).position
     f = np.zeros_like(pos)
     d = (pos[net.pair_j] + u[net.pair_j]) - (pos[net.pair_i] + u[net.pair_i])
     dist = np.linalg.norm(d, axis=1)
@@ -46,8 +48,8 @@ def mixed_scene():
     return Scene(name="mixed", materials=(steel, soft),
                  kinds=(BeadKind("heavy", 0.0125, "steel"), BeadKind("light", 0.00625, "soft"),
                         BeadKind("coupling", (math.sqrt(2) - 1) * 0.0125, "steel")),
-                 segments=(Segment("heavy", 3, True), Segment("light", 3), Segment("heavy", 2, True)),
-                 chains=2, coupling_kind="coupling", walls=("bottom", "top", "right", "left"),
+                 layout=ChannelLayout((Segment("heavy", 3, True), Segment("light", 3), Segment("heavy", 2, True)),
+                                      chains=2, coupling_kind="coupling"), walls=("bottom", "top", "right", "left"),
                  wall_material="soft", excitation=Excitation(v0_bar=1e-4))
 
 
@@ -70,7 +72,7 @@ def test_lammps_forces_are_the_networks(make, tmp_path):
     rng = np.random.default_rng(7)
     r1 = scene.r1_m
     u = rng.uniform(-1, 1, size=(len(scene.beads), 2)) * 2e-4 * r1
-    pos = bead_arrays(scene)["position"]
+    pos = prepare(scene).position
     with LammpsSession(tmp_path, variables={"nsteps": "0"}) as s:
         s.file(INPUT_FILE)
         for n, (x, y) in enumerate(pos + u, start=1):
@@ -91,13 +93,13 @@ def test_two_bead_collision_against_hertz(tmp_path):
     scene = chain_1d(n=2, walls=())
     series = run_lammps(scene, tmp_path / "run", RunSettings(dt_tau=0.002, tau_end=20.0, frame_every_tau=0.002),
                         progress=False)
-    b = bead_arrays(scene)
-    m_star, r_star = b["mass"][0] / 2, scene.r1_m / 2
-    e_star = effective_modulus(193e9, 0.3, 193e9, 0.3)
+    b = prepare(scene)
+    m_star, r_star = b.mass[0] / 2, scene.r1_m / 2
+    e_star = 193e9 / (2 * (1 - 0.3**2))   # E* of two steel spheres (SPEC eq. 2)
     v = scene.v0_m_s
     delta_max = (15 * m_star * v**2 / (16 * e_star * math.sqrt(r_star))) ** 0.4
     t_contact = 2.868 * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
-    delta = 2 * scene.r1_m - ((b["position"][1, 0] - b["position"][0, 0]) + (series.ux[:, 1] - series.ux[:, 0]))
+    delta = 2 * scene.r1_m - ((b.position[1, 0] - b.position[0, 0]) + (series.ux[:, 1] - series.ux[:, 0]))
     assert delta.max() == pytest.approx(delta_max, rel=2e-4)
     # contact ends where the overlap crosses zero again; interpolate between frames
     n = int(np.flatnonzero((delta[:-1] > 0) & (delta[1:] <= 0))[0])
@@ -122,7 +124,7 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
     series = run_lammps(scene, out, settings, progress=False)
     assert sorted(p.name for p in out.iterdir()) == sorted([INPUT_FILE, "data.granlmp", LOG_FILE, DUMP_FILE,
                                                            "scene.toml", "series.h5"])
-    from granlmp.scene import load
+    from granlmp.model import load
     assert load(out / "scene.toml") == (scene, settings)
     with h5py.File(out / "series.h5") as f:
         n_beads, n_frames = 59, 21
@@ -148,11 +150,11 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
     np.testing.assert_array_equal(back.vx, series.vx)
     np.testing.assert_array_equal(back.wall_force["bottom"], series.wall_force["bottom"])
     # energy: starts as the struck bead's 1/2 m V0^2 and is conserved to the dt^2 error of Verlet
-    e0 = 0.5 * bead_arrays(scene)["mass"][0] * scene.v0_m_s**2
+    e0 = 0.5 * prepare(scene).mass[0] * scene.v0_m_s**2
     assert back.total_energy[0] == pytest.approx(e0, rel=1e-14)
     assert np.abs(back.total_energy / e0 - 1).max() < 1e-5
     # LAMMPS's bottom-wall force equals eq. 3 on our float64 overlaps
-    net = build_network(scene)
+    net = prepare(scene).network
     u = np.stack([back.ux, back.uy], axis=-1)
     bottom = net.wall_index == net.wall_names.index("bottom")
     ours = net.wall_k[bottom] * np.maximum(net.wall_overlaps(u)[:, bottom], 0) ** 1.5
@@ -183,7 +185,7 @@ def test_python_runner_equals_lmp_executable(tmp_path):
 def test_worker_process_is_free_of_numpy_and_its_printf_hooks():
     """The point of the worker: numpy's libquadmath slows every %g of a process (granlmp/lammps_worker.py).
     Fails if anything the worker imports (granlmp/__init__, lammps_run, errors, layout) pulls numpy in."""
-    from granlmp.lammps_worker import has_printf_hooks
+    from granlmp.engines.lammps.worker import has_printf_hooks
 
     with LammpsWorker() as worker:
         info = worker.loaded()
@@ -210,14 +212,14 @@ def test_a_worker_that_dies_is_a_lammps_error(tmp_path):
 
 
 def test_lammps_error_carries_message_deck_and_log(tmp_path, monkeypatch):
-    import granlmp.pipeline as pipeline
+    import granlmp.engines.lammps.deck as deck_module
 
     good = render_deck(preset("chain-1d"), RunSettings(tau_end=1.0))
     broken = type(good)(files={**good.files, INPUT_FILE: good.files[INPUT_FILE].replace(
         "fix             integrate all nve", "fix             integrate all nve/bogus")},
         n_steps=good.n_steps, frame_stride=good.frame_stride, dt_s=good.dt_s,
         dump_columns=good.dump_columns, wall_fixes=good.wall_fixes)
-    monkeypatch.setattr(pipeline, "render_deck", lambda scene, settings, **options: broken)
+    monkeypatch.setattr(deck_module, "render_deck", lambda scene, settings, **options: broken)
     out = tmp_path / "run"
     with pytest.raises(LammpsError) as info:
         run_lammps(preset("chain-1d"), out, RunSettings(tau_end=1.0), progress=False)
@@ -234,7 +236,7 @@ def deck_series(scene, settings, directory, **render):
     deck = render_deck(scene, settings, **render)
     deck.write(directory)
     run_deck(directory, deck.n_steps, progress=False)
-    return Series.from_lammps_dump(read_dump(directory / DUMP_FILE, deck.dump_columns), scene, deck)
+    return series_from_dump(read_dump(directory / DUMP_FILE, deck.dump_columns), prepare(scene), deck)
 
 
 @pytest.mark.parametrize("make", [light_channel, lambda: preset("paper-homogeneous")],
@@ -280,7 +282,7 @@ def test_enforce2d_changes_no_bit(make, tmp_path):
     for column in deck.dump_columns:
         np.testing.assert_array_equal(dumps[0].columns[column], dumps[1].columns[column], err_msg=column)
     assert np.abs(dumps[0].columns["vx"]).max() > 0
-    if scene.chains == 2:
+    if scene.layout.chains == 2:
         assert np.abs(dumps[0].columns["vy"]).max() > 0  # the motion is two-dimensional
 
 
@@ -307,10 +309,11 @@ def test_hertz_history_pairs_equal_granular_pairs(tmp_path):
 
 def test_dump_reader_equals_mdanalysis(tmp_path):
     """granlmp's reader gives the very float64 arrays MDAnalysis's additional_columns give (x y z added for it)."""
-    import granlmp.dump as dump
+    import granlmp.io.dump.text as dump
 
     deck = render_deck(preset("paper-heterogeneous"), RunSettings(tau_end=20.0, frame_every_tau=0.5))
-    script = deck.files[INPUT_FILE].replace("dump.granlmp id vx", "dump.granlmp id x y z vx")
+    script = deck.files[INPUT_FILE].replace("${dump_file} id vx", "${dump_file} id x y z vx")
+    assert script != deck.files[INPUT_FILE]
     d = type(deck)(files={**deck.files, INPUT_FILE: script}, n_steps=deck.n_steps, frame_stride=deck.frame_stride,
                    dt_s=deck.dt_s, dump_columns=deck.dump_columns, wall_fixes=deck.wall_fixes).write(tmp_path)
     run_deck(d, deck.n_steps, progress=False)
@@ -330,10 +333,10 @@ def test_dump_reader_equals_mdanalysis(tmp_path):
 
 def test_dump_follower_equals_reading_afterwards(tmp_path, monkeypatch):
     """Parsing the dump while LAMMPS writes it gives the arrays of reading the finished dump."""
-    import granlmp.dump as dump
-    from granlmp.dump import DumpFollower
+    import granlmp.io.dump.follower as follower_module
+    from granlmp.io.dump import DumpFollower
 
-    monkeypatch.setattr(dump._SpareCore, "__call__", lambda self: True)  # follow even on a busy machine
+    monkeypatch.setattr(follower_module._SpareCore, "__call__", lambda self: True)  # follow even on a busy machine
 
     deck = render_deck(preset("paper-heterogeneous"), RunSettings(tau_end=40.0, frame_every_tau=0.1))
     deck.write(tmp_path)
@@ -354,13 +357,13 @@ def test_big_run_computes_energies_while_following_and_gets_the_same_series(tmp_
     from the finished dump; the worker process stayed free of numpy to the end."""
     import threading
 
-    import granlmp.dump as dump
-    import granlmp.lammps_run as lammps_run
-    from granlmp.contacts import MotionEnergies
-    from granlmp.pipeline import dump_numbers_at_most, use_worker
+    import granlmp.io.dump.follower as follower_module
+    import granlmp.engines.lammps.worker as lammps_run
+    from granlmp.physics.energies import MotionEnergies
+    from granlmp.engines.lammps.engine import dump_numbers_at_most, use_worker
 
-    monkeypatch.setattr(dump._SpareCore, "__call__", lambda self: True)  # follow even on a busy machine
-    monkeypatch.setattr(dump.DumpFollower, "FOLLOW_BATCH_BYTES", 20_000)  # many small runs of frames
+    monkeypatch.setattr(follower_module._SpareCore, "__call__", lambda self: True)  # follow even on a busy machine
+    monkeypatch.setattr(follower_module.DumpFollower, "FOLLOW_BATCH_BYTES", 20_000)  # many small runs of frames
     threads, reports = [], []
     extend = MotionEnergies.extend
     monkeypatch.setattr(MotionEnergies, "extend", lambda self, *a, **k: (
@@ -369,13 +372,13 @@ def test_big_run_computes_energies_while_following_and_gets_the_same_series(tmp_
     monkeypatch.setattr(lammps_run.LammpsWorker, "run",
                         lambda self, *a, **k: (run(self, *a, **k), reports.append(self.report))[0])
     scene, settings = preset("paper-homogeneous"), RunSettings(tau_end=100.0, frame_every_tau=0.01)
-    assert use_worker(dump_numbers_at_most(scene, settings))
+    assert use_worker(dump_numbers_at_most(prepare(scene), settings))
     series = run_lammps(scene, tmp_path / "run", settings, progress=False)
     followed = [done for name, done in threads if name == "granlmp-dump-follower"]
     assert followed and threads[-1][0] != "granlmp-dump-follower" and threads[-1][1] > 0, threads[-3:]
     assert reports and reports[0]["numpy"] is False and reports[0]["printf_hooks"] is False
     deck = render_deck(scene, settings)
-    again = Series.from_lammps_dump(read_dump(tmp_path / "run" / DUMP_FILE, deck.dump_columns), scene, deck)
+    again = series_from_dump(read_dump(tmp_path / "run" / DUMP_FILE, deck.dump_columns), prepare(scene), deck)
     for name in ("vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy", "pair_energy", "wall_energy",
                  "transmitted_force"):
         assert getattr(series, name).tobytes() == getattr(again, name).tobytes(), name
@@ -385,10 +388,10 @@ def test_dump_follower_never_parses_a_frame_being_written(tmp_path, monkeypatch)
     """A dump that grows by a few bytes at a time, cut mid-line and mid-header, is read whole and exact."""
     import time
 
-    import granlmp.dump as dump
-    from granlmp.dump import DumpFollower
+    import granlmp.io.dump.follower as follower_module
+    from granlmp.io.dump import DumpFollower
 
-    monkeypatch.setattr(dump._SpareCore, "__call__", lambda self: True)
+    monkeypatch.setattr(follower_module._SpareCore, "__call__", lambda self: True)
 
     deck = render_deck(preset("chain-1d"), RunSettings(tau_end=10.0, frame_every_tau=0.5))
     deck.write(tmp_path)
@@ -418,7 +421,7 @@ def test_dump_follower_never_parses_a_frame_being_written(tmp_path, monkeypatch)
 
 def test_dump_reader_handles_a_truncated_final_frame(tmp_path):
     """A dump cut inside its last frame: reading it is an error naming that frame, followed or not."""
-    from granlmp.dump import DumpFollower
+    from granlmp.io.dump import DumpFollower
     from granlmp.errors import GranlmpError
 
     deck = render_deck(preset("chain-1d"), RunSettings(tau_end=5.0, frame_every_tau=1.0))
@@ -447,7 +450,7 @@ def test_dump_reader_handles_a_truncated_final_frame(tmp_path):
 
 def test_dump_reader_batches_equal_frame_by_frame(tmp_path):
     """Frames parsed many to a numpy call, or one by one (batches of one frame), give the same doubles."""
-    import granlmp.dump as dump
+    import granlmp.io.dump.text as dump
 
     deck = render_deck(preset("paper-homogeneous"), RunSettings(tau_end=20.0, frame_every_tau=0.1))
     deck.write(tmp_path)
@@ -466,8 +469,8 @@ def test_dump_reader_batches_equal_frame_by_frame(tmp_path):
 
 def test_binary_dump_gives_the_text_dumps_series(tmp_path):
     """The binary dump (sweep points) holds the very doubles the %.17g text holds, on one rank and on two."""
-    from granlmp.deck import BINARY_DUMP_FILE
-    from granlmp.dump import read_binary_dump
+    from granlmp.engines.lammps.contract import BINARY_DUMP_FILE
+    from granlmp.io.dump import read_binary_dump
 
     scene, settings = preset("paper-heterogeneous"), RunSettings(tau_end=30.0, frame_every_tau=1.0)
     text = run_lammps(scene, tmp_path / "text", settings, progress=False)
@@ -479,7 +482,7 @@ def test_binary_dump_gives_the_text_dumps_series(tmp_path):
     two = run_lammps(scene, tmp_path / "bin2", settings, progress=False, binary_dump=True, n_ranks=2)
     assert np.abs(two.vx - text.vx).max() <= 1e-10 * np.abs(text.vx).max()
     # the record-array fast path and the frame-by-frame reader read the same arrays
-    import granlmp.dump as dump_module
+    import granlmp.io.dump.binary as dump_module
     path = tmp_path / "bin" / BINARY_DUMP_FILE
     fast = read_binary_dump(path, ["vx", "c_u[1]"])
     assert dump_module._fixed_record_dump(path, ["vx"]) is not None
@@ -503,10 +506,27 @@ def test_binary_dump_gives_the_text_dumps_series(tmp_path):
 
 
 def test_cli_binary_dump(tmp_path):
-    from granlmp.deck import BINARY_DUMP_FILE
+    from granlmp.engines.lammps.contract import BINARY_DUMP_FILE
 
     r = subprocess.run([sys.executable, "-m", "granlmp.cli", "run", "chain-1d", "--tau-end", "20", "--binary-dump",
                         "--out", str(tmp_path / "run"), "--quiet"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "run" / BINARY_DUMP_FILE).is_file() and (tmp_path / "run" / "series.h5").is_file()
     assert not (tmp_path / "run" / DUMP_FILE).exists()
+
+
+def test_a_run_changes_no_working_directory_and_takes_paths_with_spaces(tmp_path):
+    """LAMMPS reads and writes the deck's files by absolute paths (quoted where they hold a space): the process's
+    working directory is never changed, and a run directory may have any name."""
+    import os
+
+    here = os.getcwd()
+    seen = []
+    deck = render_deck(preset("chain-1d"), RunSettings(tau_end=25.0, frame_every_tau=1.0))
+    directory = deck.write(tmp_path / "a dir with spaces")
+    run_deck(directory, deck.n_steps, progress=False, on_chunk=lambda done: seen.append(os.getcwd()))
+    assert seen and set(seen) == {here}
+    assert read_dump(directory / DUMP_FILE, deck.dump_columns).n_frames == 26
+    series = run_lammps(preset("chain-1d"), tmp_path / "another one" / "run", RunSettings(tau_end=5.0),
+                        progress=False, binary_dump=True)
+    assert series.n_frames == 11 and os.getcwd() == here

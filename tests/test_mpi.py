@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from granlmp import RunSettings, paper_heterogeneous, paper_homogeneous, two_chain
-from granlmp.deck import BALANCE_MIN_BEADS
-from granlmp.guards import InstabilityError
-from granlmp.pipeline import run_lammps
+from granlmp.engines.lammps.balance import BALANCE_MIN_BEADS
+from granlmp.errors import InstabilityError
+from granlmp import run_lammps
 
 SHORT = RunSettings(tau_end=60.0, frame_every_tau=1.0)
 
@@ -53,8 +53,10 @@ def test_bad_rank_counts(tmp_path, value):
 def test_bead_costs_count_the_pairs_lammps_takes_as_touching():
     """The balance weights repeat LAMMPS's touching test on the data file's doubles: a pair touches when
     dx^2 + dy^2 < (r_i + r_j)^2; the beads of the scene are placed in exact contact, so that is rounding."""
-    from granlmp.contacts import build_network
-    from granlmp.deck import DATA_FILE, TOUCHING_PAIR_COST, bead_costs, render_deck
+    from granlmp.physics import prepare
+    from granlmp.engines.lammps.balance import TOUCHING_PAIR_COST, bead_costs
+    from granlmp.engines.lammps.contract import DATA_FILE
+    from granlmp.engines.lammps.deck import render_deck
 
     scene = two_chain([("heavy", 500, True)], name="two-chain-500")
     text = render_deck(scene, SHORT, n_ranks=2).files[DATA_FILE]
@@ -62,7 +64,7 @@ def test_bead_costs_count_the_pairs_lammps_takes_as_touching():
     rows = np.array([[float(v) for v in line.split()] for line in atoms[0].strip().splitlines()])
     costs = np.array([float(line.split()[1]) for line in atoms[1].strip().splitlines()])
     x, y, r = rows[:, 4], rows[:, 5], 0.5 * rows[:, 2]
-    net = build_network(scene)
+    net = prepare(scene).network
     touching = 0
     for i, j in zip(net.pair_i, net.pair_j):
         dx, dy = float(x[i] - x[j]), float(y[i] - y[j])

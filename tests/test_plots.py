@@ -15,7 +15,7 @@ import pytest
 
 from granlmp import RunSettings, chain_1d, paper_heterogeneous, paper_homogeneous, plots
 from granlmp.errors import GranlmpError
-from granlmp.pipeline import run_lammps, run_reference
+from granlmp import run_lammps, run_reference
 
 SHORT = RunSettings(tau_end=30.0, frame_every_tau=0.5)
 

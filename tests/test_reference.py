@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from granlmp import RunSettings, chain_1d, preset, run_lammps
-from granlmp.compare import compare
-from granlmp.contacts import bead_arrays, hertz_pair_coefficient, hertz_wall_coefficient
-from granlmp.pipeline import run_reference
-from granlmp.reference import Equations, ModelBreakdown, check_model, initial_state, rk4_step, solve
+from granlmp.analysis import compare
+from granlmp.physics import HERTZ, prepare
+from granlmp import run_reference
+from granlmp.engines.reference.equations import Equations, ModelBreakdown, check_model, initial_state
+from granlmp.engines.reference.integrators import rk4_step, solve
 
 E, NU, R1, RHO = 193e9, 0.3, 0.0125, 7930.0
 
@@ -35,9 +36,9 @@ def test_paper_equations_by_hand():
     scene = preset("paper-homogeneous")
     eq = Equations.of(scene)
     N = 20
-    alpha = hertz_pair_coefficient(E, NU, R1, E, NU, R1)
-    eta = hertz_pair_coefficient(E, NU, R1, E, NU, (math.sqrt(2) - 1) * R1)
-    assert hertz_wall_coefficient(E, NU, R1, E, NU) == pytest.approx(math.sqrt(2) * alpha, rel=1e-14)
+    alpha = HERTZ.pair_coefficient(E, NU, R1, E, NU, R1)
+    eta = HERTZ.pair_coefficient(E, NU, R1, E, NU, (math.sqrt(2) - 1) * R1)
+    assert HERTZ.wall_coefficient(E, NU, R1, E, NU) == pytest.approx(math.sqrt(2) * alpha, rel=1e-14)
     m1 = 4 / 3 * math.pi * RHO * R1**3
     m3 = 4 / 3 * math.pi * RHO * ((math.sqrt(2) - 1) * R1) ** 3
     # Overlaps are ~1e-6 of the centre distances, so each force carries a rounding error of ~1e-10 of
@@ -170,7 +171,7 @@ def test_energy_is_conserved(method, bound):
     e = series.total_energy
     drift = np.abs(e / e[0] - 1).max()
     print(f"{method}: relative energy drift {drift:.2e} over tau = 60")
-    assert e[0] == pytest.approx(0.5 * bead_arrays(scene)["mass"][0] * scene.v0_m_s**2, rel=1e-14)
+    assert e[0] == pytest.approx(0.5 * prepare(scene).mass[0] * scene.v0_m_s**2, rel=1e-14)
     assert drift < bound
 
 
@@ -195,7 +196,7 @@ def test_two_bead_collision_against_hertz():
     scene = chain_1d(n=2, walls=())
     s = run_reference(scene, None, RunSettings(tau_end=20.0, dt_tau=0.01, frame_every_tau=0.002),
                       method="dop853", rtol=1e-12)
-    m_star, r_star = bead_arrays(scene)["mass"][0] / 2, R1 / 2
+    m_star, r_star = prepare(scene).mass[0] / 2, R1 / 2
     e_star = E / (2 * (1 - NU**2))
     v = scene.v0_m_s
     delta_max = (15 * m_star * v**2 / (16 * e_star * math.sqrt(r_star))) ** 0.4

@@ -7,9 +7,11 @@ import math
 import pytest
 
 import granlmp
-from granlmp.scene import (STEEL, BeadKind, Excitation, Material, RunSettings, Scene, Segment, chain_1d,
+from granlmp.model import (STEEL, BeadKind, Excitation, Material, RunSettings, Scene, Segment, chain_1d,
                            coupling_radius, load, preset, two_chain)
 from granlmp.errors import SceneError, SettingsError
+from granlmp.model import ChannelLayout
+from granlmp.physics import prepare
 
 R1 = 0.0125
 
@@ -53,8 +55,8 @@ def test_homogeneous_geometry():
 
 def test_heterogeneous_geometry():
     scene = preset("paper-heterogeneous")
-    assert scene.beads_per_chain == 23
-    assert scene.chain_length_m == pytest.approx(0.5, rel=1e-14)  # the homogeneous system's length
+    assert scene.layout.beads_per_chain == 23
+    assert scene.layout.chain_length_m(scene) == pytest.approx(0.5, rel=1e-14)  # the homogeneous system's length
     c1 = [b for b in scene.beads if b.chain == 1]
     assert [b.kind for b in c1] == ["heavy"] * 7 + ["light"] * 6 + ["heavy"] * 10
     assert all(b.radius_m == R1 / 2 for b in c1[7:13])
@@ -64,7 +66,7 @@ def test_heterogeneous_geometry():
 
 def test_segment_list_builder_is_general():
     scene = two_chain([("heavy", 3, True), ("light", 2, False), ("heavy", 4, True)], name="mine")
-    assert scene.beads_per_chain == 9
+    assert scene.layout.beads_per_chain == 9
     assert sum(b.chain == 3 for b in scene.beads) == 2 + 3
 
 
@@ -102,11 +104,12 @@ def test_toml_round_trip_is_exact(tmp_path):
     (lambda: chain_1d(n=5).with_changes(excitation=Excitation(chain=2, v0_bar=1e-4)), "does not have"),
     (lambda: chain_1d(n=5).with_changes(walls=("right", "front")), "not a valid wall"),
     (lambda: chain_1d(n=5).with_changes(kinds=(BeadKind("heavy", R1, "unobtainium"),)), "unknown material"),
-    (lambda: two_chain([("heavy", 4, True)], kinds=(BeadKind("heavy", R1, "steel"),
-                                                    BeadKind("coupling", 1.01 * coupling_radius(R1), "steel"))),
+    # overlaps are geometry: found when the scene is prepared
+    (lambda: prepare(two_chain([("heavy", 4, True)], kinds=(BeadKind("heavy", R1, "steel"),
+                                                            BeadKind("coupling", 1.01 * coupling_radius(R1), "steel")))),
      "overlap"),
     (lambda: two_chain([("light", 4, True)]), "coupled"),
-    (lambda: chain_1d(n=3).with_changes(segments=(Segment("heavy", 3, True),)), "chains = 2"),
+    (lambda: chain_1d(n=3).with_changes(layout=ChannelLayout((Segment("heavy", 3, True),), chains=1)), "chains = 2"),
 ])
 def test_invalid_scenes_are_rejected(make, match):
     with pytest.raises(SceneError, match=match):

@@ -10,7 +10,8 @@ import sys
 import pytest
 
 from granlmp import chain_1d, two_chain
-from granlmp import stress
+from granlmp.plots.studies import stability_maps
+from granlmp.studies import stress
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +38,7 @@ def test_dt_study_finds_the_instability_of_both_engines(lammps_module):
 
 def test_v0_study_covers_the_overlaps(lammps_module, tmp_path):
     points = stress.v0_study(chain_1d(n=5), 20.0, v0_bars=(1e-5, 1e-3), report=lambda m: None)
-    assert [p.name for p in stress.plot_stress(stress.StressResult("c", points), {}, tmp_path, "c")] == ["c-v0.png"]
+    assert [p.name for p in stability_maps(stress.StressResult("c", points), {}, tmp_path, "c")] == ["c-v0.png"]
     assert len(points) == 2 * 2 * 2
     rk4_fixed = {p.v0_bar: p for p in points if p.engine == "rk4" and p.dt_choice == "fixed"}
     # Hertz: the overlap grows as V0^(4/5)
@@ -49,7 +50,7 @@ def test_v0_study_covers_the_overlaps(lammps_module, tmp_path):
 
 def test_mass_study_follows_the_lightest_bead(small_het, lammps_module, tmp_path):
     points = stress.mass_study(small_het, 30.0, engines=("lammps",), ratios=(1.0, 0.01), report=lambda m: None)
-    paths = stress.plot_stress(stress.StressResult("small-het", points), {}, tmp_path, "small-het")
+    paths = stability_maps(stress.StressResult("small-het", points), {}, tmp_path, "small-het")
     assert [p.name for p in paths] == ["small-het-mass.png"] and paths[0].stat().st_size > 1000
     labels = {p.dt_choice for p in points}
     assert any(label.startswith("light beads smaller") for label in labels)

@@ -19,8 +19,9 @@ import numpy as np
 import pytest
 
 from granlmp import cli
-from granlmp import sweep as sw
+from granlmp.studies import sweep as sw
 from granlmp.errors import SweepError
+from granlmp.model import Scene
 
 SMALL = """
 base = "chain-1d"
@@ -82,7 +83,7 @@ paper = [{kind = "heavy", count = 7, coupled = true}, {kind = "light", count = 6
     assert s.points[0].parameters["layout.segments"] == "paper"
     assert "light" not in s.points[2].state["scene"]["kinds"]
     assert s.points[2].state["run"]["tau_end"] == 20.0
-    assert s.points[0].scene().beads_per_chain == 23
+    assert Scene.from_dict(s.points[0].state["scene"]).layout.beads_per_chain == 23
     assert s.points[0].state["engine"] == {"name": "lammps"}
 
 
@@ -149,7 +150,7 @@ def test_cli_usage_errors(tmp_path, capsys):
 
 # --------------------------------------------------------------------------- hashes
 
-HASH_SCRIPT = ("import sys; from granlmp.sweep import load_sweep; "
+HASH_SCRIPT = ("import sys; from granlmp.studies.sweep import load_sweep; "
                "print(' '.join(p.hash for p in load_sweep(sys.argv[1]).points))")
 
 
@@ -199,7 +200,7 @@ def _start_and_signal(sweep_file: Path, out: Path, sig: int, after_done: int) ->
 
 def _assert_consistent(out: Path) -> None:
     """Every point that looks finished is: its series and result are complete and readable."""
-    from granlmp.series import Series
+    from granlmp.io.series import Series
     for h in _done_records(out):
         point_dir = out / sw.POINTS_DIR / h
         result = json.loads((point_dir / sw.RESULT_FILE).read_text())
@@ -331,7 +332,7 @@ engine = ["lammps", "reference"]
     out = tmp_path / "out"
     report = sw.run_sweep(sweep, out, jobs=2, progress=False, log=lambda m: None)
     assert len(report.done) == 16 and not report.failed
-    from granlmp.series import Series
+    from granlmp.io.series import Series
 
     rows = {r["hash"]: r for r in csv.DictReader(open(out / sw.SUMMARY_CSV))}
     for point in sweep.points:

@@ -9,13 +9,17 @@ import pytest
 
 from granlmp import RunSettings, Series, preset, run_lammps
 from granlmp.cli import main
-from granlmp.compare import compare
+from granlmp.analysis import compare
 from granlmp.errors import SettingsError
-from granlmp.reference import series_from_frames, solve
-from granlmp.scene import BeadKind, paper_heterogeneous, paper_homogeneous
-from granlmp.timestep import (ROUNDING_FLOOR, SAFETY_FACTOR, VERLET_ERROR_CONSTANT, check_reachable, contact_times,
-                              dt_for_tolerance, error_constant, hertz_contact_time_s, on_frame_grid, predicted_error,
-                              rounding_floor, scene_class, heavy_contact_time_tau)
+from granlmp.engines.reference.engine import series_from_frames
+from granlmp.engines.reference.integrators import solve
+from granlmp.model import BeadKind, paper_heterogeneous, paper_homogeneous
+from granlmp.physics import HERTZ
+from granlmp.physics.timestep import (ROUNDING_FLOOR, SAFETY_FACTOR, VERLET_ERROR_CONSTANT, check_reachable,
+                                      contact_times, dt_for_tolerance, error_constant, heavy_contact_time_tau,
+                                      on_frame_grid, predicted_error, rounding_floor, scene_class)
+
+hertz_contact_time_s = HERTZ.contact_time_s
 
 
 def test_contact_time_is_johnsons_formula_and_scales_as_v_to_minus_one_fifth():
@@ -115,14 +119,14 @@ def test_a_tolerance_below_the_rounding_floor_is_refused(name, tol, tau_end, ref
     with pytest.raises(SettingsError) as info:
         dt_for_tolerance(scene, tol, tau_end)
     message = str(info.value)
-    assert "\n" not in message and "rounding" in message and "--tau-end" in message
-    assert "granlmp reference --method rk4" in message and f"{rounding_floor(scene, tau_end):.2g}" in message
+    assert "\n" not in message and "rounding" in message and "tau_end" in message
+    assert "the reference engine rk4" in message and f"{rounding_floor(scene, tau_end):.2g}" in message
     # the model's dt is still there for whoever checks the refusal
     assert dt_for_tolerance(scene, tol, tau_end, check_floor=False) > 0
     # the remedies it offers are accepted: the tolerance it names, and the run length it names
-    need = float(message.split("ask for --tol ")[1].split()[0])
+    need = float(message.split("ask for tol ")[1].split()[0])
     dt_for_tolerance(scene, need * 1.01, tau_end)
-    shorter = float(message.split("a --tau-end of at most ")[1].split(",")[0])
+    shorter = float(message.split("a tau_end of at most ")[1].split(",")[0])
     assert 0 < shorter < tau_end
     dt_for_tolerance(scene, tol, shorter)
 
@@ -132,7 +136,9 @@ def test_refused_tolerance_is_one_line_exit_2_before_running(capsys, tmp_path):
     assert main(["run", "paper-homogeneous", "--tol", "1e-6", "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "rounding" in err
-    assert "--tau-end" in err and not out.exists()
+    # in the command's terms: its flags, and the command that reaches such tolerances
+    assert "ask for --tol " in err and "a --tau-end of at most" in err and "granlmp reference --method rk4" in err
+    assert "tau_end" not in err and not out.exists()
 
 
 def test_on_frame_grid():

@@ -1,0 +1,190 @@
+"""Quantities the paper reads off its figures, computed from a series.
+
+- the peak force transmitted to the right wall and its time;
+- the equipartition bead: the first heavy bead (past the struck one) where the
+  primary pulses of the two chains have peak vx within a stated tolerance;
+- the energy attenuation at the struck chain's end, under the two
+  definitions of SPEC: 1 - max E_last / E0 with E_last the last bead's kinetic
+  energy, or its kinetic energy plus the whole Hertz energy of its contacts
+  (the wall's included); E0 = 1/2 m V0^2 is the impact energy;
+- the share of the energy in each chain over time;
+- how far the transverse (S) waves reach: max |vy| along the chain during the
+  primary pulse.
+
+"Primary pulse" means up to the time of the peak transmitted force (when the
+leading wave reaches the right wall and before its reflection comes back),
+or the whole run without a right wall or before the pulse reaches it.
+
+Which beads are which comes from the series' prepared scene (its layout's chains and roles): the struck
+chain is the excitation's, the other chain of a two-chain scene is the absorbing one.
+
+The functions take a :class:`~granlmp.io.series.Series` and return numbers or
+arrays; they draw nothing and write nothing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..physics import guards
+
+#: Default tolerance of the equipartition bead: peaks within 5 % of each other.
+EQUIPARTITION_RTOL = 0.05
+
+
+def refined_peak(tau: np.ndarray, f: np.ndarray) -> tuple[float, float]:
+    """Value and time of the maximum of f, refined by a parabola through the highest frame and its neighbours."""
+    k = int(np.nanargmax(f))
+    if 0 < k < len(f) - 1:
+        y0, y1, y2 = f[k - 1], f[k], f[k + 1]
+        h = tau[k + 1] - tau[k]
+        denom = y0 - 2 * y1 + y2
+        if denom < 0 and abs(tau[k] - tau[k - 1] - h) < 1e-9 * h:
+            s = 0.5 * (y0 - y2) / denom
+            return float(y1 - 0.25 * (y0 - y2) * s), float(tau[k] + s * h)
+    return float(f[k]), float(tau[k])
+
+
+def peak_transmitted_force(series) -> tuple[float, float]:
+    """(peak force in N, its time in tau); (nan, nan) without a right wall."""
+    f = series.transmitted_force
+    if not np.isfinite(f).any():
+        return math.nan, math.nan
+    return refined_peak(series.tau, f)
+
+
+def pulse_arrived(series) -> bool:
+    """Whether a pulse reached the right wall: the peak force exceeds 1e-6 E0 / R1.
+
+    E0 / R1 (about 0.08 N for the paper's beads) is the force scale of the
+    impact; the contacts of t = 0 carry forces of rounding size (1e-15 N)
+    before the pulse arrives.
+    """
+    force, _ = peak_transmitted_force(series)
+    return math.isfinite(force) and force > 1e-6 * impact_energy(series) / series.scene.r1_m
+
+
+def primary_window(series) -> np.ndarray:
+    """Boolean mask of the frames of the primary pulse (up to the peak transmitted force)."""
+    _, t_peak = peak_transmitted_force(series)
+    if not pulse_arrived(series):  # no right wall, or the pulse has not reached it
+        return np.ones(series.n_frames, dtype=bool)
+    return series.tau <= t_peak
+
+
+def struck_chain(series) -> int:
+    """The number of the chain the impact strikes."""
+    return series.prepared.struck_chain
+
+
+def other_chain(series) -> int | None:
+    """The absorbing chain of a two-chain scene (the one not struck); None for one chain."""
+    chains = series.prepared.chain_numbers
+    if len(chains) != 2:
+        return None
+    return next(c for c in chains if c != struck_chain(series))
+
+
+def chain_columns(series, chain: int) -> np.ndarray:
+    """Columns of the beads of ``chain`` (1-based index order)."""
+    return series.prepared.chain_columns(chain)
+
+
+def primary_peaks(series, chain: int) -> np.ndarray:
+    """Peak vx / V0 of each bead of ``chain`` during the primary pulse (index order)."""
+    window = primary_window(series)
+    return series.vx[window][:, chain_columns(series, chain)].max(axis=0) / series.v0_m_s
+
+
+def equipartition_bead(series, rtol: float = EQUIPARTITION_RTOL) -> int | None:
+    """First bead index i >= 2 where both chains' primary peaks agree within ``rtol``
+    (|p1 - p2| <= rtol * max(p1, p2)) and both are heavy; None for one chain or no agreement."""
+    other = other_chain(series)
+    if other is None:
+        return None
+    struck = struck_chain(series)
+    p1, p2 = primary_peaks(series, struck), primary_peaks(series, other)
+    heavy = series.prepared.is_reference_kind[chain_columns(series, struck)]
+    for i in range(1, len(p1)):
+        if heavy[i] and abs(p1[i] - p2[i]) <= rtol * max(p1[i], p2[i]):
+            return i + 1
+    return None
+
+
+def energy_drift(series) -> float:
+    """max |E(t) / E(0) - 1| of the scene's total energy."""
+    return guards.energy_drift(series.total_energy)
+
+
+def equipartition_crossing(series) -> float:
+    """Fractional bead index where the struck chain's primary peak first falls to the absorbing chain's.
+
+    Linear interpolation of p1 - p2 between the two beads where it changes
+    sign; nan for one chain or if the peaks never cross.
+    """
+    other = other_chain(series)
+    if other is None:
+        return math.nan
+    d = primary_peaks(series, struck_chain(series)) - primary_peaks(series, other)
+    for i in range(1, len(d)):
+        if d[i - 1] > 0 >= d[i]:
+            return float(i + d[i - 1] / (d[i - 1] - d[i]))   # 1-based: bead i at d[i-1], bead i+1 at d[i]
+    return math.nan
+
+
+def impact_energy(series) -> float:
+    """E0 = 1/2 m V0^2 of the struck bead (J), as the series holds it at t = 0."""
+    return float(series.kinetic_energy[0].sum())
+
+
+def bead_contact_energy(series, column: int) -> np.ndarray:
+    """Whole Hertz energy (J) of every contact of one bead, walls included, per frame."""
+    pairs, walls = series.prepared.network.bead_contacts(column)
+    return series.pair_energy[:, pairs].sum(axis=1) + series.wall_energy[:, walls].sum(axis=1)
+
+
+def end_beads(series) -> tuple[int, int]:
+    """Columns of the struck chain's first bead and of its last (the one pushing on the right wall)."""
+    p = series.prepared
+    return p.bead_position(p.struck_chain, 1), p.transmitting_bead
+
+
+def end_energies(series) -> dict[str, np.ndarray]:
+    """Energy series (J) of the struck chain's first and last beads: kinetic, and kinetic plus contact energy."""
+    first, last = end_beads(series)
+    return {
+        "first_kinetic": series.kinetic_energy[:, first],
+        "first_total": series.kinetic_energy[:, first] + bead_contact_energy(series, first),
+        "last_kinetic": series.kinetic_energy[:, last],
+        "last_total": series.kinetic_energy[:, last] + bead_contact_energy(series, last),
+    }
+
+
+def energy_attenuation(series) -> dict[str, float]:
+    """1 - max E_last / E0 under both definitions (kinetic; kinetic plus contact energy)."""
+    e0 = impact_energy(series)
+    e = end_energies(series)
+    return {"kinetic": float(1.0 - e["last_kinetic"].max() / e0),
+            "total": float(1.0 - e["last_total"].max() / e0)}
+
+
+def chain_energy_share(series) -> dict[int, np.ndarray]:
+    """Share of the scene's energy held by each chain and by the coupling beads per frame (bead-attributed
+    energies), keyed by their /beads/chain number."""
+    per_bead = series.kinetic_energy + series.potential_energy
+    total = per_bead.sum(axis=1)
+    return {c: per_bead[:, members].sum(axis=1) / total for c, members in series.prepared.groups().items()}
+
+
+def coupling_groups(series) -> list[int]:
+    """The /beads/chain numbers of the coupling beads' groups."""
+    p = series.prepared
+    return [c for c, members in p.groups().items() if p.is_coupling[members].all()]
+
+
+def transverse_reach(series) -> np.ndarray:
+    """max |vy| / V0 of each struck-chain bead during the primary pulse (index order)."""
+    window = primary_window(series)
+    return np.abs(series.vy[window][:, chain_columns(series, struck_chain(series))]).max(axis=0) / series.v0_m_s

@@ -1,0 +1,75 @@
+"""The ``granlmp`` command line: a parser, and a module per group of commands.
+
+    granlmp scenes                          list the presets
+    granlmp deck SCENE --out DIR            render a LAMMPS deck only
+    granlmp run SCENE [--out DIR] ...       run LAMMPS, write DIR/series.h5
+    granlmp reference SCENE [--out DIR] ... solve the same equations with the reference ODE solver
+    granlmp compare A.h5 B.h5 [--json]      error metrics of A against B (and an overlay plot)
+    granlmp plot SERIES.h5 --out DIR        the paper's figures of a series
+    granlmp summary SERIES.h5 [--json]      peak force, equipartition bead, energy attenuation, ...
+    granlmp stress SCENE [--out DIR]        where integration stays right and where it breaks
+    granlmp sweep SWEEP.toml --out DIR      run a sweep's points in parallel; --status DIR, --plot DIR
+    granlmp bench SCENE [--out DIR]         work-precision benchmark of LAMMPS, RK4 and DOP853
+
+    run.py      scenes, deck, run, reference
+    series.py   compare, plot, summary
+    studies.py  bench, stress, sweep
+    common.py   the one-line parser, SCENE arguments, library terms as flags
+
+SCENE is a preset name or a TOML scene file. Any user error prints one line
+on stderr and exits with status 2; ``--debug`` shows tracebacks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+
+from ..errors import GranlmpError
+from .common import Parser, flags, warning_text
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import run, series, studies
+
+    parser = Parser(prog="granlmp", description="LAMMPS-backed DEM of granular chains with Hertzian contacts.")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    run.add_parsers(sub)
+    series.add_parsers(sub)
+    studies.add_parsers(sub)
+    return parser
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    # A warning is for the user, like an error: one line, no source location, in the flags' terms.
+    print(f"granlmp: warning: {warning_text(message)}", file=sys.stderr)
+
+
+def _terminated(signum, frame):
+    # SIGTERM (kill, a batch system's time limit) cleans up like Ctrl-C: no half-written output stays.
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    import signal
+    import threading
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminated)
+    if not args.debug:
+        warnings.showwarning = _one_line_warning
+    try:
+        with flags(getattr(args, "flag_names", {})):
+            return args.func(args)
+    except GranlmpError as exc:
+        if args.debug:
+            raise
+        print(f"granlmp: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("granlmp: interrupted; nothing was written", file=sys.stderr)
+        return 130

@@ -1,0 +1,94 @@
+"""granlmp compare, plot and summary: what series.h5 files say, in numbers and figures."""
+
+from __future__ import annotations
+
+from .common import check_fraction, debug_option
+
+
+def compare(args) -> int:
+    import json
+
+    from ..analysis import compare as compare_series
+    from ..analysis import parse_beads
+    from ..io.series import Series
+    from ..plots import overlay
+
+    a, b = Series.from_h5(args.a), Series.from_h5(args.b)
+    result = compare_series(a, b)
+    print(json.dumps(result.as_dict(), indent=2) if args.json else result.text())
+    if args.plot:
+        beads = parse_beads(args.beads, a.scene) if args.beads else default_beads(a)
+        overlay(a, b, beads, args.plot, label_a="A", label_b="B")
+        if not args.json:
+            print(f"  overlay plot: {args.plot}")
+    return 0
+
+
+def default_beads(series) -> list[tuple[int, int]]:
+    """The struck chain's beads at its start, middle and end, and the absorbing chain's middle bead."""
+    from ..analysis import other_chain, struck_chain
+
+    layout = series.scene.layout
+    struck = struck_chain(series)
+    n = layout.chain_length(struck)
+    beads = [(struck, 1), (struck, (n + 1) // 2), (struck, n)]
+    other = other_chain(series)
+    if other is not None:
+        beads.append((other, (layout.chain_length(other) + 1) // 2))
+    return beads
+
+
+def plot(args) -> int:
+    from ..io.series import Series
+    from ..plots import STANDARD_FIGURES, plot_series
+
+    series = Series.from_h5(args.series)
+    paths = plot_series(series, args.out, fmt=args.format, si=args.si, progress=True)
+    print(f"{len(paths)} figures of {series.scene.name} ({series.engine}) in {args.out}:")
+    for path in paths:
+        print(f"  {path.name:22s} {STANDARD_FIGURES[path.stem]}")
+    return 0
+
+
+def summary(args) -> int:
+    import json
+
+    from ..analysis import summarize
+    from ..io.series import Series
+
+    check_fraction(args.rtol, "--rtol")
+    result = summarize(Series.from_h5(args.series), rtol=args.rtol)
+    print(json.dumps(result.as_dict(), indent=2) if args.json else result.text())
+    return 0
+
+
+def add_parsers(sub) -> None:
+    from ..analysis import EQUIPARTITION_RTOL
+    from ..plots import FORMATS
+
+    p = sub.add_parser("compare", help="error metrics of series A against series B (B: the reference)")
+    p.add_argument("a", metavar="A.h5")
+    p.add_argument("b", metavar="B.h5")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write an overlay plot (PNG, PDF or SVG by the file's suffix)")
+    p.add_argument("--beads", metavar="C:I,...", help="beads to plot as chain:index, e.g. 1:1,1:13,2:13")
+    debug_option(p)
+    p.set_defaults(func=compare, flag_names={"tau_end": "--tau-end"})
+
+    p = sub.add_parser("plot", help="draw the paper's figures of a series (velocities, space-time maps, energies)")
+    p.add_argument("series", metavar="SERIES.h5")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="directory for the figures (created if missing; figures of the same name are replaced)")
+    p.add_argument("--format", choices=FORMATS, default="png", help="figure format (default png)")
+    p.add_argument("--si", action="store_true", help="SI axes (us, m/s, mJ) instead of tau, v/V0, E/E0")
+    debug_option(p)
+    p.set_defaults(func=plot)
+
+    p = sub.add_parser("summary", help="analysis quantities of a series (peak force, equipartition, attenuation)")
+    p.add_argument("series", metavar="SERIES.h5")
+    p.add_argument("--json", action="store_true", help="print the quantities as JSON")
+    p.add_argument("--rtol", type=float, default=EQUIPARTITION_RTOL,
+                   help=f"tolerance of the equipartition bead: chains' peak vx within this fraction "
+                        f"(default {EQUIPARTITION_RTOL:g})")
+    debug_option(p)
+    p.set_defaults(func=summary)

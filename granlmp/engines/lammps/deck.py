@@ -1,0 +1,317 @@
+"""LAMMPS decks: a prepared scene and run settings rendered into a self-contained directory.
+
+A :class:`Deck` is a mapping file name -> text (``in.granlmp`` and its data file) made from the Jinja2
+templates beside this module with StrictUndefined, so a hole in a template is an error, never an empty
+string. ``Deck.write`` refuses to overwrite. The directory runs unchanged with ``lmp -in in.granlmp``.
+The names the templates share with the runners (files, variables, fix ids, columns) come from
+:mod:`contract`; the contact law's LAMMPS models from the law itself (:mod:`granlmp.physics.hertz`).
+
+This module renders; it does not run LAMMPS.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from ...errors import OutputExistsError, SettingsError
+from ...model import units
+from ...model.settings import RunSettings
+from ...physics.guards import KE_GUARD_RTOL, check_every
+from ...physics.prepared import PreparedScene, prepared as as_prepared
+from . import balance, contract
+from .contract import BINARY_DUMP_FILE, DATA_FILE, DUMP_FILE, INPUT_FILE
+
+
+def template_dir() -> Path:
+    """Where the templates are: beside this module, in the installed package as in a checkout."""
+    return Path(__file__).with_name("templates")
+
+
+def _num(x: float) -> str:
+    """A float as LAMMPS reads it back exactly (shortest round-trip repr)."""
+    return repr(float(x))
+
+
+@dataclass(frozen=True)
+class WallFix:
+    """One ``fix wall/gran`` of the deck: a wall acting on one group of beads."""
+
+    id: str
+    name: str          # the scene's wall name
+    group: str
+    plane: str         # e.g. 'yplane 0.0 NULL'
+    axis: str          # 'x' or 'y': the force column f_ID[2] or f_ID[3]
+    E: str
+    nu: str
+    e_star: str
+
+    @property
+    def force_column(self) -> str:
+        """Dump column of this wall's normal force component on each bead (N)."""
+        return contract.wall_force_column(self.id, self.axis)
+
+
+@dataclass(frozen=True)
+class Deck:
+    """The files of a deck and what a reader of its output needs to know.
+
+    Attributes
+    ----------
+    files : mapping of str to str
+        File name -> content.
+    n_steps, frame_stride : int
+    dt_s : float
+        Timestep in s.
+    dump_columns : tuple of str
+        Columns of the dump, in order.
+    wall_fixes : tuple of WallFix
+    dump_file : str
+        Name of the dump in the deck directory (text, or binary for a .bin name).
+    """
+
+    files: Mapping[str, str]
+    n_steps: int
+    frame_stride: int
+    dt_s: float
+    dump_columns: tuple[str, ...]
+    wall_fixes: tuple[WallFix, ...]
+    dump_file: str = DUMP_FILE
+
+    @property
+    def n_frames(self) -> int:
+        return self.n_steps // self.frame_stride + 1
+
+    def write(self, directory: str | Path, overwrite: bool = False) -> Path:
+        """Write the files into ``directory`` (created if missing); refuse to replace files unless ``overwrite``."""
+        directory = Path(directory)
+        if not overwrite:
+            clash = [name for name in self.files if (directory / name).exists()]
+            if clash:
+                raise OutputExistsError(f"{directory} already holds {', '.join(clash)}; overwrite=True replaces them")
+        directory.mkdir(parents=True, exist_ok=True)
+        for name, text in self.files.items():
+            (directory / name).write_text(text, encoding="utf-8")
+        return directory
+
+
+def run_duration_s(scene, settings: RunSettings) -> float:
+    """Simulated time of the deck's run, s: its steps, rounded up to whole frames, not just tau_end."""
+    return settings.n_steps * settings.dt_tau * units.seconds_per_tau(scene.zeta)
+
+
+def box_bounds(scene, settings: RunSettings) -> dict[str, str]:
+    """A box that no bead can leave during the run of ``scene`` (a Scene or a PreparedScene).
+
+    Each bead stays within its speed bound (:attr:`PreparedScene.speed_bounds`)
+    times the run's duration of where it started.
+    """
+    p = as_prepared(scene)
+    margin = p.speed_bounds.max() * run_duration_s(p.scene, settings) + p.radius.max()
+    pos, rad = p.position, p.radius
+    lo = (pos - rad[:, None]).min(axis=0) - margin
+    hi = (pos + rad[:, None]).max(axis=0) + margin
+    zr = p.radius.max()
+    return {"xlo": _num(lo[0]), "xhi": _num(hi[0]), "ylo": _num(lo[1]), "yhi": _num(hi[1]),
+            "zlo": _num(-zr), "zhi": _num(zr)}
+
+
+#: Safety factor on the energy bound of a bead's travel: Verlet conserves a shadow energy, not the
+#: exact one, and a wall that is kept without need costs only time.
+REACH_SAFETY = 2.0
+
+
+def bead_reach(scene, settings: RunSettings) -> np.ndarray:
+    """How far (m) each bead of ``scene`` (a Scene or a PreparedScene) can travel during the run: its speed bound
+    times the duration, with a safety factor."""
+    p = as_prepared(scene)
+    return REACH_SAFETY * p.speed_bounds * run_duration_s(p.scene, settings)
+
+
+def _id_ranges(ids) -> str:
+    """Atom ids (sorted, 1-based) as LAMMPS group ranges: '1:20 41 43:45'."""
+    out, start, prev = [], None, None
+    for i in ids:
+        i = int(i)
+        if start is not None and i == prev + 1:
+            prev = i
+            continue
+        if start is not None:
+            out.append(f"{start}:{prev}" if prev > start else f"{start}")
+        start = prev = i
+    out.append(f"{start}:{prev}" if prev > start else f"{start}")
+    return " ".join(out)
+
+
+def _wall_fixes(p: PreparedScene, settings: RunSettings, prune: bool) -> tuple[list[WallFix], list[dict]]:
+    """The wall fixes and the groups they act on.
+
+    One fix per wall and bead material. With ``prune``, a fix acts only on the
+    beads that can reach its wall during the run (their gap to the wall is
+    within :func:`bead_reach`), and a wall no bead can reach gets no fix at
+    all: its force on every bead is then zero, which the series fills in.
+    Without ``prune`` every wall acts on all beads of its material.
+
+    LAMMPS's wall/gran hertz/material uses the fix's E and nu for both the
+    wall and the bead (E* = E / (2 (1 - nu^2))). To obtain eq. 3's E* of the
+    bead material against the wall material, the fix gets
+    E = 2 (1 - nu_w^2) E*(bead, wall) with nu = nu_w; when bead and wall are
+    of one material that is exactly the material's own E.
+    """
+    scene = p.scene
+    bead_material = np.array([bead.material for bead in p.beads])
+    reach = bead_reach(p, settings)
+    fixes, groups = [], []
+    materials = list(dict.fromkeys(bead.material for bead in p.beads))
+    for wall in p.walls:
+        wm = scene.material(wall.material)
+        axis = 0 if wall.axis == "x" else 1
+        gap = np.abs(p.position[:, axis] - wall.position_m) - p.radius
+        near = gap <= reach if prune else np.ones(p.n_beads, dtype=bool)
+        for mat_name in materials:
+            members = near & (bead_material == mat_name)
+            if not members.any():
+                continue
+            bm = scene.material(mat_name)
+            e_star = p.law.effective_modulus(bm.youngs_modulus_pa, bm.poisson_ratio, wm.youngs_modulus_pa,
+                                             wm.poisson_ratio)
+            e_fix = wm.youngs_modulus_pa if bm == wm else 2.0 * (1.0 - wm.poisson_ratio**2) * e_star
+            fix_id = contract.wall_fix_id(wall.name, None if len(materials) == 1 else mat_name)
+            if members.all():
+                group = "all"
+            else:
+                group = f"near_{fix_id[len(contract.WALL_FIX_PREFIX):]}"
+                groups.append({"name": group, "ids": _id_ranges(np.flatnonzero(members) + 1),
+                               "count": int(members.sum()), "wall": wall.name, "material": mat_name})
+            lo_hi = f"{_num(wall.position_m)} NULL" if wall.side == "lo" else f"NULL {_num(wall.position_m)}"
+            fixes.append(WallFix(
+                id=fix_id, name=wall.name, group=group,
+                plane=f"{wall.axis}plane {lo_hi}", axis=wall.axis,
+                E=_num(e_fix), nu=_num(wm.poisson_ratio), e_star=_num(e_star)))
+    return fixes, groups
+
+
+def _neighbour_check_every(p: PreparedScene, settings: RunSettings, skin: float) -> int:
+    """Steps between neighbour-list checks: a bead moves less than a quarter skin in that many steps.
+
+    LAMMPS rebuilds the list when a bead has moved more than half the skin;
+    checking less often only saves the check, never misses a contact, as long
+    as no bead covers half the skin between two checks.
+    """
+    v_max = p.speed_bounds.max()
+    dt_s = settings.dt_tau * units.seconds_per_tau(p.scene.zeta)
+    return int(max(1, min(1000, math.floor(0.25 * skin / (v_max * dt_s)))))
+
+
+@functools.lru_cache(maxsize=None)
+def _template(name: str):
+    """A compiled template, compiled once per process: a sweep renders hundreds of decks."""
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(template_dir()), undefined=jinja2.StrictUndefined,
+                             keep_trailing_newline=True, trim_blocks=True, lstrip_blocks=True,
+                             autoescape=False)
+    return env.get_template(name)
+
+
+def _pair_style(p: PreparedScene, types: list[dict]) -> dict | None:
+    """The single-stiffness pair style's Kn for a scene of one bead material, else None (pair_style granular).
+
+    gran/hertz/history has one stiffness for all pairs, so it serves scenes of one bead material:
+    F = Kn delta sqrt(delta R*) with Kn = 4/3 E* is eq. 2, and it is about twice as fast as granular.
+    """
+    if len(types) != 1:
+        return None
+    m = p.scene.material(types[0]["material"])
+    e_star = p.law.effective_modulus(m.youngs_modulus_pa, m.poisson_ratio, m.youngs_modulus_pa, m.poisson_ratio)
+    return {"kn": _num(p.law.history_stiffness(e_star)), "e_star": _num(e_star), "material": m.name}
+
+
+def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = True,
+                binary_dump: bool = False, n_ranks: int = 1) -> Deck:
+    """Render the deck of ``scene`` (a Scene or a PreparedScene) under ``settings`` (default :class:`RunSettings`).
+
+    The deck holds only what the scene and the series need: with ``prune``
+    (the default), wall fixes only for the beads that can reach a wall during
+    the run (see :func:`_wall_fixes`), and no ``fix enforce2d`` (nothing
+    ever moves a bead out of the plane: frictionless contacts and in-plane
+    walls have no z force and no torque); ``prune=False`` gives every wall on
+    every bead and ``fix enforce2d``, the same trajectory at a higher cost. ``binary_dump`` writes
+    the dump as LAMMPS binary (:data:`~contract.BINARY_DUMP_FILE`) instead of text: the
+    same doubles, cheaper to write and to read, but not for human eyes.
+    For ``n_ranks`` > 1 and at least BALANCE_MIN_BEADS beads the deck balances
+    the MPI ranks' work before the run (:func:`~balance.bead_costs`); the trajectory is
+    the same (to the rounding of a different summation order).
+
+    Raises
+    ------
+    SettingsError
+        If the run has more steps than LAMMPS runs at once.
+    """
+    settings = settings or RunSettings()
+    p = as_prepared(scene)
+    scene = p.scene
+    if settings.n_steps > contract.MAX_STEPS:
+        raise SettingsError(f"the run's tau_end / dt_tau is {settings.n_steps:.3g} steps, more than LAMMPS runs "
+                            f"at once ({contract.MAX_STEPS}); use a larger dt_tau or a smaller tau_end")
+    material_types: dict[str, int] = {}
+    for bead in p.beads:
+        material_types.setdefault(bead.material, len(material_types) + 1)
+    mats = {m.name: m for m in scene.materials}
+    atoms = [{"id": n + 1, "type": material_types[bead.material], "diameter": _num(2.0 * bead.radius_m),
+              "density": _num(mats[bead.material].density_kg_m3), "x": _num(bead.x_m), "y": _num(bead.y_m)}
+             for n, bead in enumerate(p.beads)]
+    types = [{"id": t, "material": name, "E": _num(mats[name].youngs_modulus_pa), "nu": _num(mats[name].poisson_ratio)}
+             for name, t in material_types.items()]
+    walls, groups = _wall_fixes(p, settings, prune)
+    sqrt_zeta = math.sqrt(scene.zeta)
+    dt_s = units.seconds_from_tau(settings.dt_tau, scene.zeta)
+    # Only what the series reads: the positions are x0 + u, so x y z are not dumped.
+    columns = contract.MOTION_COLUMNS + tuple(w.force_column for w in walls)
+    skin = 0.1 * p.radius.min()
+    exc = scene.excitation
+    dump_file = BINARY_DUMP_FILE if binary_dump else DUMP_FILE
+    context = {
+        "c": {"data_variable": contract.DATA_VARIABLE, "dump_variable": contract.DUMP_VARIABLE,
+              "steps_variable": contract.STEPS_VARIABLE, "ke_ratio": contract.KE_RATIO_VARIABLE,
+              "guard_fix": contract.GUARD_FIX, "displacement": contract.DISPLACEMENT_COMPUTE,
+              "thermo": " ".join(contract.THERMO_COLUMNS)},
+        "law": p.law,
+        "scene_name": scene.name,
+        "atoms": atoms,
+        "n_types": len(material_types),
+        "types": types,
+        "hertz_kn": _pair_style(p, types),
+        "groups": groups,
+        "walls": walls,
+        "n_scene_walls": len(p.walls),
+        "enforce2d": not prune,
+        "costs": [_num(c) for c in balance.bead_costs(p)] if balance.balanced(p, n_ranks) else None,
+        "box": box_bounds(p, settings),
+        "data_file": DATA_FILE,
+        "dump_file": dump_file,
+        "binary_dump": binary_dump,
+        "dump_columns": columns,
+        "skin": _num(skin),
+        "neigh_every": _neighbour_check_every(p, settings, skin),
+        "sqrt_zeta": _num(sqrt_zeta),
+        "dt_tau": _num(settings.dt_tau),
+        "dt_s": _num(dt_s),
+        "tau_end": _num(settings.n_steps * settings.dt_tau),
+        "n_steps": settings.n_steps,
+        "frame_stride": settings.frame_stride,
+        "thermo_every": max(1, settings.n_steps // 10),
+        "guard": {"e0": _num(p.impact_energy_j), "limit": _num(1.0 + KE_GUARD_RTOL),
+                  "every": check_every(p, settings.dt_tau, settings.n_steps)},
+        "excitation": {"chain": exc.chain, "index": exc.index, "atom_id": p.excited_bead + 1,
+                       "v0": _num(scene.v0_m_s), "v0_bar": _num(scene.v0_bar)},
+    }
+    files = {INPUT_FILE: _template("in.granlmp.j2").render(context),
+             DATA_FILE: _template("data.granlmp.j2").render(context)}
+    return Deck(files=files, n_steps=settings.n_steps, frame_stride=settings.frame_stride, dt_s=dt_s,
+                dump_columns=columns, wall_fixes=tuple(walls), dump_file=dump_file)

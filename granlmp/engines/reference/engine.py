@@ -1,0 +1,90 @@
+"""The reference solver as an engine: solve, turn the dimensionless frames into a series, write the run.
+
+Its series has the schema of a LAMMPS run's (``engine`` = ``reference-rk4`` or ``reference-dop853``), so
+everything that reads one reads the other. Wall forces come from the contact law on the displacements.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ...errors import SettingsError
+from ...model import units
+from ..base import Engine
+from .integrators import DOP853_RTOL, solve
+
+
+def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, method: str,
+                       attrs: dict | None = None):
+    """A :class:`~granlmp.io.series.Series` (SI) of ``scene`` (a Scene or a PreparedScene) from the
+    dimensionless frames of :func:`solve`."""
+    from ...physics.motion import series_from_motion
+    from ...physics.prepared import prepared
+
+    p = prepared(scene)
+    network, scene = p.network, p.scene
+    n = p.n_beads
+    r1, zeta = scene.r1_m, scene.zeta
+    q = frames[:, : 2 * n].reshape(len(frames), n, 2)
+    v = frames[:, 2 * n:].reshape(len(frames), n, 2) * units.velocity_scale(zeta, r1)  # m/s
+    u = q * r1
+    wall_force = {}
+    f_contact = p.law.force(network.wall_k, network.wall_overlaps(u))
+    for w_no, name in enumerate(network.wall_names):
+        forces = np.zeros((len(frames), n))
+        on_wall = network.wall_index == w_no
+        forces[:, network.wall_bead[on_wall]] = f_contact[:, on_wall]
+        wall_force[name] = forces
+    return series_from_motion(p, engine=f"reference-{method}", dt_s=units.seconds_from_tau(settings.dt_tau, zeta),
+                              frame_stride=settings.frame_stride, time_s=units.seconds_from_tau(taus, zeta),
+                              vx=v[..., 0], vy=v[..., 1], ux=u[..., 0], uy=u[..., 1], wall_force=wall_force,
+                              attrs=attrs)
+
+
+class ReferenceEngine(Engine):
+    """The reference ODE solver of one method ('rk4' or 'dop853')."""
+
+    time_attr = "solve_time_s"
+
+    def __init__(self, method: str):
+        self.method = method
+        self.name = method
+        self.series_engine = f"reference-{method}"
+        self.label = f"reference {method}"
+        self.fixed_step = method == "rk4"
+        self.options = {"rtol": DOP853_RTOL} if method == "dop853" else {}
+        self.description = ("reference solver, classic RK4 at the fixed step dt_tau (the paper's method)"
+                            if method == "rk4" else
+                            f"reference solver, DOP853 (adaptive, order 8) to rtol (default {DOP853_RTOL:g})")
+
+    def check_options(self, options):
+        options = super().check_options(options)
+        if "rtol" in options:
+            rtol = options["rtol"]
+            if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 0 < rtol < 1:
+                raise SettingsError(f"rtol must lie in (0, 1), got {rtol!r}")
+            options["rtol"] = float(rtol)
+        return options
+
+    def matches(self, series, options) -> bool:
+        return series.engine == self.series_engine and all(series.attrs.get(k) == v for k, v in options.items())
+
+    def state(self, options) -> dict:
+        return {"name": "reference", "method": self.method, **options}
+
+    def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, **options):
+        from ...io import rundir
+
+        start = time.perf_counter()
+        taus, frames = solve(p, settings, method=self.method, **options)
+        attrs = {"solve_time_s": time.perf_counter() - start, "dt_tau": settings.dt_tau,
+                 "tau_end_requested": settings.tau_end, "method": self.method, **options}
+        series = series_from_frames(p, settings, taus, frames, self.method, attrs)
+        if out is not None:
+            with rundir.staged_directory(out, force) as run_dir:
+                rundir.write_run_files(run_dir, p.scene, settings)
+                series.to_h5(run_dir / rundir.SERIES_FILE)
+        return series

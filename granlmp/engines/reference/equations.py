@@ -1,0 +1,163 @@
+"""The scene's equations of motion, independent of LAMMPS: the numpy definition (the readable truth).
+
+The equations are the paper's eq. 4 and appendix A for any scene: Hertz
+normal forces F = k delta_+^(3/2) on the contact network of t = 0, between
+beads and between beads and walls, with the exact 2D geometry (centre
+distances, not linearized). They are written in the paper's dimensionless
+variables: displacements q = u / R1, time tau = sqrt(zeta) t, so that
+
+    q_i'' = sum over contacts c of kbar_c delta_c^(3/2) n_c / mbar_i,
+    kbar = k sqrt(R1) / (zeta m1),  mbar = m / m1      (m1: the reference bead's mass)
+
+where the heavy-heavy kbar / mbar is exactly 1. Displacements are kept
+apart from the positions of t = 0 so that micrometre overlaps keep full
+float64 precision. The force law is the prepared scene's (:mod:`granlmp.physics.hertz`);
+:mod:`kernels` compiles the same right-hand side, and the tests hold the two equal.
+
+Also here: what the equations assume, checked on a solution (:func:`check_model`): a pair that was
+apart at t = 0 must not come into contact (it would be missing from the equations), and no bead may
+move so far that the list of such pairs stops being complete.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import GranlmpError
+from ...model import units
+from ...physics.hertz import HertzLaw
+from ...physics.prepared import PreparedScene, prepared
+
+
+class ModelBreakdown(GranlmpError):
+    """The motion left the system the equations describe (a new contact, or beads too far from t = 0)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Equations:
+    """The right-hand side of a scene's equations of motion, dimensionless.
+
+    State y: flat array [q (n, 2), q' (n, 2)], q = u / R1, derivative in tau.
+    """
+
+    n: int
+    pair_i: np.ndarray
+    pair_j: np.ndarray
+    pair_d0: np.ndarray      # (n_p, 2) centre offset r_j - r_i at t = 0, / R1
+    pair_c: np.ndarray       # (n_p,) (R_i + R_j) / R1
+    pair_kbar: np.ndarray
+    wall_bead: np.ndarray
+    wall_normal: np.ndarray  # (n_w, 2)
+    wall_gap: np.ndarray     # (n_w,) gap at t = 0 / R1 (zero to rounding)
+    wall_kbar: np.ndarray
+    inv_mbar: np.ndarray     # (n,) m1 / m_i
+    law: HertzLaw            # the contact law
+
+    @classmethod
+    def of(cls, scene) -> "Equations":
+        """The equations of ``scene`` (a Scene or a PreparedScene)."""
+        p = prepared(scene)
+        network, scene = p.network, p.scene
+        r1, zeta = scene.r1_m, scene.zeta
+        m1 = p.mass[reference_bead(p)]
+        pos = p.position / r1
+        scale = units.hertz_coefficient_scale(r1, zeta, m1)
+        return cls(n=p.n_beads, pair_i=network.pair_i, pair_j=network.pair_j,
+                   pair_d0=pos[network.pair_j] - pos[network.pair_i], pair_c=network.pair_contact_m / r1,
+                   pair_kbar=network.pair_k * scale, wall_bead=network.wall_bead,
+                   wall_normal=network.wall_normal, wall_gap=network.wall_gap_m / r1,
+                   wall_kbar=network.wall_k * scale, inv_mbar=m1 / p.mass, law=p.law)
+
+    def accelerations(self, q: np.ndarray) -> np.ndarray:
+        """q'' (n, 2) at displacements q (n, 2): vectorized over contacts, no loop."""
+        force = self.law.force
+        d = self.pair_d0 + (q[self.pair_j] - q[self.pair_i])
+        dist = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
+        f = force(self.pair_kbar, self.pair_c - dist) / dist
+        fx, fy = f * d[:, 0], f * d[:, 1]  # force on j, along i -> j
+        n = self.n
+        ax = np.bincount(self.pair_j, fx, n) - np.bincount(self.pair_i, fx, n)
+        ay = np.bincount(self.pair_j, fy, n) - np.bincount(self.pair_i, fy, n)
+        delta_w = -self.wall_gap - (q[self.wall_bead] * self.wall_normal).sum(axis=1)
+        fw = force(self.wall_kbar, delta_w)
+        ax += np.bincount(self.wall_bead, fw * self.wall_normal[:, 0], n)
+        ay += np.bincount(self.wall_bead, fw * self.wall_normal[:, 1], n)
+        return np.stack([ax * self.inv_mbar, ay * self.inv_mbar], axis=1)
+
+    def rhs(self, tau: float, y: np.ndarray) -> np.ndarray:
+        """dy/dtau for the flat state y = [q, q']."""
+        half = 2 * self.n
+        q = y[:half].reshape(self.n, 2)
+        return np.concatenate([y[half:], self.accelerations(q).ravel()])
+
+    @property
+    def kernel_args(self) -> tuple:
+        """The arrays the compiled kernels of :mod:`kernels` take, in their order."""
+        as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        as_i = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+        return (as_i(self.pair_i), as_i(self.pair_j), as_f(self.pair_d0).reshape(-1, 2), as_f(self.pair_c),
+                as_f(self.pair_kbar), as_i(self.wall_bead), as_f(self.wall_normal).reshape(-1, 2),
+                as_f(self.wall_gap), as_f(self.wall_kbar), as_f(self.inv_mbar))
+
+    def compiled_rhs(self):
+        """The same rhs with the compiled acceleration kernel."""
+        from . import kernels
+
+        args, n, half = self.kernel_args, self.n, 2 * self.n
+        acc = np.empty((n, 2))
+
+        def rhs(tau, y):
+            kernels.accelerations(y[:half].reshape(n, 2), *args, acc)
+            return np.concatenate([y[half:], acc.ravel()])
+        return rhs
+
+
+def reference_bead(p: PreparedScene) -> int:
+    """Position of the first bead of the reference kind: its mass m1 is the unit of mass."""
+    if not p.is_reference_kind.any():
+        raise GranlmpError(f"the scene has no bead of its reference kind {p.scene.reference_kind!r}")
+    return int(np.argmax(p.is_reference_kind))
+
+
+def initial_state(scene) -> np.ndarray:
+    """y at tau = 0 of ``scene`` (a Scene or a PreparedScene): all displacements zero, the struck bead moving
+    at V0_bar along +x."""
+    p = prepared(scene)
+    n = p.n_beads
+    y = np.zeros(4 * n)
+    y[2 * n + 2 * p.excited_bead] = p.scene.v0_bar
+    return y
+
+
+def kinetic_energy(y: np.ndarray, mbar: np.ndarray) -> float | np.ndarray:
+    """Dimensionless kinetic energy sum 1/2 mbar |q'|^2 of a state (or of frames, one value per frame)."""
+    n = len(mbar)
+    v = np.asarray(y)[..., 2 * n:].reshape(*np.shape(y)[:-1], n, 2)
+    return 0.5 * (mbar * (v**2).sum(axis=-1)).sum(axis=-1)
+
+
+def check_model(scene, frames: np.ndarray) -> None:
+    """Raise ModelBreakdown if the frames of ``scene`` (a Scene or a PreparedScene) left the system the
+    equations describe.
+
+    A pair apart at t = 0 that overlaps in a frame is missing from the
+    equations; and once a bead has moved by more than the largest radius, a
+    pair beyond the near list of the contact network could touch unseen.
+    """
+    p = prepared(scene)
+    network = p.network
+    n = p.n_beads
+    u = frames[:, : 2 * n].reshape(len(frames), n, 2) * p.scene.r1_m
+    reach = p.radius.max()
+    moved = np.sqrt((u**2).sum(axis=-1)).max()
+    if moved > reach:
+        raise ModelBreakdown(f"a bead moved {moved:.3g} m from its place at t = 0, more than the largest radius "
+                             f"({reach:.3g} m): the contact network of t = 0 no longer describes the system")
+    closing = network.near_overlaps(p.position, u)
+    if closing.size and closing.max() > 0.0:
+        f, c = np.unravel_index(int(np.argmax(closing)), closing.shape)
+        raise ModelBreakdown(f"{p.label(network.near_i[c])} and {p.label(network.near_j[c])} came into contact "
+                             f"(frame {f}) though they were apart at t = 0: the equations of the t = 0 network "
+                             f"leave that contact out")

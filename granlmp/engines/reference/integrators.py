@@ -1,0 +1,122 @@
+"""Integrators of the reference solver: classic RK4 at a fixed step (the paper's method) and DOP853 (adaptive).
+
+Each integrator takes the equations, the start state, the frame times and its options, and returns the
+frames; :func:`solve` picks one by name (:data:`METHODS`), then applies the energy guard
+(:mod:`granlmp.physics.guards`) and the model checks of :mod:`equations` to whatever it returns.
+RK4 is a pure step function (:func:`rk4_step`) plus a loop, in numpy, or the compiled loop of
+:mod:`kernels` (the default; the same numbers to rounding, tested).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...errors import GranlmpError, InstabilityError
+from ...model.settings import RunSettings
+from ...physics.guards import KE_GUARD_RTOL, instability_message
+from ...physics.prepared import prepared as as_prepared
+from .equations import Equations, check_model, initial_state, kinetic_energy
+
+#: DOP853's relative tolerance unless one is asked for: its error is then far below any other in the
+#: comparisons (the ground truth of SPEC's error metric is an adaptive solution at rtol <= 1e-10).
+DOP853_RTOL = 1e-12
+
+
+def rk4_step(f, t: float, y: np.ndarray, h: float) -> np.ndarray:
+    """One classic fourth-order Runge-Kutta step of dy/dt = f(t, y); pure."""
+    k1 = f(t, y)
+    k2 = f(t + 0.5 * h, y + 0.5 * h * k1)
+    k3 = f(t + 0.5 * h, y + 0.5 * h * k2)
+    k4 = f(t + h, y + h * k3)
+    return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_):
+    """Frames of RK4 at step h, a frame every ``stride`` steps; stops at the first frame above ``ke_limit``."""
+    n = eq.n
+    if compiled:
+        from . import kernels
+        qs, ps, n_done = kernels.rk4_frames(y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2), h, len(taus),
+                                            stride, ke_limit, *eq.kernel_args)
+        return np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)[:n_done]
+    frames = np.empty((len(taus), y0.size))
+    frames[0] = y = y0
+    for k in range(1, len(taus)):
+        for s in range(stride):
+            y = rk4_step(eq.rhs, ((k - 1) * stride + s) * h, y, h)
+        frames[k] = y
+        if not kinetic_energy(y, mbar) <= ke_limit:
+            return frames[:k + 1]
+    return frames
+
+
+def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, **_):
+    """Frames of scipy's DOP853 (order 8, adaptive) at the frame times."""
+    from scipy.integrate import solve_ivp
+
+    rhs = eq.compiled_rhs() if compiled else eq.rhs
+    sol = solve_ivp(rhs, (0.0, taus[-1]), y0, method="DOP853", t_eval=taus, rtol=rtol, atol=atol)
+    if not sol.success:
+        raise GranlmpError(f"DOP853 failed: {sol.message}")
+    return sol.y.T
+
+
+#: The integrators by name: the reference engines of :mod:`granlmp.engines` are these.
+METHODS = {"rk4": _rk4, "dop853": _dop853}
+
+
+def solve(scene, settings: RunSettings | None = None, method: str = "rk4", rtol: float = DOP853_RTOL,
+          atol: float | None = None, compiled: bool = True, y0: np.ndarray | None = None):
+    """Solve the scene's equations; return frames (tau (n_f,), y (n_f, 4 n)) on the settings' frame grid.
+
+    Parameters
+    ----------
+    scene : Scene or PreparedScene
+    method : 'rk4' (fixed step settings.dt_tau) or 'dop853' (adaptive, rtol, atol)
+    atol : float, optional
+        Absolute tolerance of DOP853 in the dimensionless state; default rtol * V0_bar.
+    compiled : bool
+        Use the numba kernels of :mod:`kernels` (default); False runs the
+        numpy definition, step by step with :func:`rk4_step`.
+    y0 : array (4 n,), optional
+        The state to start from (layout of :func:`~equations.initial_state`); default the scene's impact.
+        The energy guard bounds the kinetic energy by the scene's impact energy either way.
+
+    Raises
+    ------
+    InstabilityError
+        If a frame's kinetic energy exceeds the impact energy by more than KE_GUARD_RTOL.
+    ModelBreakdown
+        If the motion left the system the equations describe.
+    """
+    settings = settings or RunSettings()
+    if method not in METHODS:
+        raise GranlmpError(f"{method!r} is not a valid method. Please choose one of: {', '.join(METHODS)}")
+    p = as_prepared(scene)
+    eq = Equations.of(p)
+    impact = initial_state(p)
+    y0 = impact if y0 is None else np.asarray(y0, dtype=float)
+    stride, n_steps = settings.frame_stride, settings.n_steps
+    h = settings.dt_tau
+    taus = np.arange(0, n_steps + 1, stride) * h
+    mbar = 1.0 / eq.inv_mbar
+    ke_limit = (1.0 + KE_GUARD_RTOL) * kinetic_energy(impact, mbar)
+    frames = METHODS[method](eq, y0, taus, h=h, stride=stride, ke_limit=ke_limit, mbar=mbar, compiled=compiled,
+                             rtol=rtol, atol=atol if atol is not None else rtol * p.scene.v0_bar)
+    _guard(p, method, h, taus, frames, mbar, ke_limit)
+    check_model(p, frames)
+    return taus, frames
+
+
+def _guard(p, method: str, dt_tau: float, taus: np.ndarray, frames: np.ndarray, mbar: np.ndarray,
+           ke_limit: float) -> None:
+    """InstabilityError if a frame's kinetic energy exceeds the impact energy (granlmp.physics.guards)."""
+    ke = kinetic_energy(frames, mbar)
+    bad = ~(ke <= ke_limit)
+    if bad.any():
+        k = int(np.argmax(bad))
+        e0 = ke_limit / (1.0 + KE_GUARD_RTOL)
+        ratio = float(ke[k] / e0) if e0 > 0 else math.inf
+        raise InstabilityError(instability_message(p, f"reference {method}", dt_tau, float(taus[k]), ratio))

@@ -1,0 +1,92 @@
+"""Compiled (numba) kernels of the reference solver: the same right-hand side and RK4 loop.
+
+:class:`granlmp.engines.reference.equations.Equations` (numpy) is the readable definition; the
+functions here compute the same thing in loops that numba compiles, about
+20 times faster for the paper's scenes, and the tests hold them to the numpy
+version. The force of a contact is the law's own scalar function
+(:meth:`granlmp.physics.hertz.HertzLaw.force_of_overlap`), compiled here and inlined.
+Compiled code is cached on disk, so only the first use in an environment pays the
+compilation (a few seconds).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ...physics.hertz import HERTZ
+
+#: The contact law's force of one overlapping contact, compiled (and inlined into the loops below).
+_force = njit(inline="always")(HERTZ.force_of_overlap)
+
+
+@njit(cache=True, fastmath=False)
+def accelerations(q, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar,
+                  inv_mbar, out):
+    """q'' into ``out`` (n, 2) at displacements q (n, 2); see Equations.accelerations."""
+    out[:, :] = 0.0
+    for c in range(pair_i.shape[0]):
+        i, j = pair_i[c], pair_j[c]
+        dx = pair_d0[c, 0] + q[j, 0] - q[i, 0]
+        dy = pair_d0[c, 1] + q[j, 1] - q[i, 1]
+        dist = np.sqrt(dx * dx + dy * dy)
+        delta = pair_c[c] - dist
+        if delta > 0.0:
+            f = _force(pair_kbar[c], delta) / dist
+            out[j, 0] += f * dx
+            out[j, 1] += f * dy
+            out[i, 0] -= f * dx
+            out[i, 1] -= f * dy
+    for c in range(wall_bead.shape[0]):
+        b = wall_bead[c]
+        delta = -wall_gap[c] - (q[b, 0] * wall_normal[c, 0] + q[b, 1] * wall_normal[c, 1])
+        if delta > 0.0:
+            f = _force(wall_kbar[c], delta)
+            out[b, 0] += f * wall_normal[c, 0]
+            out[b, 1] += f * wall_normal[c, 1]
+    for b in range(out.shape[0]):
+        out[b, 0] *= inv_mbar[b]
+        out[b, 1] *= inv_mbar[b]
+
+
+@njit(cache=True, fastmath=False)
+def rk4_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead,
+               wall_normal, wall_gap, wall_kbar, inv_mbar):
+    """Classic RK4 of q' = p, p' = a(q) from (q0, p0); frames every ``stride`` steps, the first at t = 0.
+
+    Stops early at the first frame whose kinetic energy sum 1/2 mbar p^2 exceeds
+    ``ke_limit`` or is not finite (an unstable integration; see granlmp.guards).
+
+    Returns q and p of each frame, arrays (n_frames, n, 2), and the number of
+    frames computed (n_frames unless the guard stopped the run; that frame included).
+    """
+    n = q0.shape[0]
+    qs = np.empty((n_frames, n, 2))
+    ps = np.empty((n_frames, n, 2))
+    q, p = q0.copy(), p0.copy()
+    qs[0], ps[0] = q, p
+    a1 = np.empty((n, 2))
+    a2 = np.empty((n, 2))
+    a3 = np.empty((n, 2))
+    a4 = np.empty((n, 2))
+    qt = np.empty((n, 2))
+    args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar)
+    for frame in range(1, n_frames):
+        for _ in range(stride):
+            # stages of RK4 for y = (q, p), y' = (p, a(q))
+            accelerations(q, *args, a1)
+            qt[:, :] = q + 0.5 * h * p
+            accelerations(qt, *args, a2)
+            qt[:, :] = q + 0.5 * h * p + 0.25 * h * h * a1
+            accelerations(qt, *args, a3)
+            qt[:, :] = q + h * p + 0.5 * h * h * a2
+            accelerations(qt, *args, a4)
+            q[:, :] = q + h * p + (h * h / 6.0) * (a1 + a2 + a3)
+            p[:, :] = p + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        qs[frame], ps[frame] = q, p
+        ke = 0.0
+        for b in range(n):
+            ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
+        if not ke <= ke_limit:  # also true for nan
+            return qs, ps, frame + 1
+    return qs, ps, n_frames

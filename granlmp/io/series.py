@@ -1,0 +1,197 @@
+"""The series of a run (LAMMPS or reference solver) and its HDF5 file, ``series.h5``.
+
+A :class:`Series` holds, on one time grid, the velocities and displacements of every bead, each wall's
+normal force on every bead, the transmitted force, and the kinetic and contact potential energies, with
+the prepared scene they belong to. Engines build one with
+:func:`granlmp.physics.motion.series_from_motion`; :meth:`Series.from_h5` reads one back. Whatever engine
+produced the motion, the file has one schema (SPEC sec. 4), SI units, a ``units`` attribute on every
+dataset:
+
+    /beads/{chain, index, radius, mass, x0, y0}
+    /contacts/{pair_i, pair_j, pair_k, wall_bead, wall_index, wall_k}   (0-based bead numbers)
+    /series/{time, tau, vx, vy, ux, uy, kinetic_energy, potential_energy,
+             pair_energy, wall_energy, total_energy, transmitted_force}
+    /series/wall_force/<wall>
+    root attributes: engine, dt, v0, zeta, scene (TOML), tau_end, frame_stride, ...
+
+Writes are atomic (:mod:`granlmp.io.atomic`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import GranlmpError
+from ..model import units
+from .atomic import atomic_path
+
+SCHEMA_VERSION = 1
+
+#: Units of every dataset, by its path in series.h5.
+UNITS = {
+    "beads/chain": "1", "beads/index": "1", "beads/radius": "m", "beads/mass": "kg",
+    "beads/x0": "m", "beads/y0": "m",
+    "contacts/pair_i": "1", "contacts/pair_j": "1", "contacts/pair_k": "N/m^1.5",
+    "contacts/wall_bead": "1", "contacts/wall_index": "1", "contacts/wall_k": "N/m^1.5",
+    "series/time": "s", "series/tau": "1", "series/vx": "m/s", "series/vy": "m/s",
+    "series/ux": "m", "series/uy": "m", "series/kinetic_energy": "J", "series/potential_energy": "J",
+    "series/pair_energy": "J", "series/wall_energy": "J", "series/total_energy": "J",
+    "series/transmitted_force": "N", "series/wall_force": "N",
+}
+
+DESCRIPTIONS = {
+    "contacts/pair_i": "0-based position in /beads of the pair's first bead",
+    "contacts/pair_j": "0-based position in /beads of the pair's second bead",
+    "contacts/wall_bead": "0-based position in /beads of the bead touching the wall",
+    "contacts/wall_index": "0-based position of the wall in the root attribute wall_names",
+    "beads/chain": "1 excited chain, 2 absorbing chain, 3 coupling beads",
+    "beads/index": "1-based position along its chain",
+    "series/tau": "dimensionless time sqrt(zeta) t",
+    "series/ux": "x displacement from t = 0", "series/uy": "y displacement from t = 0",
+    "series/kinetic_energy": "per bead, 1/2 m (vx^2 + vy^2)",
+    "series/potential_energy": "per bead: half of each of its pair contacts' Hertz energy plus its wall contacts' energy",
+    "series/pair_energy": "Hertz energy 2/5 k delta^2.5 of each network pair (contacts/pair_i, pair_j)",
+    "series/wall_energy": "Hertz energy of each network bead-wall contact (contacts/wall_bead)",
+    "series/total_energy": "kinetic plus contact potential energy of the whole scene",
+    "series/transmitted_force": "normal force on the right wall from the excited chain's last bead, positive in compression",
+    "series/wall_force": "normal force of that wall on each bead, positive in compression",
+}
+#: Root attributes that the file's own fields hold; the others come back in ``Series.attrs``.
+_RESERVED = {"schema_version", "engine", "dt", "v0", "v0_bar", "zeta", "r1", "scene", "scene_name",
+             "frame_stride", "tau_end", "granlmp_version", "wall_names"}
+
+
+@dataclass(eq=False)
+class Series:
+    """Velocity, displacement, force and energy series of one run, SI units.
+
+    Arrays are (n_frames,) or (n_frames, n_beads), beads in ``scene.beads`` order. ``prepared`` is the
+    :class:`~granlmp.physics.prepared.PreparedScene` of the run: its network, roles and arrays serve
+    everything that reads the series.
+    """
+
+    prepared: Any
+    engine: str
+    dt_s: float
+    frame_stride: int
+    time_s: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    ux: np.ndarray
+    uy: np.ndarray
+    wall_force: dict[str, np.ndarray]
+    kinetic_energy: np.ndarray
+    potential_energy: np.ndarray
+    pair_energy: np.ndarray
+    wall_energy: np.ndarray
+    transmitted_force: np.ndarray
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+    # ----- derived views
+    @property
+    def scene(self):
+        return self.prepared.scene
+
+    @property
+    def tau(self) -> np.ndarray:
+        """Dimensionless time sqrt(zeta) t."""
+        return units.tau_from_seconds(self.time_s, self.scene.zeta)
+
+    @property
+    def v0_m_s(self) -> float:
+        return self.scene.v0_m_s
+
+    @property
+    def total_energy(self) -> np.ndarray:
+        """Kinetic plus contact potential energy of the scene (J), per frame."""
+        return self.kinetic_energy.sum(axis=1) + self.potential_energy.sum(axis=1)
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.time_s)
+
+    def bead(self, chain: int, index: int) -> int:
+        """Column of bead ``index`` (1-based) of ``chain``."""
+        return self.prepared.bead_position(chain, index)
+
+    # ----- HDF5
+    def to_h5(self, path: str | Path) -> Path:
+        """Write ``series.h5`` atomically (temporary name, then rename)."""
+        import h5py
+
+        from .. import __version__
+
+        path = Path(path)
+        p = self.prepared
+        network = p.network
+        with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+            f.attrs.update({
+                "schema_version": SCHEMA_VERSION, "engine": self.engine, "dt": self.dt_s,
+                "v0": self.v0_m_s, "v0_bar": self.scene.v0_bar, "zeta": self.scene.zeta,
+                "r1": self.scene.r1_m, "scene": self.scene.to_toml(), "scene_name": self.scene.name,
+                "frame_stride": self.frame_stride,
+                "tau_end": float(self.tau[-1]) if self.n_frames else 0.0,
+                "granlmp_version": __version__,
+                "wall_names": list(self.wall_force),
+            })
+            for key, value in self.attrs.items():
+                f.attrs[key] = value
+            data = {
+                "beads/chain": p.chain, "beads/index": p.index, "beads/radius": p.radius,
+                "beads/mass": p.mass, "beads/x0": p.position[:, 0], "beads/y0": p.position[:, 1],
+                "contacts/pair_i": network.pair_i, "contacts/pair_j": network.pair_j,
+                "contacts/pair_k": network.pair_k, "contacts/wall_bead": network.wall_bead,
+                "contacts/wall_index": network.wall_index, "contacts/wall_k": network.wall_k,
+                "series/time": self.time_s, "series/tau": self.tau, "series/vx": self.vx,
+                "series/vy": self.vy, "series/ux": self.ux, "series/uy": self.uy,
+                "series/kinetic_energy": self.kinetic_energy,
+                "series/potential_energy": self.potential_energy,
+                "series/pair_energy": self.pair_energy, "series/wall_energy": self.wall_energy,
+                "series/total_energy": self.total_energy,
+                "series/transmitted_force": self.transmitted_force,
+            }
+            for name, array in data.items():
+                _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name))
+            for wall, array in self.wall_force.items():
+                _dataset(f, f"series/wall_force/{wall}", array, "N", DESCRIPTIONS["series/wall_force"])
+        return path
+
+    @classmethod
+    def from_h5(cls, path: str | Path) -> "Series":
+        """Read a ``series.h5`` written by :meth:`to_h5` (its scene prepared once, here)."""
+        import h5py
+
+        from ..model.scene import Scene
+        from ..physics.prepared import prepare
+
+        path = Path(path)
+        try:
+            f = h5py.File(path, "r")
+        except (OSError, FileNotFoundError) as exc:
+            raise GranlmpError(f"cannot read {path}: {exc}") from None
+        with f:
+            try:
+                scene = Scene.from_toml(f.attrs["scene"], source=f"{path}:/scene")
+                s = f["series"]
+                return cls(
+                    prepared=prepare(scene), engine=str(f.attrs["engine"]), dt_s=float(f.attrs["dt"]),
+                    frame_stride=int(f.attrs["frame_stride"]), time_s=s["time"][()],
+                    vx=s["vx"][()], vy=s["vy"][()], ux=s["ux"][()], uy=s["uy"][()],
+                    wall_force={w: s["wall_force"][w][()] for w in f.attrs.get("wall_names", list(s["wall_force"]))},
+                    kinetic_energy=s["kinetic_energy"][()], potential_energy=s["potential_energy"][()],
+                    pair_energy=s["pair_energy"][()], wall_energy=s["wall_energy"][()],
+                    transmitted_force=s["transmitted_force"][()],
+                    attrs={k: v for k, v in f.attrs.items() if k not in _RESERVED})
+            except KeyError as exc:
+                raise GranlmpError(f"{path} is not a granlmp series file (missing {exc})") from None
+
+
+def _dataset(f, name: str, array, units: str, description: str | None) -> None:
+    d = f.create_dataset(name, data=np.asarray(array))
+    d.attrs["units"] = units
+    if description:
+        d.attrs["description"] = description

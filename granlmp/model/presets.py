@@ -1,0 +1,111 @@
+"""The paper's scenes and builders of scenes like them; a SCENE argument (a preset name or a TOML file)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable
+
+from ..errors import SceneError, SettingsError
+from .layouts import ChannelLayout, Segment, coupling_radius
+from .materials import STEEL, BeadKind, Material
+from .scene import Excitation, Scene, parse_toml
+from .settings import RunSettings
+
+PAPER_R1_M = 0.0125
+PAPER_V0_BAR = 1e-4
+
+
+def chain_1d(n: int = 20, *, material: Material = STEEL, radius_m: float = PAPER_R1_M,
+             v0_bar: float | None = PAPER_V0_BAR, v0_m_s: float | None = None,
+             walls: tuple[str, ...] = ("right",), name: str = "chain-1d") -> Scene:
+    """A single chain of ``n`` equal beads, first bead struck along +x."""
+    return Scene(
+        name=name, materials=(material,), kinds=(BeadKind("heavy", radius_m, material.name),),
+        layout=ChannelLayout(segments=(Segment("heavy", n),), chains=1), walls=walls,
+        excitation=_excitation(v0_bar, v0_m_s))
+
+
+def two_chain(segments: Iterable[Segment | tuple], *, kinds: Iterable[BeadKind] | None = None,
+              material: Material = STEEL, r1_m: float = PAPER_R1_M,
+              v0_bar: float | None = PAPER_V0_BAR, v0_m_s: float | None = None,
+              walls: tuple[str, ...] = ("bottom", "top", "right"), name: str = "two-chain") -> Scene:
+    """Two identical chains (excited and absorbing) from a segment list.
+
+    ``segments`` holds :class:`Segment` objects or ``(kind, count, coupled)``
+    tuples. Kinds default to 'heavy' (R1), 'light' (R1 / 2) and 'coupling'
+    ((sqrt(2) - 1) R1), all of ``material``.
+    """
+    segs = tuple(s if isinstance(s, Segment) else Segment(*s) for s in segments)
+    if kinds is None:
+        kinds = (BeadKind("heavy", r1_m, material.name),
+                 BeadKind("light", 0.5 * r1_m, material.name),
+                 BeadKind("coupling", coupling_radius(r1_m), material.name))
+    kinds = tuple(kinds)
+    coupled = any(s.coupled for s in segs)
+    used = {s.kind for s in segs} | {"heavy"}
+    if coupled:
+        used.add("coupling")
+    kinds = tuple(k for k in kinds if k.name in used)
+    return Scene(
+        name=name, materials=(material,), kinds=kinds, walls=walls,
+        layout=ChannelLayout(segments=segs, chains=2, coupling_kind="coupling" if coupled else None),
+        excitation=_excitation(v0_bar, v0_m_s))
+
+
+def paper_homogeneous(**kw) -> Scene:
+    """The paper's homogeneous 2D system (Fig. 1): 2 x 20 heavy beads, 19 coupling beads."""
+    return two_chain([("heavy", 20, True)], name="paper-homogeneous", **kw)
+
+
+def paper_heterogeneous(**kw) -> Scene:
+    """The paper's heterogeneous 2D system (Fig. 6, read as in SPEC): segments of
+    7 heavy (coupled), 6 light, 5 heavy, 5 heavy (coupled) beads per chain."""
+    return two_chain([("heavy", 7, True), ("light", 6, False), ("heavy", 5, False), ("heavy", 5, True)],
+                     name="paper-heterogeneous", **kw)
+
+
+def _excitation(v0_bar: float | None, v0_m_s: float | None) -> Excitation:
+    if v0_m_s is not None:
+        return Excitation(v0_m_s=v0_m_s)
+    return Excitation(v0_bar=v0_bar)
+
+
+PRESETS = {
+    "paper-homogeneous": paper_homogeneous,
+    "paper-heterogeneous": paper_heterogeneous,
+    "chain-1d": chain_1d,
+}
+
+
+def preset(name: str) -> Scene:
+    """One of the built-in scenes: see ``PRESETS``."""
+    try:
+        return PRESETS[name]()
+    except KeyError:
+        raise SceneError(f"{name!r} is not a preset or an existing .toml file. "
+                         f"Please choose one of: {', '.join(PRESETS)}") from None
+
+
+def load(spec: str | Path) -> tuple[Scene, RunSettings | None]:
+    """A scene from a preset name or a TOML file path, with the file's [run] settings if any."""
+    path = Path(spec)
+    if str(spec) in PRESETS:
+        return preset(str(spec)), None
+    if path.suffix == ".toml" or path.exists():
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise SceneError(f"scene file {str(path)!r} does not exist") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise SceneError(f"cannot read scene file {str(path)!r}: {exc}") from None
+        data = parse_toml(text, str(path))
+        run = data.pop("run", None)
+        try:
+            scene = Scene.from_dict(data)
+            settings = RunSettings.from_dict(run) if run is not None else None
+        except (SceneError, SettingsError) as exc:
+            raise type(exc)(f"{path}: {exc}") from None
+        except TypeError as exc:  # e.g. a table where a value was expected
+            raise SceneError(f"{path}: {exc}") from None
+        return scene, settings
+    return preset(str(spec)), None

@@ -1,0 +1,289 @@
+"""Scenes: what is simulated, independent of how (LAMMPS or the reference solver).
+
+A :class:`Scene` is a frozen, validated recipe: materials, bead kinds, a :class:`~granlmp.model.layouts.Layout`
+(where the beads sit and what each one is), walls and the excitation. ``scene.beads`` and
+``scene.wall_objects`` give the concrete arrangement (positions in m) the layout builds. TOML files hold
+the recipe (:meth:`Scene.to_toml`, :meth:`Scene.from_toml`), so that a sweep can vary a radius, a segment
+count or V0_bar and get a consistent arrangement.
+
+This module describes. It checks what the recipe alone decides; whether the beads it places overlap is
+found where the geometry is examined bead by bead, when the scene is prepared
+(:func:`granlmp.physics.prepare`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import tomllib
+import warnings
+from dataclasses import dataclass, replace
+from typing import Any, Mapping
+
+from ..errors import SceneError
+from . import units
+from . import validate as v
+from .layouts import WALL_NAMES, Bead, Layout, Wall, layout_from_dict
+from .materials import BeadKind, Material
+
+#: Largest scene granlmp builds (beads in memory, one LAMMPS data line each).
+MAX_BEADS = 10_000_000
+#: Impacts at or above this V0_bar are refused, above WARN_V0_BAR warned about: the largest overlap
+#: goes as V0_bar^(4/5) (2e-2 R1 at 1e-2, validation/STABILITY.md), about R1 / 3 at 0.3.
+MAX_V0_BAR = 0.3
+WARN_V0_BAR = 0.03
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """Initial velocity along +x given to one bead; all else starts at rest.
+
+    Give exactly one of ``v0_m_s`` (m/s) and ``v0_bar`` (the paper's
+    dimensionless V0_bar = V0 / (sqrt(zeta) R1)).
+    """
+
+    chain: int = 1
+    index: int = 1
+    v0_m_s: float | None = None
+    v0_bar: float | None = None
+
+    def __post_init__(self):
+        v.positive_int("excitation: chain", self.chain)
+        v.positive_int("excitation: index", self.index)
+        if (self.v0_m_s is None) == (self.v0_bar is None):
+            raise SceneError("excitation: give exactly one of v0_m_s (m/s) and v0_bar (dimensionless)")
+        if self.v0_m_s is not None:
+            object.__setattr__(self, "v0_m_s", v.positive("excitation: v0_m_s", self.v0_m_s))
+        else:
+            object.__setattr__(self, "v0_bar", v.positive("excitation: v0_bar", self.v0_bar))
+
+    def to_dict(self) -> dict:
+        exc: dict[str, Any] = {"chain": self.chain, "index": self.index}
+        if self.v0_m_s is not None:
+            exc["v0_m_s"] = self.v0_m_s
+        else:
+            exc["v0_bar"] = self.v0_bar
+        return exc
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A complete, validated description of a bead arrangement and its impact.
+
+    Parameters
+    ----------
+    name : str
+    materials : tuple of Material
+    kinds : tuple of BeadKind
+    layout : Layout
+        Where the beads sit (e.g. :class:`~granlmp.model.layouts.ChannelLayout`, the paper's channel).
+    excitation : Excitation
+    walls : tuple of str
+        Which of 'left', 'right', 'bottom', 'top' are present.
+    wall_material : str or None
+        Material of the walls; default the reference kind's material.
+    """
+
+    name: str
+    materials: tuple[Material, ...]
+    kinds: tuple[BeadKind, ...]
+    layout: Layout
+    excitation: Excitation
+    walls: tuple[str, ...] = ("bottom", "top", "right")
+    wall_material: str | None = None
+
+    def __post_init__(self):
+        v.name("scene name", self.name)
+        for attr in ("materials", "kinds", "walls"):
+            object.__setattr__(self, attr, tuple(getattr(self, attr)))
+        if not isinstance(self.layout, Layout):
+            raise SceneError(f"layout must be a Layout (e.g. ChannelLayout), got {self.layout!r}")
+        if not self.materials:
+            raise SceneError("a scene needs at least one material")
+        for w in self.walls:
+            if not isinstance(w, str):
+                raise SceneError(f"wall names must be strings, got {w!r}")
+        v.unique("material", [m.name for m in self.materials])
+        v.unique("kind", [k.name for k in self.kinds])
+        v.unique("wall", list(self.walls))
+        for w in self.walls:
+            if w not in WALL_NAMES:
+                raise SceneError(f"wall {w!r} is not a valid wall. Please choose from {', '.join(WALL_NAMES)}")
+        for k in self.kinds:
+            self.material(k.material)  # raises if unknown
+        self.layout.validate(self)
+        n_beads = self.layout.bead_count()
+        if n_beads > MAX_BEADS:
+            raise SceneError(f"the scene would hold about {n_beads:.3g} beads; granlmp builds at most {MAX_BEADS}")
+        # Finite inputs can still make infinite or zero scales (e.g. radius 1e308).
+        for what, value in (("zeta", lambda: self.zeta), ("V0 (m/s)", lambda: self.v0_m_s),
+                            ("V0_bar", lambda: self.v0_bar)):
+            try:
+                x = value()
+            except (OverflowError, ZeroDivisionError):
+                x = math.nan
+            if not (math.isfinite(x) and x > 0.0):
+                raise SceneError(f"the scene's {what} is {x!r}: its numbers are out of any physical range "
+                                 f"(E in Pa, density in kg/m^3, radii in m)")
+        if self.v0_bar >= MAX_V0_BAR:
+            raise SceneError(f"the impact V0_bar = {self.v0_bar:.3g} (V0 = {self.v0_m_s:.3g} m/s) is not below "
+                             f"{MAX_V0_BAR:g}: overlaps would be of the order of the radius, where Hertz's "
+                             f"small-strain contact law means nothing (the paper: V0_bar = 1e-4)")
+        if self.v0_bar > WARN_V0_BAR:
+            warnings.warn(f"the impact V0_bar = {self.v0_bar:.3g} gives overlaps above a few per cent of R1 "
+                          f"(2 % at V0_bar = 1e-2), beyond the small strains Hertz's law assumes", v.UnitsWarning,
+                          stacklevel=3)
+        if self.wall_material is not None:
+            self.material(self.wall_material)
+        if not self.layout.has_site(self.excitation.chain, self.excitation.index):
+            chains = self.layout.chain_numbers()
+            raise SceneError(f"excitation names chain {self.excitation.chain}, bead {self.excitation.index}, "
+                             f"which this scene does not have ({len(chains)} chain(s) of "
+                             f"{self.layout.chain_length(chains[0])} beads)")
+
+    # ----- look-ups
+    def material(self, name: str) -> Material:
+        for m in self.materials:
+            if m.name == name:
+                return m
+        raise SceneError(f"unknown material {name!r}. Please choose one of: {', '.join(m.name for m in self.materials)}")
+
+    def kind(self, name: str) -> BeadKind:
+        for k in self.kinds:
+            if k.name == name:
+                return k
+        raise SceneError(f"unknown bead kind {name!r}. Please choose one of: {', '.join(k.name for k in self.kinds)}")
+
+    # ----- scales
+    @property
+    def reference_kind(self) -> str:
+        """The kind whose radius R1 and material set the geometry and the paper's units (the heavy bead)."""
+        return self.layout.reference_kind
+
+    @property
+    def r1_m(self) -> float:
+        """Reference radius R1 (m): the length unit of the paper's variables."""
+        return self.kind(self.reference_kind).radius_m
+
+    @property
+    def zeta(self) -> float:
+        """The paper's zeta (1/s^2) from the reference kind's material and R1."""
+        m = self.material(self.kind(self.reference_kind).material)
+        return units.zeta(m.youngs_modulus_pa, m.density_kg_m3, m.poisson_ratio, self.r1_m)
+
+    @property
+    def v0_m_s(self) -> float:
+        """Impact velocity V0 in m/s."""
+        e = self.excitation
+        if e.v0_m_s is not None:
+            return e.v0_m_s
+        return units.v0_from_v0_bar(e.v0_bar, self.zeta, self.r1_m)
+
+    @property
+    def v0_bar(self) -> float:
+        """Impact velocity as the paper's dimensionless V0_bar."""
+        e = self.excitation
+        if e.v0_bar is not None:
+            return e.v0_bar
+        return units.v0_bar_from_v0(e.v0_m_s, self.zeta, self.r1_m)
+
+    # ----- the arrangement the recipe builds
+    @functools.cached_property
+    def beads(self) -> tuple[Bead, ...]:
+        """All beads in the layout's order, positions at t = 0."""
+        return self.layout.beads(self)
+
+    @functools.cached_property
+    def wall_objects(self) -> tuple[Wall, ...]:
+        """The walls as planes, in the order of ``walls``."""
+        material = self.wall_material or self.kind(self.reference_kind).material
+        return tuple(self.layout.wall(name, self, material) for name in self.walls)
+
+    @property
+    def excited_bead(self) -> int:
+        """0-based position in ``beads`` of the struck bead."""
+        return self.bead_position(self.excitation.chain, self.excitation.index)
+
+    def bead_position(self, chain: int, index: int) -> int:
+        """0-based position in ``beads`` of bead ``index`` (1-based) of ``chain``."""
+        positions = self._positions
+        try:
+            return positions[(chain, index)]
+        except KeyError:
+            raise SceneError(f"this scene has no bead {index} in chain {chain}") from None
+
+    @functools.cached_property
+    def _positions(self) -> dict[tuple[int, int], int]:
+        return {(b.chain, b.index): n for n, b in enumerate(self.beads)}
+
+    def with_changes(self, **changes) -> "Scene":
+        """A new validated scene with some fields replaced (the original is unchanged)."""
+        return replace(self, **changes)
+
+    # ----- TOML
+    def to_dict(self) -> dict:
+        """Plain-data form, as written to TOML."""
+        walls: dict[str, Any] = {"names": list(self.walls)}
+        if self.wall_material is not None:
+            walls["material"] = self.wall_material
+        return {
+            "name": self.name,
+            "layout": self.layout.to_dict(),
+            "walls": walls,
+            "excitation": self.excitation.to_dict(),
+            "materials": {m.name: {"youngs_modulus_pa": m.youngs_modulus_pa,
+                                   "poisson_ratio": m.poisson_ratio,
+                                   "density_kg_m3": m.density_kg_m3} for m in self.materials},
+            "kinds": {k.name: {"radius_m": k.radius_m, "material": k.material} for k in self.kinds},
+        }
+
+    def to_toml(self, settings=None) -> str:
+        """TOML text of the scene (and, if given, a [run] table of RunSettings); round-trips exactly."""
+        import tomli_w
+
+        data = self.to_dict()
+        if settings is not None:
+            data["run"] = settings.to_dict()
+        return TOML_HEADER + tomli_w.dumps(data)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "Scene":
+        """Build a scene from plain data (parsed TOML); unknown or missing keys are errors."""
+        v.keys("scene file", data, required={"name", "layout", "excitation", "materials", "kinds"},
+               optional={"walls", "run"})
+        layout = layout_from_dict(data["layout"])
+        walls = v.table("walls", data.get("walls", {}))
+        v.keys("[walls]", walls, required=set(), optional={"names", "material"})
+        exc = v.table("excitation", data["excitation"])
+        v.keys("[excitation]", exc, required=set(), optional={"chain", "index", "v0_m_s", "v0_bar"})
+        materials = []
+        for name, m in v.table("materials", data["materials"]).items():
+            m = v.table(f"materials.{name}", m)
+            v.keys(f"[materials.{name}]", m, required={"youngs_modulus_pa", "poisson_ratio", "density_kg_m3"})
+            materials.append(Material(name, m["youngs_modulus_pa"], m["poisson_ratio"], m["density_kg_m3"]))
+        kinds = []
+        for name, k in v.table("kinds", data["kinds"]).items():
+            k = v.table(f"kinds.{name}", k)
+            v.keys(f"[kinds.{name}]", k, required={"radius_m", "material"})
+            kinds.append(BeadKind(name, k["radius_m"], k["material"]))
+        wall_names = walls.get("names", list(cls.walls))
+        if not isinstance(wall_names, list):
+            raise SceneError(f"[walls] names must be a list, got {wall_names!r}")
+        return cls(name=data["name"], materials=tuple(materials), kinds=tuple(kinds), layout=layout,
+                   excitation=Excitation(**exc), walls=tuple(wall_names), wall_material=walls.get("material"))
+
+    @classmethod
+    def from_toml(cls, text: str, source: str = "scene") -> "Scene":
+        """Parse TOML text (the [run] table, if any, is ignored here: see :func:`granlmp.model.load`)."""
+        return cls.from_dict(parse_toml(text, source))
+
+
+TOML_HEADER = ("# granlmp scene. SI units: lengths in m, E in Pa, density in kg/m^3,\n"
+               "# v0_m_s in m/s; v0_bar is the paper's V0 / (sqrt(zeta) R1); [run] times in tau.\n")
+
+
+def parse_toml(text: str, source: str) -> dict:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{source}: not valid TOML: {exc}") from None

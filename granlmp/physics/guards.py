@@ -1,0 +1,91 @@
+"""Run-time guards shared by both engines: an elastic scene cannot gain energy.
+
+A scene that starts at rest except for the impact, with undamped Hertz
+contacts that all just touch at t = 0, has total energy E0 = 1/2 m V0^2 and
+kinetic energy KE(t) <= E0 at every instant (contact potential energy is
+never negative; SPEC sec. 2). A kinetic energy above E0 by more than
+:data:`KE_GUARD_RTOL` is therefore never physics but an integration that
+has gone unstable, almost always a timestep too long for the scene's
+shortest contact. The guard costs one reduction per check; LAMMPS checks it
+with ``fix halt`` every :func:`check_every` steps, the reference solver at
+every frame.
+
+A finished run whose total energy drifted by more than :data:`DRIFT_WARN`
+(relative) is kept but warned about (:func:`warn_drift`).
+
+This module decides thresholds and words messages (in the library's terms: ``dt_tau``, ``tol``); it runs
+nothing.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+#: Kinetic energy may exceed E0 by this fraction before a run is stopped.
+KE_GUARD_RTOL = 0.01
+#: A finished run whose max |E/E0 - 1| exceeds this gets a warning.
+DRIFT_WARN = 1e-3
+#: A timestep of this fraction of the shortest Hertz contact time is stable for both engines: the
+#: stress maps (validation/STABILITY.md) find the largest stable fraction 0.2-0.3 for LAMMPS from
+#: m/m1 = 1 to 1e-3, so this keeps a margin of at least 4.
+STABLE_DT_FRACTION = 0.05
+
+
+def check_every(scene, dt_tau: float, n_steps: int) -> int:
+    """Steps between two guard checks: at least ten a contact time (an unstable step blows up within a few
+    contact times, before beads fly out of the box), at most every 100 steps (the check is one sum)."""
+    from .timestep import shortest_contact_time_tau
+
+    per_contact = 0.1 * shortest_contact_time_tau(scene) / dt_tau   # infinite if nothing touches
+    return max(1, int(min(100, per_contact, n_steps)))
+
+
+def suggested_dt_tau(scene) -> float:
+    """A timestep (tau) that the stress maps show stable for ``scene``: a fraction of its shortest contact time."""
+    from .timestep import shortest_contact_time_tau
+
+    return STABLE_DT_FRACTION * shortest_contact_time_tau(scene)
+
+
+def _advice(scene, dt_tau: float) -> str:
+    from .timestep import shortest_contact_time_tau
+
+    tc = shortest_contact_time_tau(scene)
+    if not math.isfinite(tc):
+        return "nothing touches at t = 0, so no contact time bounds the timestep: the start state is at fault"
+    return (f"dt_tau = {dt_tau:g} is {dt_tau / tc:.2g} of the shortest Hertz contact time ({tc:.3g} tau); "
+            f"try dt_tau = {suggested_dt_tau(scene):.3g} or tol = 1e-3")
+
+
+def instability_message(scene, engine: str, dt_tau: float, tau: float, ke_ratio: float) -> str:
+    """Why a run stopped (kinetic energy above E0 at ``tau``) and which dt would work."""
+    ratio = "is not finite" if not math.isfinite(ke_ratio) else f"reached {ke_ratio:.3g} E0"
+    return (f"{engine} run stopped at tau = {tau:.4g}: the kinetic energy {ratio}, more than the impact energy E0 "
+            f"an elastic scene can hold, so the integration is unstable; {_advice(scene, dt_tau)}")
+
+
+def lost_beads_message(scene, engine: str, dt_tau: float) -> str:
+    """Why beads left a box they cannot leave in an energy-conserving run, and which dt would work."""
+    return (f"{engine} run lost beads out of its box, which the impact energy cannot carry them to, so the "
+            f"integration is unstable; {_advice(scene, dt_tau)}")
+
+
+def energy_drift(total_energy: np.ndarray) -> float:
+    """max |E(t) / E(0) - 1| of a total-energy series."""
+    e = total_energy
+    return float(np.max(np.abs(e / e[0] - 1.0)))
+
+
+def drift_message(engine: str, drift: float) -> str:
+    return (f"{engine} run finished with relative energy drift {drift:.2e} (above {DRIFT_WARN:g}): "
+            f"its velocities are inaccurate; a smaller dt_tau (or tol) fixes it")
+
+
+def warn_drift(series, engine: str) -> None:
+    """Warn if the finished run's energy drifted more than DRIFT_WARN."""
+    drift = energy_drift(series.total_energy)
+    if not drift <= DRIFT_WARN:
+        warnings.warn(drift_message(engine, drift), RuntimeWarning, stacklevel=3)

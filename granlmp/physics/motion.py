@@ -1,0 +1,67 @@
+"""From the motion of every bead to a series: energies, wall forces in compression, the transmitted force.
+
+Whatever engine moved the beads, :func:`series_from_motion` derives the rest the same way: kinetic
+energies from the velocities, contact energies from the float64 displacements and the network of t = 0
+(never from float32 positions), the transmitted force from the right wall's force on the bead the layout
+names, and a warning if a pair outside the network came into contact.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ..machine import usable_cores
+from .energies import MotionEnergies
+
+
+def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, time_s: np.ndarray,
+                       vx: np.ndarray, vy: np.ndarray, ux: np.ndarray, uy: np.ndarray,
+                       wall_force: dict[str, np.ndarray], attrs: dict[str, Any] | None = None,
+                       energies: MotionEnergies | None = None):
+    """A :class:`~granlmp.io.series.Series` from the motion of every bead of ``prepared``.
+
+    Parameters
+    ----------
+    prepared : PreparedScene
+    engine : str
+        The ``engine`` attribute of the series ('lammps', 'reference-rk4', ...).
+    dt_s : float
+        Timestep, s.
+    time_s : (n_frames,) s
+    vx, vy : (n_frames, n_beads) m/s
+    ux, uy : (n_frames, n_beads) m, displacements from t = 0
+    wall_force : dict wall name -> (n_frames, n_beads) N, positive in compression
+    energies : MotionEnergies, optional
+        The contact energies of the first frames, computed already (while the dump was parsed);
+        the rest are computed here. Used only if it was made for n_frames frames.
+    """
+    from ..io.series import Series
+
+    # C order, as series.h5 gives them back: sums over beads (the total energy) then add in the same
+    # order whether a series was just computed (DOP853's frames are a transposed array) or read.
+    vx, vy, ux, uy = (np.ascontiguousarray(a, dtype=float) for a in (vx, vy, ux, uy))
+    if energies is None or energies.n_frames != len(time_s) or energies.network is not prepared.network:
+        energies = MotionEnergies(prepared, len(time_s))
+    energies.extend(ux, uy, len(time_s), threads=usable_cores())
+    pair_energy, wall_energy, potential, closing_max = energies.result()
+    kinetic = 0.5 * prepared.mass * (vx**2 + vy**2)
+    # Energies cover the network of t = 0; say so if a pair outside it came into contact.
+    attrs = dict(attrs or {})
+    network = prepared.network
+    if len(time_s) and closing_max.size and closing_max.max() > 0.0:
+        n = int(np.argmax(closing_max))
+        attrs["contacts_outside_network"] = int(np.sum(closing_max > 0.0))
+        warnings.warn(f"{prepared.label(network.near_i[n])} and {prepared.label(network.near_j[n])} came into "
+                      f"contact though they were apart at t = 0; the potential energy leaves such contacts out",
+                      RuntimeWarning, stacklevel=2)
+    if "right" in wall_force:
+        transmitted = wall_force["right"][:, prepared.transmitting_bead].copy()
+    else:
+        transmitted = np.full(len(time_s), np.nan)
+    return Series(prepared=prepared, engine=engine, dt_s=float(dt_s), frame_stride=int(frame_stride),
+                  time_s=np.asarray(time_s, dtype=float), vx=vx, vy=vy, ux=ux, uy=uy,
+                  wall_force=dict(wall_force), kinetic_energy=kinetic, potential_energy=potential,
+                  pair_energy=pair_energy, wall_energy=wall_energy, transmitted_force=transmitted, attrs=attrs)

@@ -1,0 +1,173 @@
+"""The prepared scene: a scene's beads, walls, per-bead arrays and contact network, computed once.
+
+:func:`prepare` turns a :class:`~granlmp.model.scene.Scene` (a description) into a :class:`PreparedScene`
+(the numbers every stage needs): it examines the geometry bead by bead, so an overlapping arrangement or a
+bead through a wall is refused here, with the beads named. The prepared scene then flows down through the
+deck, the run, the series, the energies, the guards and the analysis; none of them rebuilds it. Functions
+that take a scene take either, through :func:`prepared` (which prepares a bare Scene once).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.layouts import ROLE_CHAIN, ROLE_COUPLING, Bead, Wall
+from ..model.scene import Scene
+from .hertz import HERTZ, HertzLaw
+from .network import ContactNetwork, find_contacts
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedScene:
+    """A scene with its arrangement computed: read-only per-bead arrays (n_beads,) in ``beads`` order, SI.
+
+    Attributes
+    ----------
+    scene : Scene
+    beads : tuple of Bead
+    walls : tuple of Wall
+        In the order of ``scene.walls``.
+    position : (n_beads, 2) m, at t = 0
+    radius : m
+    E, nu, rho, mass : Pa, 1, kg/m^3, kg
+    chain, index : int
+        The site of each bead (see :class:`~granlmp.model.layouts.Bead`).
+    law : HertzLaw
+        The contact law of the network's coefficients.
+    network : ContactNetwork
+    """
+
+    scene: Scene
+    beads: tuple[Bead, ...]
+    walls: tuple[Wall, ...]
+    position: np.ndarray
+    radius: np.ndarray
+    E: np.ndarray
+    nu: np.ndarray
+    rho: np.ndarray
+    mass: np.ndarray
+    chain: np.ndarray
+    index: np.ndarray
+    law: HertzLaw
+    network: ContactNetwork
+
+    @property
+    def n_beads(self) -> int:
+        return len(self.beads)
+
+    @property
+    def excited_bead(self) -> int:
+        """0-based position of the struck bead."""
+        return self.scene.excited_bead
+
+    def bead_position(self, chain: int, index: int) -> int:
+        """0-based position of bead ``index`` (1-based) of ``chain``."""
+        return self.scene.bead_position(chain, index)
+
+    @functools.cached_property
+    def impact_energy_j(self) -> float:
+        """E0 = 1/2 m V0^2 of the struck bead, J: the energy the scene holds."""
+        return 0.5 * self.mass[self.excited_bead] * self.scene.v0_m_s ** 2
+
+    @functools.cached_property
+    def speed_bounds(self) -> np.ndarray:
+        """The fastest each bead can ever move (n_beads,), m/s: V0 sqrt(m_struck / m_i).
+
+        With all contacts at rest at t = 0 and no dissipation, no bead's kinetic
+        energy exceeds the struck bead's 1/2 m_struck V0^2. The box, the walls a
+        bead can reach, the neighbour checks and the expected impact speeds all
+        rest on this bound.
+        """
+        return _read_only(self.scene.v0_m_s * np.sqrt(self.mass[self.excited_bead] / self.mass))
+
+    # ----- roles: what the layout says each bead is
+    @functools.cached_property
+    def is_coupling(self) -> np.ndarray:
+        """Whether each bead is a coupling bead (bool, n_beads)."""
+        return _read_only(np.array([b.role == ROLE_COUPLING for b in self.beads], dtype=bool))
+
+    @functools.cached_property
+    def is_reference_kind(self) -> np.ndarray:
+        """Whether each bead is of the reference kind (the heavy beads; bool, n_beads)."""
+        ref = self.scene.reference_kind
+        return _read_only(np.array([b.kind == ref for b in self.beads], dtype=bool))
+
+    @property
+    def chain_numbers(self) -> tuple[int, ...]:
+        """The layout's chains (rows of chain beads)."""
+        return self.scene.layout.chain_numbers()
+
+    @property
+    def struck_chain(self) -> int:
+        return self.scene.excitation.chain
+
+    def chain_columns(self, chain: int) -> np.ndarray:
+        """Positions of the beads of ``chain`` (a chain, or the coupling beads' number), in index order."""
+        n = self.scene.layout.chain_length(chain)
+        return np.array([self.bead_position(chain, i) for i in range(1, n + 1)], dtype=np.int64)
+
+    @property
+    def transmitting_bead(self) -> int:
+        """Position of the bead whose right-wall force is the transmitted force (the struck chain's last)."""
+        return self.bead_position(*self.scene.layout.transmitting_site(self.struck_chain))
+
+    def groups(self) -> dict[int, np.ndarray]:
+        """Bool masks of the beads of each chain and of the coupling beads, keyed by their /beads/chain number."""
+        out = {}
+        for c in self.chain_numbers:
+            out[c] = (self.chain == c) & ~self.is_coupling
+        for c in sorted({b.chain for b in self.beads if b.role == ROLE_COUPLING}):
+            out[c] = (self.chain == c) & self.is_coupling
+        return {c: m for c, m in out.items() if m.any()}
+
+    def label(self, bead: int) -> str:
+        """'chain 1 bead 13' of the bead at position ``bead``."""
+        b = self.beads[bead]
+        return f"chain {b.chain} bead {b.index}"
+
+    def kinds_by_role(self) -> tuple[set[str], set[str]]:
+        """(kinds of chain beads, kinds of coupling beads)."""
+        in_chains = {b.kind for b in self.beads if b.role == ROLE_CHAIN}
+        coupling = {b.kind for b in self.beads if b.role == ROLE_COUPLING}
+        return in_chains, coupling
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def prepare(scene: Scene, law: HertzLaw = HERTZ) -> PreparedScene:
+    """The arrangement, arrays and contact network of ``scene``; SceneError if beads overlap or cross a wall."""
+    beads = scene.beads
+    walls = scene.wall_objects
+    mats = {m.name: m for m in scene.materials}
+    radius = np.array([b.radius_m for b in beads])
+    rho = np.array([mats[b.material].density_kg_m3 for b in beads])
+    arrays = {
+        "position": np.array([[b.x_m, b.y_m] for b in beads]).reshape(-1, 2),
+        "radius": radius,
+        "E": np.array([mats[b.material].youngs_modulus_pa for b in beads]),
+        "nu": np.array([mats[b.material].poisson_ratio for b in beads]),
+        "rho": rho,
+        "mass": 4.0 / 3.0 * math.pi * radius**3 * rho,
+        "chain": np.array([b.chain for b in beads], dtype=np.int64),
+        "index": np.array([b.index for b in beads], dtype=np.int64),
+    }
+    for a in arrays.values():
+        a.flags.writeable = False
+    network = find_contacts(scene, beads, walls, arrays["position"], radius, arrays["E"], arrays["nu"], law)
+    return PreparedScene(scene=scene, beads=beads, walls=walls, law=law, network=network, **arrays)
+
+
+def prepared(scene_or_prepared) -> PreparedScene:
+    """A PreparedScene as it is, or a Scene prepared (once: pass the result on rather than the scene)."""
+    if isinstance(scene_or_prepared, PreparedScene):
+        return scene_or_prepared
+    if isinstance(scene_or_prepared, Scene):
+        return prepare(scene_or_prepared)
+    raise TypeError(f"expected a Scene or a PreparedScene, got {type(scene_or_prepared).__name__}")

@@ -1,0 +1,103 @@
+"""What every figure shares: matplotlib without a display, the paper's units or SI, atomic saving, chain names.
+
+Axes are in the paper's dimensionless units by default (tau = sqrt(zeta) t, v / V0, E / E0 with
+E0 = 1/2 m V0^2 the impact energy) or in SI with ``si=True`` (microseconds, m/s, mJ); forces are always in
+N. The file format follows the path's suffix (.png, .pdf, .svg). Every figure is written under a temporary
+name and renamed, so a file that exists is complete.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import analysis
+from ..errors import GranlmpError
+from ..io.atomic import atomic_path
+
+FORMATS = ("png", "pdf", "svg")
+DPI = 130
+
+
+def pyplot():
+    # Agg: figures are files; no display is needed or wanted (and none exists on a cluster node).
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+@dataclass(frozen=True)
+class Scales:
+    """Axis values and labels in the paper's units or in SI."""
+
+    t: np.ndarray
+    t_label: str
+    t_symbol: str          # for annotations, e.g. 'tau = 167.3'
+    v_unit: float          # divide m/s by this
+    v_label: str           # format with the component, e.g. 'x'
+    e_unit: float          # divide J by this
+    e_label: str
+
+
+def scales(series, si: bool) -> Scales:
+    if si:
+        return Scales(series.time_s * 1e6, r"$t$ (µs)", "t (µs)", 1.0, r"$v_{c}$ (m/s)", 1e-3, r"$E$ (mJ)")
+    return Scales(series.tau, r"$\tau = \sqrt{\zeta}\, t$", "τ", series.v0_m_s, r"$v_{c} / V_0$",
+                   analysis.impact_energy(series), r"$E / E_0$")
+
+
+def v_label(scales: Scales, component: str) -> str:
+    return scales.v_label.replace("{c}", "{" + component + "}")
+
+
+def save(fig, path) -> Path:
+    """Save atomically (:mod:`granlmp.io.atomic`); the format is the suffix's."""
+    plt = pyplot()
+    path = Path(path)
+    fmt = path.suffix.lstrip(".").lower()
+    if fmt not in FORMATS:
+        plt.close(fig)
+        raise GranlmpError(f"cannot write a figure as {path.name!r}: the suffix must be one of "
+                           f"{', '.join('.' + f for f in FORMATS)}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=DPI, format=fmt)
+    except OSError as exc:
+        raise GranlmpError(f"cannot write {path}: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)
+    return path
+
+
+def title(series, what: str) -> str:
+    return f"{series.scene.name} ({series.engine}, V0 = {series.v0_m_s:.4g} m/s): {what}"
+
+
+def chains(series) -> list[int]:
+    """The chains a figure shows, one panel each: the struck chain, then the absorbing one if there is one."""
+    other = analysis.other_chain(series)
+    return [analysis.struck_chain(series)] + ([other] if other is not None else [])
+
+
+def chain_name(series, chain: int) -> str:
+    """What a chain (or the coupling beads' group) is called in a figure."""
+    if chain == analysis.struck_chain(series):
+        return "excited chain"
+    if chain == analysis.other_chain(series):
+        return "absorbing chain"
+    if chain in analysis.coupling_groups(series):
+        return "coupling beads"
+    return f"chain {chain}"
+
+
+def heavy_indices(series, chain: int) -> list[int]:
+    """1-based indices of the heavy (reference-kind) beads of ``chain``."""
+    columns = analysis.chain_columns(series, chain)
+    heavy = series.prepared.is_reference_kind[columns]
+    return [i + 1 for i in range(len(columns)) if heavy[i]]
+
+

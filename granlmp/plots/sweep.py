@@ -1,0 +1,154 @@
+"""Figures of a sweep: a metric against one parameter (a line per value of the others) or two (a map)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..errors import SweepError
+from ..studies.sweep.spec import RADIUS_RATIO, canonical, canonical_json, safe_name
+from ..studies.sweep.store import DONE
+from ..studies.sweep.summary import METRICS, metric_label, parameter_label, summary_rows
+from .common import pyplot, save
+
+def plot_sweep(out: str | Path, metric: str, x: str, y: str | None = None, path: str | Path | None = None,
+               where: Mapping[str, str] | None = None) -> Path:
+    """Draw ``metric`` of the finished points against parameter ``x``: lines, one per value of the other
+    varied parameters (points without ``x`` as horizontal reference lines), or with ``y`` a heat map.
+
+    ``where`` keeps only the points whose parameter (canonical path) shows the given value.
+    Returns the figure's path (default ``out/plots/<metric>-vs-<x>[-<y>].png``).
+    """
+    out = Path(out)
+    if metric not in METRICS:
+        raise SweepError(f"{metric!r} is not a metric. Please choose one of: {', '.join(METRICS)}")
+    names, rows = summary_rows(out)
+    x, y = canonical(x), (canonical(y) if y else None)
+    for p in [x] + ([y] if y else []):
+        if p not in names:
+            raise SweepError(f"{p!r} is not a parameter of this sweep. Please choose one of: {', '.join(names)}")
+    where = {canonical(k): v for k, v in (where or {}).items()}
+    for k in where:
+        if k not in names:
+            raise SweepError(f"the where filter's {k!r} is not a parameter of this sweep. Please choose one of: "
+                             f"{', '.join(names)}")
+    rows = [r for r in rows if r["state"] == DONE and r[metric] is not None
+            and all(_matches(r[k], v) for k, v in where.items())]
+    if not rows:
+        raise SweepError(f"no finished point has {metric}{' with ' + str(where) if where else ''}; "
+                         f"see granlmp sweep --status {out}")
+    others = [n for n in names if n not in (x, y) and len({_key(r[n]) for r in rows}) > 1]
+    plt = pyplot()
+    title = f"{metric_label(metric)}" + (f", {_where_text(where)}" if where else "")
+    if path is None:
+        path = out / "plots" / f"{metric}-vs-{_file_part(x)}{'-' + _file_part(y) if y else ''}.png"
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+
+    if y is None:
+        fig = _lines(plt, rows, metric, x, others, title)
+    else:
+        if others:
+            raise SweepError(f"a heat map of {x} and {y} needs the other parameters fixed; "
+                             f"{', '.join(others)} vary: filter them with where (--where PARAM=VALUE)")
+        fig = _heat_map(plt, rows, metric, x, y, title)
+    return save(fig, path)
+
+
+def _lines(plt, rows: list[dict], metric: str, x: str, others: list[str], title: str):
+    """The metric against x, a line per value of the other varied parameters; points without x as levels."""
+    fig, ax = plt.subplots(figsize=(7.0, 4.4), constrained_layout=True)
+    xs_all = [r[x] for r in rows if r[x] is not None]
+    numeric = all(isinstance(v, (int, float)) for v in xs_all)
+    categories = list(dict.fromkeys(xs_all))
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(tuple(_key(r[n]) for n in others), []).append(r)
+    for g_no, (key, members) in enumerate(groups.items()):
+        label = ", ".join(f"{_short(n)} = {_fmt(members[0][n])}" for n in others) or None
+        with_x = [r for r in members if r[x] is not None]
+        color = f"C{g_no % 10}"
+        if with_x:
+            with_x.sort(key=lambda r: r[x] if numeric else categories.index(r[x]))
+            xv = [r[x] if numeric else categories.index(r[x]) for r in with_x]
+            ax.plot(xv, [r[metric] for r in with_x], "o-", color=color, label=label)
+        for r in members:
+            if r[x] is None:  # a point that does not have this parameter: a reference level
+                ax.axhline(r[metric], color=color, ls="--", lw=1.2, label=f"{label or 'baseline'} (no {_short(x)})")
+    if not numeric:
+        ax.set_xticks(range(len(categories)), [str(c) for c in categories], rotation=20, ha="right")
+    ax.set_xlabel(parameter_label(x))
+    ax.set_ylabel(metric_label(metric))
+    ax.grid(alpha=0.3)
+    if any(line.get_label() and not line.get_label().startswith("_") for line in ax.get_lines()):
+        ax.legend(fontsize=8, loc="best")
+    ax.set_title(title, fontsize=10)
+    return fig
+
+
+def _heat_map(plt, rows: list[dict], metric: str, x: str, y: str, title: str):
+    """The metric over the grid of x and y, each cell labelled with its value."""
+    import numpy as np
+
+    rows = [r for r in rows if r[x] is not None and r[y] is not None]
+    xs = _axis_values([r[x] for r in rows])
+    ys = _axis_values([r[y] for r in rows])
+    grid = np.full((len(ys), len(xs)), np.nan)
+    for r in rows:
+        grid[ys.index(r[y]), xs.index(r[x])] = r[metric]
+    fig, ax = plt.subplots(figsize=(7.0, 4.8), constrained_layout=True)
+    im = ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap="viridis")
+    for (i, j), v in np.ndenumerate(grid):
+        if np.isfinite(v):
+            ax.text(j, i, f"{v:.4g}", ha="center", va="center", fontsize=8,
+                    color="white" if v < np.nanmean(grid) else "black")
+    ax.set_xticks(range(len(xs)), [_fmt(v) for v in xs], rotation=20 if not _all_numbers(xs) else 0)
+    ax.set_yticks(range(len(ys)), [_fmt(v) for v in ys])
+    ax.set_xlabel(parameter_label(x))
+    ax.set_ylabel(parameter_label(y))
+    fig.colorbar(im, ax=ax, label=metric_label(metric))
+    ax.set_title(title, fontsize=10)
+    return fig
+
+
+def _matches(value: Any, wanted: str) -> bool:
+    if value is None:
+        return False
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        try:
+            return math.isclose(float(value), float(wanted), rel_tol=1e-9)
+        except ValueError:
+            return False
+    return str(value) == wanted
+
+
+def _key(value: Any) -> Any:
+    return canonical_json(value) if isinstance(value, (list, dict)) else value
+
+
+def _axis_values(values: list) -> list:
+    unique = list(dict.fromkeys(values))
+    return sorted(unique) if _all_numbers(unique) else unique
+
+
+def _all_numbers(values: list) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def _fmt(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _short(path: str) -> str:
+    if path.startswith("kinds.") and path.endswith(RADIUS_RATIO):
+        return f"{path.split('.')[1]} radius / R1"
+    return {"excitation.v0_bar": "V0_bar", "layout.segments": "layout"}.get(path, path)
+
+
+def _where_text(where: Mapping[str, str]) -> str:
+    return ", ".join(f"{_short(k)} = {v}" for k, v in where.items())
+
+
+def _file_part(path: str) -> str:
+    return safe_name(path.replace(".", "_"))

@@ -1,0 +1,309 @@
+"""Running a sweep's points: in a pool of worker processes that each load LAMMPS once, or on any executor.
+
+A point's errors are recorded in its error.json, never raised: the sweep goes on. A KeyboardInterrupt (or
+SIGTERM from the command line) stops the sweep; finished points stay finished.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import os
+import shutil
+import signal
+import sys
+import threading
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+from ...errors import GranlmpError, SweepError
+from ...io.atomic import json_safe, write_json
+from ...engines.lammps.contract import BINARY_DUMP_FILE, DUMP_FILE
+from .resolve import engine_from_state
+from .spec import Point, Sweep, load_sweep
+from .summary import write_summary
+from .store import (DONE, ERROR_FILE, FAILED, POINT_FILE, POINTS_DIR, RESULT_FILE, SUMMARY_CSV, SUMMARY_H5, append_event,
+                    locked, params_text, point_state, remove_leftovers, write_manifest)
+
+_worker_ready = False
+_in_pool = False   # set in the default pool's workers, which leave at once when stopped
+
+
+def prepare_worker() -> None:
+    """Import the engines and the analysis, and load LAMMPS, once in this process (any executor's worker calls it)."""
+    global _worker_ready
+    if _worker_ready:
+        return
+    from ... import analysis, engines  # noqa: F401  (imported once, not per point)
+    from ...engines.lammps.library import load_lammps
+
+    for name in engines.ENGINE_NAMES:
+        engines.get(name)
+    load_lammps()
+    _worker_ready = True
+
+
+def _pool_initializer() -> None:
+    """The default pool's worker set-up.
+
+    Workers leave SIGINT to the sweep's process, which stops them; SIGTERM
+    raises SystemExit so that a run being staged removes its temporary
+    directory; a worker whose parent dies stops itself.
+    """
+    global _in_pool
+    _in_pool = True
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    parent = os.getppid()
+
+    def watch():
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os.kill(os.getpid(), signal.SIGTERM)
+                return
+    threading.Thread(target=watch, daemon=True, name="granlmp-parent-watch").start()
+    prepare_worker()
+
+
+def run_state(state: Mapping[str, Any], point_dir: Path, keep_dump: bool):
+    """Run one state point into ``point_dir`` with its engine; return (series, settings, engine)."""
+    from ...model import RunSettings, Scene
+
+    engine, options = engine_from_state(state["engine"])
+    settings = RunSettings(**{k: v for k, v in state["run"].items() if k != "tol"})
+    if "binary_dump" in engine.options:
+        # A dump that is deleted afterwards is written in binary: nothing to format or parse.
+        options["binary_dump"] = not keep_dump
+    series = engine.run(Scene.from_dict(state["scene"]), point_dir, settings, force=True, progress=False, **options)
+    if not keep_dump:
+        for name in (DUMP_FILE, BINARY_DUMP_FILE):   # series.h5 holds all of it
+            (point_dir / name).unlink(missing_ok=True)
+    return series, settings, engine
+
+
+def run_point(task: Mapping[str, Any]) -> dict:
+    """Run one state point into ``task['dir']`` and record its result or error; return a short report.
+
+    ``task`` holds 'hash', 'state' (canonical JSON), 'parameters', 'dir'
+    (the point directory, absolute), 'out' (the sweep directory) and
+    'keep_dump'. Errors of the point are recorded, never raised.
+    """
+    prepare_worker()
+    from ...analysis import summarize
+
+    h, point_dir, out = task["hash"], Path(task["dir"]), Path(task["out"])
+    state = json.loads(task["state"])
+    record = {"hash": h, "parameters": task["parameters"], "state_point": state}
+    start = time.perf_counter()
+    try:
+        series, settings, engine = run_state(state, point_dir, task.get("keep_dump", False))
+        summary = summarize(series)
+        shutil.rmtree(point_dir.with_name(point_dir.name + ".failed"), ignore_errors=True)
+        write_json(point_dir / POINT_FILE, record)
+        result = {
+            "hash": h, "parameters": task["parameters"], "engine": series.engine,
+            "dt_tau": settings.dt_tau, "dt_s": float(series.dt_s),
+            "tau_end": float(series.tau[-1]), "n_frames": int(series.n_frames),
+            "run_time_s": time.perf_counter() - start, "loop_time_s": float(series.attrs[engine.time_attr]),
+            "summary": {k: json_safe(v) for k, v in summary.as_dict().items()},
+            "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "host": os.uname().nodename, "pid": os.getpid(),
+        }
+        write_json(point_dir / RESULT_FILE, result)   # last: the mark of a finished point
+        append_event(out, {"hash": h, "state": DONE, "time": time.time(), "run_time_s": result["run_time_s"]})
+        return {"hash": h, "state": DONE, "run_time_s": result["run_time_s"]}
+    except Exception as exc:  # any failure of one point is recorded and the sweep goes on
+        return _record_error(task, record, exc, time.perf_counter() - start)
+    except (KeyboardInterrupt, SystemExit):
+        # Stopped by the sweep: the staged run has removed its temporary directory on the way
+        # here; leave at once rather than take the next point.
+        if _in_pool_worker():
+            os._exit(143)
+        raise
+
+
+def _record_error(task: Mapping[str, Any], record: dict, exc: BaseException, run_time_s: float) -> dict:
+    """Record a point's failure (error.json, the event log); return the short report."""
+    h, point_dir, out = task["hash"], Path(task["dir"]), Path(task["out"])
+    error = {"hash": h, "parameters": task["parameters"], "type": type(exc).__name__,
+             "message": str(exc).splitlines()[0] if str(exc) else type(exc).__name__,
+             "user_error": isinstance(exc, GranlmpError),
+             "traceback": "" if isinstance(exc, GranlmpError) else traceback.format_exc(),
+             "run_time_s": run_time_s,
+             "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "host": os.uname().nodename}
+    failed_deck = point_dir.with_name(point_dir.name + ".failed")
+    if failed_deck.exists():
+        error["deck_dir"] = str(failed_deck)
+    point_dir.mkdir(parents=True, exist_ok=True)
+    (point_dir / RESULT_FILE).unlink(missing_ok=True)
+    write_json(point_dir / POINT_FILE, record)
+    write_json(point_dir / ERROR_FILE, error)
+    append_event(out, {"hash": h, "state": FAILED, "time": time.time(), "error": error["message"]})
+    return {"hash": h, "state": FAILED, "error": error["message"], "type": error["type"]}
+
+
+def _in_pool_worker() -> bool:
+    return _in_pool
+
+
+@dataclass
+class SweepReport:
+    """What a call of :func:`run_sweep` did."""
+
+    out: Path
+    total: int
+    skipped: int = 0
+    done: list[str] = field(default_factory=list)
+    failed: list[str] = field(default_factory=list)
+    not_run: list[str] = field(default_factory=list)
+    interrupted: bool = False
+    elapsed_s: float = 0.0
+
+    def text(self) -> str:
+        head = "interrupted" if self.interrupted else "finished"
+        line = (f"sweep {head} in {self.elapsed_s:.1f} s: {len(self.done)} point(s) done now, "
+                f"{self.skipped} already done, {len(self.failed)} failed")
+        if self.not_run:
+            line += f", {len(self.not_run)} not finished (run the same command again to do them)"
+        lines = [line, f"  summary: {self.out / SUMMARY_CSV}, {self.out / SUMMARY_H5}"]
+        if self.failed or self.interrupted:
+            lines.append(f"  points by state: granlmp sweep --status {self.out}")
+        return "\n".join(lines)
+
+
+def run_sweep(sweep: Sweep | str | Path, out: str | Path, executor: cf.Executor | None = None,
+              jobs: int | None = None, progress: bool = True,
+              log: Callable[[str], None] | None = None) -> SweepReport:
+    """Run every unfinished point of ``sweep`` into ``out``; return what happened.
+
+    Parameters
+    ----------
+    sweep : Sweep or path of a sweep file
+    out : path
+        The sweep directory (created if missing); points go to ``out/points/<hash>/``.
+    executor : concurrent.futures.Executor, optional
+        Where points run (e.g. a Dask client's ``get_executor()``); it must
+        see ``out`` at the same path. Default: a process pool of ``jobs``
+        workers that each load LAMMPS once.
+    jobs : int, optional
+        Worker processes of the default pool (default ``os.cpu_count()``).
+    progress : bool
+        A progress bar on stderr (done / failed / remaining, ETA).
+
+    A KeyboardInterrupt stops the sweep: points not started are not run,
+    the default pool's running points are stopped (they stay unfinished),
+    the summary of what finished is written, and the report says so.
+    """
+    if not isinstance(sweep, Sweep):
+        sweep = load_sweep(sweep)
+    if jobs is None:
+        jobs = os.cpu_count() or 1
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise SweepError(f"jobs must be a whole number >= 1, got {jobs!r}")
+    log = log or (lambda message: print(message, file=sys.stderr, flush=True))
+    out = Path(out).absolute()
+    points_dir = out / POINTS_DIR
+    try:
+        points_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepError(f"cannot create {points_dir}: {exc.strerror}") from None
+    started = time.perf_counter()
+    with locked(out):
+        remove_leftovers(points_dir)
+        write_manifest(out, sweep)
+        pending = [p for p in sweep.points if point_state(points_dir / p.hash, p.hash) != DONE]
+        report = SweepReport(out=out, total=len(sweep.points), skipped=len(sweep.points) - len(pending))
+        where = (f"{min(jobs, len(pending))} worker process(es)" if executor is None
+                 else type(executor).__name__)
+        log(f"sweep {sweep.name}: {len(sweep.points)} point(s), {report.skipped} already done, "
+            + (f"{len(pending)} to run on {where} -> {out}" if pending else f"nothing to run -> {out}"))
+        if pending:
+            _run_pending(sweep, pending, out, executor, jobs, progress, report)
+        write_summary(out)
+    report.elapsed_s = time.perf_counter() - started
+    return report
+
+
+def _run_pending(sweep: Sweep, pending: list[Point], out: Path, executor: cf.Executor | None, jobs: int,
+                 progress: bool, report: SweepReport) -> None:
+    from tqdm import tqdm
+
+    own = executor is None
+    if own:
+        import multiprocessing
+
+        from ...engines.lammps.library import lammps_loaded
+        # fork starts workers in milliseconds, but only a process that has not initialised MPI
+        # (has not loaded LAMMPS) may be forked into processes that each run LAMMPS.
+        methods = multiprocessing.get_all_start_methods()
+        fresh = not lammps_loaded()
+        context = multiprocessing.get_context("fork" if fresh and "fork" in methods
+                                              else "forkserver" if "forkserver" in methods else None)
+        executor = cf.ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=context,
+                                          initializer=_pool_initializer)
+    futures: dict[cf.Future, Point] = {}
+    bar = None
+    try:
+        for p in pending:
+            task = {"hash": p.hash, "state": p.state_json, "parameters": dict(p.parameters),
+                    "dir": str(out / POINTS_DIR / p.hash), "out": str(out), "keep_dump": sweep.keep_dump}
+            futures[executor.submit(run_point, task)] = p
+        bar = tqdm(total=len(pending), unit="point", desc=f"sweep {sweep.name}", disable=not progress,
+                   dynamic_ncols=True, smoothing=0.1)
+        bar.set_postfix_str(f"done 0, failed 0, remaining {len(pending)}")
+        remaining = set(futures)
+        for future in cf.as_completed(futures):
+            remaining.discard(future)
+            p = futures[future]
+            try:
+                result = future.result()
+            except Exception as exc:  # the worker itself died (a crash in LAMMPS, or out of memory)
+                result = _record_lost_worker(out, p, exc)
+            (report.done if result["state"] == DONE else report.failed).append(p.hash)
+            if result["state"] == FAILED and bar is not None:
+                bar.write(f"point {p.hash} ({params_text(p.parameters)}) failed: {result['error']}")
+            bar.set_postfix_str(f"done {len(report.done)}, failed {len(report.failed)}, "
+                                f"remaining {len(remaining)}", refresh=False)
+            bar.update(1)
+    except KeyboardInterrupt:
+        report.interrupted = True
+        for future in futures:
+            future.cancel()
+        if own:
+            _stop_pool(executor)
+        report.not_run = [p.hash for f, p in futures.items()
+                          if p.hash not in report.done and p.hash not in report.failed]
+    finally:
+        if bar is not None:
+            bar.close()
+        if own and not report.interrupted:
+            executor.shutdown(wait=True)
+
+
+def _stop_pool(executor: cf.ProcessPoolExecutor) -> None:
+    """Stop a process pool now: no new points, running ones terminated (they stay unfinished)."""
+    # The executor has no public way to stop running calls; its processes are stopped directly.
+    processes = list(getattr(executor, "_processes", {}).values())
+    executor.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        if proc.is_alive():
+            proc.terminate()
+    deadline = time.monotonic() + 10.0
+    for proc in processes:
+        proc.join(max(0.0, deadline - time.monotonic()))
+        if proc.is_alive():
+            proc.kill()
+            proc.join(1.0)
+
+
+def _record_lost_worker(out: Path, p: Point, exc: BaseException) -> dict:
+    point_dir = out / POINTS_DIR / p.hash
+    message = f"the worker running this point stopped: {type(exc).__name__}: {exc}".splitlines()[0]
+    point_dir.mkdir(parents=True, exist_ok=True)
+    write_json(point_dir / ERROR_FILE, {"hash": p.hash, "parameters": dict(p.parameters),
+                                         "type": type(exc).__name__, "message": message, "user_error": False})
+    append_event(out, {"hash": p.hash, "state": FAILED, "time": time.time(), "error": message})
+    return {"hash": p.hash, "state": FAILED, "error": message}
