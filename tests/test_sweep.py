@@ -112,6 +112,21 @@ v0_m_s = 0.5
     assert second["run"]["dt_tau"] == 0.02
 
 
+def test_engines_by_their_registry_names_are_the_older_spelling():
+    """engine = "rk4" / "dop853" (the registry's names) and engine = "reference" with method = ... (sweep files
+    of before) are one state point: the same hash, so existing sweep directories keep their finished points."""
+    for name in ("rk4", "dop853"):
+        new = sw.sweep_from_dict({"base": "chain-1d", "engine": name})
+        old = sw.sweep_from_dict({"base": "chain-1d", "engine": "reference", "method": name})
+        assert new.points[0].hash == old.points[0].hash
+    dop = sw.sweep_from_dict({"base": "chain-1d", "engine": "dop853", "rtol": 1e-9}).points[0].state["engine"]
+    assert dop == {"name": "reference", "method": "dop853", "rtol": 1e-9}
+    with pytest.raises(SweepError, match="rtol applies to the engine dop853 only"):
+        sw.sweep_from_dict({"base": "chain-1d", "engine": "rk4", "rtol": 1e-9})
+    with pytest.raises(SweepError, match="engine 'gromacs' is not valid. Please choose one of: lammps, rk4, dop853"):
+        sw.sweep_from_dict({"base": "chain-1d", "engine": "gromacs"})
+
+
 @pytest.mark.parametrize("text, message", [
     ("base = 'chain-1d'\nbogus = 1\n", "'bogus' is not a valid key of a sweep file. Please choose from: name, base"),
     ("[[grid]]\nv0_bar = [1e-4]\n", "missing key 'base'"),

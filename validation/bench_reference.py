@@ -25,7 +25,9 @@ import numpy as np
 
 import granlmp
 from granlmp import RunSettings, preset, run_lammps
-from granlmp.reference import Equations, solve
+from granlmp.engines.reference import kernels
+from granlmp.engines.reference.equations import Equations
+from granlmp.engines.reference.integrators import solve
 
 HERE = Path(__file__).parent
 TAU_END = 400.0
@@ -53,14 +55,14 @@ def cpu_model() -> str:
 
 def main() -> int:
     scene = preset("paper-homogeneous")
-    n = len(scene.beads)
-    heavy = np.array([b.kind == "heavy" for b in scene.beads])
-    eq = Equations.of(scene)
-    from granlmp import _compiled
+    p = granlmp.prepare(scene)  # once: every solve and run below takes the prepared scene
+    n = p.n_beads
+    heavy = np.array([b.kind == "heavy" for b in p.beads])
+    eq = Equations.of(p)
     q = np.random.default_rng(0).uniform(-1, 1, (n, 2)) * 3e-5
     out = np.empty((n, 2))
     args = eq.kernel_args
-    _compiled.accelerations(q, *args, out)  # compile / load the cache outside the timing
+    kernels.accelerations(q, *args, out)  # compile / load the cache outside the timing
 
     def per_call(fn, calls):
         t = time.perf_counter()
@@ -69,11 +71,11 @@ def main() -> int:
         return (time.perf_counter() - t) / calls
 
     rhs_np = [per_call(lambda: eq.accelerations(q), 2000) for _ in range(5)]
-    rhs_c = [per_call(lambda: _compiled.accelerations(q, *args, out), 20000) for _ in range(5)]
+    rhs_c = [per_call(lambda: kernels.accelerations(q, *args, out), 20000) for _ in range(5)]
 
     def frames(dt, method="rk4", compiled=True, rtol=1e-12):
         s = RunSettings(tau_end=TAU_END, dt_tau=dt, frame_every_tau=0.5)
-        return solve(scene, s, method, rtol=rtol, compiled=compiled)[1]
+        return solve(p, s, method, rtol=rtol, compiled=compiled)[1]
 
     def vel(y):
         return y[:, 2 * n:].reshape(len(y), n, 2) / scene.v0_bar
@@ -98,7 +100,7 @@ def main() -> int:
     lammps_rows = []
     for dt in (0.01, 0.001, 0.0005, 0.0004):
         settings = RunSettings(tau_end=TAU_END, dt_tau=dt, frame_every_tau=0.5)
-        t = timed(lambda: run_lammps(scene, None, settings, progress=False), repeats=3 if dt < 0.001 else 1)
+        t = timed(lambda: run_lammps(p, None, settings, progress=False), repeats=3 if dt < 0.001 else 1)
         s = t[3]
         err = heavy_error(np.stack([s.vx, s.vy], -1) / scene.v0_m_s, truth)
         lammps_rows.append((f"LAMMPS dt {dt:g} (whole run_lammps; loop {s.attrs['loop_time_s']:.2f} s)", t, err))
@@ -123,9 +125,11 @@ def main() -> int:
         "",
         "## One right-hand-side evaluation",
         "",
-        f"- numpy definition (`Equations.accelerations`): median {statistics.median(rhs_np) * 1e6:.1f} us "
+        "- numpy definition (`granlmp.engines.reference.equations.Equations.accelerations`): "
+        f"median {statistics.median(rhs_np) * 1e6:.1f} us "
         f"(min-max of 5 batches {min(rhs_np) * 1e6:.1f}-{max(rhs_np) * 1e6:.1f})",
-        f"- compiled kernel (`_compiled.accelerations`): median {statistics.median(rhs_c) * 1e6:.2f} us "
+        "- compiled kernel (`granlmp.engines.reference.kernels.accelerations`): "
+        f"median {statistics.median(rhs_c) * 1e6:.2f} us "
         f"({min(rhs_c) * 1e6:.2f}-{max(rhs_c) * 1e6:.2f}), "
         f"{statistics.median(rhs_np) / statistics.median(rhs_c):.0f} times faster",
         "",
@@ -151,7 +155,8 @@ def main() -> int:
         "",
         "Notes: a LAMMPS timing is the whole `run_lammps` call into a temporary directory (deck, LAMMPS "
         "start-up and run, dump writing and reading, series.h5); a reference timing is the solve to frames "
-        "(`reference.solve`; building its Series adds a few hundredths of a second). The compiled kernel is loaded from "
+        "(`granlmp.engines.reference.integrators.solve`; building its Series adds a few hundredths of a second). "
+        "The compiled kernel is loaded from "
         "numba's on-disk cache, so the first call in a process costs about half a second more; it is "
         "warmed before the timings. DOP853 is far slower than RK4 here and no more accurate: the Hertz "
         "force's (3/2) power makes the right-hand side non-smooth where contacts open and close, which "

@@ -127,12 +127,12 @@ side with the code before it (series arrays bit-identical):
 
 | stage of a point | before | now | change |
 |---|---|---|---|
-| reading the text dump (801 frames) | 0.17 s in a stage run (0.124 s side by side; 0.29 s under cProfile) | 0.13 s (0.104 s side by side) | atom lines of many frames to one `np.loadtxt` call (`granlmp/dump.py`) |
-| rendering the deck | 22 ms | 4 ms | Jinja2 environment and templates compiled once per process (`granlmp/deck.py`) |
-| series from the dump | 0.03 s | 0.014 s | contact energies a block of frames at a time, `np.take`, no `np.add.at` (`granlmp/contacts.py`) |
+| reading the text dump (801 frames) | 0.17 s in a stage run (0.124 s side by side; 0.29 s under cProfile) | 0.13 s (0.104 s side by side) | atom lines of many frames to one `np.loadtxt` call (`granlmp/io/dump/text.py`) |
+| rendering the deck | 22 ms | 4 ms | Jinja2 environment and templates compiled once per process (`granlmp/engines/lammps/deck.py`) |
+| series from the dump | 0.03 s | 0.014 s | contact energies a block of frames at a time, `np.take`, no `np.add.at` (`granlmp/physics/energies.py`) |
 | series.h5 | 0.05 s | 0.05 s | unchanged (compression costs more time than it saves, validation/overhead.md) |
 
-Parsing the dump in a thread while LAMMPS runs (`granlmp/dump.py`
+Parsing the dump in a thread while LAMMPS runs (`granlmp/io/dump/follower.py`
 `DumpFollower`) is not used for sweep points: their dumps are small (under
 2 million numbers), and with --jobs equal to the cores there is no core for
 the thread; on a busy machine it slowed the LAMMPS loop by more than it hid.

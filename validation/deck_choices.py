@@ -12,6 +12,7 @@ is compared with the current deck's: the choices must not change the result.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import re
 import shutil
 import statistics
@@ -22,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from granlmp import RunSettings, chain_1d, preset, render_deck, two_chain
-from granlmp.deck import DUMP_FILE, INPUT_FILE
-from granlmp.dump import read_dump
+from granlmp import RunSettings, chain_1d, prepare, preset, render_deck, two_chain
+from granlmp.engines.lammps.contract import INPUT_FILE
+from granlmp.io.dump import read_dump
 
 HERE = Path(__file__).parent
 # this Python's lmp first: a PATH entry (a pyenv shim) may belong to another environment
@@ -48,7 +49,7 @@ def walls_on_all(text: str) -> str:
 
 def dump_xyz(text: str) -> str:
     """x y z in the dump, as MDAnalysis's DumpReader requires."""
-    return text.replace("dump.granlmp id vx", "dump.granlmp id x y z vx")
+    return text.replace("${dump_file} id vx", "${dump_file} id x y z vx")
 
 
 def check_every_step(text: str) -> str:
@@ -88,26 +89,28 @@ def variants(text: str) -> dict[str, str]:
 
 
 def measure(label, scene, settings, repeat, work: Path) -> list[str]:
-    deck = render_deck(scene, settings)
+    p = prepare(scene)
+    deck = render_deck(p, settings)
     runs = variants(deck.files[INPUT_FILE])
     times: dict[str, list[dict]] = {name: [] for name in runs}
     for _ in range(repeat):
         for n, (name, text) in enumerate(runs.items()):
             d = work / f"{label}-{n}"
             shutil.rmtree(d, ignore_errors=True)
-            type(deck)(files={**deck.files, INPUT_FILE: text}, n_steps=deck.n_steps, frame_stride=deck.frame_stride,
-                       dt_s=deck.dt_s, dump_columns=deck.dump_columns, wall_fixes=deck.wall_fixes).write(d)
+            dataclasses.replace(deck, files={**deck.files, INPUT_FILE: text}).write(d)
+            # lmp -in in.granlmp in the deck's directory: the deck's ${data_file} and ${dump_file} default to
+            # the file names there
             subprocess.run([LMP, "-in", INPUT_FILE], cwd=d, check=True, capture_output=True)
             times[name].append(breakdown(d / "log.lammps"))
     # the choices change no number of the dump
-    ref = read_dump(work / f"{label}-{len(runs) - 2}" / DUMP_FILE, deck.dump_columns)
+    ref = read_dump(work / f"{label}-{len(runs) - 2}" / deck.dump_file, deck.dump_columns)
     worst = 0.0
     for n in range(len(runs) - 2):
-        other = read_dump(work / f"{label}-{n}" / DUMP_FILE, deck.dump_columns)
+        other = read_dump(work / f"{label}-{n}" / deck.dump_file, deck.dump_columns)
         for c in deck.dump_columns:
             scale = max(np.abs(ref.columns[c]).max(), 1e-300)
             worst = max(worst, float(np.abs(other.columns[c] - ref.columns[c]).max() / scale))
-    lines = [f"### {label}: {len(scene.beads)} beads, {deck.n_steps} steps, "
+    lines = [f"### {label}: {p.n_beads} beads, {deck.n_steps} steps, "
              f"{deck.n_steps // deck.frame_stride + 1} frames, {repeat} runs each",
              "", "| deck | Loop (s) | " + " | ".join(SECTIONS) + " |", "|---|---|" + "---|" * len(SECTIONS)]
     for name, runs_ in times.items():
@@ -175,7 +178,7 @@ NOTES = """
   (its force is zero; series.h5 still has its wall_force dataset, all zeros). Same dump, bit for bit.
 - **Dump: `id vx vy c_u[1] c_u[2]` and the kept walls' force columns only.** Positions are x0 + u (float64),
   so x y z are not needed; MDAnalysis's DumpReader (2.11) does require them ("No coordinate information
-  detected"), which is why granlmp reads dumps with its own streaming numpy reader (granlmp/dump.py,
+  detected"), which is why granlmp reads dumps with its own streaming numpy reader (granlmp/io/dump/text.py,
   checked against MDAnalysis bit for bit in tests/test_lammps.py).
 - **Neighbour list: `neigh_modify delay 0 every N check yes`** with N (at most 1000) such that no bead covers a
   quarter of the skin in N steps. Displacements are micrometres against a skin of 0.1 R_min, so the list of

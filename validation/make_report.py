@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from granlmp import RunSettings, analysis, plots, preset, run_lammps, run_reference
-from granlmp.compare import compare
+from granlmp import RunSettings, analysis, plots, prepare, preset, run_lammps, run_reference
+from granlmp.analysis import compare
 
 HERE = Path(__file__).parent
 FIGURES = HERE / "figures" / "report"
@@ -40,7 +40,7 @@ def machine() -> str:
 def run_all(root: Path) -> dict:
     runs = {}
     for name in SCENES:
-        scene = preset(name)
+        scene = prepare(preset(name))  # once, for both engines
         start = time.perf_counter()
         lam = run_lammps(scene, root / name, SETTINGS, progress=False)
         t_lam = time.perf_counter() - start
@@ -171,7 +171,7 @@ def table(runs: dict) -> list[str]:
     for name in SCENES:
         c = runs[name]["cmp"]
         worst = ("The largest errors are on coupling and light beads, whose contacts are the shortest."
-                 if runs[name]["lammps"].scene.chains == 2 else "")
+                 if runs[name]["lammps"].scene.layout.chains == 2 else "")
         row(f"LAMMPS against reference, {SHORT[name]}: max |dv| / V0, heavy beads (all beads)", "",
             f"{c.max_dv_heavy:.1e} ({c.max_dv_all:.1e})", "0 (it is the reference)", "",
             f"Velocity Verlet at dt = 0.01 tau; energy drift LAMMPS {c.energy_drift_a:.1e}, reference "

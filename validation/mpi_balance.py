@@ -17,10 +17,10 @@ import sys
 import tempfile
 from pathlib import Path
 
-from granlmp import RunSettings, render_deck, two_chain
-from granlmp.contacts import bead_arrays, build_network
-from granlmp.deck import INPUT_FILE, TOUCHING_PAIR_COST, touching_pairs
-from granlmp.lammps_run import mpi_launcher
+from granlmp import RunSettings, prepare, render_deck, two_chain
+from granlmp.engines.lammps.balance import TOUCHING_PAIR_COST, touching_pairs
+from granlmp.engines.lammps.contract import INPUT_FILE
+from granlmp.engines.lammps.library import mpi_launcher
 from granlmp.machine import machine_text
 
 HERE = Path(__file__).parent
@@ -39,15 +39,16 @@ def main() -> int:
     args = parser.parse_args()
     mpiexec, lmp = mpi_launcher()
     scene = two_chain([("heavy", 13334, True)], v0_bar=1e-4, name="coupled-13334")
+    p = prepare(scene)  # once: the network, the pair test and both decks use it
     settings = RunSettings(dt_tau=0.01, tau_end=20.0, frame_every_tau=20.0)
     # the pairs LAMMPS takes as touching at t = 0, in each half of the box
-    net, x = build_network(scene), bead_arrays(scene)["position"][:, 0]
+    net, x = p.network, p.position[:, 0]
     left = x[net.pair_i] < 0.5 * (x.min() + x.max())
-    pair_touch = touching_pairs(scene)
+    pair_touch = touching_pairs(p)
     runs = {"serial": [], "2 ranks, even split": [], "2 ranks, weighted balance (granlmp's MPI deck)": []}
     with tempfile.TemporaryDirectory(prefix="mpi-balance-") as tmp:
-        serial = render_deck(scene, settings).write(Path(tmp) / "serial")
-        balanced = render_deck(scene, settings, n_ranks=2).write(Path(tmp) / "balanced")
+        serial = render_deck(p, settings).write(Path(tmp) / "serial")
+        balanced = render_deck(p, settings, n_ranks=2).write(Path(tmp) / "balanced")
         commands = {"serial": ([lmp, "-in", INPUT_FILE], serial),
                     "2 ranks, even split": ([mpiexec, "-n", "2", lmp, "-in", INPUT_FILE], serial),
                     "2 ranks, weighted balance (granlmp's MPI deck)": ([mpiexec, "-n", "2", lmp, "-in", INPUT_FILE],
@@ -66,13 +67,14 @@ def main() -> int:
     lines = [
         "# Balancing the MPI ranks' work", "",
         f"Machine: {machine_text()}. Regenerate with `python validation/mpi_balance.py --repeat {args.repeat}`.", "",
-        f"{len(scene.beads)} beads (two coupled chains of 13,334 heavy beads), 2,000 steps, two frames; LAMMPS's "
+        f"{p.n_beads} beads (two coupled chains of 13,334 heavy beads), 2,000 steps, two frames; LAMMPS's "
         "timings (s), median (min-max) of the runs, alternating. Min and max are over the ranks.", "",
         "Pairs that LAMMPS takes as touching at t = 0 (distance below the sum of the radii, so a full force "
         f"evaluation; the beads are placed in exact contact, so rounding decides): {int(pair_touch[left].sum())} "
         f"of {int(left.sum())} in the left half of the box, {int(pair_touch[~left].sum())} of {int((~left).sum())} "
         f"in the right. granlmp's MPI decks weigh each bead 1 + {TOUCHING_PAIR_COST} per half of such a pair "
-        "(`deck.bead_costs`) and run `balance 1.0 shift x 20 1.0 weight var cost` before the run.", "",
+        "(`bead_costs`, granlmp/engines/lammps/balance.py) and run `balance 1.0 shift x 20 1.0 weight var cost` "
+        "before the run.", "",
         "| run | " + " | ".join(keys) + " | speed-up |", "|---|" + "---|" * (len(keys) + 1),
     ]
     for name, rs in runs.items():

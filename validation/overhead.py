@@ -49,27 +49,34 @@ def wall(cmd, cwd=None) -> float:
 
 def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float]:
     """Seconds of each stage of one run (the same calls as granlmp run [--binary-dump]), timed in this process."""
-    from granlmp.contacts import MotionEnergies, bead_arrays, build_network
-    from granlmp.deck import DUMP_FILE, render_deck
-    from granlmp.dump import DumpFollower, read_binary_dump, read_dump
-    from granlmp.pipeline import dump_numbers_at_most, follow_dump, use_worker
-    from granlmp.lammps_run import LammpsWorker, load_lammps, run_deck
-    from granlmp.scene import RunSettings, load
-    from granlmp.series import Series
+    from granlmp.engines.lammps.contract import UX_COLUMN, UY_COLUMN
+    from granlmp.engines.lammps.deck import render_deck
+    from granlmp.engines.lammps.engine import dump_numbers_at_most, follow_dump, series_from_dump, use_worker
+    from granlmp.engines.lammps.library import load_lammps
+    from granlmp.engines.lammps.session import run_deck
+    from granlmp.engines.lammps.worker import LammpsWorker
+    from granlmp.io.dump import DumpFollower, read_binary_dump, read_dump
+    from granlmp.model import RunSettings, load
+    from granlmp.physics import prepare
+    from granlmp.physics.energies import MotionEnergies
 
     t = {}
     scene, settings = load(scene_spec)
     settings = settings or RunSettings()
+    # as in granlmp.engines.lammps.engine (LammpsEngine.run): the scene is prepared once, before anything else
     start = time.perf_counter()
-    # as in granlmp.pipeline.run_lammps: a big text dump runs in a worker process, which loads LAMMPS meanwhile
+    p = prepare(scene)
+    t["prepare scene"] = time.perf_counter() - start
+    start = time.perf_counter()
+    # a big text dump runs in a worker process, which loads LAMMPS meanwhile
     worker = None
-    if not binary and use_worker(dump_numbers_at_most(scene, settings)):
+    if not binary and use_worker(dump_numbers_at_most(p, settings)):
         worker = LammpsWorker()
     else:
         load_lammps()
     t["start worker" if worker else "load lammps module"] = time.perf_counter() - start
     start = time.perf_counter()
-    deck = render_deck(scene, settings, binary_dump=binary)
+    deck = render_deck(p, settings, binary_dump=binary)
     shutil.rmtree(work / "stages", ignore_errors=True)
     d = deck.write(work / "stages", overwrite=True)
     t["render and write deck"] = time.perf_counter() - start
@@ -77,18 +84,20 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
         start = time.perf_counter()
         worker.loaded()
         t["then wait for the worker's LAMMPS"] = time.perf_counter() - start
-    expected = deck.n_steps // deck.frame_stride + 1
+    expected = deck.n_frames
     follower = energies = None
-    if not binary and follow_dump(expected * len(scene.beads) * len(deck.dump_columns)):
-        # as in run_lammps: the follower's thread also computes the contact energies of what it parsed
-        energies = MotionEnergies(build_network(scene), bead_arrays(scene)["position"], expected, len(scene.beads))
-        follower = DumpFollower(d / DUMP_FILE, deck.dump_columns, expected,
-                                on_frames=lambda c, n: energies.extend(c["c_u[1]"], c["c_u[2]"], n))
+    if not binary and follow_dump(expected * p.n_beads * len(deck.dump_columns)):
+        # as in the engine: the follower's thread also computes the contact energies of what it parsed
+        energies = MotionEnergies(p, expected)
+        follower = DumpFollower(d / deck.dump_file, deck.dump_columns, expected,
+                                on_frames=lambda c, n: energies.extend(c[UX_COLUMN], c[UY_COLUMN], n))
     if worker is not None:
         with worker:
-            t["LAMMPS steps (loop)"] = worker.run(d, deck.n_steps, progress=False, follower=follower)
+            t["LAMMPS steps (loop)"] = worker.run(d, deck.n_steps, progress=False, follower=follower,
+                                                  dump_file=deck.dump_file)
     else:
-        t["LAMMPS steps (loop)"] = run_deck(d, deck.n_steps, progress=False, follower=follower)
+        t["LAMMPS steps (loop)"] = run_deck(d, deck.n_steps, progress=False, follower=follower,
+                                            dump_file=deck.dump_file)
     start = time.perf_counter()
     if follower is not None:
         followed = follower._stream.parser.n_frames if follower._stream is not None else 0
@@ -99,10 +108,10 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
     elif binary:
         raw = read_binary_dump(d / deck.dump_file, deck.dump_columns)
     else:
-        raw = read_dump(d / DUMP_FILE, deck.dump_columns, expected_frames=expected)
+        raw = read_dump(d / deck.dump_file, deck.dump_columns, expected_frames=expected)
     t["read dump (after the loop)"] = time.perf_counter() - start
     start = time.perf_counter()
-    series = Series.from_lammps_dump(raw, scene, deck, energies=energies)
+    series = series_from_dump(raw, p, deck, energies=energies)
     t["build series (after the loop)"] = time.perf_counter() - start
     start = time.perf_counter()
     series.to_h5(d / "series.h5")
@@ -195,20 +204,21 @@ Then, measured side by side in one script on this machine (2 cores shared with o
 medians of repeats, range in brackets; every change leaves the series arrays bit-identical, checked on
 both scenes with `np.array_equal` against the arrays of the code before it):
 
-- **Series building** (granlmp/contacts.py `ContactNetwork.motion_energies`, used by
-  granlmp/series.py `from_motion`): the pair, wall and near-pair overlaps and energies are computed a
-  block of frames at a time (about 2^18 contacts a block) with `np.take` along the bead axis, and the
-  per-bead potential energy is summed through a (rank x bead) table of each bead's terms instead of
-  `np.add.at`, in the order `np.add.at` summed them. 6,000-bead scene: 6.6-8.7 s -> 1.1-1.6 s (the
-  whole-array form made (1001 x 18,457 x 2) temporaries for the near pairs alone, 300 MB each).
-- **Dump parsing** (granlmp/dump.py): frames are still checked header by header, but their atom lines
-  go to `np.loadtxt` many frames to a call (a run of frames up to the 8 MB block). paper-homogeneous:
+- **Series building** (granlmp/physics/energies.py `MotionEnergies`, used by granlmp/physics/motion.py
+  `series_from_motion`): the pair, wall and near-pair overlaps and energies are computed a block of frames
+  at a time (about 2^18 contacts a block) with `np.take` along the bead axis, and the per-bead potential
+  energy is summed through a (rank x bead) table of each bead's terms instead of `np.add.at`, in the order
+  `np.add.at` summed them. 6,000-bead scene: 6.6-8.7 s -> 1.1-1.6 s (the whole-array form made (1001 x
+  18,457 x 2) temporaries for the near pairs alone, 300 MB each).
+- **Dump parsing** (granlmp/io/dump/text.py): frames are still checked header by header, but their atom
+  lines go to `np.loadtxt` many frames to a call (a run of frames up to the 8 MB block). paper-homogeneous:
   0.124 -> 0.104 s for the 801 frames (the per-call cost was a fifth); 6,000-bead frames (294 kB
   each): no change (0.97 vs 0.94 s per 40 MB), since there the cost is the parsing of `%.17g` numbers
   itself, about 140 ns each. `np.fromstring(sep=" ")` and `float()` of `bytes.split()` give the same
   doubles but are 20-40 % slower than `np.loadtxt`, so they were dropped. A frame whose last line lacks
   its newline is now reported as incomplete (its last number may have been cut short) instead of read.
-- **Parsing while LAMMPS runs** (`DumpFollower`, started by granlmp/lammps_run.py (`run_deck`, `LammpsWorker.run`) for
+- **Parsing while LAMMPS runs** (`DumpFollower`, granlmp/io/dump/follower.py, started by `run_deck`
+  (granlmp/engines/lammps/session.py) and `LammpsWorker.run` (granlmp/engines/lammps/worker.py) for
   `granlmp run` when the dump will hold at least 2 million numbers, so never for the paper's scenes or
   sweep points): a thread parses the frames that the next frame's `ITEM: TIMESTEP` shows complete;
   the last frame, or all of them should the thread fail, is read after the run. 6,000-bead scene at
@@ -219,32 +229,31 @@ both scenes with `np.array_equal` against the arrays of the code before it):
     (49.1-60.6) against 47.1 s (45.0-49.3), the loop itself slowing by 20 s. So the thread now parses
     only while /proc/stat shows an idle core (counting its own use), and otherwise waits and leaves the
     frames to after the run: busy machine 48.8 s against 45.7 s (one pair; the loop 31.3 vs 29.7 s).
-- **LAMMPS in a process free of numpy** (granlmp/lammps_worker.py, `LammpsWorker` in granlmp/lammps_run.py).
-  The same deck through the same lammps module spends 1.97 s in LAMMPS's Output row in a process that has
-  imported numpy and 1.53 s in one that has not (2,000 steps of the 6,000-bead scene, a frame every 10
-  steps; validation/printf_check.md, `python validation/printf_check.py`). Loading numpy's bundled
-  libquadmath alone does it: its constructor registers printf handlers for `%f %e %g`, after which glibc
-  formats every number on its slow path. So a run with a text dump of 4 million numbers or more goes
-  through a worker process that imports only the
-  standard library, granlmp.lammps_run (granlmp's package import is lazy) and the lammps module; it starts
-  while the deck renders, reports progress, errors and the energy guard as the in-process run does, dies
-  with its parent (`PR_SET_PDEATHSIG`) and writes the same dump bit for bit (tests/test_lammps.py,
-  tests/test_guards.py). Smaller runs stay in-process, where the lammps module stays loaded from run to
-  run: a worker costs about 0.2 s to start, the printf handlers about 45 ns a dump number. The 6,000-bead
-  run: 33.9 s -> 28.3 s (1.41x -> 1.19x).
+- **LAMMPS in a process free of numpy** (`LammpsWorker`, granlmp/engines/lammps/worker.py). The same deck
+  through the same lammps module spends 1.97 s in LAMMPS's Output row in a process that has imported numpy
+  and 1.53 s in one that has not (2,000 steps of the 6,000-bead scene, a frame every 10 steps;
+  validation/printf_check.md, `python validation/printf_check.py`). Loading numpy's bundled libquadmath
+  alone does it: its constructor registers printf handlers for `%f %e %g`, after which glibc formats every
+  number on its slow path. So a run with a text dump of 4 million numbers or more goes through a worker
+  process that imports only the standard library, granlmp.engines.lammps.session and .worker (granlmp's
+  package imports are lazy) and the lammps module; it starts while the deck renders, reports progress,
+  errors and the energy guard as the in-process run does, dies with its parent (`PR_SET_PDEATHSIG`) and
+  writes the same dump bit for bit (tests/test_lammps.py, tests/test_guards.py). Smaller runs stay
+  in-process, where the lammps module stays loaded from run to run: a worker costs about 0.2 s to start, the
+  printf handlers about 45 ns a dump number. The 6,000-bead run: 33.9 s -> 28.3 s (1.41x -> 1.19x).
 - **The measurement itself.** Until this version the script ran `granlmp` and `lmp` found on PATH; on this
   machine those were pyenv shims running another environment's, older, copy of granlmp. It now runs the
   entry points beside the Python that runs it (validation/deck_choices.py too).
-- **Series building on two threads**: `motion_energies` hands its frame blocks to a thread pool (numpy
-  releases the GIL in them; the blocks write disjoint frames, so the numbers are the same).
-  `timestep.contact_times` (which the energy guard's check interval needs) groups the contacts with numpy
-  instead of a Python loop.
-- **Contact energies while LAMMPS runs**: the follower's thread, which is idle two thirds of the loop,
-  also computes the contact energies of the frames it has parsed (`contacts.MotionEnergies`: a frame's
-  numbers do not depend on when or in which block it is computed; tests/test_lammps.py checks the series
-  bit for bit against the one rebuilt from the finished dump). After the loop only the last frames are
-  left: the 6,000-bead run 28.6 s -> 27.8 s (1.22x -> 1.17x, medians of 5).
-- **Deck rendering** (granlmp/deck.py): the Jinja2 environment and templates are compiled once per
+- **Series building on two threads**: `MotionEnergies.extend` (granlmp/physics/energies.py) hands its frame
+  blocks to a thread pool (numpy releases the GIL in them; the blocks write disjoint frames, so the numbers
+  are the same). `granlmp.physics.timestep.contact_times` (which the energy guard's check interval needs)
+  groups the contacts with numpy instead of a Python loop.
+- **Contact energies while LAMMPS runs**: the follower's thread, which is idle two thirds of the loop, also
+  computes the contact energies of the frames it has parsed (`granlmp.physics.energies.MotionEnergies`: a
+  frame's numbers do not depend on when or in which block it is computed; tests/test_lammps.py checks the
+  series bit for bit against the one rebuilt from the finished dump). After the loop only the last frames
+  are left: the 6,000-bead run 28.6 s -> 27.8 s (1.22x -> 1.17x, medians of 5).
+- **Deck rendering** (granlmp/engines/lammps/deck.py): the Jinja2 environment and templates are compiled once per
   process (`functools.lru_cache`): 22 ms -> 4 ms a deck (paper-homogeneous, median of 20). It matters
   for sweeps, not here.
 - **series.h5**: left contiguous and uncompressed. On the 6,000-bead arrays (400 MB, mostly exact

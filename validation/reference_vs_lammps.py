@@ -19,11 +19,10 @@ from pathlib import Path
 import numpy as np
 
 import granlmp
-from granlmp import RunSettings, preset, run_lammps
-from granlmp.compare import compare
+from granlmp import RunSettings, prepare, preset, run_lammps, run_reference
+from granlmp.analysis import compare
+from granlmp.engines.reference.integrators import solve
 from granlmp.plots import overlay
-from granlmp.pipeline import run_reference
-from granlmp.reference import solve
 
 HERE = Path(__file__).parent
 FIGURES = HERE / "figures"
@@ -32,30 +31,32 @@ FIGURES = HERE / "figures"
 def per_kind_error(a, b):
     """max |dv| / V0 by bead kind, and the tau by which the error of all beads first passes 1e-4."""
     dv = np.hypot(a.vx - b.vx, a.vy - b.vy) / a.v0_m_s
-    kinds = sorted({bead.kind for bead in a.scene.beads})
-    out = {k: float(dv[:, [bead.kind == k for bead in a.scene.beads]].max()) for k in kinds}
+    beads = a.prepared.beads
+    kinds = sorted({bead.kind for bead in beads})
+    out = {k: float(dv[:, [bead.kind == k for bead in beads]].max()) for k in kinds}
     early = a.tau <= 150
-    out_early = {k: float(dv[early][:, [bead.kind == k for bead in a.scene.beads]].max()) for k in kinds}
+    out_early = {k: float(dv[early][:, [bead.kind == k for bead in beads]].max()) for k in kinds}
     return out, out_early
 
 
 def convergence_rows():
-    scene = preset("paper-homogeneous")
-    n = len(scene.beads)
+    p = prepare(preset("paper-homogeneous"))  # once, for every solve and run below
+    scene = p.scene
+    n = p.n_beads
     base = dict(tau_end=20.0, frame_every_tau=1.0)
 
     def vel(frames):
         return frames[:, 2 * n:].reshape(len(frames), n, 2) / scene.v0_bar
 
-    truth = vel(solve(scene, RunSettings(dt_tau=0.01, **base), "dop853", rtol=1e-13)[1])
+    truth = vel(solve(p, RunSettings(dt_tau=0.01, **base), "dop853", rtol=1e-13)[1])
     rows = []
     dts = [0.1, 0.05, 0.025, 0.0125]
-    errs = [np.abs(vel(solve(scene, RunSettings(dt_tau=dt, **base), "rk4")[1]) - truth).max() for dt in dts]
+    errs = [np.abs(vel(solve(p, RunSettings(dt_tau=dt, **base), "rk4")[1]) - truth).max() for dt in dts]
     rows.append(("reference RK4", dts, errs))
     ldts = [0.04, 0.02, 0.01, 0.005]
     lerrs = []
     for dt in ldts:
-        s = run_lammps(scene, None, RunSettings(dt_tau=dt, **base), progress=False)
+        s = run_lammps(p, None, RunSettings(dt_tau=dt, **base), progress=False)
         lerrs.append(np.abs(np.stack([s.vx, s.vy], -1) / scene.v0_m_s - truth).max())
     rows.append(("LAMMPS velocity Verlet", ldts, lerrs))
     return rows
@@ -67,7 +68,7 @@ def main() -> int:
     fine = RunSettings(tau_end=400.0, dt_tau=0.005, frame_every_tau=0.5)
     table, kind_lines, ratios, heavy_err, early_heavy, peak_err, shift = [], [], [], {}, [], [], []
     for name in ("paper-homogeneous", "paper-heterogeneous"):
-        scene = preset(name)
+        scene = prepare(preset(name))  # once, for every run of it below
         t0 = time.perf_counter()
         ref = run_reference(scene, None, settings, method="dop853", rtol=1e-12)
         t_ref = time.perf_counter() - t0

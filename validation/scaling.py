@@ -27,8 +27,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from granlmp import RunSettings, chain_1d, two_chain
-from granlmp.pipeline import run_lammps
+from granlmp import RunSettings, chain_1d, prepare, run_lammps, two_chain
 
 HERE = Path(__file__).parent
 BEAD_STEPS = 2.0e7          # beads x steps of one run: a few seconds of LAMMPS
@@ -85,7 +84,8 @@ def main() -> int:
     bead_steps = BEAD_STEPS / (20 if args.quick else 1)
     rows = []
     for family, scene in scenes(args.quick):
-        n = len(scene.beads)
+        scene = prepare(scene)  # once, for all its runs
+        n = scene.n_beads
         settings = settings_for(n, bead_steps)
         times = {1: [], 2: []}
         for _ in range(args.repeats):
@@ -152,8 +152,8 @@ NOTES = """What limited the 2-rank speed-up of the coupled chains, and what was 
   of its positions: 13,347 of the 46,667 pairs in the left half of the box and 25,710 of the 46,665 in the
   right half, where the coordinates are larger. With LAMMPS's even split the ranks own 20,000 beads each
   but their Pair times differ by 1.2 s, the faster one waiting in Comm. MPI decks of 1,000 beads or more
-  therefore weigh each bead 1 + 0.4 per half of a touching pair (granlmp/deck.py `bead_costs`, LAMMPS's own
-  test repeated on the data file's doubles) and run `balance 1.0 shift x 20 1.0 weight var cost` before
+  therefore weigh each bead 1 + 0.4 per half of a touching pair (granlmp/engines/lammps/balance.py
+  `bead_costs`, LAMMPS's own test repeated on the data file's doubles) and run `balance 1.0 shift x 20 1.0 weight var cost` before
   the run: there, loop 6.04 s (5.59-6.73) with the even split and 5.63 s (5.52-5.84) balanced, against
   9.97 s serial. The series stays the serial one to 1e-10 (tests/test_mpi.py).
 - Shared memory bandwidth. The per-atom fixes (nve, the wall fixes) are streaming loops, and on 2 ranks

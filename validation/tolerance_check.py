@@ -1,12 +1,12 @@
 """Does `granlmp run --tol` pick a timestep that meets the tolerance, and not a needlessly small one?
 
     python validation/tolerance_check.py            # the tables; about 10 minutes on 2 cores
-    python validation/tolerance_check.py --measure  # the C and floor curves of granlmp/timestep.py (5 minutes)
+    python validation/tolerance_check.py --measure  # the C and floor curves of the error model (5 minutes)
     python validation/tolerance_check.py --tau-end 20 --scenes chain-1d --repeats 1 --out /tmp/t  # smoke test
 
 For each scene (the three presets and scenes of other mass ratios, light
 materials and impact velocities) and tolerance, to tau = 400 with frames every 0.5 tau:
-the dt that ``granlmp.timestep.dt_for_tolerance`` chooses (put on the frame
+the dt that ``granlmp.physics.timestep.dt_for_tolerance`` chooses (put on the frame
 grid, as ``granlmp run --tol`` does), its measured heavy-bead error against
 a tight RK4 solution (one per scene), and the largest dt that meets the
 tolerance, found on the timesteps 0.5 / N tau (N whole) by bracketing the
@@ -22,13 +22,16 @@ towards smaller dt) may meet tol / 1.5, the margin `--tol` promises.
 ``--measure`` runs LAMMPS at dt 0.0002 to 0.004 tau on the presets to tau = 800 (and the
 homogeneous scene at V0_bar 1e-3 and 1e-5 over the same number of contact times, or half
 of it) against a tight RK4 solution, keeps the running heavy-bead errors in
-``--measure-dir`` (reused when present), and prints VERLET_ERROR_CONSTANT and
-ROUNDING_FLOOR for granlmp/timestep.py (see :func:`measure`).
+``--measure-dir`` (reused when present), and writes the curves VERLET_ERROR_CONSTANT and
+ROUNDING_FLOOR of granlmp/physics/timestep.py into its calibration file,
+granlmp/physics/data/verlet_error.json (``--calibration-file``; see :func:`measure`).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
+import json
 import math
 import statistics
 import sys
@@ -37,15 +40,20 @@ from pathlib import Path
 
 import numpy as np
 
-from granlmp import RunSettings, preset, run_lammps
-from granlmp.bench import TRUTH_STEPS_PER_CONTACT, running_heavy_error
-from granlmp.machine import machine_info
-from granlmp.compare import compare
-from granlmp.reference import series_from_frames, solve
-from granlmp.scene import STEEL, BeadKind, Excitation, Material, Scene, Segment, coupling_radius, two_chain
+from granlmp import RunSettings, prepare, preset, run_lammps
+from granlmp.analysis import compare
+from granlmp.engines.reference.engine import series_from_frames
+from granlmp.engines.reference.integrators import solve
 from granlmp.errors import SettingsError
-from granlmp.timestep import (SAFETY_FACTOR, dt_for_tolerance, heavy_contact_time_tau, on_frame_grid,
-                              predicted_error, rounding_floor, scene_class)
+from granlmp.io.atomic import write_json
+from granlmp.machine import machine_info
+from granlmp.model import (STEEL, BeadKind, ChannelLayout, Excitation, Material, Scene, Segment, coupling_radius,
+                           two_chain)
+from granlmp.physics import PreparedScene
+from granlmp.physics.timestep import (CALIBRATION_FILE, SAFETY_FACTOR, dt_for_tolerance, heavy_contact_time_tau,
+                                      on_frame_grid, predicted_error, reference_contact_time_tau, rounding_floor,
+                                      scene_class)
+from granlmp.studies.bench import TRUTH_STEPS_PER_CONTACT, running_heavy_error
 
 HERE = Path(__file__).parent / "work_precision"
 TAU_END = 400.0
@@ -63,11 +71,14 @@ def heterogeneous_with(light: BeadKind, materials=(STEEL,), name="het") -> Scene
     r1 = 0.0125
     return Scene(name=name, materials=tuple(materials),
                  kinds=(BeadKind("heavy", r1, "steel"), light, BeadKind("coupling", coupling_radius(r1), "steel")),
-                 segments=HET_SEGMENTS, excitation=Excitation(v0_bar=1e-4), coupling_kind="coupling")
+                 layout=ChannelLayout(HET_SEGMENTS, chains=2, reference_kind="heavy", coupling_kind="coupling"),
+                 excitation=Excitation(v0_bar=1e-4))
 
 
-def scenes() -> list[tuple[str, Scene]]:
-    return [
+@functools.cache
+def scenes() -> tuple[tuple[str, PreparedScene], ...]:
+    """The scenes of the tolerance table, each prepared once (every run, solve and timestep rule takes it)."""
+    return tuple((label, prepare(scene)) for label, scene in (
         ("paper-homogeneous", preset("paper-homogeneous")),
         ("paper-heterogeneous", preset("paper-heterogeneous")),
         ("chain-1d", preset("chain-1d")),
@@ -79,31 +90,31 @@ def scenes() -> list[tuple[str, Scene]]:
          two_chain([("heavy", 20, True)], v0_bar=1e-3, name="homogeneous-v0-1e-3")),
         ("paper-homogeneous, V0_bar = 1e-5",
          two_chain([("heavy", 20, True)], v0_bar=1e-5, name="homogeneous-v0-1e-5")),
-    ]
+    ))
 
 
 _TRUTHS: dict[tuple[str, float], object] = {}
 
 
-def truth_of(scene: Scene):
+def truth_of(scene: PreparedScene):
     """The tight RK4 solution of ``scene`` to TAU_END, solved once per scene and duration."""
-    key = (scene.to_toml(), TAU_END)
+    key = (scene.scene.to_toml(), TAU_END)
     if key not in _TRUTHS:
         _TRUTHS[key] = _solve_truth(scene)
     return _TRUTHS[key]
 
 
-def _solve_truth(scene: Scene):
+def _solve_truth(scene: PreparedScene):
     tc = heavy_contact_time_tau(scene)
     s = RunSettings(dt_tau=on_frame_grid(tc / TRUTH_STEPS_PER_CONTACT, FRAME), tau_end=TAU_END, frame_every_tau=FRAME)
     return series_from_frames(scene, s, *solve(scene, s, "rk4"), "rk4")
 
 
-def heavy_mask(scene: Scene) -> np.ndarray:
-    return np.array([b.kind == scene.reference_kind for b in scene.beads])
+def heavy_mask(scene: PreparedScene) -> np.ndarray:
+    return np.asarray(scene.is_reference_kind)
 
 
-def lammps_error(scene: Scene, truth, n_per_frame: int, cache: dict) -> float:
+def lammps_error(scene: PreparedScene, truth, n_per_frame: int, cache: dict) -> float:
     """Measured heavy-bead error of LAMMPS at dt = FRAME / n_per_frame (memoized by n)."""
     if n_per_frame not in cache:
         s = RunSettings(dt_tau=FRAME / n_per_frame, tau_end=TAU_END, frame_every_tau=FRAME)
@@ -247,7 +258,7 @@ def floor_rows() -> list[str]:
 
 
 def readme_rows(repeats: int = 3) -> list[str]:
-    scene = preset("paper-homogeneous")
+    scene = prepare(preset("paper-homogeneous"))
     truth = truth_of(scene)
     rows = []
     choices = [("default (`--dt 0.01`)", 0.01)]
@@ -294,16 +305,15 @@ def _measure_scene(name: str):
 
 def _measure_one(name: str, tau_end: float, out: Path) -> Path:
     """Truth and LAMMPS runs of one measured scene to ``tau_end``; their running heavy-bead errors in an npz."""
-    from granlmp.timestep import reference_contact_time_tau
-
-    scene = _measure_scene(name)
     path = out / f"{name}.npz"
     if path.exists():  # a previous --measure's runs (delete the directory to run them again)
         return path
+    scene = prepare(_measure_scene(name))  # once, for the truth and every LAMMPS run
     if name.startswith("v0-"):
         # the presets' run in units of contact time (they scale as V0^(-1/5)); at V0_bar 1e-5 that is
         # 1270 tau, and half of it (T = 26) shows the floor's scaling with V0
-        tau_end *= (scene.v0_bar / preset("paper-homogeneous").v0_bar) ** -0.2 * (1.0 if scene.v0_bar > 1e-4 else 0.5)
+        v0_bar = scene.scene.v0_bar
+        tau_end *= (v0_bar / preset("paper-homogeneous").v0_bar) ** -0.2 * (1.0 if v0_bar > 1e-4 else 0.5)
     tc = heavy_contact_time_tau(scene)
     s = RunSettings(dt_tau=on_frame_grid(tc / TRUTH_STEPS_PER_CONTACT, FRAME), tau_end=tau_end, frame_every_tau=FRAME)
     truth = series_from_frames(scene, s, *solve(scene, s, "rk4"), "rk4")
@@ -316,7 +326,7 @@ def _measure_one(name: str, tau_end: float, out: Path) -> Path:
         errs.append(err)
         print(f"  {name} dt {dt:g}: heavy error {err[-1]:.3e}", file=sys.stderr, flush=True)
     np.savez(path, tau=tau, dt=np.array(dts), err=np.array(errs), t_c=tc, t_ref=reference_contact_time_tau(scene),
-             kind=scene_class(scene), v0_bar=scene.v0_bar)
+             kind=scene_class(scene), v0_bar=scene.scene.v0_bar)
     return path
 
 
@@ -350,10 +360,66 @@ def _envelope_of(curves, pick) -> list:
     return [(t, pick(np.interp(t, [a for a, _ in c], [v for _, v in c]) for c in curves)) for t in ts]
 
 
-def measure(tau_end: float, out: Path, jobs: int = 2) -> int:
-    """Print VERLET_ERROR_CONSTANT and ROUNDING_FLOOR for granlmp/timestep.py from the presets' runs.
+#: The calibration file's tables: its key, and the scene classes each must have a curve for
+#: (:func:`granlmp.physics.timestep.scene_class`; the floor has one curve for every coupled scene).
+CALIBRATION_TABLES = {"verlet_error_constant": ("coupled", "coupled-light", "uncoupled"),
+                      "rounding_floor": ("coupled", "uncoupled")}
+CALIBRATION_WHAT = ("Velocity Verlet's heavy-bead error model for LAMMPS runs (granlmp.physics.timestep): C(T) and "
+                    "the rounding floor against T = tau_end / t_ref")
+CALIBRATION_WRITTEN_BY = "python validation/tolerance_check.py --measure"
 
-    Per class of scene (:func:`granlmp.timestep.scene_class`) the largest curve of its presets: C of
+
+def _three_digits(x) -> float:
+    """``x`` rounded to 3 significant digits, as the tables were once printed (``:.3g``)."""
+    return float(f"{float(x):.3g}")
+
+
+def calibration_data(c_by_kind: dict[str, list], floor_by_kind: dict[str, list],
+                     what: str = CALIBRATION_WHAT) -> dict:
+    """The calibration file's content from the measured curves of each scene class.
+
+    ``c_by_kind`` and ``floor_by_kind`` map a scene class to its curves, each [(T, value), ...]; a class's
+    table is the envelope (the largest value at each T, :func:`_envelope_of`) of its curves, T and value
+    rounded to 3 significant digits. SystemExit if a class the error model reads has no curve or an empty
+    one (the calibration file is then left as it is).
+    """
+    data = {"what": what, "written_by": CALIBRATION_WRITTEN_BY}
+    for key, by_kind in (("verlet_error_constant", c_by_kind), ("rounding_floor", floor_by_kind)):
+        missing = [k for k in CALIBRATION_TABLES[key] if not by_kind.get(k) or not all(by_kind[k])]
+        if missing:
+            raise SystemExit(f"--measure: no {key} curve for {', '.join(missing)}; the calibration is not written")
+        data[key] = {kind: [[_three_digits(t), _three_digits(v)] for t, v in _envelope_of(curves, max)]
+                     for kind, curves in by_kind.items()}
+    return data
+
+
+def write_calibration(path: Path, c_by_kind: dict[str, list], floor_by_kind: dict[str, list]) -> Path:
+    """Write the calibration file (granlmp/physics/data/verlet_error.json) atomically; keeps its "what"."""
+    what = CALIBRATION_WHAT
+    if path.is_file():
+        try:
+            what = json.loads(path.read_text(encoding="utf-8")).get("what", what)
+        except (ValueError, AttributeError):
+            pass
+    return write_json(path, calibration_data(c_by_kind, floor_by_kind, what), indent=1)
+
+
+def calibration_summary(data: dict) -> list[str]:
+    """One line per table of the calibration file's content: points, T range and value range."""
+    lines = []
+    for key in CALIBRATION_TABLES:
+        for kind, table in data[key].items():
+            ts, vs = [t for t, _ in table], [v for _, v in table]
+            lines.append(f"{key} {kind}: {len(table)} points, T {min(ts):.3g} to {max(ts):.3g}, "
+                         f"{min(vs):.3g} to {max(vs):.3g}")
+    return lines
+
+
+def measure(tau_end: float, out: Path, jobs: int = 2, calibration: Path = CALIBRATION_FILE) -> int:
+    """Write VERLET_ERROR_CONSTANT and ROUNDING_FLOOR of granlmp/physics/timestep.py into ``calibration``
+    (granlmp/physics/data/verlet_error.json) from the presets' runs.
+
+    Per class of scene (:func:`granlmp.physics.timestep.scene_class`) the largest curve of its presets: C of
     paper-homogeneous for 'coupled', of both coupled presets for 'coupled-light', of chain-1d for
     'uncoupled'; the floor of both coupled presets for every coupled scene, of chain-1d otherwise.
     """
@@ -369,10 +435,10 @@ def measure(tau_end: float, out: Path, jobs: int = 2) -> int:
     for name, path in zip(MEASURE_SCENES, paths):
         data = dict(np.load(path))
         c_curve, floor_curve = measure_curves(data)
-        print(f"# {name}: t_c {float(data['t_c']):.3g} tau, t_ref {float(data['t_ref']):.3g} tau, "
-              f"V0_bar {float(data['v0_bar']):g}")
-        print("#   C:     " + ", ".join(f"({t:.3g}, {c:.3g})" for t, c in c_curve))
-        print("#   floor: " + ", ".join(f"({t:.3g}, {f:.3g})" for t, f in floor_curve))
+        c_text = f"C {c_curve[0][1]:.3g} to {c_curve[-1][1]:.3g}" if c_curve else "no C"
+        print(f"{name}: t_c {float(data['t_c']):.3g} tau, t_ref {float(data['t_ref']):.3g} tau, "
+              f"V0_bar {float(data['v0_bar']):g}; T {floor_curve[0][0]:.3g} to {floor_curve[-1][0]:.3g}: {c_text}, "
+              f"floor {floor_curve[0][1]:.3g} to {floor_curve[-1][1]:.3g}")
         kind = scene_class(_measure_scene(name))
         if name.startswith("v0-"):
             # the homogeneous scene at other V0: Hertz scaling makes its C(T) that of paper-homogeneous,
@@ -385,19 +451,17 @@ def measure(tau_end: float, out: Path, jobs: int = 2) -> int:
         for k in (("coupled", "coupled-light") if kind == "coupled" else (kind,)):
             c_by_kind.setdefault(k, []).append(c_curve)
         floor_by_kind.setdefault("uncoupled" if kind == "uncoupled" else "coupled", []).append(floor_curve)
-    for title, by_kind in (("VERLET_ERROR_CONSTANT", c_by_kind), ("ROUNDING_FLOOR", floor_by_kind)):
-        print(f"{title} = {{")
-        for kind, curves in by_kind.items():
-            env = _envelope_of(curves, max)
-            print(f'    "{kind}": ({", ".join(f"({t:.3g}, {v:.3g})" for t, v in env)}),')
-        print("}")
+    write_calibration(calibration, c_by_kind, floor_by_kind)
+    print("\n".join(calibration_summary(json.loads(calibration.read_text(encoding="utf-8")))))
+    print(f"wrote {calibration}")
     return 0
 
 
 def main() -> int:
     global TAU_END
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--measure", action="store_true", help="measure the error constant instead")
+    parser.add_argument("--measure", action="store_true",
+                        help="measure the error model's curves instead and write them into --calibration-file")
     parser.add_argument("--tau-end", type=float, default=TAU_END, help="duration of every run (tau)")
     parser.add_argument("--scenes", default="", help="comma-separated parts of scene labels (default: all)")
     parser.add_argument("--max-steps", type=int, default=MAX_STEPS, help="skip runs of more steps")
@@ -406,10 +470,13 @@ def main() -> int:
     parser.add_argument("--measure-dir", type=Path, default=Path("runs/tolerance-measure"),
                         help="--measure: where the runs' errors are kept (npz per scene)")
     parser.add_argument("--jobs", type=int, default=2, help="--measure: scenes measured at once")
+    parser.add_argument("--calibration-file", type=Path, default=CALIBRATION_FILE,
+                        help="--measure: the JSON file the curves are written into (default: the one "
+                             "granlmp.physics.timestep reads)")
     args = parser.parse_args()
     TAU_END = args.tau_end
     if args.measure:
-        return measure(2 * TAU_END, args.measure_dir, args.jobs)
+        return measure(2 * TAU_END, args.measure_dir, args.jobs, args.calibration_file)
     t0 = time.perf_counter()
     selected = [k.strip() for k in args.scenes.split(",") if k.strip()]
     tol_rows = tolerance_rows(selected, args.max_steps)
@@ -426,7 +493,7 @@ Regenerate: `python validation/tolerance_check.py` ({m['nproc']} cores, {m['cpu_
 
 `--tol` chooses dt = t_c sqrt(tol / (1.5 C(tau_end / t_ref))), t_c the shortest Hertz contact time of a heavy
 bead at its expected impact speed, t_ref the heavy-heavy one at V0, C velocity Verlet's measured error constant
-and 1.5 the safety factor (granlmp/timestep.py), then the largest dt not above it that divides the 0.5 tau
+and 1.5 the safety factor (granlmp/physics/timestep.py), then the largest dt not above it that divides the 0.5 tau
 frame interval. All runs to tau = {TAU_END:g}, frames every {FRAME:g} tau; error = max |dv| / V0 over heavy
 beads and frames against RK4 at t_c / {TRUTH_STEPS_PER_CONTACT} (one truth per scene).
 "Largest passing dt": over dt = 0.5 / N tau (N whole), the bracket around the chosen dt found by doubling
@@ -434,7 +501,7 @@ beads and frames against RK4 at t_c / {TRUTH_STEPS_PER_CONTACT} (one truth per s
 {2 ** (1 / 2**BISECTION_STEPS):.2f}); runs of more than {args.max_steps:.2g} steps are not made.
 The ratio must lie in [1, 2]. A tol below 1.5 times the scene's rounding floor to tau = {TAU_END:g} (the
 smallest heavy-bead error LAMMPS reaches at any dt, double-precision rounding amplified over the run;
-`granlmp.timestep.rounding_floor`) is refused by `--tol` with a one-line error; for those rows the model's dt
+`granlmp.physics.timestep.rounding_floor`) is refused by `--tol` with a one-line error; for those rows the model's dt
 without that check, twice and half of it and the bisection towards smaller dt are run, and the refusal is
 right if none of them meets tol / 1.5, the margin `--tol` promises (whether one meets tol itself is said).
 
@@ -450,9 +517,9 @@ pick such a dt with the margin `--tol` promises.
 Light beads of R1/4: `--tol` takes t_c from the shortest contact with a heavy bead, here light-heavy
 ({tc_quarter:.3g} tau against {tc_het:.3g} on paper-heterogeneous), while the heavy-bead error hardly depends on
 it (the largest passing dt is that of paper-heterogeneous); the choice is conservative, on the safe side, by
-the ratio shown. The rule keeps lighter beads at a smaller dt on purpose (granlmp/timestep.py).
+the ratio shown. The rule keeps lighter beads at a smaller dt on purpose (granlmp/physics/timestep.py).
 
-Rounding floor (`granlmp.timestep.rounding_floor`, measured with `python validation/tolerance_check.py --measure`:
+Rounding floor (`granlmp.physics.timestep.rounding_floor`, measured with `python validation/tolerance_check.py --measure`:
 the smallest heavy-bead error over LAMMPS dt 0.0002 to 0.004 tau), in V0:
 
 | scene | {" | ".join(f"tau {t:g}" for t in FLOOR_TAUS)} |

@@ -72,11 +72,11 @@ class Engine:
         from ..io import rundir
         from ..model.settings import RunSettings
         from ..physics.guards import warn_drift
-        from ..physics.prepared import prepared
+        from ..physics.prepared import as_prepared
 
         options = self.check_options(options)
         settings = settings or RunSettings()
-        p = prepared(scene)
+        p = as_prepared(scene)
         if resume and out is not None and not force:
             done = rundir.resume(out, p.scene, settings, lambda series: self.matches(series, options))
             if done is not None:

@@ -8,7 +8,7 @@ from typing import Iterable
 from ..errors import SceneError, SettingsError
 from .layouts import ChannelLayout, Segment, coupling_radius
 from .materials import STEEL, BeadKind, Material
-from .scene import Excitation, Scene, parse_toml
+from .scene import Excitation, Scene, read_toml_file
 from .settings import RunSettings
 
 PAPER_R1_M = 0.0125
@@ -92,13 +92,7 @@ def load(spec: str | Path) -> tuple[Scene, RunSettings | None]:
     if str(spec) in PRESETS:
         return preset(str(spec)), None
     if path.suffix == ".toml" or path.exists():
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise SceneError(f"scene file {str(path)!r} does not exist") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise SceneError(f"cannot read scene file {str(path)!r}: {exc}") from None
-        data = parse_toml(text, str(path))
+        data = read_toml_file(path)
         run = data.pop("run", None)
         try:
             scene = Scene.from_dict(data)

@@ -282,8 +282,23 @@ TOML_HEADER = ("# granlmp scene. SI units: lengths in m, E in Pa, density in kg/
                "# v0_m_s in m/s; v0_bar is the paper's V0 / (sqrt(zeta) R1); [run] times in tau.\n")
 
 
-def parse_toml(text: str, source: str) -> dict:
+def parse_toml(text: str, source: str, error=SceneError) -> dict:
+    """Parsed TOML; ``error`` (a GranlmpError type) naming ``source`` if it is not TOML."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{source}: not valid TOML: {exc}") from None
+        raise error(f"{source}: not valid TOML: {exc}") from None
+
+
+def read_toml_file(path, what: str = "scene file", error=SceneError) -> dict:
+    """A TOML file parsed, or one line of ``error`` saying why not (missing, unreadable, not TOML)."""
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error(f"{what} {str(path)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"cannot read {what} {str(path)!r}: {exc}") from None
+    return parse_toml(text, str(path), error)

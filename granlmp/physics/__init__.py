@@ -13,6 +13,6 @@ It computes; it runs no engine and writes no file.
 
 from .hertz import HERTZ, HertzLaw
 from .network import ContactNetwork
-from .prepared import PreparedScene, prepare, prepared
+from .prepared import PreparedScene, as_prepared, prepare
 
-__all__ = ["HERTZ", "HertzLaw", "ContactNetwork", "PreparedScene", "prepare", "prepared"]
+__all__ = ["HERTZ", "HertzLaw", "ContactNetwork", "PreparedScene", "as_prepared", "prepare"]

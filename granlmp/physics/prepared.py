@@ -4,7 +4,7 @@
 (the numbers every stage needs): it examines the geometry bead by bead, so an overlapping arrangement or a
 bead through a wall is refused here, with the beads named. The prepared scene then flows down through the
 deck, the run, the series, the energies, the guards and the analysis; none of them rebuilds it. Functions
-that take a scene take either, through :func:`prepared` (which prepares a bare Scene once).
+that take a scene take either, through :func:`as_prepared` (which prepares a bare Scene once).
 """
 
 from __future__ import annotations
@@ -164,7 +164,7 @@ def prepare(scene: Scene, law: HertzLaw = HERTZ) -> PreparedScene:
     return PreparedScene(scene=scene, beads=beads, walls=walls, law=law, network=network, **arrays)
 
 
-def prepared(scene_or_prepared) -> PreparedScene:
+def as_prepared(scene_or_prepared) -> PreparedScene:
     """A PreparedScene as it is, or a Scene prepared (once: pass the result on rather than the scene)."""
     if isinstance(scene_or_prepared, PreparedScene):
         return scene_or_prepared

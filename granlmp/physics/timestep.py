@@ -73,7 +73,7 @@ from pathlib import Path
 
 from ..errors import SettingsError
 from ..model import units
-from .prepared import prepared as as_prepared
+from .prepared import as_prepared
 
 #: The timestep aims at tol / SAFETY_FACTOR (see the module docstring): 1.5 in error, 1.22 in dt.
 SAFETY_FACTOR = 1.5

@@ -82,12 +82,22 @@ def _engines(points) -> list[str]:
     return list(dict.fromkeys(p.engine for p in points))
 
 
+def _axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: dict | None = None) -> None:
+    """Label a log-log panel: axes, title, a grid on both scales, a legend if asked for."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    if legend is not None:
+        ax.legend(**legend)
+
+
 def _dt_map(result, dt_pts, path: Path) -> Path:
     """Error against dt / t_c, where each engine blows up marked."""
     from ..studies.stress import ACCURATE
 
     plt = pyplot()
-    colours, labels = _COLOURS, _LABELS
     fig, ax = plt.subplots(figsize=(7.5, 4.6), constrained_layout=True)
     for engine in _engines(dt_pts):
         e = [p for p in dt_pts if p.engine == engine]
@@ -95,21 +105,18 @@ def _dt_map(result, dt_pts, path: Path) -> Path:
             continue
         ok = [p for p in e if np.isfinite(p.error_heavy)]
         ax.loglog([p.dt_over_tc for p in ok], [max(p.error_heavy, 1e-16) for p in ok], "o-",
-                  color=colours[engine], label=labels[engine])
+                  color=_COLOURS[engine], label=_LABELS[engine])
         for p in e:
             if p.status in ("unstable", "model", "failed"):
-                ax.axvline(p.dt_over_tc, color=colours[engine], ls=":", lw=1.2)
-                ax.annotate(f"{labels[engine].split()[0]} {p.status}\nat dt = {p.dt_tau:g} tau",
-                            (p.dt_over_tc, 1e-1), fontsize=7, color=colours[engine], rotation=90,
+                ax.axvline(p.dt_over_tc, color=_COLOURS[engine], ls=":", lw=1.2)
+                ax.annotate(f"{_LABELS[engine].split()[0]} {p.status}\nat dt = {p.dt_tau:g} tau",
+                            (p.dt_over_tc, 1e-1), fontsize=7, color=_COLOURS[engine], rotation=90,
                             ha="right", va="center")
     ax.axhline(ACCURATE, color="k", lw=0.8, ls="--", label=f"accuracy limit {ACCURATE:g} V0")
-    ax.set_xlabel(r"$dt / t_c$ (shortest Hertz contact time $t_c$ = "
-                  f"{dt_pts[0].tc_tau:.3g} " r"$\tau$)")
-    ax.set_ylabel(r"max $|\Delta v| / V_0$, heavy beads")
-    ax.set_title(f"{result.scene}: error and stability against the timestep "
-                 f"(tau <= {dt_pts[0].tau_end:g})", fontsize=10)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8, loc="lower right")
+    _axes(ax, r"$dt / t_c$ (shortest Hertz contact time $t_c$ = " f"{dt_pts[0].tc_tau:.3g} " r"$\tau$)",
+          r"max $|\Delta v| / V_0$, heavy beads",
+          f"{result.scene}: error and stability against the timestep (tau <= {dt_pts[0].tau_end:g})",
+          legend={"fontsize": 8, "loc": "lower right"})
     return save(fig, path)
 
 
@@ -118,7 +125,6 @@ def _v0_map(result, v0_pts, path: Path) -> Path:
     from ..studies.stress import ACCURATE
 
     plt = pyplot()
-    colours, labels = _COLOURS, _LABELS
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
     for engine in _engines(v0_pts):
         for choice, ls in (("fixed", "-"), ("tol", "--")):
@@ -127,21 +133,15 @@ def _v0_map(result, v0_pts, path: Path) -> Path:
             if e:
                 name = f"dt = {e[0].dt_tau:g} tau" if choice == "fixed" else e[0].dt_choice.replace("tol", "--tol")
                 ax.loglog([p.v0_bar for p in e], [max(p.error_heavy, 1e-16) for p in e], "o" + ls,
-                          color=colours[engine], label=f"{labels[engine]}, {name}")
+                          color=_COLOURS[engine], label=f"{_LABELS[engine]}, {name}")
     ax.axhline(ACCURATE, color="k", lw=0.8, ls="--")
-    ax.set_xlabel(r"$\bar V_0 = V_0 / (\sqrt{\zeta} R_1)$")
-    ax.set_ylabel(r"max $|\Delta v| / V_0$, heavy beads")
-    ax.set_title("error against impact speed", fontsize=10)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    _axes(ax, r"$\bar V_0 = V_0 / (\sqrt{\zeta} R_1)$", r"max $|\Delta v| / V_0$, heavy beads",
+          "error against impact speed", legend={"fontsize": 7})
     ov = sorted({(p.v0_bar, p.max_overlap_r1) for p in v0_pts if np.isfinite(p.max_overlap_r1)
                  and p.engine == "rk4" and p.dt_choice == "fixed"})
     if ov:
         ax2.loglog([v for v, _ in ov], [o for _, o in ov], "o-", color="k")
-    ax2.set_xlabel(r"$\bar V_0$")
-    ax2.set_ylabel(r"largest overlap $\delta / R_1$")
-    ax2.set_title("largest contact overlap", fontsize=10)
-    ax2.grid(alpha=0.3, which="both")
+    _axes(ax2, r"$\bar V_0$", r"largest overlap $\delta / R_1$", "largest contact overlap")
     fig.suptitle(f"{result.scene}: impact speeds from 1e-6 to 1e-2", fontsize=10)
     return save(fig, path)
 
@@ -149,7 +149,6 @@ def _v0_map(result, v0_pts, path: Path) -> Path:
 def _mass_map(result, mass_pts, path: Path) -> Path:
     """The largest stable dt against the light beads' mass, in tau and in contact times."""
     plt = pyplot()
-    colours, labels = _COLOURS, _LABELS
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
     for engine in _engines(mass_pts):
         for n, label in enumerate(sorted({p.dt_choice for p in mass_pts})):
@@ -161,23 +160,18 @@ def _mass_map(result, mass_pts, path: Path) -> Path:
                 continue
             ratios = sorted(stable)
             ls = ["-", "--"][n % 2]
-            ax.loglog(ratios, [stable[r][0] for r in ratios], "o" + ls, color=colours[engine],
-                      label=f"{labels[engine]}: {label}")
+            ax.loglog(ratios, [stable[r][0] for r in ratios], "o" + ls, color=_COLOURS[engine],
+                      label=f"{_LABELS[engine]}: {label}")
             ax2.semilogx(ratios, [stable[r][0] / stable[r][1] for r in ratios], "o" + ls,
-                         color=colours[engine], label=f"{labels[engine]}: {label}")
+                         color=_COLOURS[engine], label=f"{_LABELS[engine]}: {label}")
     tcs = sorted({(p.mass_ratio, p.tc_tau, p.dt_choice) for p in mass_pts})
     for n, label in enumerate(sorted({t[2] for t in tcs})):
         r = [t for t in tcs if t[2] == label]
         ax.loglog([t[0] for t in r], [t[1] for t in r], "k" + ["-", "--"][n % 2], lw=0.8,
                   label=f"shortest contact time t_c ({label})")
-    ax.set_xlabel("light / heavy bead mass")
-    ax.set_ylabel(r"largest stable $dt$ ($\tau$)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
-    ax2.set_xlabel("light / heavy bead mass")
-    ax2.set_ylabel(r"largest stable $dt / t_c$")
+    _axes(ax, "light / heavy bead mass", r"largest stable $dt$ ($\tau$)", legend={"fontsize": 7})
+    _axes(ax2, "light / heavy bead mass", r"largest stable $dt / t_c$")
     ax2.set_ylim(0, None)
-    ax2.grid(alpha=0.3, which="both")
     fig.suptitle(f"{result.scene}: the stable timestep follows the lightest bead's contact time", fontsize=10)
     return save(fig, path)
 
@@ -185,14 +179,10 @@ def _mass_map(result, mass_pts, path: Path) -> Path:
 def _drift_curves(result, curves: dict, path: Path) -> Path:
     """|E / E0 - 1| of the long runs against tau."""
     plt = pyplot()
-    colours, labels = _COLOURS, _LABELS
     fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
     for engine, (tau, rel) in curves.items():
-        ax.semilogy(tau, np.maximum(np.abs(rel), 1e-17), color=colours[engine], lw=0.8,
-                    label=f"{labels[engine]}, dt = 0.01 tau")
-    ax.set_xlabel(r"$\tau = \sqrt{\zeta}\, t$")
-    ax.set_ylabel(r"$|E / E_0 - 1|$")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    ax.set_title(f"{result.scene}: energy drift over a long run", fontsize=10)
+        ax.semilogy(tau, np.maximum(np.abs(rel), 1e-17), color=_COLOURS[engine], lw=0.8,
+                    label=f"{_LABELS[engine]}, dt = 0.01 tau")
+    _axes(ax, r"$\tau = \sqrt{\zeta}\, t$", r"$|E / E_0 - 1|$", f"{result.scene}: energy drift over a long run",
+          legend={"fontsize": 8})
     return save(fig, path)

@@ -199,12 +199,12 @@ def run_bench(scene, config: BenchConfig | None = None,
     """Sweep the engines of ``config`` on ``scene`` (a Scene or a PreparedScene); return every point
     (failed ones included). Every run goes through the engine registry (:mod:`granlmp.engines`)."""
     from .. import engines
-    from ..physics.prepared import prepared
+    from ..physics.prepared import as_prepared
     from ..physics.timestep import heavy_contact_time_tau, on_frame_grid, reference_contact_time_tau, scene_class
 
     config = config or BenchConfig()
     log = log or (lambda message: None)
-    p = prepared(scene)
+    p = as_prepared(scene)
     tc = heavy_contact_time_tau(p)
     heavy = p.is_reference_kind
 

@@ -38,7 +38,7 @@ from .. import engines as registry
 from ..errors import GranlmpError, InstabilityError, LammpsError, SettingsError
 from ..io.atomic import atomic_path, json_safe, write_json
 from ..model import Material, RunSettings, Scene
-from ..physics.prepared import prepared
+from ..physics.prepared import as_prepared
 
 STUDIES = ("dt", "v0", "mass", "long")
 #: The engines the studies run: those whose step is dt_tau (lammps, rk4).
@@ -156,7 +156,7 @@ def max_overlap(series) -> float:
 
 
 def _point(study, engine, scene, settings, tc, **kw) -> StressPoint:
-    scene = prepared(scene).scene
+    scene = as_prepared(scene).scene
     return StressPoint(study=study, engine=engine, scene=scene.name, dt_tau=settings.dt_tau,
                        dt_over_tc=settings.dt_tau / tc, tau_end=settings.n_steps * settings.dt_tau,
                        v0_bar=scene.v0_bar, tc_tau=tc, **kw)
@@ -166,7 +166,7 @@ def dt_study(scene: Scene, tau_end: float, engines=ENGINES, report: Callable = p
     """dt upward until a run blows up (or the list of :data:`DT_STUDY_TAU` ends)."""
     from ..physics.timestep import shortest_contact_time_tau
 
-    scene = prepared(scene)
+    scene = as_prepared(scene)
     tc = shortest_contact_time_tau(scene)
     # every dt's frames (at multiples of max(dt, GRID_TAU)) must end where the truth's do
     tau_end = math.ceil(tau_end / max(DT_STUDY_TAU)) * max(DT_STUDY_TAU)
@@ -193,10 +193,10 @@ def v0_study(scene: Scene, tau_end: float, engines=ENGINES, fixed_dt: float = 0.
     from ..physics.timestep import dt_for_tolerance, on_frame_grid, shortest_contact_time_tau
 
     points = []
-    scene = prepared(scene).scene
+    scene = as_prepared(scene).scene
     base_v0 = scene.v0_bar
     for v0 in v0_bars:
-        variant = prepared(scene.with_changes(excitation=replace(scene.excitation, v0_bar=v0, v0_m_s=None)))
+        variant = as_prepared(scene.with_changes(excitation=replace(scene.excitation, v0_bar=v0, v0_m_s=None)))
         # the same number of contact times as tau_end at the scene's own V0
         t_end = tau_end * (v0 / base_v0) ** -0.2
         tc = shortest_contact_time_tau(variant)
@@ -237,7 +237,7 @@ def lighter_variants(scene: Scene) -> list[tuple[str, Callable[[float], Scene]]]
     ref = scene.kind(scene.reference_kind)
     heavy_mass_density = scene.material(ref.material).density_kg_m3
     variants = []
-    in_chains, coupling_kinds = prepared(scene).kinds_by_role()
+    in_chains, coupling_kinds = as_prepared(scene).kinds_by_role()
     for kind in scene.kinds:
         if kind.name == scene.reference_kind or kind.name in coupling_kinds or kind.name not in in_chains:
             continue
@@ -273,12 +273,12 @@ def mass_study(scene: Scene, tau_end: float, engines=ENGINES, report: Callable =
     from ..physics.timestep import shortest_contact_time_tau
 
     points = []
-    for label, make in lighter_variants(prepared(scene).scene):
+    for label, make in lighter_variants(as_prepared(scene).scene):
         for ratio in ratios:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", UnitsWarning)  # light materials are the point here
                 try:
-                    variant = prepared(make(ratio))
+                    variant = as_prepared(make(ratio))
                 except GranlmpError as exc:
                     report(f"  mass {label} {ratio:g}: not a valid scene ({exc})")
                     continue
@@ -308,7 +308,7 @@ def long_study(scene: Scene, tau_end: float, engines=ENGINES, dt: float = 0.01,
     """Energy drift over a long run (many reflections) of each engine; returns points and drift curves."""
     from ..physics.timestep import shortest_contact_time_tau
 
-    scene = prepared(scene)
+    scene = as_prepared(scene)
     tc = shortest_contact_time_tau(scene)
     points, curves = [], {}
     for engine in engines:
@@ -362,7 +362,7 @@ def run_stress(scene: Scene, studies=STUDIES, engines=ENGINES, tau_end: float = 
     if bad:
         raise GranlmpError(f"{', '.join(bad)} is not an engine of the stress studies (they sweep the timestep). "
                            f"Please choose from: {', '.join(ENGINES)}")
-    scene = prepared(scene)
+    scene = as_prepared(scene)
     result = StressResult(scene=scene.scene.name, machine=machine_info())
     curves: dict = {}
     if "dt" in studies:

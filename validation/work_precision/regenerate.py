@@ -17,8 +17,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from granlmp import preset
-from granlmp.bench import BenchConfig, machine_info, run_bench, summary_lines, write_outputs
+from granlmp import prepare, preset
+from granlmp.machine import machine_info
+from granlmp.studies.bench import BenchConfig, run_bench, summary_lines, write_outputs
 
 HERE = Path(__file__).parent
 PRESETS = ("paper-homogeneous", "paper-heterogeneous", "chain-1d")
@@ -114,7 +115,7 @@ def readme(results, tau_end, repeats) -> str:
         "takes small steps there and its tolerance does not map to the error reached.",
         "- The 2D scenes' errors are 10-100 times the 1D chain's at equal dt to tau = 400: their light "
         "coupling beads rattle between four heavy beads after the first transit, and the error grows "
-        "exponentially from then on (see tolerance.md and granlmp/timestep.py).",
+        "exponentially from then on (see tolerance.md and granlmp/physics/timestep.py).",
         "",
     ]
     return "\n".join(lines)
@@ -130,7 +131,7 @@ def main() -> int:
     args = parser.parse_args()
     results = {}
     for name in [n.strip() for n in args.presets.split(",") if n.strip()]:
-        result = run_bench(preset(name), BenchConfig(tau_end=args.tau_end, repeats=args.repeats),
+        result = run_bench(prepare(preset(name)), BenchConfig(tau_end=args.tau_end, repeats=args.repeats),
                            log=lambda m: print(m, file=sys.stderr, flush=True))
         write_outputs(result, args.out, stem=name)
         print("\n".join(summary_lines(result)), flush=True)

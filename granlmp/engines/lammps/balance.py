@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...physics.prepared import PreparedScene, prepared as as_prepared
+from ...physics.prepared import PreparedScene, as_prepared
 
 #: The cost, in bead-steps, of a pair that touches at t = 0 against one that does not. From the even
 #: split of validation/mpi_balance.md: Pair max - min = 3.16 - 1.97 s for 12,363 more touching pairs

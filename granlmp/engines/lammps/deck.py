@@ -23,7 +23,7 @@ from ...errors import OutputExistsError, SettingsError
 from ...model import units
 from ...model.settings import RunSettings
 from ...physics.guards import KE_GUARD_RTOL, check_every
-from ...physics.prepared import PreparedScene, prepared as as_prepared
+from ...physics.prepared import PreparedScene, as_prepared
 from . import balance, contract
 from .contract import BINARY_DUMP_FILE, DATA_FILE, DUMP_FILE, INPUT_FILE
 
@@ -219,6 +219,20 @@ def _template(name: str):
     return env.get_template(name)
 
 
+def _atoms_and_types(p: PreparedScene) -> tuple[list[dict], list[dict]]:
+    """The data file's atoms (id, type, diameter, density, x, y) and one atom type per bead material."""
+    material_types: dict[str, int] = {}
+    for bead in p.beads:
+        material_types.setdefault(bead.material, len(material_types) + 1)
+    mats = {m.name: m for m in p.scene.materials}
+    atoms = [{"id": n + 1, "type": material_types[bead.material], "diameter": _num(2.0 * bead.radius_m),
+              "density": _num(mats[bead.material].density_kg_m3), "x": _num(bead.x_m), "y": _num(bead.y_m)}
+             for n, bead in enumerate(p.beads)]
+    types = [{"id": t, "material": name, "E": _num(mats[name].youngs_modulus_pa), "nu": _num(mats[name].poisson_ratio)}
+             for name, t in material_types.items()]
+    return atoms, types
+
+
 def _pair_style(p: PreparedScene, types: list[dict]) -> dict | None:
     """The single-stiffness pair style's Kn for a scene of one bead material, else None (pair_style granular).
 
@@ -259,15 +273,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
     if settings.n_steps > contract.MAX_STEPS:
         raise SettingsError(f"the run's tau_end / dt_tau is {settings.n_steps:.3g} steps, more than LAMMPS runs "
                             f"at once ({contract.MAX_STEPS}); use a larger dt_tau or a smaller tau_end")
-    material_types: dict[str, int] = {}
-    for bead in p.beads:
-        material_types.setdefault(bead.material, len(material_types) + 1)
-    mats = {m.name: m for m in scene.materials}
-    atoms = [{"id": n + 1, "type": material_types[bead.material], "diameter": _num(2.0 * bead.radius_m),
-              "density": _num(mats[bead.material].density_kg_m3), "x": _num(bead.x_m), "y": _num(bead.y_m)}
-             for n, bead in enumerate(p.beads)]
-    types = [{"id": t, "material": name, "E": _num(mats[name].youngs_modulus_pa), "nu": _num(mats[name].poisson_ratio)}
-             for name, t in material_types.items()]
+    atoms, types = _atoms_and_types(p)
     walls, groups = _wall_fixes(p, settings, prune)
     sqrt_zeta = math.sqrt(scene.zeta)
     dt_s = units.seconds_from_tau(settings.dt_tau, scene.zeta)
@@ -284,7 +290,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
         "law": p.law,
         "scene_name": scene.name,
         "atoms": atoms,
-        "n_types": len(material_types),
+        "n_types": len(types),
         "types": types,
         "hertz_kn": _pair_style(p, types),
         "groups": groups,

@@ -22,7 +22,7 @@ from ...errors import InstabilityError, LammpsError, SettingsError
 from ...machine import usable_cores
 from ...model import units
 from ...physics.guards import instability_message, lost_beads_message
-from ...physics.prepared import prepared
+from ...physics.prepared import as_prepared
 from ..base import Engine
 from . import contract
 
@@ -41,7 +41,7 @@ def dump_numbers_at_most(scene, settings) -> int:
     """How many numbers the text dump of ``scene`` (a Scene or a PreparedScene) under ``settings`` holds at most,
     known before the deck is rendered: frames x beads x (the motion columns and a force column for each wall
     fix, of which there is one per wall and bead material before pruning)."""
-    p = prepared(scene)
+    p = as_prepared(scene)
     materials = len({bead.material for bead in p.beads})
     return settings.n_frames * p.n_beads * (len(contract.MOTION_COLUMNS) + len(p.walls) * materials)
 

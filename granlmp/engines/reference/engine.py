@@ -22,9 +22,9 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
     """A :class:`~granlmp.io.series.Series` (SI) of ``scene`` (a Scene or a PreparedScene) from the
     dimensionless frames of :func:`solve`."""
     from ...physics.motion import series_from_motion
-    from ...physics.prepared import prepared
+    from ...physics.prepared import as_prepared
 
-    p = prepared(scene)
+    p = as_prepared(scene)
     network, scene = p.network, p.scene
     n = p.n_beads
     r1, zeta = scene.r1_m, scene.zeta

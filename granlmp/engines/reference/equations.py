@@ -28,7 +28,7 @@ import numpy as np
 from ...errors import GranlmpError
 from ...model import units
 from ...physics.hertz import HertzLaw
-from ...physics.prepared import PreparedScene, prepared
+from ...physics.prepared import PreparedScene, as_prepared
 
 
 class ModelBreakdown(GranlmpError):
@@ -58,7 +58,7 @@ class Equations:
     @classmethod
     def of(cls, scene) -> "Equations":
         """The equations of ``scene`` (a Scene or a PreparedScene)."""
-        p = prepared(scene)
+        p = as_prepared(scene)
         network, scene = p.network, p.scene
         r1, zeta = scene.r1_m, scene.zeta
         m1 = p.mass[reference_bead(p)]
@@ -124,7 +124,7 @@ def reference_bead(p: PreparedScene) -> int:
 def initial_state(scene) -> np.ndarray:
     """y at tau = 0 of ``scene`` (a Scene or a PreparedScene): all displacements zero, the struck bead moving
     at V0_bar along +x."""
-    p = prepared(scene)
+    p = as_prepared(scene)
     n = p.n_beads
     y = np.zeros(4 * n)
     y[2 * n + 2 * p.excited_bead] = p.scene.v0_bar
@@ -146,7 +146,7 @@ def check_model(scene, frames: np.ndarray) -> None:
     equations; and once a bead has moved by more than the largest radius, a
     pair beyond the near list of the contact network could touch unseen.
     """
-    p = prepared(scene)
+    p = as_prepared(scene)
     network = p.network
     n = p.n_beads
     u = frames[:, : 2 * n].reshape(len(frames), n, 2) * p.scene.r1_m

@@ -16,7 +16,7 @@ import numpy as np
 from ...errors import GranlmpError, InstabilityError
 from ...model.settings import RunSettings
 from ...physics.guards import KE_GUARD_RTOL, instability_message
-from ...physics.prepared import prepared as as_prepared
+from ...physics.prepared import as_prepared
 from .equations import Equations, check_model, initial_state, kinetic_energy
 
 #: DOP853's relative tolerance unless one is asked for: its error is then far below any other in the

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -17,89 +18,113 @@ def read_binary_dump(path: str | Path, columns: tuple[str, ...] | list[str]) -> 
     frame a header (a negative length and the magic string DUMPCUSTOM, byte
     order, format revision, step, atom count, box, values per atom, unit
     style, time, the column names) and then chunks of doubles, one per
-    writing process. Frames are read one at a time; atoms are put in id order.
+    writing process. A serial dump of regular records is read as one memory
+    map; anything else frame by frame (:class:`_Frames`); atoms are put in id order.
 
     Raises
     ------
     GranlmpError
         If the file is missing, is not such a dump, is cut short, or lacks a column.
     """
-    import struct
-
     path = Path(path)
     if not path.is_file() or path.stat().st_size == 0:
         raise GranlmpError(f"dump {path} is missing or empty")
     fast = _fixed_record_dump(path, columns)
     if fast is not None:
         return fast
-
-    def fail(why):
-        raise GranlmpError(f"dump {path}: {why}")
-
     steps: list[int] = []
     data: dict[str, list[np.ndarray]] = {c: [] for c in columns}
-    names: list[str] | None = None
     with open(path, "rb") as f:
-        def read(n: int) -> bytes:
-            chunk = f.read(n)
-            if len(chunk) != n:
-                fail(f"frame {len(steps) + 1} is cut short")
-            return chunk
-
-        def ints(fmt: str):
-            return struct.unpack("<" + fmt, read(struct.calcsize("<" + fmt)))
-
-        while True:
-            first = f.read(8)
-            if not first:
-                break
-            if len(first) != 8:
-                fail(f"frame {len(steps) + 1} is cut short")
-            (magic_len,) = struct.unpack("<q", first)
-            if magic_len >= 0 or read(-magic_len) != b"DUMPCUSTOM":
-                fail(f"frame {len(steps) + 1} is not a LAMMPS binary dump custom frame")
-            endian, revision = ints("ii")
-            if endian != 1:
-                fail("was written with another byte order")
-            step, n_atoms = ints("qq")
-            (triclinic,) = ints("i")
-            read(6 * 4 + (9 if triclinic else 6) * 8)       # boundary flags, box
-            (size_one,) = ints("i")
-            frame_names = None
-            if revision > 1:
-                (unit_len,) = ints("i")
-                read(unit_len)
-                if read(1) != b"\0":
-                    read(8)                                   # the time, when written
-                (names_len,) = ints("i")
-                frame_names = read(names_len).decode("ascii", "replace").split()
-            if names is None:
-                names = frame_names or []
-                missing = [c for c in columns if c not in names]
-                if missing:
-                    fail(f"no column {', '.join(missing)}")
-                index = [names.index(c) for c in columns]
-                id_col = names.index("id") if "id" in names else None
-            elif frame_names is not None and frame_names != names:
-                fail(f"frame {len(steps) + 1} has other columns than the first")
-            (n_chunks,) = ints("i")
-            parts = []
-            for _ in range(n_chunks):
-                (n,) = ints("i")
-                parts.append(np.frombuffer(read(8 * n), dtype="<f8"))
-            values = np.concatenate(parts).reshape(-1, size_one) if parts else np.empty((0, size_one))
-            if values.shape[0] != n_atoms or size_one != len(names):
-                fail(f"frame {len(steps) + 1} (step {step}) holds {values.shape[0]} atoms of {n_atoms}")
-            if id_col is not None:
-                ids = values[:, id_col]
-                if not (ids[1:] > ids[:-1]).all():
-                    values = values[np.argsort(ids, kind="stable")]
+        frames = _Frames(f, path, list(columns))
+        for step, values in frames:
             steps.append(step)
-            for c, k in zip(columns, index):
+            for c, k in zip(columns, frames.index):
                 data[c].append(values[:, k])
     if not steps:
-        fail("holds no frame")
+        frames.fail("holds no frame")
     return RawDump(steps=np.array(steps, dtype=np.int64), columns={c: np.stack(v) for c, v in data.items()})
+
+
+class _Frames:
+    """The frames of an open binary dump, one at a time: (step, values (n_atoms, values per atom) in id order)."""
+
+    def __init__(self, f, path: Path, columns: list[str]):
+        self.f, self.path, self.columns = f, path, columns
+        self.n_read = 0
+        self.names: list[str] | None = None
+        self.index: list[int] = []
+        self.id_col: int | None = None
+
+    def fail(self, why: str):
+        raise GranlmpError(f"dump {self.path}: {why}")
+
+    def _read(self, n: int) -> bytes:
+        chunk = self.f.read(n)
+        if len(chunk) != n:
+            self.fail(f"frame {self.n_read + 1} is cut short")
+        return chunk
+
+    def _ints(self, fmt: str):
+        return struct.unpack("<" + fmt, self._read(struct.calcsize("<" + fmt)))
+
+    def __iter__(self):
+        while True:
+            first = self.f.read(8)
+            if not first:
+                return
+            if len(first) != 8:
+                self.fail(f"frame {self.n_read + 1} is cut short")
+            yield self._frame(first)
+            self.n_read += 1
+
+    def _frame(self, first: bytes):
+        (magic_len,) = struct.unpack("<q", first)
+        if magic_len >= 0 or self._read(-magic_len) != b"DUMPCUSTOM":
+            self.fail(f"frame {self.n_read + 1} is not a LAMMPS binary dump custom frame")
+        endian, revision = self._ints("ii")
+        if endian != 1:
+            self.fail("was written with another byte order")
+        step, n_atoms = self._ints("qq")
+        (triclinic,) = self._ints("i")
+        self._read(6 * 4 + (9 if triclinic else 6) * 8)       # boundary flags, box
+        (size_one,) = self._ints("i")
+        self._columns(self._names(revision))
+        (n_chunks,) = self._ints("i")
+        parts = []
+        for _ in range(n_chunks):
+            (n,) = self._ints("i")
+            parts.append(np.frombuffer(self._read(8 * n), dtype="<f8"))
+        values = np.concatenate(parts).reshape(-1, size_one) if parts else np.empty((0, size_one))
+        if values.shape[0] != n_atoms or size_one != len(self.names):
+            self.fail(f"frame {self.n_read + 1} (step {step}) holds {values.shape[0]} atoms of {n_atoms}")
+        if self.id_col is not None:
+            ids = values[:, self.id_col]
+            if not (ids[1:] > ids[:-1]).all():
+                values = values[np.argsort(ids, kind="stable")]
+        return step, values
+
+    def _names(self, revision: int) -> list[str] | None:
+        """The column names of a frame's header (format revision 2 and later), the unit style and time skipped."""
+        if revision <= 1:
+            return None
+        (unit_len,) = self._ints("i")
+        self._read(unit_len)
+        if self._read(1) != b"\0":
+            self._read(8)                                     # the time, when written
+        (names_len,) = self._ints("i")
+        return self._read(names_len).decode("ascii", "replace").split()
+
+    def _columns(self, frame_names: list[str] | None) -> None:
+        """Take the first frame's columns; every later frame must have the same."""
+        if self.names is None:
+            self.names = frame_names or []
+            missing = [c for c in self.columns if c not in self.names]
+            if missing:
+                self.fail(f"no column {', '.join(missing)}")
+            self.index = [self.names.index(c) for c in self.columns]
+            self.id_col = self.names.index("id") if "id" in self.names else None
+        elif frame_names is not None and frame_names != self.names:
+            self.fail(f"frame {self.n_read + 1} has other columns than the first")
 
 
 #: Byte offset of the step number in a binary frame: after the magic length (8), DUMPCUSTOM (10),
@@ -116,8 +141,6 @@ def _fixed_record_dump(path: Path, columns) -> RawDump | None:
     chunks from MPI ranks, a cut-short file, a header that changes) is left
     to the frame-by-frame reader, which also words the errors.
     """
-    import struct
-
     with open(path, "rb") as f:
         head = f.read(1 << 16)
     try:

@@ -8,13 +8,13 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from ...errors import SceneError, SettingsError, SweepError
 from ...model import PRESETS, load
+from ...model.scene import read_toml_file
 
 #: Hex digits of the sha256 that name a point's directory (64 bits: no collision in any real sweep).
 HASH_LENGTH = 16
@@ -76,16 +76,7 @@ def load_sweep(path: str | Path) -> Sweep:
         With one line naming the file, the key or point, and what would be valid.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SweepError(f"sweep file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SweepError(f"cannot read sweep file {str(path)!r}: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml_file(path, "sweep file", SweepError)
     try:
         return sweep_from_dict(data, base_dir=path.parent, default_name=path.stem, source=str(path))
     except SweepError as exc:
