@@ -8,7 +8,7 @@ Normal force only (paper eqs. 1-3): F = k delta_+^(3/2), delta the overlap (zero
 
 potential energy (2/5) k delta^(5/2), stiffness dF/d delta = (3/2) k delta^(1/2), and the two-sphere
 collision at approach speed v (Johnson, Contact Mechanics; SPEC sec. 2): largest overlap
-(15 m* v^2 / (16 E* sqrt(R*)))^(2/5), contact time 2.868 (m*^2 / (R* E*^2 v))^(1/5).
+(15 m* v^2 / (16 E* sqrt(R*)))^(2/5), contact time 2.86827 (m*^2 / (R* E*^2 v))^(1/5) (Johnson prints 2.868).
 
 Who uses it: the contact network (coefficients), the energies of every series, the reference solver's
 numpy right-hand side (:meth:`HertzLaw.force`) and its compiled kernels (:meth:`HertzLaw.force_of_overlap`,
@@ -29,8 +29,9 @@ class HertzLaw:
 
     #: The 4/3 of k = 4/3 E* sqrt(R*).
     PREFACTOR = 4.0 / 3.0
-    #: Johnson's prefactor of the two-sphere contact time.
-    CONTACT_TIME_FACTOR = 2.868
+    #: The two-sphere contact time's prefactor, exact: 2 (2/5) B(2/5, 1/2) (15/16)^(2/5) = 2.86827 (twice the time
+    #: of a mu x'' = -k x^1.5 compression from speed v to rest, in the units of Johnson's 2.868, which it rounds).
+    CONTACT_TIME_FACTOR = 2.0 * 0.4 * math.gamma(0.4) * math.gamma(0.5) / math.gamma(0.9) * (15.0 / 16.0) ** 0.4
     #: LAMMPS's granular normal model of this law: F = 4/3 E* sqrt(R*) delta^1.5 with E* from each pair's E
     #: and nu (pair_style granular, fix wall/gran granular); a damping and a tangential model must be named
     #: beside it, and zero coefficients switch them off.
@@ -87,7 +88,7 @@ class HertzLaw:
         return 1.5 * k * np.sqrt(np.maximum(delta, 0.0))
 
     def contact_time_s(self, m_eff_kg, r_eff_m, e_eff_pa, speed_m_s):
-        """Duration of a two-sphere collision, s: 2.868 (m*^2 / (R* E*^2 v))^(1/5).
+        """Duration of a two-sphere collision, s: 2.86827 (m*^2 / (R* E*^2 v))^(1/5).
 
         m* = m_i m_j / (m_i + m_j) (kg), R* = R_i R_j / (R_i + R_j) (m), E* of eq. 2 (Pa), v the approach
         speed (m/s). A bead on a wall: m* = m, R* = R.

@@ -2,9 +2,10 @@
 
 Velocity Verlet's error is second order in dt, and the scale dt is measured
 against is the shortest Hertz contact in the scene: the two-sphere contact
-time (Johnson, Contact Mechanics; SPEC sec. 2)
+time of the scene's contact law (:meth:`granlmp.physics.hertz.HertzLaw.contact_time_s`; Johnson, Contact
+Mechanics; SPEC sec. 2)
 
-    t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5)
+    t_c = 2.86827 (m*^2 / (R* E*^2 v))^(1/5)
 
 of the stiffest, lightest contact a heavy bead takes part in, at the speed
 it is hit with (the tolerance is on heavy beads: faster collisions among
