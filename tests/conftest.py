@@ -22,3 +22,11 @@ def _lammps_or_skip():
 def lammps_module():
     """The lammps module (with the mpich MPI library loaded), or skip with the reason."""
     return _lammps_or_skip()
+
+
+@pytest.fixture
+def saved_figures(monkeypatch):
+    """{path: matplotlib Figure} of the figures saved during the test (tests/figures.py)."""
+    from figures import record
+
+    return record(monkeypatch)

@@ -67,7 +67,8 @@ def scene():
 
 
 def crossing_peaks(n=20):
-    """Chain 1 falls linearly 1.0 -> 0.12 ... , chain 2 rises; they cross at bead 12.4 exactly."""
+    """Chain 1 falls linearly, a1 = 1 - 0.05 (i - 1) (1.0 -> 0.05); chain 2 rises, a2 = 0.05 + 0.03 (i - 1)
+    (0.05 -> 0.62); they cross at i = 1 + 0.95 / 0.08 = 12.875."""
     i = np.arange(1, n + 1)
     a1 = 1.0 - 0.05 * (i - 1)
     a2 = 0.05 + 0.03 * (i - 1)
@@ -77,6 +78,9 @@ def crossing_peaks(n=20):
 def test_peak_force_and_its_time(scene):
     s = synthetic(scene, *crossing_peaks())
     force, when = analysis.peak_transmitted_force(s)
+    # a parabola through 3 frames of a width-4 Gaussian at 0.5-tau spacing: measured 4.9e-5 low and 5.6e-4 tau
+    # late; the nearest frame (151.5) is 2.5e-3 low (1 - exp(-(0.2/4)^2)) and 0.2 tau late, so these bounds
+    # reject an unrefined peak
     assert force == pytest.approx(PEAK_N, rel=1e-3)
     assert when == pytest.approx(PEAK_TAU, abs=5e-3)
 
@@ -91,6 +95,7 @@ def test_equipartition_bead_and_crossing(scene):
     for rtol in (0.03, 0.05, 0.2):
         expected = next(i for i in range(2, 21) if abs(a1[i - 1] - a2[i - 1]) <= rtol * max(a1[i - 1], a2[i - 1]))
         assert analysis.equipartition_bead(s, rtol) == expected
+    # bead 13: |0.40 - 0.41| = 0.01 <= 0.05 * 0.41; bead 12: |0.45 - 0.38| = 0.07 > 0.05 * 0.45
     assert analysis.equipartition_bead(s, 0.05) == 13
 
 
@@ -124,7 +129,7 @@ def test_attenuation_under_both_definitions(scene):
     e0 = 0.5 * s.scene.beads[0].radius_m ** 3 * 4.0 / 3.0 * math.pi * steel.density_kg_m3 * s.v0_m_s ** 2
     assert analysis.impact_energy(s) == pytest.approx(e0, rel=1e-12)
     expected_total = 1.0 - (a1[-1] ** 2 * e0 + 0.4 * k_w * d ** 2.5) / e0
-    assert att["total"] == pytest.approx(expected_total, rel=1e-6)
+    assert att["total"] == pytest.approx(expected_total, rel=1e-9)   # exact up to rounding (measured 6e-13)
     assert att["total"] < att["kinetic"]
 
 
@@ -134,10 +139,11 @@ def test_energy_shares_sum_to_one(scene):
     share = analysis.chain_energy_share(s)
     np.testing.assert_allclose(sum(share.values()), 1.0, rtol=1e-12)
     assert share[CHAIN_EXCITED][0] == pytest.approx(1.0)   # only the struck bead moves at t = 0
-    # at tau = 5 + 7 i both chains' bead i carry a1^2 : a2^2 of the kinetic energy (their neighbours' tails are tiny)
+    # at tau = 5 + 7 i both chains' bead i carry a1^2 : a2^2 of the kinetic energy; the neighbours at +-7 tau add
+    # exp(-2 (7/4)^2) = 2e-3 of a bead's KE to each chain almost equally: measured 2.7e-5 off
     k = int(np.argmin(np.abs(TAU - (5.0 + 7.0 * 12))))
     ratio = share[CHAIN_ABSORBING][k] / share[CHAIN_EXCITED][k]
-    assert ratio == pytest.approx(a2[11] ** 2 / a1[11] ** 2, rel=0.05)
+    assert ratio == pytest.approx(a2[11] ** 2 / a1[11] ** 2, rel=1e-3)
 
 
 def test_transverse_reach_and_summary(scene):
@@ -147,8 +153,8 @@ def test_transverse_reach_and_summary(scene):
     np.testing.assert_allclose(reach[1:5], 0.3, rtol=1e-12)
     assert np.all(reach[10:] == 0.0)
     summary = analysis.summarize(s)
-    assert summary.peak_force_n == pytest.approx(PEAK_N, rel=1e-3)
-    assert summary.equipartition_bead == 13
+    assert summary.peak_force_n == pytest.approx(PEAK_N, rel=1e-3)   # as in test_peak_force_and_its_time
+    assert summary.equipartition_bead == 13   # summarize's default rtol is 0.05: bead 13 as in the test above
     assert math.isinf(summary.vy_near_over_far)   # no vy at the far end
     d = summary.as_dict()
     json.dumps(d, allow_nan=False)   # nan/inf are not JSON: they must come out as None

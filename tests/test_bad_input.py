@@ -363,6 +363,8 @@ def test_lammps_not_importable(tmp_path, without_lammps, flags):
     from granlmp.model import RunSettings
 
     settings = RunSettings(tau_end=float(flags[1]), **({"frame_every_tau": float(flags[3])} if len(flags) > 2 else {}))
+    # 10001 frames x 59 beads x (5 motion columns + 3 wall columns) = 4.7e6 >= WORKER_MIN_NUMBERS = 4e6
+    # (granlmp/engines/lammps/engine.py); --tau-end 1 (3 frames, 1416 numbers) is far below
     assert use_worker(dump_numbers_at_most(granlmp.preset("paper-homogeneous"), settings)) == (len(flags) > 2)
     code = ("import sys; from granlmp.cli import main; "
             f"sys.exit(main(['run', 'paper-homogeneous', '--out', 'x', *{flags!r}]))")
@@ -478,6 +480,8 @@ def test_frame_interval_longer_than_the_run_gives_first_and_last_frame(tmp_path)
     proc = run_cli(tmp_path, "deck", "chain-1d", "--out", OUT, "--tau-end", "2", "--frame-every", "1e300")
     assert proc.returncode == 0, proc.stderr
     deck = (tmp_path / OUT / "in.granlmp").read_text(encoding="utf-8")
+    # tau_end 2 / the default dt_tau 0.01 = 200 steps; an interval longer than the run is clamped to it: frames at
+    # steps 0 and 200
     assert "dump            frames all custom 200 " in deck and "variable        nsteps index 200" in deck
 
 

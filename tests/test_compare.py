@@ -25,6 +25,7 @@ def test_peak_of_a_sampled_pulse():
     tau = np.arange(0, 100, 0.5)
     f = 80.0 * np.exp(-((tau - 37.3) / 6.0) ** 2)
     value, when = peak(tau, f)
+    # measured: the parabola is 9.7e-6 low and 2.5e-4 tau off; the raw frame (37.5) is 1.1e-3 low
     assert value == pytest.approx(80.0, rel=2e-4)
     assert when == pytest.approx(37.3, abs=2e-3)
     assert max(f) < 80.0 * (1 - 1e-3)  # the raw frames miss the peak by more
@@ -35,8 +36,11 @@ def test_common_frames_of_nested_grids():
     a = run_reference(scene, None, RunSettings(tau_end=10.0, frame_every_tau=0.5), method="rk4")
     b = run_reference(scene, None, RunSettings(tau_end=10.0, frame_every_tau=0.1), method="rk4")
     ia, ib = common_frames(a, b)
+    # tau 0..10 every 0.5 tau: 10 / 0.5 + 1 = 21 frames, all on b's 0.1-tau grid
     assert len(ia) == 21 and np.allclose(a.tau[ia], b.tau[ib])
     c = compare(a, b)
+    # exact: both runs take the same RK4 steps (default dt_tau 0.01); only the frame stride differs, so shared
+    # frames hold the same doubles
     assert c.max_dv_all == 0.0 and c.peak_force_rel_error == 0.0
 
 
@@ -61,6 +65,8 @@ def test_reference_and_compare_cli(tmp_path):
     r = cli(tmp_path, "run", "chain-1d", "--tau-end", "5", "--out", "lmp", "--quiet")
     assert r.returncode == 0, r.stderr
     ref = Series.from_h5(tmp_path / "ref" / "series.h5")
+    # the reference CLI's default rtol, DOP853_RTOL (granlmp/engines/reference/integrators.py; SPEC sec. 4: the
+    # ground truth is at rtol <= 1e-10)
     assert ref.engine == "reference-dop853" and ref.attrs["rtol"] == 1e-12
     assert (tmp_path / "ref" / "scene.toml").is_file()
     r = cli(tmp_path, "compare", "lmp/series.h5", "ref/series.h5", "--json", "--plot", "cmp.png",
@@ -68,8 +74,11 @@ def test_reference_and_compare_cli(tmp_path):
     assert r.returncode == 0, r.stderr
     metrics = json.loads(r.stdout)
     assert metrics["engine_a"] == "lammps" and metrics["engine_b"] == "reference-dop853"
+    # measured 2.4e-7 V0 (chain-1d, tau 5, dt 0.01); 3.1e-6 to tau 224 (validation/stability/chain-1d.csv)
     assert 0 < metrics["max_dv_heavy"] < 1e-5
-    assert (tmp_path / "cmp.png").stat().st_size > 10_000
+    # the lines are drawn: measured 67 kB; the same three axes empty (grid, labels, title) save as 29 kB PNG and
+    # a blank canvas of that size as 7 kB (plots.overlay's 9 x 8 in at DPI 130)
+    assert (tmp_path / "cmp.png").stat().st_size > 40_000
     r = cli(tmp_path, "compare", "lmp/series.h5", "ref/series.h5")
     assert "max |dv| / V0, heavy beads" in r.stdout
 

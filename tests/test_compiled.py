@@ -31,4 +31,6 @@ def test_compiled_rk4_equals_the_step_function():
     settings = RunSettings(tau_end=15.0, dt_tau=0.01, frame_every_tau=1.0)
     _, fast = solve(scene, settings, "rk4", compiled=True)
     _, slow = solve(scene, settings, "rk4", compiled=False)
+    # the same RK4 steps with sums in another order: measured 8e-14 after 1500 steps; a factor ~100 of room for
+    # rounding growth
     assert np.abs(fast - slow).max() / scene.v0_bar < 1e-11

@@ -46,8 +46,9 @@ def test_homogeneous_network():
         expected = k_pair(R1, R1) if a == b else k_pair(R1, R2)
         assert k == pytest.approx(expected, rel=1e-13)
     assert net.wall_k == pytest.approx(np.full(42, k_wall(R1)), rel=1e-13)
-    # the sqrt(2) of the paper's appendix: wall over bead-bead coefficient for equal beads
-    assert k_wall(R1) / k_pair(R1, R1) == pytest.approx(math.sqrt(2), rel=1e-14)
+    # the sqrt(2) of the paper's appendix (SPEC sec. 2): the code's wall over heavy-heavy coefficient for equal beads
+    heavy_heavy = kinds.index(("heavy", "heavy"))
+    assert net.wall_k[0] / net.pair_k[heavy_heavy] == pytest.approx(math.sqrt(2), rel=1e-13)
     names = [net.wall_names[w] for w in net.wall_index]
     assert names.count("bottom") == 20 and names.count("top") == 20 and names.count("right") == 2
     # the struck bead's contacts: its successor, the bead above it, coupling bead 1, the bottom wall
@@ -65,8 +66,11 @@ def test_heterogeneous_network():
     assert kinds.count(("heavy", "light")) == 4
     assert kinds.count(("light", "light")) == 10
     assert kinds.count(("heavy", "heavy")) == 2 * 15 + 17  # along chains + heavy pairs across
+    # coupling beads in the gaps of N1 = 7 and N4 = 5: (6 + 4) beads x 4 heavy partners
     assert kinds.count(("coupling", "heavy")) == 40
-    assert net.n_pairs == 101 and net.n_wall_contacts == 2 * 17 + 2
+    # 101 = 4 + 10 + 47 + 40; walls: the 7 + 5 + 5 = 17 heavy beads of each chain on bottom/top (light beads touch
+    # none) + the 2 last beads on the right
+    assert net.n_pairs == 4 + 10 + 47 + 40 == 101 and net.n_wall_contacts == 2 * 17 + 2
     for (a, b), k in zip(kinds, net.pair_k):
         r = {"heavy": R1, "light": R3, "coupling": R2}
         assert k == pytest.approx(k_pair(r[a], r[b]), rel=1e-13)
@@ -102,9 +106,13 @@ def test_overlaps_from_displacements_keep_precision():
     last = scene.bead_position(1, 20)
     u[last, 0] = 1e-9  # a nanometre into the right wall, 0.5 m from the origin
     right = np.flatnonzero((net.wall_bead == last) & (net.wall_normal[:, 0] < 0))[0]
+    # rel 1e-6: the t = 0 gap is rounding of positions near 0.5 m, a few ulp(0.5) = 1.1e-16 m (measured 4.5e-17 m,
+    # 4.5e-8 of the nanometre); float32 positions (6e-8 m of rounding at 0.5 m, SPEC sec. 3) would lose it entirely
     assert net.wall_overlaps(u)[right] == pytest.approx(1e-9, rel=1e-6)
     delta = net.pair_overlaps(pos, u)
     untouched = (net.pair_i != last) & (net.pair_j != last)
+    # just-touching contacts: the overlap is rounding of 0.025 m distances (measured 3.5e-17 m); float32 would
+    # give ~6e-8 m
     assert np.abs(delta[untouched]).max() < 1e-15
 
 

@@ -48,7 +48,7 @@ def test_deck_contents_follow_the_scene():
     first = {c[0]: c for c in reversed(cmds)}
     assert first["units"] == ["units", "si"] and first["dimension"] == ["dimension", "2"]
     assert float(first["timestep"][1]) == pytest.approx(0.02 / math.sqrt(scene.zeta), rel=1e-15)
-    assert ["variable", "nsteps", "index", "500"] in cmds
+    assert ["variable", "nsteps", "index", "500"] in cmds   # tau_end 10 / dt_tau 0.02 = 500 steps
     dump = first["dump"]
     assert dump[4] == "5"  # a frame every 0.1 tau = 5 steps
     walls = [c for c in cmds if c[0] == "fix" and c[3] == "wall/gran"]
@@ -69,8 +69,10 @@ def test_box_holds_every_bead_for_the_whole_run():
     # the lightest (coupling) bead can reach V0 sqrt(m_heavy / m_coupling); bound its travel
     ratio = (1 / (math.sqrt(2) - 1)) ** 1.5
     travel = scene.v0_m_s * ratio * settings.tau_end / math.sqrt(scene.zeta)
-    assert box["xlo"] <= -travel and box["xhi"] >= 0.5 + travel
-    assert box["ylo"] <= -travel and box["yhi"] >= 0.05 + travel
+    r1 = scene.r1_m
+    # the right wall at x = 2 N R1 = 40 R1, the top wall at y = 4 R1 (SPEC sec. 2)
+    assert box["xlo"] <= -travel and box["xhi"] >= 40 * r1 + travel
+    assert box["ylo"] <= -travel and box["yhi"] >= 4 * r1 + travel
 
 
 def test_wall_fix_gives_eq3_for_a_different_wall_material():
@@ -148,6 +150,7 @@ def test_pair_style_follows_the_bead_materials():
                   excitation=Excitation(v0_bar=1e-4))
     cmds = commands(render_deck(mixed, RunSettings(tau_end=1.0)).files[INPUT_FILE])
     assert next(c for c in cmds if c[0] == "pair_style") == ["pair_style", "granular"]
+    # one "pair_coeff i i hertz/material ..." per bead material (in.granlmp.j2); LAMMPS mixes the cross pair
     assert len([c for c in cmds if c[0] == "pair_coeff"]) == 2
 
 
@@ -161,6 +164,8 @@ def test_neighbour_checks_are_frequent_enough():
             mass = prepare(scene).mass
             v_max = scene.v0_m_s * math.sqrt(mass[scene.excited_bead] / mass.min())
             assert every * v_max * settings.dt_tau / math.sqrt(scene.zeta) <= 0.5 * skin
+            # LAMMPS needs every >= 1; 1000 is the cap granlmp/engines/lammps/deck.py sets (a design choice, not
+            # physics: the line above is the physical check)
             assert 1 <= every <= 1000
 
 

@@ -29,6 +29,7 @@ def both(request, lammps_module):
 def test_peak_transmitted_force_and_its_arrival_agree(both):
     scene, lammps, reference = both
     c = compare(lammps, reference)
+    # validation/REPORT.md: 90.2 N (het), 115.6 N (hom), 307.8 N (1D); before arrival the force is ~5e-15 N
     assert c.peak_force_b_n > 50.0, "the pulse reached the right wall"
     assert abs(c.peak_force_rel_error) < 1e-5
     assert abs(c.arrival_shift_tau) < 1e-3
@@ -40,9 +41,12 @@ def test_every_walls_force_agrees_in_size_and_sign(both):
     for wall in scene.walls:
         a, b = lammps.wall_force[wall], reference.wall_force[wall]
         scale = np.abs(b).max()
+        # measured to tau 250: bottom 47 N, top 52 N, right 90-308 N (validation/REPORT.md: 90.2, 115.6, 307.8 N
+        # transmitted); an untouched wall carries ~5e-15 N of rounding
         assert scale > 1.0, f"the {wall} wall is pushed on"
-        # compression is positive: a wall can push a bead away, never pull it
-        assert a.min() >= 0.0 and b.min() >= 0.0, wall
+        # compression is positive: a wall can push a bead away, never pull it. Checked on LAMMPS's fix forces;
+        # the reference's are k max(delta, 0)^1.5 and cannot be negative by construction
+        assert a.min() >= 0.0, wall
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-3 * scale, err_msg=wall)
 
 

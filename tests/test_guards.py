@@ -18,7 +18,8 @@ import pytest
 from granlmp import RunSettings, chain_1d, paper_homogeneous, render_deck
 from granlmp.engines.lammps.contract import INPUT_FILE
 from granlmp.errors import InstabilityError
-from granlmp.physics.guards import suggested_dt_tau
+from granlmp.engines.lammps.engine import WORKER_MIN_NUMBERS
+from granlmp.physics.guards import DRIFT_WARN, suggested_dt_tau
 from granlmp.engines.lammps.session import LammpsSession
 from granlmp import run_lammps, run_reference
 from granlmp.io.rundir import SERIES_FILE
@@ -54,7 +55,9 @@ def test_the_suggested_dt_runs(tmp_path, lammps_module):
     scene = paper_homogeneous()
     series = run_lammps(scene, None, RunSettings(dt_tau=suggested_dt_tau(scene), tau_end=50.0), progress=False)
     e = series.total_energy
-    assert np.abs(e / e[0] - 1).max() < 1e-3
+    # the advised dt must finish without a drift warning (DRIFT_WARN, granlmp/physics/guards.py): measured 4.1e-4
+    # at dt 0.364 tau to tau 50
+    assert np.abs(e / e[0] - 1).max() < DRIFT_WARN
 
 
 def test_too_large_dt_is_stopped_by_the_reference_guard():
@@ -98,6 +101,8 @@ def test_reference_guard_stops_a_run_that_gained_more_than_one_per_cent(gain, st
 # The drift warning's threshold DRIFT_WARN = 1e-3, as behaviour: runs whose drift max |E/E0 - 1| lies on
 # either side of it (timesteps chosen from measured drifts, which grow as dt^2: chain-1d to tau 100 with
 # LAMMPS, 6.8e-4 at dt 0.5 and 2.6e-3 at dt 1; to tau 120 with RK4, 2.4e-4 at dt 1 and 5.9e-3 at dt 2).
+# Each run must land within a decade of the threshold on its intended side, so that the warning (or its
+# absence) is tested near DRIFT_WARN rather than far from it.
 @pytest.mark.parametrize("engine, dt_tau, tau_end, warns", [
     ("lammps", 0.5, 100.0, False), ("lammps", 1.0, 100.0, True), ("rk4", 1.0, 120.0, False), ("rk4", 2.0, 120.0, True),
 ])
@@ -114,7 +119,10 @@ def test_energy_drift_above_one_in_a_thousand_warns(engine, dt_tau, tau_end, war
         else:
             series = run_reference(chain_1d(), None, settings, method="rk4")
     drift = energy_drift(series)
-    assert (1.5e-3 < drift < 8e-3) if warns else (1e-4 < drift < 8e-4), drift   # the run is what it should be
+    if warns:
+        assert DRIFT_WARN < drift < 10 * DRIFT_WARN, drift   # the run is what it should be
+    else:
+        assert 0.1 * DRIFT_WARN < drift < DRIFT_WARN, drift
     drift_warnings = [w for w in caught if "energy drift" in str(w.message)]
     assert bool(drift_warnings) == warns, [str(w.message) for w in caught]
 
@@ -171,7 +179,10 @@ def test_a_killed_run_leaves_no_complete_looking_series(tmp_path, lammps_module,
     proc = _start_run(tmp_path, out)
     _wait_for_lammps(tmp_path, proc)
     workers = _worker_processes(proc.pid)
-    assert len(workers) == 1, "granlmp run runs LAMMPS in one worker process"
+    # tau 4000 every 0.25: 16001 frames x 59 beads x (5 + 3 wall columns) = 7.6e6 dump numbers >= WORKER_MIN_NUMBERS
+    # (4e6, granlmp/engines/lammps/engine.py), so this run goes through one worker process
+    assert 16001 * 59 * 8 >= WORKER_MIN_NUMBERS
+    assert len(workers) == 1, "a big-dump granlmp run runs LAMMPS in one worker process"
     proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode != 0

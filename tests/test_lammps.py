@@ -22,6 +22,7 @@ from granlmp.engines.lammps.worker import LammpsWorker
 from granlmp.model import BeadKind, ChannelLayout, Excitation, Material, Scene, Segment
 from granlmp.io.series import UNITS
 
+from anchors import CONTACT_TIME_FACTOR
 from scenes import light_channel
 
 pytestmark = pytest.mark.usefixtures("lammps_module")
@@ -84,12 +85,18 @@ def test_lammps_forces_are_the_networks(make, tmp_path):
     lammps_f[ids - 1] = f
     expected = network_forces(scene, u)
     scale = np.abs(expected).max()
-    assert scale > 1.0  # the perturbation does compress contacts
+    # the perturbation does compress contacts: measured 80-133 N (k ~ 1.1e10 N/m^1.5 x (2.5e-6 m)^1.5 ~ 44 N a
+    # contact at 2e-4 R1)
+    assert scale > 1.0
+    # measured worst 4.5e-10 N of 80-133 N (5.6e-12 of the scale): positions near 0.5 m carry ~5.5e-17 m of rounding
+    # against micrometre overlaps; 1e-9 leaves a factor ~180
     np.testing.assert_allclose(lammps_f, expected, rtol=0, atol=1e-9 * scale)
 
 
 def test_two_bead_collision_against_hertz(tmp_path):
-    """Max overlap and contact time of two equal spheres against Johnson's formulas (SPEC, analytic anchors)."""
+    """Max overlap and contact time of two equal spheres against Johnson's formulas (SPEC, analytic anchors), with
+    the contact time's exact factor 2 (2/5) B(2/5, 1/2) (15/16)^(2/5) = 2.86827 (tests/anchors.py: twice the time
+    of m* x'' = -k x^1.5 from v to rest; Johnson prints 2.868, 9.3e-5 below it)."""
     scene = chain_1d(n=2, walls=())
     series = run_lammps(scene, tmp_path / "run", RunSettings(dt_tau=0.002, tau_end=20.0, frame_every_tau=0.002),
                         progress=False)
@@ -98,23 +105,32 @@ def test_two_bead_collision_against_hertz(tmp_path):
     e_star = 193e9 / (2 * (1 - 0.3**2))   # E* of two steel spheres (SPEC eq. 2)
     v = scene.v0_m_s
     delta_max = (15 * m_star * v**2 / (16 * e_star * math.sqrt(r_star))) ** 0.4
-    t_contact = 2.868 * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
+    t_contact = CONTACT_TIME_FACTOR * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
     delta = 2 * scene.r1_m - ((b.position[1, 0] - b.position[0, 0]) + (series.ux[:, 1] - series.ux[:, 0]))
-    assert delta.max() == pytest.approx(delta_max, rel=2e-4)
+    # measured 7.7e-9 (Verlet at dt 0.002 tau, a frame every step); frames 0.002 tau apart can miss the maximum by
+    # at most 1.25 (v dt / (2 delta_max))^2 / 2 = 2.3e-8 (delta'' = -1.25 v^2 / delta_max there, delta_max / v =
+    # 5.2 tau); 1e-7 leaves a factor 4 over that
+    assert delta.max() == pytest.approx(delta_max, rel=1e-7)
     # contact ends where the overlap crosses zero again; interpolate between frames
     n = int(np.flatnonzero((delta[:-1] > 0) & (delta[1:] <= 0))[0])
     t_end = series.time_s[n] + delta[n] / (delta[n] - delta[n + 1]) * (series.time_s[n + 1] - series.time_s[n])
-    assert t_end == pytest.approx(t_contact, rel=2e-3)  # 2.868 is given to 4 digits
-    # after the collision the struck bead has all the momentum (equal masses)
-    assert series.vx[-1, 1] == pytest.approx(v, rel=1e-6) and abs(series.vx[-1, 0]) < 1e-6 * v
+    # measured -8.6e-9 against the exact factor (Verlet's error, ~ (dt / t_c)^2 = 1.7e-8 at dt 0.002 tau; the
+    # overlap is linear in t where it closes, so the interpolation adds nothing): 1e-7 leaves a factor 12 and
+    # rejects Johnson's rounded 2.868 (9.3e-5 off) by a factor 900
+    assert t_end == pytest.approx(t_contact, rel=1e-7)
+    # after the collision the struck bead has all the momentum (equal masses exchange velocities): measured 5e-12
+    # (Verlet conserves momentum exactly, and the energy error of a closed contact vanishes); a factor 200
+    assert series.vx[-1, 1] == pytest.approx(v, rel=1e-9) and abs(series.vx[-1, 0]) < 1e-9 * v
 
 
 def test_chain_1d_leading_solitary_wave(tmp_path):
     series = run_lammps(preset("chain-1d"), tmp_path / "run",
                         RunSettings(tau_end=110.0, frame_every_tau=0.05), progress=False)
     peaks = series.vx.max(axis=0) / series.v0_m_s
-    # SPEC: the leading solitary wave's peak bead velocity is 0.682 V0 once formed
-    assert peaks[8:14] == pytest.approx(np.full(6, 0.682), abs=2e-3)
+    # SPEC: the leading solitary wave's peak bead velocity is 0.682 V0 once formed. SPEC's 0.682 is rounded to
+    # +-5e-4; measured 0.68248 (bead 9) to 0.68166 (bead 14), at most 4.8e-4 off, so 1e-3 leaves a factor 2.
+    # Beads 9-14: the wave has formed (bead 2: 0.751, bead 5: 0.691) and the wall's reflection has not reached them
+    assert peaks[8:14] == pytest.approx(np.full(6, 0.682), abs=1e-3)
 
 
 def test_pipeline_writes_the_contract_schema(tmp_path):
@@ -127,7 +143,7 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
     from granlmp.model import load
     assert load(out / "scene.toml") == (scene, settings)
     with h5py.File(out / "series.h5") as f:
-        n_beads, n_frames = 59, 21
+        n_beads, n_frames = 59, 21   # 59 = 2 x 20 + 19 coupling beads; 21 = tau_end 20 / frame 1 + 1
         assert f.attrs["engine"] == "lammps"
         assert f.attrs["dt"] == pytest.approx(0.01 / math.sqrt(scene.zeta), rel=1e-15)
         assert f.attrs["v0"] == scene.v0_m_s and f.attrs["zeta"] == scene.zeta
@@ -152,12 +168,14 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
     # energy: starts as the struck bead's 1/2 m V0^2 and is conserved to the dt^2 error of Verlet
     e0 = 0.5 * prepare(scene).mass[0] * scene.v0_m_s**2
     assert back.total_energy[0] == pytest.approx(e0, rel=1e-14)
+    # measured 3.4e-7 to tau 20 at dt 0.01 (validation/reference.md: 3.4e-7 to tau 400); a factor 30
     assert np.abs(back.total_energy / e0 - 1).max() < 1e-5
     # LAMMPS's bottom-wall force equals eq. 3 on our float64 overlaps
     net = prepare(scene).network
     u = np.stack([back.ux, back.uy], axis=-1)
     bottom = net.wall_index == net.wall_names.index("bottom")
     ours = net.wall_k[bottom] * np.maximum(net.wall_overlaps(u)[:, bottom], 0) ** 1.5
+    # the same eq. 3 on the same overlaps up to %.17g dump rounding: measured 7e-15 N of 39 N
     np.testing.assert_allclose(back.wall_force["bottom"][:, net.wall_bead[bottom]], ours, rtol=1e-8,
                                atol=1e-9 * ours.max())
 
@@ -173,8 +191,9 @@ def test_python_runner_equals_lmp_executable(tmp_path):
     subprocess.run([str(lmp), "-in", INPUT_FILE], cwd=a, check=True, capture_output=True, timeout=300)
     run_deck(b, deck.n_steps, progress=False)
     with LammpsWorker() as worker:
-        assert worker.run(c, deck.n_steps, progress=False) > 0
+        worker.run(c, deck.n_steps, progress=False)   # returns the loop's seconds; the dumps below are the test
     da = read_dump(a / DUMP_FILE, deck.dump_columns)
+    assert da.steps[0] == 0 and da.steps[-1] == deck.n_steps   # the whole run, then the other two equal it
     for other in (b, c):
         db = read_dump(other / DUMP_FILE, deck.dump_columns)
         np.testing.assert_array_equal(da.steps, db.steps)
@@ -243,18 +262,24 @@ def deck_series(scene, settings, directory, **render):
                          ids=["unreachable-walls", "wall-groups"])
 def test_pruned_deck_gives_the_full_decks_series(make, tmp_path):
     scene = make()
-    settings = RunSettings(tau_end=60.0, frame_every_tau=1.0)
+    # tau 170: the leading pulse reaches the right wall of the paper's scene (peak force at tau ~153-168,
+    # test_engines_agree), so the transmitted force compared below is a real one
+    settings = RunSettings(tau_end=170.0, frame_every_tau=1.0)
     pruned = deck_series(scene, settings, tmp_path / "pruned")
     full = deck_series(scene, settings, tmp_path / "full", prune=False)
-    assert len(render_deck(scene, settings).wall_fixes) <= len(render_deck(scene, settings, prune=False).wall_fixes)
+    # the light channel's beads reach only the right wall (1 fix of 3); every wall of the paper's scene is reached
+    n_pruned = len(render_deck(scene, settings).wall_fixes)
+    n_full = len(render_deck(scene, settings, prune=False).wall_fixes)
+    assert (n_pruned, n_full) == ((1, 3) if scene.name == "light-channel" else (3, 3))
     assert list(pruned.wall_force) == list(full.wall_force) == list(scene.walls)
+    # bit for bit (measured): a wall fix on a group of beads computes the same forces as on all of them
     for name in ("time_s", "vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy", "transmitted_force"):
-        a, b = getattr(pruned, name), getattr(full, name)
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max(), err_msg=name)
+        np.testing.assert_array_equal(getattr(pruned, name), getattr(full, name), err_msg=name)
     for wall in scene.walls:
-        b = full.wall_force[wall]
-        np.testing.assert_allclose(pruned.wall_force[wall], b, rtol=0, atol=1e-12 * max(np.abs(b).max(), 1e-300))
-    assert np.abs(pruned.transmitted_force).max() > 0  # the right wall is kept and pushed on
+        np.testing.assert_array_equal(pruned.wall_force[wall], full.wall_force[wall], err_msg=wall)
+    # the right wall is kept and pushed on: measured 77 N (light channel), 115 N (paper-homogeneous); before the
+    # pulse arrives the force is ~5e-15 N of rounding
+    assert np.abs(pruned.transmitted_force).max() > 1.0
 
 
 @pytest.mark.parametrize("make", [lambda: preset("paper-heterogeneous"), lambda: preset("chain-1d")],
@@ -289,7 +314,8 @@ def test_enforce2d_changes_no_bit(make, tmp_path):
 def test_hertz_history_pairs_equal_granular_pairs(tmp_path):
     """gran/hertz/history (one material) and pair_style granular hertz/material give one trajectory."""
     scene = preset("paper-homogeneous")
-    settings = RunSettings(tau_end=100.0, frame_every_tau=1.0)
+    # tau 170: the pulse has reached the right wall (126 N at tau 170), so f_wall_right[2] is compared on real forces
+    settings = RunSettings(tau_end=170.0, frame_every_tau=1.0)
     deck = render_deck(scene, settings)
     text = deck.files[INPUT_FILE]
     pair = next(line for line in text.splitlines() if line.startswith("pair_style"))
@@ -302,6 +328,10 @@ def test_hertz_history_pairs_equal_granular_pairs(tmp_path):
                        dt_s=deck.dt_s, dump_columns=deck.dump_columns, wall_fixes=deck.wall_fixes).write(tmp_path / name)
         run_deck(d, deck.n_steps, progress=False)
         out[name] = read_dump(d / DUMP_FILE, deck.dump_columns).columns
+    assert np.abs(out["granular"]["f_wall_right[2]"]).max() > 1.0
+    # the two styles evaluate one Hertz force with their operations in another order: measured <= 1.2e-15 of each
+    # column's largest value (1e-16 m/s on 0.17 m/s in vx), 0 in displacements and wall forces; 1e-12 leaves room
+    # for that rounding to grow
     for column in deck.dump_columns:
         a, b = out["history"][column], out["granular"][column]
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(np.abs(b).max(), 1e-300), err_msg=column)
@@ -324,7 +354,7 @@ def test_dump_reader_equals_mdanalysis(tmp_path):
         small_blocks = read_dump(d / DUMP_FILE, deck.dump_columns)
     finally:
         dump.BLOCK_BYTES = original
-    assert ours.n_frames == theirs.n_frames == 41
+    assert ours.n_frames == theirs.n_frames == 41   # tau_end / frame_every + 1 = 20 / 0.5 + 1
     np.testing.assert_array_equal(ours.steps, theirs.steps)
     for column in deck.dump_columns:
         assert ours.columns[column].tobytes() == theirs.columns[column].tobytes(), column
@@ -345,7 +375,7 @@ def test_dump_follower_equals_reading_afterwards(tmp_path, monkeypatch):
     run_deck(tmp_path, deck.n_steps, progress=False, follower=follower)
     followed = follower.result()
     after = read_dump(tmp_path / DUMP_FILE, deck.dump_columns)
-    assert followed.n_frames == after.n_frames == 401
+    assert followed.n_frames == after.n_frames == 401   # 40 / 0.1 + 1
     np.testing.assert_array_equal(followed.steps, after.steps)
     for column in deck.dump_columns:
         assert followed.columns[column].tobytes() == after.columns[column].tobytes(), column
@@ -411,7 +441,8 @@ def test_dump_follower_never_parses_a_frame_being_written(tmp_path, monkeypatch)
             time.sleep(0.0002)
         time.sleep(0.05)
         follower.stop()
-    assert follower._stream.parser.n_frames == 20  # all but the last, which only the end of the run completes
+    # 10 / 0.5 + 1 = 21 frames: all but the last, which only the end of the run completes
+    assert follower._stream.parser.n_frames == 20
     followed = follower.result()
     after = read_dump(growing, deck.dump_columns)
     assert followed.n_frames == after.n_frames == 21
@@ -430,6 +461,7 @@ def test_dump_reader_handles_a_truncated_final_frame(tmp_path):
     text = (tmp_path / DUMP_FILE).read_bytes()
     last = text.rfind(b"ITEM: TIMESTEP")
     body = text.find(b"\n", text.find(b"ITEM: ATOMS", last)) + 1
+    # tau 0..5 every 1: 6 frames, the 6th cut inside
     for cut in (len(text) - 40, len(text) - 1, body + 50, body):
         (tmp_path / "cut.dump").write_bytes(text[:cut])
         with pytest.raises(GranlmpError, match="frame 6 .*incomplete"):
@@ -441,7 +473,7 @@ def test_dump_reader_handles_a_truncated_final_frame(tmp_path):
     (tmp_path / "cut.dump").write_bytes(text[:last])
     cut = read_dump(tmp_path / "cut.dump", deck.dump_columns)
     whole = read_dump(tmp_path / DUMP_FILE, deck.dump_columns)
-    assert cut.n_frames == whole.n_frames - 1 == 5
+    assert cut.n_frames == whole.n_frames - 1 == 5   # the 6 frames less the cut one
     for column in deck.dump_columns:
         assert cut.columns[column].tobytes() == whole.columns[column][:5].tobytes(), column
     with pytest.raises(GranlmpError, match="no column"):
@@ -462,7 +494,7 @@ def test_dump_reader_batches_equal_frame_by_frame(tmp_path):
         single = read_dump(tmp_path / DUMP_FILE, deck.dump_columns)
     finally:
         dump.BLOCK_BYTES = original
-    assert batched.n_frames == single.n_frames == 201
+    assert batched.n_frames == single.n_frames == 201   # 20 / 0.1 + 1
     for column in deck.dump_columns:
         assert batched.columns[column].tobytes() == single.columns[column].tobytes(), column
 
@@ -480,6 +512,8 @@ def test_binary_dump_gives_the_text_dumps_series(tmp_path):
     for name in ("vx", "vy", "ux", "uy", "transmitted_force", "kinetic_energy", "potential_energy"):
         assert np.array_equal(getattr(text, name), getattr(binary, name)), name
     two = run_lammps(scene, tmp_path / "bin2", settings, progress=False, binary_dump=True, n_ranks=2)
+    # measured identical on this scene; the allowance is for ranks that sum forces across their cut in another
+    # order (as in test_mpi.py, which measured 9e-11 on a balanced 1499-bead deck)
     assert np.abs(two.vx - text.vx).max() <= 1e-10 * np.abs(text.vx).max()
     # the record-array fast path and the frame-by-frame reader read the same arrays
     import granlmp.io.dump.binary as dump_module
@@ -526,7 +560,7 @@ def test_a_run_changes_no_working_directory_and_takes_paths_with_spaces(tmp_path
     directory = deck.write(tmp_path / "a dir with spaces")
     run_deck(directory, deck.n_steps, progress=False, on_chunk=lambda done: seen.append(os.getcwd()))
     assert seen and set(seen) == {here}
-    assert read_dump(directory / DUMP_FILE, deck.dump_columns).n_frames == 26
+    assert read_dump(directory / DUMP_FILE, deck.dump_columns).n_frames == 26   # 25 / 1 + 1
     series = run_lammps(preset("chain-1d"), tmp_path / "another one" / "run", RunSettings(tau_end=5.0),
                         progress=False, binary_dump=True)
-    assert series.n_frames == 11 and os.getcwd() == here
+    assert series.n_frames == 11 and os.getcwd() == here   # 5 / the default 0.5 + 1

@@ -14,25 +14,37 @@ from granlmp.errors import InstabilityError
 from granlmp import run_lammps
 
 SHORT = RunSettings(tau_end=60.0, frame_every_tau=1.0)
+#: tau 170: the leading pulse has reached the right wall of the paper's scenes (peak force at tau 153-168,
+#: test_engines_agree), so their transmitted forces are compared where they are not rounding noise.
+TO_THE_WALL = RunSettings(tau_end=170.0, frame_every_tau=1.0)
 
 
-@pytest.mark.parametrize("make", [paper_homogeneous, paper_heterogeneous,
-                                  lambda: two_chain([("heavy", 500, True)], name="two-chain-500")],
+@pytest.mark.parametrize("make, settings", [(paper_homogeneous, TO_THE_WALL), (paper_heterogeneous, TO_THE_WALL),
+                                            (lambda: two_chain([("heavy", 500, True)], name="two-chain-500"), SHORT)],
                          ids=["homogeneous", "heterogeneous", "balanced-1499-beads"])
-def test_two_ranks_give_the_serial_series(make, tmp_path, lammps_module):
+def test_two_ranks_give_the_serial_series(make, settings, tmp_path, lammps_module):
     scene = make()
-    one = run_lammps(scene, tmp_path / "one", SHORT, progress=False)
-    two = run_lammps(scene, tmp_path / "two", SHORT, progress=False, n_ranks=2)
+    one = run_lammps(scene, tmp_path / "one", settings, progress=False)
+    two = run_lammps(scene, tmp_path / "two", settings, progress=False, n_ranks=2)
     log = (tmp_path / "two" / "log.lammps").read_text()
     assert "on 2 procs" in log
     # a deck of 1,000 beads or more moves the ranks' cut to balance their work (deck.bead_costs)
     assert ("initial/final imbalance factor" in log) == (len(scene.beads) >= BALANCE_MIN_BEADS)
     assert two.attrs["mpi_ranks"] == 2
+    # the ranks sum a bead's forces in another order where the cut runs (and balance moves the cut on big decks),
+    # and that rounding grows over the steps: measured 9.1e-11 (vy) on the balanced 1499-bead deck over 6000 steps,
+    # 1.2e-16 on the paper's scenes to tau 170. 1e-8 leaves a factor 100 and stays far below Verlet's own error at
+    # this dt (3.8e-6 V0 on heavy beads to tau 150, validation/reference.md)
     for name in ("vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy"):
         a, b = getattr(one, name), getattr(two, name)
         scale = np.abs(a).max()
-        assert np.abs(a - b).max() <= 1e-10 * scale, name
-    np.testing.assert_allclose(two.transmitted_force, one.transmitted_force, rtol=0, atol=1e-10 * 100.0)
+        assert np.abs(a - b).max() <= 1e-8 * scale, name
+    if settings is TO_THE_WALL:
+        # measured 115 N (homogeneous) and 90 N (heterogeneous) by tau 170, equal on 1 and 2 ranks
+        peak = np.abs(one.transmitted_force).max()
+        assert peak > 1.0, "the pulse reached the right wall"
+        np.testing.assert_allclose(two.transmitted_force, one.transmitted_force, rtol=0, atol=1e-8 * peak)
+    # (the 1499-bead chain's pulse is far from its right wall at tau 60: its force is not compared here)
 
 
 def test_the_guard_stops_an_mpi_run(tmp_path, lammps_module):

@@ -17,6 +17,8 @@ from granlmp import RunSettings, chain_1d, paper_heterogeneous, paper_homogeneou
 from granlmp.errors import GranlmpError
 from granlmp import run_lammps, run_reference
 
+from figures import assert_drawn
+
 SHORT = RunSettings(tau_end=30.0, frame_every_tau=0.5)
 
 
@@ -30,39 +32,49 @@ def runs(tmp_path_factory, lammps_module):
     return {"root": root, "hom": hom, "het": het, "one": one, "hom_ref": hom_ref}
 
 
-def assert_image(path, fmt="png"):
+def assert_file_is_a_figure(path, fmt="png"):
     data = path.read_bytes()
+    # more than a blank canvas, which saves as 3.3 kB PNG / 1.1 kB SVG / 1.2 kB PDF at DPI 130 (measured, see
+    # tests/figures.py); empty axes pass this, so what is drawn is checked on the Figure itself (assert_image)
     assert len(data) > 5000, f"{path} is only {len(data)} bytes"
     magic = {"png": b"\x89PNG", "pdf": b"%PDF", "svg": b"<?xml"}[fmt]
     assert data.startswith(magic)
     assert not list(path.parent.glob(".*.tmp-*")), "a temporary figure was left behind"
 
 
+def assert_image(saved, path, fmt="png"):
+    """The file is a figure, and every axes of the Figure saved to it (``saved``: the saved_figures fixture,
+    conftest.py) has something drawn (tests/figures.py)."""
+    assert_file_is_a_figure(path, fmt)
+    assert_drawn(saved[path], path.name)
+
+
 @pytest.mark.parametrize("key", ["hom", "het", "one"])
 @pytest.mark.parametrize("si", [False, True])
-def test_every_standard_figure(runs, tmp_path, key, si):
+def test_every_standard_figure(runs, tmp_path, key, si, saved_figures):
     paths = plots.plot_series(runs[key], tmp_path, si=si)
     expected = set(plots.STANDARD_FIGURES)
     if key == "one":
         expected -= {"equipartition", "spacetime-vy", "energy-share"}
     assert {p.stem for p in paths} == expected
     for p in paths:
-        assert_image(p)
+        assert_image(saved_figures, p)
 
 
 @pytest.mark.parametrize("fmt", ["pdf", "svg"])
-def test_other_formats(runs, tmp_path, fmt):
-    assert_image(plots.end_energies(runs["one"], tmp_path / f"e.{fmt}"), fmt)
-    assert_image(plots.space_time(runs["hom"], tmp_path / f"s.{fmt}", "vy"), fmt)
+def test_other_formats(runs, tmp_path, fmt, saved_figures):
+    assert_image(saved_figures, plots.end_energies(runs["one"], tmp_path / f"e.{fmt}"), fmt)
+    assert_image(saved_figures, plots.space_time(runs["hom"], tmp_path / f"s.{fmt}", "vy"), fmt)
 
 
-def test_single_figures(runs, tmp_path):
-    assert_image(plots.velocities(runs["hom"], tmp_path / "v.png", tau_max=20.0))
-    assert_image(plots.transmitted_forces([runs["one"], runs["hom"]], tmp_path / "f.png", labels=["1D", "2D"]))
-    assert_image(plots.overlay(runs["hom"], runs["hom_ref"], [(1, 1), (2, 3), (3, 1)], tmp_path / "o.png",
-                               label_a="LAMMPS", label_b="RK4"))
-    assert_image(plots.equipartition(runs["hom"], tmp_path / "q.png"))
-    assert_image(plots.transverse_reach([runs["hom"], runs["het"]], tmp_path / "r.png"))
+def test_single_figures(runs, tmp_path, saved_figures):
+    saved = saved_figures
+    assert_image(saved, plots.velocities(runs["hom"], tmp_path / "v.png", tau_max=20.0))
+    assert_image(saved, plots.transmitted_forces([runs["one"], runs["hom"]], tmp_path / "f.png", labels=["1D", "2D"]))
+    assert_image(saved, plots.overlay(runs["hom"], runs["hom_ref"], [(1, 1), (2, 3), (3, 1)], tmp_path / "o.png",
+                                      label_a="LAMMPS", label_b="RK4"))
+    assert_image(saved, plots.equipartition(runs["hom"], tmp_path / "q.png"))
+    assert_image(saved, plots.transverse_reach([runs["hom"], runs["het"]], tmp_path / "r.png"))
 
 
 def test_refusals(runs, tmp_path):
@@ -85,16 +97,23 @@ def test_cli_plot_and_summary(runs, tmp_path):
     h5 = runs["root"] / "one" / "series.h5"
     r = cli("plot", str(h5), "--out", str(tmp_path / "figs"), "--format", "svg", "--si")
     assert r.returncode == 0, r.stderr
+    # len(STANDARD_FIGURES) - 3: one chain has no equipartition, spacetime-vy, energy-share
     assert "4 figures of chain-1d" in r.stdout
+    # (another process drew them: the files are checked here, what the same functions draw in
+    # test_every_standard_figure)
     for stem in ("velocities", "spacetime-vx", "spacetime-ke", "end-energies"):
-        assert_image(tmp_path / "figs" / f"{stem}.svg", "svg")
+        assert_file_is_a_figure(tmp_path / "figs" / f"{stem}.svg", "svg")
     r = cli("summary", str(h5), "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["scene"] == "chain-1d" and d["equipartition_bead"] is None
-    # LAMMPS on the same scene: 307.8 N at tau = 152.7 (validation/REPORT.md; the engines' peaks agree to 4e-7,
-    # tests/test_engines_agree.py), printed there to 4 digits
-    assert d["peak_force_n"] == pytest.approx(307.8, abs=0.05) and d["peak_force_tau"] == pytest.approx(152.7, abs=0.05)
+    # 307.8 N: validation/REPORT.md (LAMMPS and the reference; the engines' peaks agree to 4e-7,
+    # tests/test_engines_agree.py), printed there to 4 digits, hence abs 0.05 (measured 307.808 N here).
+    # 152.655 tau: this RK4 run's refined peak time, a regression value with no validation file behind it (LAMMPS
+    # at dt 0.01 gives 152.655 too; test_engines_agree bounds the engines' arrival difference by 1e-3 tau);
+    # abs 0.01 is 10 times that bound and 50 times below the 0.5-tau frame spacing
+    assert d["peak_force_n"] == pytest.approx(307.8, abs=0.05)
+    assert d["peak_force_tau"] == pytest.approx(152.655, abs=0.01)
     r = cli("summary", str(runs["root"] / "hom" / "series.h5"))
     assert r.returncode == 0 and "energy attenuation" in r.stdout
 

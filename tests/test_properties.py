@@ -216,6 +216,10 @@ def test_empty_and_one_bead_scenes(tmp_path):
 
 
 def test_impacts_beyond_hertz_are_refused_or_warned(tmp_path):
+    # MAX_V0_BAR = 0.3 (largest overlap ~ R1 / 3) refuses, WARN_V0_BAR = 0.03 warns (the overlap goes as
+    # V0_bar^(4/5): 2.3e-2 R1 at 1e-2, validation/STABILITY.md), granlmp/model/scene.py; 0.05 and 1e-2 straddle
+    # the warning. 7.7e150 came from the property tests (commit 2e7aa1e): V0 = 1.3e154 m/s, whose square
+    # (1.78e308) is at the edge of double overflow; it must get the same refusal, not a crash
     scene = copy.deepcopy(BASE)
     for v0_bar, rc_expected, text in ((7.7e150, 2, "small-strain contact law"), (0.3, 2, "not below 0.3"),
                                       (0.05, 0, "beyond the small strains"), (1e-2, 0, None)):
@@ -229,6 +233,9 @@ def test_impacts_beyond_hertz_are_refused_or_warned(tmp_path):
 
 
 def test_materials_no_bead_can_be_made_of_are_refused(tmp_path):
+    # outside POSSIBLE_DENSITY_KG_M3 = (1e-3, 1e6) and POSSIBLE_E_PA = (1, 1e15) (granlmp/model/validate.py).
+    # At 4.76e136 kg/m^3 the contact time's m*^2 / (R* E*^2 V0) overflows a double (computed: inf), at E = 1e300 Pa
+    # E*^2 does: both must be refused by the range check, before any arithmetic
     for key, value in (("density_kg_m3", 4.76e136), ("youngs_modulus_pa", 1e300), ("density_kg_m3", 1e-10)):
         scene = copy.deepcopy(BASE)
         scene["materials"]["steel"][key] = value

@@ -14,6 +14,8 @@ from granlmp import run_reference
 from granlmp.engines.reference.equations import Equations, ModelBreakdown, check_model, initial_state
 from granlmp.engines.reference.integrators import rk4_step, solve
 
+from anchors import CONTACT_TIME_FACTOR
+
 E, NU, R1, RHO = 193e9, 0.3, 0.0125, 7930.0
 
 
@@ -36,8 +38,14 @@ def test_paper_equations_by_hand():
     scene = preset("paper-homogeneous")
     eq = Equations.of(scene)
     N = 20
-    alpha = HERTZ.pair_coefficient(E, NU, R1, E, NU, R1)
-    eta = HERTZ.pair_coefficient(E, NU, R1, E, NU, (math.sqrt(2) - 1) * R1)
+    # eq. 2 written out (SPEC sec. 2), not the code's coefficients: k = 4/3 E* sqrt(R*), E* = E / (2 (1 - nu^2))
+    e_star = E / (2 * (1 - NU**2))
+    R2 = (math.sqrt(2) - 1) * R1
+    alpha = 4 / 3 * e_star * math.sqrt(R1 * R1 / (R1 + R1))
+    eta = 4 / 3 * e_star * math.sqrt(R1 * R2 / (R1 + R2))
+    assert HERTZ.pair_coefficient(E, NU, R1, E, NU, R1) == pytest.approx(alpha, rel=1e-14)
+    assert HERTZ.pair_coefficient(E, NU, R1, E, NU, R2) == pytest.approx(eta, rel=1e-14)
+    # the sqrt(2) of the paper's appendix: the code's wall coefficient over the heavy-heavy one
     assert HERTZ.wall_coefficient(E, NU, R1, E, NU) == pytest.approx(math.sqrt(2) * alpha, rel=1e-14)
     m1 = 4 / 3 * math.pi * RHO * R1**3
     m3 = 4 / 3 * math.pi * RHO * ((math.sqrt(2) - 1) * R1) ** 3
@@ -144,6 +152,8 @@ def test_convergence_orders_rk4_and_lammps(lammps_module):
     rk4 = [np.abs(velocities(scene, solve(scene, RunSettings(tau_end=20.0, dt_tau=dt, frame_every_tau=1.0),
                                           "rk4")[1]) - truth).max() for dt in dts]
     print("RK4 max |dv|/V0 at dt", dts, rk4, "slope", slope(dts, rk4))
+    # theory 2.5 asymptotically; measured fit 2.63 (local slopes 2.74, 2.53; validation/reference.md: fit 2.59 with
+    # 0.0125 added): the band is that fit +-0.3, and excludes both order 2 and order 4 (3.7-4 on a smooth ODE)
     assert 2.3 < slope(dts, rk4) < 2.9
     ldts = [0.04, 0.02, 0.01]
     lam = []
@@ -151,7 +161,7 @@ def test_convergence_orders_rk4_and_lammps(lammps_module):
         s = run_lammps(scene, None, RunSettings(tau_end=20.0, dt_tau=dt, frame_every_tau=1.0), progress=False)
         lam.append(np.abs(np.stack([s.vx, s.vy], axis=-1) / scene.v0_m_s - truth).max())
     print("LAMMPS max |dv|/V0 at dt", ldts, lam, "slope", slope(ldts, lam))
-    assert slope(ldts, lam) == pytest.approx(2.0, abs=0.1)
+    assert slope(ldts, lam) == pytest.approx(2.0, abs=0.1)   # measured 2.00 (validation/reference.md: 2.00, 2.00)
 
 
 def test_rk4_and_dop853_agree():
@@ -160,9 +170,13 @@ def test_rk4_and_dop853_agree():
     _, dop = solve(scene, RunSettings(tau_end=20.0, dt_tau=0.01, frame_every_tau=1.0), "dop853", rtol=1e-13)
     diff = np.abs(velocities(scene, rk4) - velocities(scene, dop)).max()
     print("RK4 (dt 0.005) vs DOP853 (rtol 1e-13): max |dv|/V0 =", diff)
+    # measured 3.0e-10 (validation/reference.md: RK4 3.0e-9 at dt 0.0125, falling as dt^2.5 -> 3e-10 at 0.005);
+    # a factor 3
     assert diff < 1e-9
 
 
+# measured 1.0e-9 (rk4, dt 0.01) and 2.0e-9 (dop853, rtol 1e-12) to tau 60: a factor 5-10;
+# validation/REPORT.md: 2.8e-8 (dop853) to tau 400
 @pytest.mark.parametrize("method, bound", [("rk4", 1e-8), ("dop853", 1e-8)])
 def test_energy_is_conserved(method, bound):
     scene = preset("paper-heterogeneous")
@@ -183,29 +197,46 @@ def test_chain_1d_anchors():
     scene = chain_1d(n=40, walls=())
     s = run_reference(scene, None, RunSettings(tau_end=120.0, dt_tau=0.01, frame_every_tau=0.5), method="rk4")
     peaks = s.vx.max(axis=0) / s.v0_m_s
+    # SPEC's 0.682 is given to +-5e-4; measured 0.68207-0.68166 (at most 3.4e-4 off) on beads 10-15: the wave has
+    # formed (bead 2: 0.751, bead 5: 0.691) and has passed them whole by tau 120 (it is at bead 16-17)
     assert peaks[9:15] == pytest.approx(np.full(6, 0.682), abs=1e-3)
     final = s.vx[-1] / s.v0_m_s
+    # SPEC's -0.071 and -0.030 to +-5e-4; measured -0.07109 and -0.03027
     assert final[0] == pytest.approx(-0.071, abs=1e-3) and final[1] == pytest.approx(-0.030, abs=1e-3)
     energy = s.kinetic_energy[-1] + s.potential_energy[-1]
     lead = int(np.argmax(final))
+    # SPEC sec. 2: about 99.4 %; measured 0.99366, the same to 3e-6 for any window of +-3 to +-8 beads (the wave's
+    # support is ~5 diameters), so +-6 beads takes the whole wave and nothing else of note
     share = energy[lead - 6:lead + 6].sum() / energy.sum()
     assert share == pytest.approx(0.994, abs=1e-3)
 
 
 def test_two_bead_collision_against_hertz():
+    """Max overlap and contact time of two equal spheres against Johnson's formulas (SPEC, analytic anchors), with
+    the contact time's exact factor 2 (2/5) B(2/5, 1/2) (15/16)^(2/5) = 2.86827 (tests/anchors.py: twice the time
+    of m* x'' = -k x^1.5 from v to rest; Johnson prints 2.868, 9.3e-5 below it)."""
     scene = chain_1d(n=2, walls=())
+    # frame_every 0.002 is below dt_tau 0.01: a frame every step, 0.01 tau apart
     s = run_reference(scene, None, RunSettings(tau_end=20.0, dt_tau=0.01, frame_every_tau=0.002),
                       method="dop853", rtol=1e-12)
     m_star, r_star = prepare(scene).mass[0] / 2, R1 / 2
     e_star = E / (2 * (1 - NU**2))
     v = scene.v0_m_s
     delta_max = (15 * m_star * v**2 / (16 * e_star * math.sqrt(r_star))) ** 0.4
-    t_contact = 2.868 * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
+    t_contact = CONTACT_TIME_FACTOR * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
     delta = -(s.ux[:, 1] - s.ux[:, 0])
-    assert delta.max() == pytest.approx(delta_max, rel=1e-6)
+    # the largest frame is measured 3.7e-7 low (frames 0.01 tau apart on a 15.4-tau contact); the vertex of the
+    # parabola through it and its neighbours is measured 1.3e-11 off, so rel 1e-9 leaves a factor ~80
+    k = int(np.argmax(delta))
+    d0, d1, d2 = delta[k - 1:k + 2]
+    refined = d1 + (d2 - d0) ** 2 / (8 * (2 * d1 - d0 - d2))
+    assert refined == pytest.approx(delta_max, rel=1e-9)
     n = int(np.flatnonzero((delta[:-1] > 0) & (delta[1:] <= 0))[0])
     t_end = s.time_s[n] + delta[n] / (delta[n] - delta[n + 1]) * (s.time_s[n + 1] - s.time_s[n])
-    assert t_end == pytest.approx(t_contact, rel=2e-3)  # 2.868 is given to 4 digits
+    # measured 2.7e-12 against the exact factor (DOP853 at rtol 1e-12; the overlap is linear in t where it closes,
+    # so the interpolation adds nothing): rel 1e-9 leaves a factor ~400 and rejects Johnson's rounded 2.868
+    # (9.3e-5 off) by a factor 1e5
+    assert t_end == pytest.approx(t_contact, rel=1e-9)
 
 
 # --------------------------------------------------------------------------- against LAMMPS, and checks
@@ -216,6 +247,8 @@ def test_lammps_agrees_with_the_reference(lammps_module):
     settings = RunSettings(tau_end=50.0, frame_every_tau=0.5)
     c = compare(run_lammps(scene, None, settings, progress=False), run_reference(scene, None, settings))
     print(c.text())
+    # measured 5.8e-7 (heavy) and 8.3e-6 (all) to tau 50: factors 34 and 12; validation/reference.md to tau 150:
+    # 3.8e-6 heavy, 4.3e-5 coupling
     assert c.max_dv_heavy < 2e-5 and c.max_dv_all < 1e-4
 
 
@@ -227,7 +260,7 @@ def test_a_new_contact_is_reported():
     frames[1, 2 * lower + 1] = 0.5
     with pytest.raises(ModelBreakdown, match="chain 1 bead 10 and chain 2 bead 10 came into contact"):
         check_model(scene, frames)
-    frames[1, 2 * upper + 1] = -1.2
+    frames[1, 2 * upper + 1] = -1.2   # 1.2 R1 > check_model's reach, the largest radius (R1)
     frames[1, 2 * lower + 1] = 0.0
     with pytest.raises(ModelBreakdown, match="moved"):
         check_model(scene, frames)

@@ -7,7 +7,9 @@ stop-and-restart tests signal a real ``granlmp sweep`` process.
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
+import math
 import os
 import signal
 import subprocess
@@ -21,7 +23,9 @@ import pytest
 from granlmp import cli
 from granlmp.studies import sweep as sw
 from granlmp.errors import SweepError
-from granlmp.model import Scene
+from granlmp.model import RunSettings, Scene
+
+from figures import assert_drawn
 
 SMALL = """
 base = "chain-1d"
@@ -104,7 +108,12 @@ v0_m_s = 0.5
     first, second = (p.state for p in s.points)
     assert first["scene"]["excitation"] == {"chain": 1, "index": 1, "v0_m_s": 0.5}   # v0_bar gone
     assert first["scene"]["layout"]["segments"][0]["count"] == 7
-    assert first["run"]["tol"] == 1e-4 and first["run"]["dt_tau"] < 0.5
+    # run.tol reaches the run: the dt is the one the tolerance gives on the frame grid (measured 0.0625), not the
+    # default dt_tau
+    from granlmp.physics.timestep import dt_for_tolerance, on_frame_grid
+    expected_dt = on_frame_grid(dt_for_tolerance(Scene.from_dict(first["scene"]), 1e-4, 50.0),
+                                RunSettings().frame_every_tau)
+    assert first["run"]["tol"] == 1e-4 and first["run"]["dt_tau"] == expected_dt != RunSettings().dt_tau
     assert first["engine"] == {"name": "reference", "method": "rk4"}
     # the lammps point may not inherit the reference's method
     with pytest.raises(SweepError, match="applies to engine"):
@@ -180,9 +189,12 @@ def test_state_point_hash_is_stable_across_processes(tmp_path):
     # canonical JSON (sorted keys, no spaces, float repr), sha256, 16 hex digits: a change of any shows here
     state = {"scene": {"name": "x", "excitation": {"v0_bar": 1e-4, "chain": 1}},
              "run": {"tau_end": 10.0, "dt_tau": 0.01}, "engine": {"name": "lammps"}}
-    assert sw.canonical_json(state) == ('{"engine":{"name":"lammps"},"run":{"dt_tau":0.01,"tau_end":10.0},'
-                                        '"scene":{"excitation":{"chain":1,"v0_bar":0.0001},"name":"x"}}')
-    assert sw.state_hash(state) == "04bb73bd30cc3d53"
+    canonical = ('{"engine":{"name":"lammps"},"run":{"dt_tau":0.01,"tau_end":10.0},'
+                 '"scene":{"excitation":{"chain":1,"v0_bar":0.0001},"name":"x"}}')
+    assert sw.canonical_json(state) == canonical
+    # the golden value is sha256 of that JSON (recomputed here); pinned, since existing sweep directories are
+    # named by it
+    assert sw.state_hash(state) == hashlib.sha256(canonical.encode()).hexdigest()[:16] == "04bb73bd30cc3d53"
     assert sw.state_hash({"b": 1, "a": [1.5, "x"]}) == sw.state_hash({"a": [1.5, "x"], "b": 1})
     assert len(here[0]) == sw.HASH_LENGTH and len(set(here)) == 4
 
@@ -231,7 +243,7 @@ def test_stopped_sweep_resumes_and_runs_each_point_once(tmp_path, lammps_module)
 
     # Ctrl-C: stops cleanly, says what finished, keeps it
     rc, stdout = _start_and_signal(sweep_file, out, signal.SIGINT, after_done=3)
-    assert rc == 130
+    assert rc == 130   # 128 + SIGINT (2): the shell's convention for a Ctrl-C exit
     assert "sweep interrupted" in stdout and "not finished" in stdout
     first = _done_records(out)
     assert 3 <= len(first) < n_points
@@ -256,7 +268,14 @@ def test_stopped_sweep_resumes_and_runs_each_point_once(tmp_path, lammps_module)
     assert sorted(done_events) == sorted(final)   # every point finished exactly once
     assert not [p for p in (out / sw.POINTS_DIR).iterdir() if p.name.startswith(".")]  # no leftovers
     rows = list(csv.DictReader(open(out / sw.SUMMARY_CSV)))
-    assert len(rows) == n_points and all(r["state"] == "done" and float(r["peak_force_n"]) >= 0 for r in rows)
+    assert len(rows) == n_points and all(r["state"] == "done" for r in rows)
+    # each row's peak force is its own point's (the tau-60 pulse has at most just reached the wall, so the
+    # values say little; test_each_point_runs_its_own_settings checks arrived ones)
+    from granlmp.analysis import peak_transmitted_force
+    from granlmp.io.series import Series
+    for r in rows:
+        force, _ = peak_transmitted_force(Series.from_h5(out / sw.POINTS_DIR / r["hash"] / "series.h5"))
+        assert math.isfinite(float(r["peak_force_n"])) and float(r["peak_force_n"]) == pytest.approx(force, rel=1e-12)
 
     again = _cli("sweep", sweep_file, "--out", out, "--quiet")
     assert again.returncode == 0 and "0 point(s) done now, 16 already done" in again.stdout
@@ -309,7 +328,7 @@ v0_bar = 1e-4
     assert again.returncode == 1 and "0 point(s) done now, 2 already done, 1 failed" in again.stdout
 
 
-def test_summary_tables_and_plots(tmp_path, lammps_module):
+def test_summary_tables_and_plots(tmp_path, lammps_module, saved_figures):
     import h5py
     out = tmp_path / "out"
     sweep = sw.load_sweep(_write(tmp_path, SMALL))
@@ -322,7 +341,9 @@ def test_summary_tables_and_plots(tmp_path, lammps_module):
         assert list(g["excitation.v0_bar"][()]) == [1e-4, 1e-4, 2e-4, 2e-4]
     lines = sw.plot_sweep(out, "attenuation_total", "v0_bar")
     heat = sw.plot_sweep(out, "peak_force_tau", "v0_bar", "layout.segments.0.count", path=tmp_path / "heat.png")
-    assert lines.stat().st_size > 0 and heat.exists()
+    for path in (lines, heat):
+        assert path.is_file()
+        assert_drawn(saved_figures[path], path.name)   # the points are drawn (tests/figures.py)
     with pytest.raises(SweepError, match="Please choose one of: peak_force_n"):
         sw.plot_sweep(out, "force", "v0_bar")
     with pytest.raises(SweepError, match="not a parameter of this sweep"):
@@ -332,7 +353,6 @@ def test_summary_tables_and_plots(tmp_path, lammps_module):
 def test_each_point_runs_its_own_settings_and_its_summary_is_its_series(tmp_path, lammps_module):
     """A point's run settings reach its run (frame times of its series.h5, its dt), whatever engine runs it;
     and the summary table holds, for every point, what `granlmp summary` reads from that point's series."""
-    import math
 
     sweep_file = _write(tmp_path, """
 base = "paper-homogeneous"
@@ -366,7 +386,9 @@ engine = ["lammps", "reference"]
             if metric in sw.METRICS:
                 cell = rows[point.hash][metric]
                 assert (cell == "" if value is None else float(cell) == value), (metric, cell, value)
-    # the pulse reached the far wall in every point, so the metrics are not their trivial values
+    # the pulse reached the far wall in every point, so the metrics are not their trivial values: an arrived
+    # V0_bar 1e-4 pulse pushes ~100 N (validation/REPORT.md: 115.6 N on 20 beads); before arrival the force
+    # is ~5e-15 N
     assert all(0 < float(r["attenuation_total"]) < float(r["attenuation_kinetic"]) < 1 for r in rows.values())
     assert all(float(r["peak_force_n"]) > 10 for r in rows.values())
 

@@ -19,12 +19,16 @@ from granlmp.physics.timestep import (ROUNDING_FLOOR, SAFETY_FACTOR, VERLET_ERRO
                                       contact_times, dt_for_tolerance, error_constant, heavy_contact_time_tau,
                                       on_frame_grid, predicted_error, rounding_floor, scene_class)
 
+from anchors import CONTACT_TIME_FACTOR
+
 hertz_contact_time_s = HERTZ.contact_time_s
 
 
 def test_contact_time_is_johnsons_formula_and_scales_as_v_to_minus_one_fifth():
+    # Johnson's formula with the exact factor 2 (2/5) B(2/5, 1/2) (15/16)^(2/5) = 2.86827 (tests/anchors.py, from
+    # scipy's beta; Johnson prints it rounded, 2.868, which is 9.3e-5 below): the same number, to rounding
     t = hertz_contact_time_s(1.0, 0.01, 1e11, 0.1)
-    assert t == pytest.approx(2.868 * (1.0 / (0.01 * 1e22 * 0.1)) ** 0.2)
+    assert t == pytest.approx(CONTACT_TIME_FACTOR * (1.0 / (0.01 * 1e22 * 0.1)) ** 0.2, rel=1e-13)
     assert hertz_contact_time_s(1.0, 0.01, 1e11, 3.2) == pytest.approx(t * 32.0 ** -0.2)
 
 
@@ -42,7 +46,9 @@ def test_contact_time_matches_a_solved_two_bead_collision():
     hit = solve_ivp(lambda t, y: [y[1], -k / c.m_eff_kg * max(y[0], 0.0) ** 1.5], (0, 2 * tc_s),
                     [0.0, c.speed_m_s], events=separated, rtol=1e-10, atol=1e-16, max_step=tc_s / 2000)
     duration_tau = hit.t_events[0][0] * math.sqrt(scene.zeta)
-    assert duration_tau == pytest.approx(c.time_tau, rel=2e-3)
+    # c.time_tau uses the exact factor (2.86827); the solve (rtol 1e-10, 4000 steps a contact at least) agrees to
+    # 9.4e-12 (measured), so rel 1e-9 leaves a factor 100 and rejects Johnson's rounded 2.868 (9.3e-5 off)
+    assert duration_tau == pytest.approx(c.time_tau, rel=1e-9)
 
 
 def test_the_shortest_contact_is_the_light_one():
@@ -97,17 +103,21 @@ def test_rounding_floor_grows_with_the_run_and_with_smaller_v0():
         assert all(b[1] >= a[1] for a, b in zip(table, table[1:]))
     hom = preset("paper-homogeneous")
     floors = [rounding_floor(hom, t) for t in (100, 200, 300, 400, 800, 1600)]
+    # validation/work_precision/tolerance.md: 5.3e-9 V0 at tau 100 (paper-homogeneous)
     assert np.all(np.diff(floors) > 0) and floors[0] < 1e-7
     # Hertz scaling: the same number of contact times at a smaller V0 has larger overlaps' rounding
     assert rounding_floor(paper_homogeneous(v0_bar=1e-5), 400 * 10**0.2) > rounding_floor(hom, 400)
 
 
+# Refused where tol < SAFETY_FACTOR (1.5) x the rounding floor (validation/work_precision/tolerance.md):
+# hom and het to tau 400, 8.4e-7 -> 1.26e-6 > 1e-6 (refused); hom to tau 100, 5.3e-9 -> 7.9e-9 (accepted);
+# hom to tau 800, 4.3e-4 -> 6.4e-4 < 1e-3 (accepted); chain-1d to tau 400, 3.6e-7 -> 5.4e-7 < 1e-6 (accepted).
 @pytest.mark.parametrize("name, tol, tau_end, refused", [
-    ("paper-homogeneous", 1e-6, 400, True),    # measured best over dt: 8.3e-7 (a dt of 0.000399)
+    ("paper-homogeneous", 1e-6, 400, True),    # tolerance.md: best error over dt 8.26e-7 (at dt 0.0003381)
     ("paper-heterogeneous", 1e-6, 400, True),
     ("paper-homogeneous", 1e-6, 100, False),
     ("paper-homogeneous", 1e-3, 800, False),
-    ("chain-1d", 1e-6, 400, False),            # measured 6.8e-7 at the chosen dt
+    ("chain-1d", 1e-6, 400, False),            # tolerance.md: 6.75e-7 measured at the chosen dt
 ])
 def test_a_tolerance_below_the_rounding_floor_is_refused(name, tol, tau_end, refused):
     scene = preset(name)
@@ -182,6 +192,8 @@ def test_loose_tolerance_is_met_on_a_short_run(name, tau_end, tmp_path, capsys):
     scene = series.scene
     dt = series.attrs["dt_tau"]
     assert dt == pytest.approx(on_frame_grid(dt_for_tolerance(scene, tol, tau_end), 0.5))
+    # the truth: RK4 at t_c / 4000 (0.002-0.004 tau) errs ~1e-10 V0 (validation/stability/chain-1d.csv: 4.8e-10
+    # at dt 0.005), negligible against tol 1e-3
     fine = RunSettings(dt_tau=heavy_contact_time_tau(scene) / 4000, tau_end=tau_end, frame_every_tau=0.5)
     fine = RunSettings(dt_tau=on_frame_grid(fine.dt_tau, 0.5), tau_end=tau_end, frame_every_tau=0.5)
     truth = series_from_frames(scene, fine, *solve(scene, fine, "rk4"), "rk4")
@@ -190,7 +202,8 @@ def test_loose_tolerance_is_met_on_a_short_run(name, tau_end, tmp_path, capsys):
     # of the calibration curves, so on the calibration presets the model is an upper bound)
     assert err <= tol / SAFETY_FACTOR
     # and the choice is within 2x of the largest dt that meets the tolerance (README, tolerance.md): twice
-    # the chosen dt misses it (measured: 1.2e-3 V0 on paper-homogeneous, 1.9e-3 on chain-1d)
+    # the chosen dt misses it (measured: 1.16e-3 V0 on paper-homogeneous, 1.86e-3 on chain-1d; the
+    # paper-homogeneous margin is thin, 1.16x, a known property of this short run, not a fitted bound)
     twice = run_lammps(scene, None, RunSettings(dt_tau=2 * dt, tau_end=tau_end, frame_every_tau=max(0.5, 2 * dt)),
                        progress=False)
     assert compare(twice, truth).max_dv_heavy > tol
