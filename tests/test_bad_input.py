@@ -488,3 +488,21 @@ def test_frame_interval_longer_than_the_run_gives_first_and_last_frame(tmp_path)
 def test_debug_after_the_subcommand_shows_the_traceback(tmp_path):
     proc = run_cli(tmp_path, "deck", "no-such-preset", "--out", OUT, "--debug")
     assert proc.returncode != 0 and "Traceback" in proc.stderr and "SceneError" in proc.stderr
+
+
+# --------------------------------------------------------------------------- runs too big to hold or count
+
+@pytest.mark.parametrize("command", ["run", "reference"])
+def test_a_series_too_big_for_memory_is_refused_before_it_runs(tmp_path, command):
+    """1e9 tau in frames of 0.01 tau: 1e11 frames x 59 beads x (9 + contacts) doubles is about 5e5 GB, far more
+    than any machine this runs on; refused at once, in the command's flags, with nothing written."""
+    line = check_refused(tmp_path, command, "paper-homogeneous", "--tau-end", "1e9", "--frame-every", "0.01")
+    assert "GB of memory" in line and "--frame-every" in line and "--tau-end" in line
+
+
+def test_steps_that_cannot_be_counted_are_refused(tmp_path):
+    line = check_refused(tmp_path, "deck", "paper-homogeneous", "--tau-end", "1e308", "--dt", "1e-9")
+    assert "--tau-end" in line and "than can be counted" in line
+    line = check_refused(tmp_path, "deck", "paper-homogeneous", "--tau-end", "1e12")
+    # LAMMPS runs at most 2^31 - 1 steps in one run command
+    assert "more than LAMMPS runs at once (2147483647)" in line

@@ -83,6 +83,7 @@ class Engine:
                 return done
         if out is not None:
             rundir.check_output_dir(out, force)
+        check_series_size(p, settings)
         series = self._run(p, None if out is None else Path(out), settings, force=force, progress=progress,
                            **options)
         warn_drift(series, self.label)
@@ -90,3 +91,25 @@ class Engine:
 
     def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, **options):
         raise NotImplementedError
+
+
+def series_bytes(p, settings) -> int:
+    """Memory (bytes) the series of a run holds: per frame and bead, velocity, displacement, energies and each
+    wall's force; per frame and contact, its energy (float64)."""
+    per_frame = p.n_beads * (6 + len(p.walls)) + p.network.n_pairs + p.network.n_wall_contacts
+    return 8 * settings.n_frames * per_frame
+
+
+def check_series_size(p, settings) -> None:
+    """SettingsError if the run's series could not fit in this machine's memory (before anything runs)."""
+    import os
+
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):   # not a POSIX system that says
+        return
+    need = series_bytes(p, settings)
+    if need > memory:
+        raise SettingsError(f"the series of this run would hold {need / 1e9:.3g} GB ({settings.n_frames:.3g} frames of "
+                            f"{p.n_beads} beads), more than this machine's {memory / 1e9:.3g} GB of memory; "
+                            f"give a larger frame_every_tau or a smaller tau_end")

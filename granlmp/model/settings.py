@@ -50,6 +50,9 @@ class RunSettings:
         if self.tau_end < self.dt_tau:
             raise SettingsError(f"run setting tau_end ({self.tau_end!r}) must be at least one timestep "
                                 f"dt_tau ({self.dt_tau!r})")
+        if not math.isfinite(self.tau_end / self.dt_tau):
+            raise SettingsError(f"run setting tau_end ({self.tau_end!r}) is more timesteps dt_tau ({self.dt_tau!r}) "
+                                f"than can be counted")
 
     @property
     def frame_stride(self) -> int:

@@ -44,6 +44,10 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
                               attrs=attrs)
 
 
+#: The compiled loops count steps in 64-bit integers.
+MAX_STEPS = 2**62
+
+
 class ReferenceEngine(Engine):
     """The reference ODE solver of one method ('rk4' or 'dop853')."""
 
@@ -78,6 +82,10 @@ class ReferenceEngine(Engine):
     def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, **options):
         from ...io import rundir
 
+        if settings.n_steps > MAX_STEPS:
+            raise SettingsError(f"the run's tau_end / dt_tau is {settings.n_steps:.3g} steps, more than the reference "
+                                f"solver counts ({MAX_STEPS:.3g}, its 64-bit step counter); use a larger dt_tau or a "
+                                f"smaller tau_end")
         start = time.perf_counter()
         taus, frames = solve(p, settings, method=self.method, **options)
         attrs = {"solve_time_s": time.perf_counter() - start, "dt_tau": settings.dt_tau,
