@@ -30,6 +30,7 @@ __version__ = "0.1.0"
 
 from .errors import (GranlmpError, InstabilityError, LammpsError, LammpsUnavailableError, OutputExistsError,
                      SceneError, SettingsError)
+from .lazy import exports
 
 # Everything else loads on first use (PEP 562): `import granlmp` stays free of numpy, so that the
 # LAMMPS worker process (granlmp/engines/lammps/worker.py) stays free of it too.
@@ -44,22 +45,7 @@ _LAZY = {
     "Series": "io.series",
 }
 _RENAMED = {"get_engine": "get"}
-
-
-def __getattr__(name):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'granlmp' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f".{module}", __name__), _RENAMED.get(name, name))
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
-
+__getattr__, __dir__ = exports(__name__, _LAZY, _RENAMED)
 
 __all__ = ["GranlmpError", "InstabilityError", "LammpsError", "LammpsUnavailableError", "OutputExistsError",
            "SceneError", "SettingsError", "__version__", *_LAZY]

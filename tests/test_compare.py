@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from granlmp import RunSettings, Series, chain_1d, preset, run_reference
-from granlmp.analysis.compare import common_frames, compare, peak
+from granlmp.analysis.comparison import common_frames, compare, peak
 from granlmp.physics.motion import series_from_motion
 
 

@@ -70,11 +70,13 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="overhead-versions-") as work:
         work = Path(work)
         big = str(big_scene_toml(work / "two-chain-2000.toml", args.big_tau_end))
-        for label, spec, flags in (
-                ("paper-homogeneous (tau_end 400, 801 frames)", "paper-homogeneous", []),
-                (f"two-chain 2 x 2000 heavy + 1999 coupling (tau_end {args.big_tau_end:g}, 1001 frames)", big, []),
-                (f"the same with `--binary-dump`", big, ["--binary-dump"])):
-            rows.append(measure(label, spec, flags, GRANLMP, args.other, args.repeat, work))
+        # the paper scene's run takes under a second: three times the repeats for the same care
+        for label, spec, flags, repeat in (
+                ("paper-homogeneous (tau_end 400, 801 frames)", "paper-homogeneous", [], 3 * args.repeat),
+                (f"two-chain 2 x 2000 heavy + 1999 coupling (tau_end {args.big_tau_end:g}, 1001 frames)", big, [],
+                 args.repeat),
+                ("the same with `--binary-dump`", big, ["--binary-dump"], args.repeat)):
+            rows.append(measure(label, spec, flags, GRANLMP, args.other, repeat, work))
     text = "\n".join([
         "# `granlmp run` of this version against another, side by side",
         "",
@@ -84,7 +86,9 @@ def main() -> int:
         f"This: {version(GRANLMP)}. Other: {version(args.other)}.",
         "",
         "Whole-process wall time (s) of `granlmp run SCENE --out DIR --force --quiet`, median (min-max) over",
-        f"{args.repeat} runs of each, the two versions alternating run by run; ratio = this / other, run by run.",
+        f"{args.repeat} runs of each ({3 * args.repeat} of the paper scene), the two versions alternating run by",
+        "run; ratio = this / other, run by run. Both versions installed with `pip install .` (an editable install",
+        "under PYTHONDONTWRITEBYTECODE=1 compiles every module of the package again at each start).",
         "",
         "| scene | this | other | ratio |",
         "|---|---|---|---|",

@@ -2,20 +2,23 @@
 
     quantities  peak transmitted force, equipartition, attenuation, energy shares, S-wave reach
     summary     Summary: all of them in one record (granlmp summary)
-    compare     Comparison: one series against another (DEM against reference, two timesteps)
+    comparison  Comparison: one series against another (DEM against reference, two timesteps)
 
 It reads series; it draws nothing and writes nothing.
 """
 
-from .compare import Comparison, common_frames, compare, parse_beads
-from .quantities import (EQUIPARTITION_RTOL, bead_contact_energy, chain_columns, chain_energy_share, coupling_groups,
-                         end_beads, end_energies, energy_attenuation, energy_drift, equipartition_bead,
-                         equipartition_crossing, impact_energy, other_chain, peak_transmitted_force, primary_peaks,
-                         primary_window, pulse_arrived, refined_peak, struck_chain, transverse_reach)
-from .summary import Summary, summarize
+from ..lazy import exports
 
-__all__ = ["Comparison", "common_frames", "compare", "parse_beads", "EQUIPARTITION_RTOL", "bead_contact_energy",
-           "chain_columns", "chain_energy_share", "coupling_groups", "end_beads", "other_chain", "struck_chain",
-           "end_energies", "energy_attenuation", "energy_drift", "equipartition_bead", "equipartition_crossing",
-           "impact_energy", "peak_transmitted_force", "primary_peaks", "primary_window", "pulse_arrived",
-           "refined_peak", "transverse_reach", "Summary", "summarize"]
+#: Public names and their modules: they load on first use (the command line imports this package for
+#: EQUIPARTITION_RTOL, and a run's summary line needs only the quantities).
+_LAZY = {
+    **dict.fromkeys(["Comparison", "common_frames", "compare", "parse_beads"], "comparison"),
+    **dict.fromkeys(["EQUIPARTITION_RTOL", "bead_contact_energy", "chain_columns", "chain_energy_share",
+                     "coupling_groups", "end_beads", "end_energies", "energy_attenuation", "energy_drift",
+                     "equipartition_bead", "equipartition_crossing", "impact_energy", "other_chain",
+                     "peak_transmitted_force", "primary_peaks", "primary_window", "pulse_arrived", "refined_peak",
+                     "struck_chain", "transverse_reach"], "quantities"),
+    **dict.fromkeys(["Summary", "summarize"], "summary"),
+}
+__getattr__, __dir__ = exports(__name__, _LAZY)
+__all__ = list(_LAZY)

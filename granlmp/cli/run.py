@@ -102,7 +102,7 @@ def _summary(series, engine_line: str, out: Path) -> str:
 
 def add_parsers(sub) -> None:
     from .. import engines
-    from ..engines.reference.integrators import DOP853_RTOL
+    from ..engines import DOP853_RTOL
 
     p = sub.add_parser("scenes", help="list the preset scenes")
     debug_option(p)

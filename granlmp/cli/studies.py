@@ -38,7 +38,7 @@ def stress(args) -> int:
 
     p, _ = load_scene(args.scene)
     studies = [x.strip() for x in args.studies.split(",") if x.strip()]
-    engines = [x.strip() for x in args.engines.split(",") if x.strip()]
+    engines = [x.strip() for x in args.engines.split(",") if x.strip()] if args.engines is not None else list(ENGINES)
     for given, valid, flag in ((studies, STUDIES, "--studies"), (engines, ENGINES, "--engines")):
         bad = [x for x in given if x not in valid]
         if bad or not given:
@@ -119,7 +119,6 @@ class _executor:
 
 
 def add_parsers(sub) -> None:
-    from .. import engines
     from ..studies.bench import DOP853_RTOLS, LAMMPS_DT_TAU, RK4_DT_TAU
 
     def span(values):
@@ -151,9 +150,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--out", metavar="DIR", help="output directory (default runs/<scene name>-stress)")
     p.add_argument("--studies", default="dt,v0,mass,long", metavar="LIST",
                    help="which studies, comma-separated, of dt, v0, mass, long (default all)")
-    fixed = engines.fixed_step_engines()   # the studies sweep the timestep
-    p.add_argument("--engines", default=",".join(fixed), metavar="LIST",
-                   help=f"comma-separated, of {', '.join(fixed)} (default all)")
+    p.add_argument("--engines", metavar="LIST",
+                   help="comma-separated, of the engines whose step is dt_tau (default: all of them)")
     p.add_argument("--tau-end", type=float, default=200.0, metavar="T",
                    help="duration in tau of the dt, v0 and mass studies (default 200)")
     p.add_argument("--long-tau-end", type=float, default=1e4, metavar="T",

@@ -23,6 +23,9 @@ _REGISTRY = {
 }
 #: Every engine's name, in the order help texts list them.
 ENGINE_NAMES = tuple(_REGISTRY)
+#: DOP853's relative tolerance unless one is asked for: its error is then far below any other in the
+#: comparisons (the ground truth of SPEC's error metric is an adaptive solution at rtol <= 1e-10).
+DOP853_RTOL = 1e-12
 #: The reference solver's engines ('granlmp reference --method'), and the one it uses unless told.
 REFERENCE_METHODS = ("rk4", "dop853")
 DEFAULT_REFERENCE = "dop853"

@@ -6,13 +6,22 @@
     studies   work-precision (granlmp bench) and stability maps (granlmp stress)
     sweep     a sweep's metric against its parameters
 
-It draws; the numbers it marks come from granlmp.analysis.
+It draws; the numbers it marks come from granlmp.analysis. Its figures load on first use (PEP 562), so that
+the command line, which names FORMATS in its help, starts without them.
 """
 
-from .common import FORMATS
-from .compare import overlay
-from .series import (SPACE_TIME_QUANTITIES, STANDARD_FIGURES, end_energies, energy_share, equipartition, plot_series,
-                     space_time, transmitted_forces, transverse_reach, velocities)
+from ..lazy import exports
 
-__all__ = ["FORMATS", "overlay", "SPACE_TIME_QUANTITIES", "STANDARD_FIGURES", "end_energies", "energy_share",
-           "equipartition", "plot_series", "space_time", "transmitted_forces", "transverse_reach", "velocities"]
+#: The figure formats, by file suffix.
+FORMATS = ("png", "pdf", "svg")
+
+_LAZY = {
+    "overlay": "compare",
+    **dict.fromkeys(["SPACE_TIME_QUANTITIES", "STANDARD_FIGURES", "end_energies", "energy_share", "equipartition",
+                     "plot_series", "space_time", "transmitted_forces", "transverse_reach", "velocities"], "series"),
+}
+
+
+__getattr__, __dir__ = exports(__name__, _LAZY)
+
+__all__ = ["FORMATS", *_LAZY]

@@ -17,7 +17,7 @@ from .. import analysis
 from ..errors import GranlmpError
 from ..io.atomic import atomic_path
 
-FORMATS = ("png", "pdf", "svg")
+from . import FORMATS  # noqa: F401  (re-exported: the figures check suffixes against it)
 DPI = 130
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.compare import common_frames
+from ..analysis.comparison import common_frames
 from .common import pyplot, save, scales, v_label
 
 

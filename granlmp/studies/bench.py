@@ -33,10 +33,7 @@ error against seconds, one line per method).
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-import statistics
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -148,7 +145,7 @@ def _timed(fn: Callable[[], object], repeats: int):
         start = time.perf_counter()
         result = fn()
         times.append(time.perf_counter() - start)
-    return (statistics.median(times), min(times), max(times)), result
+    return (_median(times), min(times), max(times)), result
 
 
 def _errors(point: BenchPoint, series, truth, heavy: np.ndarray) -> None:
@@ -247,7 +244,7 @@ def run_bench(scene, config: BenchConfig | None = None,
                 continue
             point.repeats = config.repeats
             point.whole_median_s, point.whole_min_s, point.whole_max_s = whole
-            point.time_median_s, point.time_min_s, point.time_max_s = (statistics.median(computed), min(computed),
+            point.time_median_s, point.time_min_s, point.time_max_s = (_median(computed), min(computed),
                                                                        max(computed))
             _errors(point, series, truth, heavy)
             if name == "lammps" and point.status == "ok":
@@ -259,6 +256,12 @@ def run_bench(scene, config: BenchConfig | None = None,
 
     return BenchResult(p.scene.name, p.scene.to_toml(), config, tc, scene_class(p), truth_info, points,
                        _envelope(curves), machine_info())
+
+
+def _median(values):
+    import statistics   # (imported where used: it pulls in decimal and fractions, 5 ms of every CLI start)
+
+    return statistics.median(values)
 
 
 def _envelope(curves: list[list[tuple[float, float]]]) -> list[tuple[float, float]]:
@@ -278,6 +281,9 @@ CSV_COLUMNS = ("method", "parameter", "value", "status", "time_median_s", "time_
 
 def write_outputs(result: BenchResult, out: str | Path, stem: str = "bench") -> list[Path]:
     """Write ``stem``.csv, ``stem``.json and ``stem``.png into ``out`` (each atomically); return their paths."""
+    import csv
+    import json
+
     from ..plots.studies import work_precision
 
     out = Path(out)

@@ -17,11 +17,8 @@ from ...errors import GranlmpError, InstabilityError
 from ...model.settings import RunSettings
 from ...physics.guards import KE_GUARD_RTOL, instability_message
 from ...physics.prepared import as_prepared
+from .. import DOP853_RTOL  # noqa: F401  (the registry holds the engines' defaults; re-exported)
 from .equations import Equations, check_model, initial_state, kinetic_energy
-
-#: DOP853's relative tolerance unless one is asked for: its error is then far below any other in the
-#: comparisons (the ground truth of SPEC's error metric is an adaptive solution at rtol <= 1e-10).
-DOP853_RTOL = 1e-12
 
 
 def rk4_step(f, t: float, y: np.ndarray, h: float) -> np.ndarray:
