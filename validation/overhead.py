@@ -272,6 +272,11 @@ the series (kinetic energies, wall forces, the last frames' contact energies), t
 start-up and imports. Less of it needs less text to parse: a faster exact decimal parser (an
 Eisel-Lemire conversion compiled with numba, with its own bit-exactness tests), or frames taken from the
 running instance with the dump kept only as the contract's record.
+
+Whether a change of granlmp itself moved these numbers is seen only side by side on one machine: the ratios
+above also move with the machine (how fast its LAMMPS steps, how fast its disk takes series.h5).
+validation/overhead_versions.py times `granlmp run` of two installed versions alternating
+(validation/overhead_versions.md).
 """
 
 
