@@ -170,6 +170,10 @@ def test_cli_usage_errors(tmp_path, capsys):
     assert "--out DIR" in capsys.readouterr().err
     assert cli.main(["sweep", "--status", str(tmp_path)]) == 2              # not a sweep directory
     assert "not a sweep directory" in capsys.readouterr().err
+    # --out with --plot would be ignored: the figure is named with --figure
+    assert cli.main(["sweep", "--plot", str(tmp_path), "--metric", "peak_force_n", "--x", "v0_bar",
+                     "--out", str(tmp_path / "fig.png")]) == 2
+    assert "--figure FILE" in capsys.readouterr().err
 
 
 # --------------------------------------------------------------------------- hashes
@@ -341,9 +345,13 @@ def test_summary_tables_and_plots(tmp_path, lammps_module, saved_figures):
         assert list(g["excitation.v0_bar"][()]) == [1e-4, 1e-4, 2e-4, 2e-4]
     lines = sw.plot_sweep(out, "attenuation_total", "v0_bar")
     heat = sw.plot_sweep(out, "peak_force_tau", "v0_bar", "layout.segments.0.count", path=tmp_path / "heat.png")
-    for path in (lines, heat):
+    # a filter keeps its points only, in a file of its own: the unfiltered figure is not replaced
+    only_4 = sw.plot_sweep(out, "attenuation_total", "v0_bar", where={"layout.segments.0.count": "4"})
+    assert only_4 != lines and only_4.parent == lines.parent
+    for path in (lines, heat, only_4):
         assert path.is_file()
         assert_drawn(saved_figures[path], path.name)   # the points are drawn (tests/figures.py)
+    assert len(saved_figures[lines].axes[0].lines) == 2 and len(saved_figures[only_4].axes[0].lines) == 1
     with pytest.raises(SweepError, match="Please choose one of: peak_force_n"):
         sw.plot_sweep(out, "force", "v0_bar")
     with pytest.raises(SweepError, match="not a parameter of this sweep"):

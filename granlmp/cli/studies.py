@@ -63,6 +63,9 @@ def sweep(args) -> int:
              if given]
     if len(modes) != 1:
         raise SweepError("give one of SWEEP.toml (with --out DIR), --status DIR and --plot DIR")
+    if args.out and not args.sweep:  # --out names the directory to run into, not the one read
+        raise SweepError(f"--out goes with SWEEP.toml; {modes[0]} reads DIR itself"
+                         + (" (name the figure with --figure FILE)" if args.plot else ""))
     if args.status:
         print(sw.status_text(args.status))
         return 0
@@ -177,6 +180,6 @@ def add_parsers(sub) -> None:
     p.add_argument("--where", action="append", metavar="PARAM=VALUE",
                    help="with --plot: keep only points with this parameter value (repeatable)")
     p.add_argument("--figure", metavar="FILE", help="with --plot: the figure's path "
-                                                    "(default DIR/plots/METRIC-vs-PARAM.png)")
+                                                    "(default DIR/plots/METRIC-vs-PARAM[-FILTER].png)")
     debug_option(p)
     p.set_defaults(func=sweep, flag_names={"jobs": "--jobs"})

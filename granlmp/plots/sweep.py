@@ -18,7 +18,7 @@ def plot_sweep(out: str | Path, metric: str, x: str, y: str | None = None, path:
     varied parameters (points without ``x`` as horizontal reference lines), or with ``y`` a heat map.
 
     ``where`` keeps only the points whose parameter (canonical path) shows the given value.
-    Returns the figure's path (default ``out/plots/<metric>-vs-<x>[-<y>].png``).
+    Returns the figure's path (default ``out/plots/<metric>-vs-<x>[-<y>][-<param>=<value>...].png``).
     """
     out = Path(out)
     if metric not in METRICS:
@@ -42,7 +42,9 @@ def plot_sweep(out: str | Path, metric: str, x: str, y: str | None = None, path:
     plt = pyplot()
     title = f"{metric_label(metric)}" + (f", {_where_text(where)}" if where else "")
     if path is None:
-        path = out / "plots" / f"{metric}-vs-{_file_part(x)}{'-' + _file_part(y) if y else ''}.png"
+        # a filtered plot is named by its filter, so that it does not replace the unfiltered one
+        filters = "".join(f"-{_file_part(k)}={_file_part(str(v))}" for k, v in where.items())
+        path = out / "plots" / f"{metric}-vs-{_file_part(x)}{'-' + _file_part(y) if y else ''}{filters}.png"
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
 
@@ -81,7 +83,11 @@ def _lines(plt, rows: list[dict], metric: str, x: str, others: list[str], title:
     ax.set_xlabel(parameter_label(x))
     ax.set_ylabel(metric_label(metric))
     ax.grid(alpha=0.3)
-    if any(line.get_label() and not line.get_label().startswith("_") for line in ax.get_lines()):
+    n_labels = sum(1 for line in ax.get_lines() if line.get_label() and not line.get_label().startswith("_"))
+    if n_labels > 4:  # a long legend would hide the lines: beside the axes
+        fig.set_figwidth(fig.get_figwidth() + 3.0)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    elif n_labels:
         ax.legend(fontsize=8, loc="best")
     ax.set_title(title, fontsize=10)
     return fig
