@@ -31,3 +31,10 @@ def contact_time_s(m_eff, r_eff, e_eff, v):
 def max_overlap_m(m_eff, r_eff, e_eff, v):
     """Largest overlap of that collision, (15 m* v^2 / (16 E* sqrt(R*)))^(2/5) (SPEC sec. 2), m."""
     return (15.0 * m_eff * v**2 / (16.0 * e_eff * math.sqrt(r_eff))) ** 0.4
+
+
+def nesterenko_speed_m_s(youngs_pa, poisson, density, v_max):
+    """Speed of Nesterenko's solitary wave in a chain of equal spheres whose largest bead velocity is v_max (SPEC
+    sec. 2): V_s = (16/25)^(1/5) c^(4/5) v_max^(1/5), c^2 = 2 E / (pi rho (1 - nu^2)); m/s."""
+    c = math.sqrt(2.0 * youngs_pa / (math.pi * density * (1.0 - poisson**2)))
+    return (16.0 / 25.0) ** 0.2 * c**0.8 * v_max**0.2

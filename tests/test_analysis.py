@@ -16,7 +16,7 @@ import pytest
 
 from granlmp import analysis, paper_homogeneous
 from granlmp.physics import prepare
-from granlmp.physics.motion import series_from_motion
+from granlmp.engines.motion import series_from_motion
 
 # The channel's chain numbers (granlmp.model.layouts.ChannelLayout): 1 is struck, 2 absorbs.
 CHAIN_EXCITED, CHAIN_ABSORBING = 1, 2

@@ -490,6 +490,47 @@ def test_debug_after_the_subcommand_shows_the_traceback(tmp_path):
     assert proc.returncode != 0 and "Traceback" in proc.stderr and "SceneError" in proc.stderr
 
 
+# --------------------------------------------------------------------------- each command in its own words
+
+@pytest.mark.parametrize("name", ["tol", "my dt_tau = 3", "n_ranks (old)"])
+def test_what_the_user_typed_is_never_rewritten(tmp_path, name):
+    """A path holding a library name (tol, dt_tau) is named as typed, not as a flag."""
+    (tmp_path / name).mkdir()
+    line = assert_one_line_error(run_cli(tmp_path, "run", "chain-1d", "--out", name, "--tau-end", "1"))
+    assert f"output directory {name} already exists" in line and "--force replaces it" in line
+
+
+def test_each_command_names_only_its_own_flags(tmp_path):
+    from granlmp.cli import build_parser
+
+    commands = build_parser()._subparsers._group_actions[0].choices
+    names = {c: commands[c].get_default("vocabulary").names for c in ("deck", "run", "reference", "bench", "sweep")}
+    assert "tol" not in names["deck"] and "n_ranks" not in names["deck"] and names["run"]["tol"] == "--tol"
+    assert "tol" not in names["reference"] and names["reference"]["rtol"] == "--rtol"
+    assert names["bench"]["lammps_dt_tau"] == "--lammps-dt" and names["sweep"] == {"jobs": "--jobs"}
+    # RK4 at 5 tau (0.69 of the 7.27 tau contact time, stable to tau 20) drifts 2e-1: a smaller --dt is the remedy,
+    # not a --tol that granlmp reference does not have
+    proc = run_cli(tmp_path, "reference", "paper-homogeneous", "--method", "rk4", "--dt", "5", "--tau-end", "20",
+                   "--out", OUT)
+    assert proc.returncode == 0, proc.stderr
+    assert "a smaller --dt fixes it" in proc.stderr and "tol" not in proc.stderr
+    (tmp_path / "bench").mkdir()
+    line = check_refused(tmp_path / "bench", "bench", "chain-1d", "--lammps-dt=-1")
+    assert line.startswith("granlmp: error: --lammps-dt must")
+
+
+def test_output_to_a_closed_pipe_is_no_traceback(tmp_path):
+    """granlmp scenes | head -1: the reader has gone when granlmp writes; it stops quietly (141: a SIGPIPE exit)."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    proc = subprocess.run([sys.executable, "-m", "granlmp.cli", "scenes"], stdout=write_end, stderr=subprocess.PIPE,
+                          cwd=tmp_path, text=True, timeout=TIMEOUT_S)
+    os.close(write_end)
+    assert proc.returncode == 141 and proc.stderr == ""
+
+
 # --------------------------------------------------------------------------- runs too big to hold or count
 
 @pytest.mark.parametrize("command", ["run", "reference"])

@@ -12,7 +12,7 @@ import pytest
 
 from granlmp import RunSettings, Series, chain_1d, preset, run_reference
 from granlmp.analysis.comparison import common_frames, compare, peak
-from granlmp.physics.motion import series_from_motion
+from granlmp.engines.motion import series_from_motion
 
 
 def cli(cwd, *args):

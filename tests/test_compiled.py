@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from granlmp import RunSettings, preset
-from granlmp.engines.reference import kernels as _compiled
+from granlmp.engines.reference import kernels
 from granlmp.engines.reference.equations import Equations
 from granlmp.engines.reference.integrators import solve
 
@@ -19,7 +19,7 @@ def test_compiled_accelerations_equal_numpy(name):
     for _ in range(5):
         q = rng.uniform(-1, 1, (eq.n, 2)) * 3e-5
         out = np.empty((eq.n, 2))
-        _compiled.accelerations(q, *eq.kernel_args, out)
+        kernels.accelerations(q, *eq.kernel_args, out)
         ref = eq.accelerations(q)
         assert np.abs(ref).max() > 0
         # the two sum the same terms in other orders: agreement to rounding of the largest terms

@@ -11,9 +11,6 @@ from granlmp.model import BeadKind, ChannelLayout, Excitation, Material, Scene, 
 from granlmp.physics import prepare
 
 
-def build_network(scene):
-    return prepare(scene).network
-
 E, NU, R1 = 193e9, 0.3, 0.0125
 R2 = (math.sqrt(2) - 1) * R1
 R3 = R1 / 2
@@ -36,7 +33,7 @@ def kinds_of(scene, net):
 
 def test_homogeneous_network():
     scene = preset("paper-homogeneous")
-    net = build_network(scene)
+    net = prepare(scene).network
     # 2 x 19 along the chains, 20 between them, 4 per coupling bead; 20 + 20 + 2 wall contacts
     assert net.n_pairs == 38 + 20 + 4 * 19 == 134
     assert net.n_wall_contacts == 42
@@ -60,7 +57,7 @@ def test_homogeneous_network():
 
 def test_heterogeneous_network():
     scene = preset("paper-heterogeneous")
-    net = build_network(scene)
+    net = prepare(scene).network
     kinds = kinds_of(scene, net)
     # along each chain: 6 heavy-heavy, heavy-light, 5 light-light, light-heavy, 9 heavy-heavy
     assert kinds.count(("heavy", "light")) == 4
@@ -81,7 +78,7 @@ def test_heterogeneous_network():
 
 def test_chain_network():
     scene = preset("chain-1d")
-    net = build_network(scene)
+    net = prepare(scene).network
     assert net.n_pairs == 19 and net.n_wall_contacts == 1
     assert scene.beads[net.wall_bead[0]].index == 20
 
@@ -92,7 +89,7 @@ def test_two_materials():
                   kinds=(BeadKind("heavy", R1, "steel"), BeadKind("light", R3, "soft")),
                   layout=ChannelLayout((Segment("heavy", 2), Segment("light", 2)), chains=1), walls=("right",),
                   wall_material="steel", excitation=Excitation(v0_bar=1e-4))
-    net = build_network(scene)
+    net = prepare(scene).network
     assert net.pair_k[1] == pytest.approx(k_pair(R1, R3, E, NU, 70e9, 0.33), rel=1e-13)
     expected_wall = 4 / 3 * E * 70e9 / (E * (1 - 0.33**2) + 70e9 * (1 - NU**2)) * math.sqrt(R3)
     assert net.wall_k[0] == pytest.approx(expected_wall, rel=1e-13)
@@ -100,7 +97,7 @@ def test_two_materials():
 
 def test_overlaps_from_displacements_keep_precision():
     scene = preset("paper-homogeneous")
-    net = build_network(scene)
+    net = prepare(scene).network
     pos = np.array([[b.x_m, b.y_m] for b in scene.beads])
     u = np.zeros_like(pos)
     last = scene.bead_position(1, 20)
@@ -118,7 +115,7 @@ def test_overlaps_from_displacements_keep_precision():
 
 def test_contact_outside_the_network_is_reported():
     """Energies cover the t = 0 network; a pair that closes later must not pass silently."""
-    from granlmp.physics.motion import series_from_motion
+    from granlmp.engines.motion import series_from_motion
 
     scene = preset("paper-heterogeneous")
     n, frames = len(scene.beads), 3

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import jinja2
 import pytest
@@ -89,9 +90,30 @@ def test_wall_fix_gives_eq3_for_a_different_wall_material():
     assert e_fix / (2 * (1 - nu_fix**2)) == pytest.approx(e_star, rel=1e-14)
 
 
-def test_templates_ship_with_the_package():
-    assert (template_dir() / "in.granlmp.j2").is_file()
-    assert (template_dir() / "data.granlmp.j2").is_file()
+def test_templates_and_data_ship_with_the_installed_package():
+    """Every file of the package that is not Python (the deck templates, the timestep calibration) is in the
+    installed distribution: what `pip install .` put in site-packages, not this checkout."""
+    import json
+    import sys
+    from importlib import metadata
+
+    import granlmp
+
+    # the installed distribution, not this checkout's granlmp.egg-info (the working directory is on sys.path)
+    site = [p for p in sys.path if Path(p).name in ("site-packages", "dist-packages")]
+    found = list(metadata.distributions(name="granlmp", path=site))
+    if not found:
+        pytest.skip("granlmp is not installed here (tests run from the checkout)")
+    dist = found[0]
+    direct = dist.read_text("direct_url.json")
+    if direct and json.loads(direct).get("dir_info", {}).get("editable"):
+        pytest.skip("an editable install runs the checkout's files; the README's `pip install .` is checked in CI")
+    installed = {str(f).replace("\\", "/") for f in dist.files}
+    source = Path(granlmp.__file__).parent
+    data = [p for p in source.rglob("*") if p.is_file() and p.suffix not in (".py", ".pyc") and "__pycache__" not in p.parts]
+    assert {p.name for p in data} >= {"in.granlmp.j2", "data.granlmp.j2", "verlet_error.json"}
+    missing = [str(p.relative_to(source.parent)) for p in data if str(p.relative_to(source.parent)) not in installed]
+    assert missing == []
 
 
 def test_template_holes_are_errors():

@@ -68,7 +68,7 @@ def test_too_large_dt_is_stopped_by_the_reference_guard():
 
 # The guard's threshold, as behaviour: a lone free bead keeps its kinetic energy exactly, so starting it at
 # 1.015 E0 (0.005 E0) above the impact energy its scene defines makes a run that has gained 1.5 % (0.5 %).
-# KE_GUARD_RTOL = 1 % (granlmp.guards) must stop the first and let the second finish.
+# KE_GUARD_RTOL = 1 % (granlmp.physics.guards) must stop the first and let the second finish.
 LONE_BEAD = chain_1d(n=1, walls=())
 GAINS = [(1.015, True), (1.005, False)]
 

@@ -202,8 +202,9 @@ def test_python_runner_equals_lmp_executable(tmp_path):
 
 
 def test_worker_process_is_free_of_numpy_and_its_printf_hooks():
-    """The point of the worker: numpy's libquadmath slows every %g of a process (granlmp/lammps_worker.py).
-    Fails if anything the worker imports (granlmp/__init__, lammps_run, errors, layout) pulls numpy in."""
+    """The point of the worker: numpy's libquadmath slows every %g of a process (granlmp/engines/lammps/worker.py).
+    Fails if anything the worker imports (granlmp/__init__, granlmp.engines, the worker, session, library and
+    contract modules, errors) pulls numpy in."""
     from granlmp.engines.lammps.worker import has_printf_hooks
 
     with LammpsWorker() as worker:
@@ -388,7 +389,7 @@ def test_big_run_computes_energies_while_following_and_gets_the_same_series(tmp_
     import threading
 
     import granlmp.io.dump.follower as follower_module
-    import granlmp.engines.lammps.worker as lammps_run
+    import granlmp.engines.lammps.worker as worker_module
     from granlmp.physics.energies import MotionEnergies
     from granlmp.engines.lammps.engine import dump_numbers_at_most, use_worker
 
@@ -398,8 +399,8 @@ def test_big_run_computes_energies_while_following_and_gets_the_same_series(tmp_
     extend = MotionEnergies.extend
     monkeypatch.setattr(MotionEnergies, "extend", lambda self, *a, **k: (
         threads.append((threading.current_thread().name, self.done)), extend(self, *a, **k))[1])
-    run = lammps_run.LammpsWorker.run
-    monkeypatch.setattr(lammps_run.LammpsWorker, "run",
+    run = worker_module.LammpsWorker.run
+    monkeypatch.setattr(worker_module.LammpsWorker, "run",
                         lambda self, *a, **k: (run(self, *a, **k), reports.append(self.report))[0])
     scene, settings = preset("paper-homogeneous"), RunSettings(tau_end=100.0, frame_every_tau=0.01)
     assert use_worker(dump_numbers_at_most(prepare(scene), settings))
@@ -564,3 +565,8 @@ def test_a_run_changes_no_working_directory_and_takes_paths_with_spaces(tmp_path
     series = run_lammps(preset("chain-1d"), tmp_path / "another one" / "run", RunSettings(tau_end=5.0),
                         progress=False, binary_dump=True)
     assert series.n_frames == 11 and os.getcwd() == here   # 5 / the default 0.5 + 1
+    # quotes of either kind beside a space (LAMMPS ends a quoted word at its quote): another quote is chosen
+    for name in ('say "hi" there', "it's \"both\" here"):
+        directory = deck.write(tmp_path / name)
+        run_deck(directory, deck.n_steps, progress=False)
+        assert read_dump(directory / DUMP_FILE, deck.dump_columns).n_frames == 26

@@ -11,12 +11,15 @@ import json
 import subprocess
 import sys
 
+import h5py
+import numpy as np
 import pytest
 
 from granlmp import RunSettings, chain_1d, paper_heterogeneous, paper_homogeneous, plots
 from granlmp.errors import GranlmpError
 from granlmp import run_lammps, run_reference
 
+from anchors import nesterenko_speed_m_s
 from figures import assert_drawn
 
 SHORT = RunSettings(tau_end=30.0, frame_every_tau=0.5)
@@ -109,11 +112,23 @@ def test_cli_plot_and_summary(runs, tmp_path):
     assert d["scene"] == "chain-1d" and d["equipartition_bead"] is None
     # 307.8 N: validation/REPORT.md (LAMMPS and the reference; the engines' peaks agree to 4e-7,
     # tests/test_engines_agree.py), printed there to 4 digits, hence abs 0.05 (measured 307.808 N here).
-    # 152.655 tau: this RK4 run's refined peak time, a regression value with no validation file behind it (LAMMPS
-    # at dt 0.01 gives 152.655 too; test_engines_agree bounds the engines' arrival difference by 1e-3 tau);
-    # abs 0.01 is 10 times that bound and 50 times below the 0.5-tau frame spacing
     assert d["peak_force_n"] == pytest.approx(307.8, abs=0.05)
-    assert d["peak_force_tau"] == pytest.approx(152.655, abs=0.01)
+    # the peak time is the file's own peak: the vertex of the parabola through its largest frame and the two beside
+    with h5py.File(h5) as f:
+        tau, force = f["series/tau"][()], f["series/transmitted_force"][()]
+    k = int(np.argmax(force))
+    f0, f1, f2 = force[k - 1 : k + 2]
+    vertex = tau[k] + 0.5 * (tau[k + 1] - tau[k]) * (f0 - f2) / (f0 - 2 * f1 + f2)
+    assert d["peak_force_tau"] == pytest.approx(vertex, abs=1e-9)
+    # and the physics of its arrival: Nesterenko's solitary wave (tests/anchors.py; its peak bead velocity 0.682 V0,
+    # SPEC sec. 2) crosses the 19 diameters to the last bead in 141.5 tau; it forms over the first beads, slower,
+    # so it arrives later: measured 152.655 tau (+7.9 %), both engines (tests/test_engines_agree.py)
+    scene = chain_1d()
+    steel = scene.material(scene.kind("heavy").material)
+    speed = nesterenko_speed_m_s(steel.youngs_modulus_pa, steel.poisson_ratio, steel.density_kg_m3, 0.682 * scene.v0_m_s)
+    travel_tau = 19 * 2 * scene.r1_m / speed * scene.zeta**0.5
+    assert travel_tau == pytest.approx(141.5, abs=0.05)
+    assert travel_tau < d["peak_force_tau"] < 1.10 * travel_tau
     r = cli("summary", str(runs["root"] / "hom" / "series.h5"))
     assert r.returncode == 0 and "energy attenuation" in r.stdout
 

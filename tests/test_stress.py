@@ -44,7 +44,7 @@ def test_dt_study_finds_the_instability_of_both_engines(lammps_module):
 
 def test_v0_study_covers_the_overlaps(lammps_module, tmp_path):
     points = stress.v0_study(chain_1d(n=5), 20.0, v0_bars=(1e-5, 1e-3), report=lambda m: None)
-    assert [p.name for p in stability_maps(stress.StressResult("c", points), {}, tmp_path, "c")] == ["c-v0.png"]
+    assert [p.name for p in stability_maps(stress.StressResult("c", points), {}, tmp_path, "c", stress.ACCURATE)] == ["c-v0.png"]
     assert len(points) == 2 * 2 * 2   # 2 V0 x 2 engines x (fixed, tol) dt
     rk4_fixed = {p.v0_bar: p for p in points if p.engine == "rk4" and p.dt_choice == "fixed"}
     # Hertz: the overlap grows as V0^(4/5), exactly for the same dimensionless motion; what remains is the sampling
@@ -58,7 +58,7 @@ def test_v0_study_covers_the_overlaps(lammps_module, tmp_path):
 
 def test_mass_study_follows_the_lightest_bead(small_het, lammps_module, tmp_path, saved_figures):
     points = stress.mass_study(small_het, 30.0, engines=("lammps",), ratios=(1.0, 0.01), report=lambda m: None)
-    paths = stability_maps(stress.StressResult("small-het", points), {}, tmp_path, "small-het")
+    paths = stability_maps(stress.StressResult("small-het", points), {}, tmp_path, "small-het", stress.ACCURATE)
     assert [p.name for p in paths] == ["small-het-mass.png"]
     assert_drawn(saved_figures[paths[0]], paths[0].name)   # its curves are drawn (tests/figures.py)
     labels = {p.dt_choice for p in points}
@@ -89,8 +89,8 @@ def test_cli_writes_table_and_plots(tmp_path, capsys, saved_figures):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--studies", "dt,heat"], "heat is not valid"),
-    (["--engines", "gromacs"], "gromacs is not valid"),
+    (["--studies", "dt,heat"], "--studies must be chosen from dt, v0, mass, long; got heat"),
+    (["--engines", "gromacs"], "--engines must be chosen from lammps, rk4 (the stress studies sweep the timestep); got gromacs"),
     (["--tau-end", "-1"], "--tau-end must be a finite number > 0"),
     (["--long-tau-end", "nan"], "--long-tau-end must be a finite number > 0"),
 ])

@@ -153,6 +153,13 @@ def test_engines_by_their_registry_names_are_the_older_spelling():
     ("base = 'paper-heterogeneous'\n[[grid]]\n'kinds.light.radius_over_r1' = [0.5, 1.5]\n",
      "point 2 (kinds.light.radius_over_r1 = 1.5)"),
     ("base = 'chain-1d'\n[run]\ndt_tau = -1\n", "dt_tau must be > 0"),
+    # what the engine refuses at the start of a run is refused for every point before any runs: 1e10 steps
+    # (tau_end / dt_tau) are more than one LAMMPS run command takes (2^31 - 1), and a series of 1e9 frames
+    # would not fit in memory (5.7e3 GB)
+    ("base = 'chain-1d'\n[run]\ndt_tau = 1e-7\ntau_end = 1000\n", "more than LAMMPS runs at once (2147483647)"),
+    ("base = 'chain-1d'\nengine = 'dop853'\n[run]\nframe_every_tau = 1e-6\ntau_end = 1e7\n", "GB of memory"),
+    # a tolerance LAMMPS cannot reach: the advice names what the sweep file says, not a command
+    ("base = 'paper-homogeneous'\n[run]\ntol = 1e-12\n", 'or use engine = "rk4"'),
     ("base = 'chain-1d'\n[grid\n", "not valid TOML"),
 ])
 def test_bad_sweep_files_exit_2_with_one_line(tmp_path, capsys, text, message):
@@ -229,6 +236,18 @@ def _start_and_signal(sweep_file: Path, out: Path, sig: int, after_done: int) ->
     return proc.returncode, stdout
 
 
+def _processes_of(out: Path) -> list[int]:
+    """The processes whose command line names the sweep directory ``out`` (the sweep and its workers)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and str(out).encode() in (entry / "cmdline").read_bytes():
+                found.append(int(entry.name))
+        except OSError:   # gone meanwhile
+            pass
+    return found
+
+
 def _assert_consistent(out: Path) -> None:
     """Every point that looks finished is: its series and result are complete and readable."""
     from granlmp.io.series import Series
@@ -258,7 +277,11 @@ def test_stopped_sweep_resumes_and_runs_each_point_once(tmp_path, lammps_module)
     # SIGKILL of the sweep process: no chance to clean up, still nothing that looks finished and is not
     rc, _ = _start_and_signal(sweep_file, out, signal.SIGKILL, after_done=len(first) + 2)
     assert rc == -signal.SIGKILL
-    time.sleep(1.5)   # its workers notice and stop
+    # its workers notice within 0.5 s and stop (one that waited for its next point used to wait forever)
+    deadline = time.monotonic() + 15.0
+    while _processes_of(out) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _processes_of(out) == []
     second = _done_records(out)
     _assert_consistent(out)
     assert all(second[h] == ino for h, ino in first.items())   # finished points were not redone

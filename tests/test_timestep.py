@@ -21,15 +21,13 @@ from granlmp.physics.timestep import (ROUNDING_FLOOR, SAFETY_FACTOR, VERLET_ERRO
 
 from anchors import CONTACT_TIME_FACTOR
 
-hertz_contact_time_s = HERTZ.contact_time_s
-
 
 def test_contact_time_is_johnsons_formula_and_scales_as_v_to_minus_one_fifth():
     # Johnson's formula with the exact factor 2 (2/5) B(2/5, 1/2) (15/16)^(2/5) = 2.86827 (tests/anchors.py, from
     # scipy's beta; Johnson prints it rounded, 2.868, which is 9.3e-5 below): the same number, to rounding
-    t = hertz_contact_time_s(1.0, 0.01, 1e11, 0.1)
+    t = HERTZ.contact_time_s(1.0, 0.01, 1e11, 0.1)
     assert t == pytest.approx(CONTACT_TIME_FACTOR * (1.0 / (0.01 * 1e22 * 0.1)) ** 0.2, rel=1e-13)
-    assert hertz_contact_time_s(1.0, 0.01, 1e11, 3.2) == pytest.approx(t * 32.0 ** -0.2)
+    assert HERTZ.contact_time_s(1.0, 0.01, 1e11, 3.2) == pytest.approx(t * 32.0 ** -0.2)
 
 
 def test_contact_time_matches_a_solved_two_bead_collision():

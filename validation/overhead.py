@@ -204,7 +204,7 @@ Then, measured side by side in one script on this machine (2 cores shared with o
 medians of repeats, range in brackets; every change leaves the series arrays bit-identical, checked on
 both scenes with `np.array_equal` against the arrays of the code before it):
 
-- **Series building** (granlmp/physics/energies.py `MotionEnergies`, used by granlmp/physics/motion.py
+- **Series building** (granlmp/physics/energies.py `MotionEnergies`, used by granlmp/engines/motion.py
   `series_from_motion`): the pair, wall and near-pair overlaps and energies are computed a block of frames
   at a time (about 2^18 contacts a block) with `np.take` along the bead axis, and the per-bead potential
   energy is summed through a (rank x bead) table of each bead's terms instead of `np.add.at`, in the order

@@ -35,7 +35,7 @@ def wall(cmd) -> float:
 
 
 def version(granlmp: str) -> str:
-    """The granlmp package a `granlmp` entry point runs: its location and last commit, as far as known."""
+    """The granlmp package a `granlmp` entry point runs: where it is installed."""
     python = Path(granlmp).with_name("python")
     code = "import granlmp, pathlib; print(pathlib.Path(granlmp.__file__).parent)"
     out = subprocess.run([str(python), "-c", code], capture_output=True, text=True, cwd="/")

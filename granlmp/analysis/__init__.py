@@ -9,11 +9,14 @@ It reads series; it draws nothing and writes nothing.
 
 from ..lazy import exports
 
-#: Public names and their modules: they load on first use (the command line imports this package for
-#: EQUIPARTITION_RTOL, and a run's summary line needs only the quantities).
+#: Default tolerance of the equipartition bead: peaks within 5 % of each other. Here, not in quantities, so
+#: that the command line's help texts read it without importing numpy.
+EQUIPARTITION_RTOL = 0.05
+
+#: Public names and their modules: they load on first use (a run's summary line needs only the quantities).
 _LAZY = {
     **dict.fromkeys(["Comparison", "common_frames", "compare", "parse_beads"], "comparison"),
-    **dict.fromkeys(["EQUIPARTITION_RTOL", "bead_contact_energy", "chain_columns", "chain_energy_share",
+    **dict.fromkeys(["bead_contact_energy", "chain_columns", "chain_energy_share",
                      "coupling_groups", "end_beads", "end_energies", "energy_attenuation", "energy_drift",
                      "equipartition_bead", "equipartition_crossing", "impact_energy", "other_chain",
                      "peak_transmitted_force", "primary_peaks", "primary_window", "pulse_arrived", "refined_peak",
@@ -21,4 +24,4 @@ _LAZY = {
     **dict.fromkeys(["Summary", "summarize"], "summary"),
 }
 __getattr__, __dir__ = exports(__name__, _LAZY)
-__all__ = list(_LAZY)
+__all__ = ["EQUIPARTITION_RTOL", *_LAZY]

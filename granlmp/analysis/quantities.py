@@ -30,8 +30,7 @@ import numpy as np
 
 from ..physics import guards
 
-#: Default tolerance of the equipartition bead: peaks within 5 % of each other.
-EQUIPARTITION_RTOL = 0.05
+from . import EQUIPARTITION_RTOL  # defined with the package: the command line's help reads it
 
 
 def refined_peak(tau: np.ndarray, f: np.ndarray) -> tuple[float, float]:

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from . import quantities as q
-from .quantities import EQUIPARTITION_RTOL
+from . import EQUIPARTITION_RTOL
 
 
 @dataclass(frozen=True)

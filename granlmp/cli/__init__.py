@@ -25,9 +25,10 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from dataclasses import replace
 
 from ..errors import GranlmpError
-from .common import Parser, flags, warning_text
+from .common import Parser, Vocabulary, flags, warning_text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -63,7 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.debug:
         warnings.showwarning = _one_line_warning
     try:
-        with flags(getattr(args, "flag_names", {})):
+        vocab = getattr(args, "vocabulary", Vocabulary())
+        typed = tuple(v for v in vars(args).values() if isinstance(v, str))
+        with flags(replace(vocab, verbatim=typed)):
             return args.func(args)
     except GranlmpError as exc:
         if args.debug:
@@ -73,3 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("granlmp: interrupted; nothing was written", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader of the output went away (granlmp scenes | head): no traceback, and none at exit either
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141

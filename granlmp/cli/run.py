@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import SettingsError
-from .common import SCENE_FLAGS, debug_option, scene_and_settings, scene_argument
+from .common import RK4_AS_COMMAND, debug_option, scene_and_settings, scene_argument, vocabulary
 
 
 def scenes(args) -> int:
@@ -68,10 +68,8 @@ def _settings_for_tolerance(p, settings, args):
 
 def reference(args) -> int:
     from .. import engines
-    from .common import check_fraction
 
     p, settings = scene_and_settings(args)
-    check_fraction(args.rtol, "--rtol")
     engine = engines.get(args.method)
     options = {"rtol": args.rtol} if "rtol" in engine.options else {}
     out = Path(args.out) if args.out else Path("runs") / f"{p.scene.name}-{args.method}"
@@ -110,7 +108,7 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("deck", help="render the LAMMPS deck of a scene (no run)")
     _scene_options(p, out_required=True, resumable=False)
-    p.set_defaults(func=deck, flag_names=SCENE_FLAGS)
+    p.set_defaults(func=deck, **vocabulary(p))
 
     p = sub.add_parser("run", help="run a scene with LAMMPS and write series.h5")
     _scene_options(p, out_required=False)
@@ -125,7 +123,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--binary-dump", action="store_true",
                    help="write the dump in LAMMPS's binary format (dump.granlmp.bin): the same series, faster "
                         "for big scenes; read it as text with LAMMPS's tools/binary2txt")
-    p.set_defaults(func=run, flag_names=SCENE_FLAGS)
+    p.set_defaults(func=run, **vocabulary(p, RK4_AS_COMMAND))
 
     p = sub.add_parser("reference", help="solve a scene with the reference ODE solver and write series.h5")
     _scene_options(p, out_required=False)
@@ -134,7 +132,7 @@ def add_parsers(sub) -> None:
                         f"(default {engines.DEFAULT_REFERENCE})")
     p.add_argument("--rtol", type=float, default=DOP853_RTOL,
                    help=f"relative tolerance of dop853 (default {DOP853_RTOL:g})")
-    p.set_defaults(func=reference, flag_names=SCENE_FLAGS)
+    p.set_defaults(func=reference, **vocabulary(p))
 
 
 def _scene_options(p, out_required: bool, resumable: bool = True):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .common import check_fraction, debug_option
+from .common import check_fraction, debug_option, vocabulary
 
 
 def compare(args) -> int:
@@ -73,7 +73,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--plot", metavar="FILE", help="write an overlay plot (PNG, PDF or SVG by the file's suffix)")
     p.add_argument("--beads", metavar="C:I,...", help="beads to plot as chain:index, e.g. 1:1,1:13,2:13")
     debug_option(p)
-    p.set_defaults(func=compare, flag_names={"tau_end": "--tau-end"})
+    p.set_defaults(func=compare, **vocabulary(p))
 
     p = sub.add_parser("plot", help="draw the paper's figures of a series (velocities, space-time maps, energies)")
     p.add_argument("series", metavar="SERIES.h5")
@@ -82,7 +82,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--format", choices=FORMATS, default="png", help="figure format (default png)")
     p.add_argument("--si", action="store_true", help="SI axes (us, m/s, mJ) instead of tau, v/V0, E/E0")
     debug_option(p)
-    p.set_defaults(func=plot)
+    p.set_defaults(func=plot, **vocabulary(p))
 
     p = sub.add_parser("summary", help="analysis quantities of a series (peak force, equipartition, attenuation)")
     p.add_argument("series", metavar="SERIES.h5")
@@ -91,4 +91,4 @@ def add_parsers(sub) -> None:
                    help=f"tolerance of the equipartition bead: chains' peak vx within this fraction "
                         f"(default {EQUIPARTITION_RTOL:g})")
     debug_option(p)
-    p.set_defaults(func=summary)
+    p.set_defaults(func=summary, **vocabulary(p))

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
-from ..errors import SettingsError, SweepError
-from .common import debug_option, load_scene, number_list, scene_argument
+from ..errors import SweepError
+from .common import RK4_IN_SWEEP_FILE, debug_option, load_scene, number_list, scene_argument, vocabulary
 
 
 def _log(quiet: bool):
@@ -34,19 +33,11 @@ def bench(args) -> int:
 
 
 def stress(args) -> int:
-    from ..studies.stress import ENGINES, STUDIES, run_stress, summary_lines, write_outputs
+    from ..studies.stress import ENGINES, run_stress, summary_lines, write_outputs
 
     p, _ = load_scene(args.scene)
     studies = [x.strip() for x in args.studies.split(",") if x.strip()]
     engines = [x.strip() for x in args.engines.split(",") if x.strip()] if args.engines is not None else list(ENGINES)
-    for given, valid, flag in ((studies, STUDIES, "--studies"), (engines, ENGINES, "--engines")):
-        bad = [x for x in given if x not in valid]
-        if bad or not given:
-            raise SettingsError(f"{flag}: {', '.join(bad) or 'nothing'} is not valid. Please choose from: "
-                                f"{', '.join(valid)}")
-    for value, flag in ((args.tau_end, "--tau-end"), (args.long_tau_end, "--long-tau-end")):
-        if not (math.isfinite(value) and value > 0):
-            raise SettingsError(f"{flag} must be a finite number > 0, got {value!r}")
     out = Path(args.out) if args.out else Path("runs") / f"{p.scene.name}-stress"
     result, curves = run_stress(p, studies=studies, engines=engines, tau_end=args.tau_end,
                                 long_tau_end=args.long_tau_end, report=_log(args.quiet))
@@ -83,7 +74,7 @@ def sweep(args) -> int:
 
 
 def _sweep_plot(args) -> int:
-    from ..plots.sweep import plot_sweep
+    from ..studies.sweep import plot_sweep
 
     if not args.metric or not args.x:
         raise SweepError("--plot needs --metric METRIC and --x PARAM")
@@ -144,8 +135,7 @@ def add_parsers(sub) -> None:
                    help=f"DOP853 tolerances (default {len(DOP853_RTOLS)} from {span(DOP853_RTOLS)}; '' skips)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     debug_option(p)
-    p.set_defaults(func=bench, flag_names={"repeats": "--repeats", "tau_end": "--tau-end",
-                                         "frame_every_tau": "--frame-every"})
+    p.set_defaults(func=bench, **vocabulary(p))
 
     p = sub.add_parser("stress", help="stability map: dt, impact speed, mass ratio and long runs, "
                                       "on LAMMPS and the reference RK4 (CSV, JSON, PNG)")
@@ -161,7 +151,7 @@ def add_parsers(sub) -> None:
                    help="duration in tau of the long runs (default 1e4)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     debug_option(p)
-    p.set_defaults(func=stress)
+    p.set_defaults(func=stress, **vocabulary(p))
 
     p = sub.add_parser("sweep", help="run a sweep file's points in parallel (finished points are kept), "
                                      "or show a sweep directory's status or plot its summary")
@@ -182,4 +172,4 @@ def add_parsers(sub) -> None:
     p.add_argument("--figure", metavar="FILE", help="with --plot: the figure's path "
                                                     "(default DIR/plots/METRIC-vs-PARAM[-FILTER].png)")
     debug_option(p)
-    p.set_defaults(func=sweep, flag_names={"jobs": "--jobs"})
+    p.set_defaults(func=sweep, **vocabulary(p, RK4_IN_SWEEP_FILE))

@@ -4,6 +4,8 @@
     rk4       the reference solver, classic RK4 at a fixed step (the paper's method)
     dop853    the reference solver, DOP853 (adaptive, order 8) to a relative tolerance
 
+What they share: the interface (base.py) and the series every one of them ends in (motion.py).
+
 ``granlmp run``, ``granlmp reference``, sweeps, ``granlmp stress`` and ``granlmp bench`` all run through
 :func:`get`. The registry imports an engine only when it is asked for: this package is imported by the
 LAMMPS worker process, which must stay free of numpy (lammps/worker.py).
@@ -27,7 +29,7 @@ ENGINE_NAMES = tuple(_REGISTRY)
 #: comparisons (the ground truth of SPEC's error metric is an adaptive solution at rtol <= 1e-10).
 DOP853_RTOL = 1e-12
 #: The reference solver's engines ('granlmp reference --method'), and the one it uses unless told.
-REFERENCE_METHODS = ("rk4", "dop853")
+REFERENCE_METHODS = tuple(name for name, (_, _, kwargs) in _REGISTRY.items() if "method" in kwargs)
 DEFAULT_REFERENCE = "dop853"
 _made: dict = {}
 

@@ -31,6 +31,8 @@ class Engine:
     options: Mapping[str, Any] = {}
     #: The series attribute that holds the engine's own compute time (s): loop or solve.
     time_attr: str = ""
+    #: What makes its runs more accurate, for the drift warning ('a smaller dt_tau').
+    remedy: str = ""
 
     def check_options(self, options: Mapping[str, Any]) -> dict:
         """The options with defaults filled in; SettingsError naming an unknown or invalid one."""
@@ -39,6 +41,20 @@ class Engine:
             valid = ", ".join(self.options) or "none"
             raise SettingsError(f"{', '.join(unknown)} is not an option of engine {self.name}. Its options: {valid}")
         return {**self.options, **options}
+
+    def check_steps(self, settings) -> None:
+        """SettingsError if the engine cannot count the run's steps (each engine's own limit)."""
+
+    def check_run(self, scene, settings, options: Mapping[str, Any]) -> dict:
+        """Everything that can be known wrong about a run before it starts, without running it: the options
+        (returned with their defaults), the size of its series, and the step count. :meth:`run` calls it, and
+        so does a sweep for each of its points before any of them runs."""
+        from ..physics.prepared import as_prepared
+
+        options = self.check_options(options)
+        check_series_size(as_prepared(scene), settings)
+        self.check_steps(settings)
+        return options
 
     def matches(self, series, options: Mapping[str, Any]) -> bool:
         """Whether a finished series was made by this engine with these options (for ``resume``)."""
@@ -74,19 +90,18 @@ class Engine:
         from ..physics.guards import warn_drift
         from ..physics.prepared import as_prepared
 
-        options = self.check_options(options)
         settings = settings or RunSettings()
         p = as_prepared(scene)
+        options = self.check_run(p, settings, options)
         if resume and out is not None and not force:
             done = rundir.resume(out, p.scene, settings, lambda series: self.matches(series, options))
             if done is not None:
                 return done
         if out is not None:
             rundir.check_output_dir(out, force)
-        check_series_size(p, settings)
         series = self._run(p, None if out is None else Path(out), settings, force=force, progress=progress,
                            **options)
-        warn_drift(series, self.label)
+        warn_drift(series, self.label, self.remedy)
         return series
 
     def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, **options):

@@ -3,7 +3,7 @@
 A :class:`Series` holds, on one time grid, the velocities and displacements of every bead, each wall's
 normal force on every bead, the transmitted force, and the kinetic and contact potential energies, with
 the prepared scene they belong to. Engines build one with
-:func:`granlmp.physics.motion.series_from_motion`; :meth:`Series.from_h5` reads one back. Whatever engine
+:func:`granlmp.engines.motion.series_from_motion`; :meth:`Series.from_h5` reads one back. Whatever engine
 produced the motion, the file has one schema (SPEC sec. 4), SI units, a ``units`` attribute on every
 dataset:
 

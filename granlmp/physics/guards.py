@@ -50,27 +50,29 @@ def suggested_dt_tau(scene) -> float:
     return STABLE_DT_FRACTION * shortest_contact_time_tau(scene)
 
 
-def _advice(scene, dt_tau: float) -> str:
+def dt_advice(scene, dt_tau: float, tol: bool = True) -> str:
+    """What to do about an unstable fixed step ``dt_tau``: its share of the shortest contact time, and a stable
+    step (and, where the engine takes one, ``tol = 1e-3``: LAMMPS's timestep from a tolerance)."""
     from .timestep import shortest_contact_time_tau
 
     tc = shortest_contact_time_tau(scene)
     if not math.isfinite(tc):
         return "nothing touches at t = 0, so no contact time bounds the timestep: the start state is at fault"
     return (f"dt_tau = {dt_tau:g} is {dt_tau / tc:.2g} of the shortest Hertz contact time ({tc:.3g} tau); "
-            f"try dt_tau = {suggested_dt_tau(scene):.3g} or tol = 1e-3")
+            f"try dt_tau = {suggested_dt_tau(scene):.3g}" + (" or tol = 1e-3" if tol else ""))
 
 
-def instability_message(scene, engine: str, dt_tau: float, tau: float, ke_ratio: float) -> str:
-    """Why a run stopped (kinetic energy above E0 at ``tau``) and which dt would work."""
+def instability_message(engine: str, tau: float, ke_ratio: float, advice: str) -> str:
+    """Why a run stopped (kinetic energy above E0 at ``tau``); ``advice``: what to change (:func:`dt_advice`)."""
     ratio = "is not finite" if not math.isfinite(ke_ratio) else f"reached {ke_ratio:.3g} E0"
     return (f"{engine} run stopped at tau = {tau:.4g}: the kinetic energy {ratio}, more than the impact energy E0 "
-            f"an elastic scene can hold, so the integration is unstable; {_advice(scene, dt_tau)}")
+            f"an elastic scene can hold, so the integration is unstable; {advice}")
 
 
-def lost_beads_message(scene, engine: str, dt_tau: float) -> str:
-    """Why beads left a box they cannot leave in an energy-conserving run, and which dt would work."""
+def lost_beads_message(engine: str, advice: str) -> str:
+    """Why beads left a box they cannot leave in an energy-conserving run; ``advice``: what to change."""
     return (f"{engine} run lost beads out of its box, which the impact energy cannot carry them to, so the "
-            f"integration is unstable; {_advice(scene, dt_tau)}")
+            f"integration is unstable; {advice}")
 
 
 def energy_drift(total_energy: np.ndarray) -> float:
@@ -79,13 +81,14 @@ def energy_drift(total_energy: np.ndarray) -> float:
     return float(np.max(np.abs(e / e[0] - 1.0)))
 
 
-def drift_message(engine: str, drift: float) -> str:
+def drift_message(engine: str, drift: float, remedy: str) -> str:
+    """``remedy``: what makes the engine more accurate ('a smaller dt_tau', 'a smaller rtol')."""
     return (f"{engine} run finished with relative energy drift {drift:.2e} (above {DRIFT_WARN:g}): "
-            f"its velocities are inaccurate; a smaller dt_tau (or tol) fixes it")
+            f"its velocities are inaccurate; {remedy} fixes it")
 
 
-def warn_drift(series, engine: str) -> None:
+def warn_drift(series, engine: str, remedy: str) -> None:
     """Warn if the finished run's energy drifted more than DRIFT_WARN."""
     drift = energy_drift(series.total_energy)
     if not drift <= DRIFT_WARN:
-        warnings.warn(drift_message(engine, drift), RuntimeWarning, stacklevel=3)
+        warnings.warn(drift_message(engine, drift, remedy), RuntimeWarning, stacklevel=3)

@@ -7,8 +7,8 @@ Normal force only (paper eqs. 1-3): F = k delta_+^(3/2), delta the overlap (zero
     E* = E_1 E_2 / (E_1 (1 - nu_2^2) + E_2 (1 - nu_1^2))
 
 potential energy (2/5) k delta^(5/2), stiffness dF/d delta = (3/2) k delta^(1/2), and the two-sphere
-collision at approach speed v (Johnson, Contact Mechanics; SPEC sec. 2): largest overlap
-(15 m* v^2 / (16 E* sqrt(R*)))^(2/5), contact time 2.86827 (m*^2 / (R* E*^2 v))^(1/5) (Johnson prints 2.868).
+collision's contact time at approach speed v (Johnson, Contact Mechanics; SPEC sec. 2):
+2.86827 (m*^2 / (R* E*^2 v))^(1/5) (Johnson prints 2.868).
 
 Who uses it: the contact network (coefficients), the energies of every series, the reference solver's
 numpy right-hand side (:meth:`HertzLaw.force`) and its compiled kernels (:meth:`HertzLaw.force_of_overlap`,
@@ -94,11 +94,6 @@ class HertzLaw:
         speed (m/s). A bead on a wall: m* = m, R* = R.
         """
         return self.CONTACT_TIME_FACTOR * (m_eff_kg**2 / (r_eff_m * e_eff_pa**2 * speed_m_s)) ** 0.2
-
-    @staticmethod
-    def largest_overlap_m(m_eff_kg, r_eff_m, e_eff_pa, speed_m_s):
-        """Largest overlap of a two-sphere collision, m: (15 m* v^2 / (16 E* sqrt(R*)))^(2/5)."""
-        return (15.0 * m_eff_kg * speed_m_s**2 / (16.0 * e_eff_pa * math.sqrt(r_eff_m))) ** 0.4
 
 
 #: The contact law of every scene.

@@ -4,7 +4,6 @@
     series    the paper's figures of one series (velocities, space-time maps, end energies, shares)
     compare   two series of one scene overlaid (DEM against reference)
     studies   work-precision (granlmp bench) and stability maps (granlmp stress)
-    sweep     a sweep's metric against its parameters
 
 It draws; the numbers it marks come from granlmp.analysis. Its figures load on first use (PEP 562), so that
 the command line, which names FORMATS in its help, starts without them.

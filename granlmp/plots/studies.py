@@ -65,14 +65,15 @@ _COLOURS = {"lammps": "C0", "rk4": "C3", "dop853": "C2"}
 _LABELS = {"lammps": "LAMMPS (velocity Verlet)", "rk4": "reference RK4", "dop853": "reference DOP853"}
 
 
-def stability_maps(result, curves: dict, out: Path, stem: str) -> list[Path]:
+def stability_maps(result, curves: dict, out: Path, stem: str, accurate: float) -> list[Path]:
     """One figure per study of a :class:`~granlmp.studies.stress.StressResult` that ran: ``stem``-dt, -v0, -mass,
-    -long.png in ``out``; ``curves`` are the long runs' energy drift curves."""
+    -long.png in ``out``; ``curves`` are the long runs' energy drift curves, ``accurate`` the error (V0) the
+    study calls accurate (a line on the dt and V0 maps)."""
     paths = []
     for study, draw in (("dt", _dt_map), ("v0", _v0_map), ("mass", _mass_map)):
         points = [p for p in result.points if p.study == study]
         if points:
-            paths.append(draw(result, points, out / f"{stem}-{study}.png"))
+            paths.append(draw(result, points, out / f"{stem}-{study}.png", accurate))
     if curves:
         paths.append(_drift_curves(result, curves, out / f"{stem}-long.png"))
     return paths
@@ -93,9 +94,8 @@ def _axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: dict |
         ax.legend(**legend)
 
 
-def _dt_map(result, dt_pts, path: Path) -> Path:
+def _dt_map(result, dt_pts, path: Path, accurate: float) -> Path:
     """Error against dt / t_c, where each engine blows up marked."""
-    from ..studies.stress import ACCURATE
 
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.6), constrained_layout=True)
@@ -112,7 +112,7 @@ def _dt_map(result, dt_pts, path: Path) -> Path:
                 ax.annotate(f"{_LABELS[engine].split()[0]} {p.status}\nat dt = {p.dt_tau:g} tau",
                             (p.dt_over_tc, 1e-1), fontsize=7, color=_COLOURS[engine], rotation=90,
                             ha="right", va="center")
-    ax.axhline(ACCURATE, color="k", lw=0.8, ls="--", label=f"accuracy limit {ACCURATE:g} V0")
+    ax.axhline(accurate, color="k", lw=0.8, ls="--", label=f"accuracy limit {accurate:g} V0")
     _axes(ax, r"$dt / t_c$ (shortest Hertz contact time $t_c$ = " f"{dt_pts[0].tc_tau:.3g} " r"$\tau$)",
           r"max $|\Delta v| / V_0$, heavy beads",
           f"{result.scene}: error and stability against the timestep (tau <= {dt_pts[0].tau_end:g})",
@@ -120,9 +120,8 @@ def _dt_map(result, dt_pts, path: Path) -> Path:
     return save(fig, path)
 
 
-def _v0_map(result, v0_pts, path: Path) -> Path:
+def _v0_map(result, v0_pts, path: Path, accurate: float) -> Path:
     """Error against V0_bar at a fixed dt and at the tolerance's dt; the largest overlap beside it."""
-    from ..studies.stress import ACCURATE
 
     plt = pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
@@ -134,7 +133,7 @@ def _v0_map(result, v0_pts, path: Path) -> Path:
                 name = f"dt = {e[0].dt_tau:g} tau" if choice == "fixed" else e[0].dt_choice.replace("tol", "--tol")
                 ax.loglog([p.v0_bar for p in e], [max(p.error_heavy, 1e-16) for p in e], "o" + ls,
                           color=_COLOURS[engine], label=f"{_LABELS[engine]}, {name}")
-    ax.axhline(ACCURATE, color="k", lw=0.8, ls="--")
+    ax.axhline(accurate, color="k", lw=0.8, ls="--")
     _axes(ax, r"$\bar V_0 = V_0 / (\sqrt{\zeta} R_1)$", r"max $|\Delta v| / V_0$, heavy beads",
           "error against impact speed", legend={"fontsize": 7})
     ov = sorted({(p.v0_bar, p.max_overlap_r1) for p in v0_pts if np.isfinite(p.max_overlap_r1)
@@ -146,7 +145,7 @@ def _v0_map(result, v0_pts, path: Path) -> Path:
     return save(fig, path)
 
 
-def _mass_map(result, mass_pts, path: Path) -> Path:
+def _mass_map(result, mass_pts, path: Path, accurate: float) -> Path:
     """The largest stable dt against the light beads' mass, in tau and in contact times."""
     plt = pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)

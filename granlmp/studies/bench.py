@@ -37,14 +37,14 @@ import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ..errors import GranlmpError, SettingsError
-from ..io.atomic import atomic_path
-from ..machine import machine_info
-from ..model.settings import RunSettings
+
+if TYPE_CHECKING:   # the rest loads with the first measurement: the command line's help reads this module's grids
+    from typing import Callable
+
+    import numpy as np
 
 #: Timesteps (tau): divisors or multiples of the 0.5 tau frame interval, so that every run's frames
 #: are frames of the truth. The largest ones find where the integration becomes unstable.
@@ -86,6 +86,8 @@ class BenchConfig:
             object.__setattr__(self, name, values)
         if any(r >= 1 for r in self.dop853_rtol):
             raise SettingsError(f"DOP853 tolerances must lie in (0, 1), got {self.dop853_rtol!r}")
+        from ..model.settings import RunSettings   # here: the command line's help reads this module
+
         RunSettings(dt_tau=min(self.lammps_dt_tau + self.rk4_dt_tau, default=0.01), tau_end=self.tau_end,
                     frame_every_tau=self.frame_every_tau)
 
@@ -169,6 +171,8 @@ def _errors(point: BenchPoint, series, truth, heavy: np.ndarray) -> None:
 
 def running_heavy_error(series, truth, heavy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """tau of the common frames and the running maximum over them of |dv| / V0 on heavy beads."""
+    import numpy as np
+
     from ..analysis import common_frames
 
     ia, ib = common_frames(series, truth)
@@ -180,9 +184,11 @@ def error_constant_curve(series, truth, heavy: np.ndarray, dt_tau: float, tc_tau
                          n_points: int = 40) -> list[tuple[float, float]]:
     """Velocity Verlet's C(T) = heavy-bead error to tau_end / (dt / t_c)^2 at T = tau_end / t_ref.
 
-    t_c, t_ref: see :mod:`granlmp.timestep`. Sampled at ``n_points`` values of T spaced evenly in
+    t_c, t_ref: see :mod:`granlmp.physics.timestep`. Sampled at ``n_points`` values of T spaced evenly in
     log T from one t_ref to the end of the run; returns [(T, C), ...].
     """
+    import numpy as np
+
     tau, err = running_heavy_error(series, truth, heavy)
     t_over = tau / tref_tau
     ts = np.unique(np.geomspace(1.0, t_over[-1], n_points)) if t_over[-1] > 1.0 else t_over[-1:]
@@ -196,6 +202,8 @@ def run_bench(scene, config: BenchConfig | None = None,
     """Sweep the engines of ``config`` on ``scene`` (a Scene or a PreparedScene); return every point
     (failed ones included). Every run goes through the engine registry (:mod:`granlmp.engines`)."""
     from .. import engines
+    from ..machine import machine_info
+    from ..model.settings import RunSettings
     from ..physics.prepared import as_prepared
     from ..physics.timestep import heavy_contact_time_tau, on_frame_grid, reference_contact_time_tau, scene_class
 
@@ -284,6 +292,7 @@ def write_outputs(result: BenchResult, out: str | Path, stem: str = "bench") -> 
     import csv
     import json
 
+    from ..io.atomic import atomic_path
     from ..plots.studies import work_precision
 
     out = Path(out)
@@ -307,6 +316,8 @@ def _csv_value(v):
 
 
 def _json_default(v):
+    import numpy as np
+
     if isinstance(v, (np.floating, np.integer)):
         return v.item()
     raise TypeError(f"not JSON serializable: {v!r}")

@@ -3,7 +3,7 @@
 Four studies, each on LAMMPS (velocity Verlet) and on the reference RK4:
 
 - ``dt``: the timestep swept upward until the run blows up (the kinetic-energy
-  guard of :mod:`granlmp.guards` stops it, or LAMMPS loses atoms) or its
+  guard of :mod:`granlmp.physics.guards` stops it, or LAMMPS loses atoms) or its
   heavy-bead error passes 1e-2 V0; the largest stable and the largest
   accurate dt, in tau and as a fraction of the shortest Hertz contact time;
 - ``v0``: V0_bar from 1e-6 to 1e-2 (overlaps from tiny to several per cent
@@ -228,16 +228,18 @@ def v0_study(scene: Scene, tau_end: float, engines=ENGINES, fixed_dt: float = 0.
     return points
 
 
-def lighter_variants(scene: Scene) -> list[tuple[str, Callable[[float], Scene]]]:
-    """Ways of making the scene's beads lighter: (label, ratio -> scene with that light/heavy mass ratio).
+def lighter_variants(scene) -> list[tuple[str, Callable[[float], Scene]]]:
+    """Ways of making the beads of ``scene`` (a Scene or a PreparedScene) lighter: (label, ratio -> scene with that light/heavy mass ratio).
 
     A light kind (neither the reference nor the coupling kind) shrinks (m ~ R^3);
     coupling beads, whose radius the geometry fixes, get a lighter material.
     """
+    p = as_prepared(scene)
+    scene = p.scene
     ref = scene.kind(scene.reference_kind)
     heavy_mass_density = scene.material(ref.material).density_kg_m3
     variants = []
-    in_chains, coupling_kinds = as_prepared(scene).kinds_by_role()
+    in_chains, coupling_kinds = p.kinds_by_role()
     for kind in scene.kinds:
         if kind.name == scene.reference_kind or kind.name in coupling_kinds or kind.name not in in_chains:
             continue
@@ -354,14 +356,15 @@ def run_stress(scene: Scene, studies=STUDIES, engines=ENGINES, tau_end: float = 
     """Run the chosen studies; return the result and the long runs' drift curves."""
     from ..machine import machine_info
 
-    unknown = set(studies) - set(STUDIES)
-    if unknown:
-        raise GranlmpError(f"{', '.join(sorted(unknown))} is not a stress study. Please choose from: "
-                           f"{', '.join(STUDIES)}")
-    bad = [e for e in engines if e not in ENGINES]
-    if bad:
-        raise GranlmpError(f"{', '.join(bad)} is not an engine of the stress studies (they sweep the timestep). "
-                           f"Please choose from: {', '.join(ENGINES)}")
+    for name, given, valid, why in (("studies", studies, STUDIES, ""),
+                                     ("engines", engines, ENGINES, " (the stress studies sweep the timestep)")):
+        bad = [x for x in given if x not in valid]
+        if bad or not given:
+            raise SettingsError(f"{name} must be chosen from {', '.join(valid)}{why}; got "
+                                f"{', '.join(map(str, bad)) if bad else 'none'}")
+    for name, value in (("tau_end", tau_end), ("long_tau_end", long_tau_end)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+            raise SettingsError(f"{name} must be a finite number > 0, got {value!r}")
     scene = as_prepared(scene)
     result = StressResult(scene=scene.scene.name, machine=machine_info())
     curves: dict = {}
@@ -415,4 +418,4 @@ def write_outputs(result: StressResult, curves: dict, out: str | Path, stem: str
     write_json(json_path, {"scene": result.scene, "machine": result.machine,
                            "summary": {k: json_safe(v) for k, v in result.summary.items()},
                            "points": [{k: json_safe(v) for k, v in r.items()} for r in rows]}, fsync=False, indent=1)
-    return [csv_path, json_path] + stability_maps(result, curves, out, stem)
+    return [csv_path, json_path] + stability_maps(result, curves, out, stem, ACCURATE)

@@ -9,6 +9,8 @@ numpy.
 
 from __future__ import annotations
 
+from ...errors import SettingsError
+
 # ----- files of a deck directory
 INPUT_FILE = "in.granlmp"
 DATA_FILE = "data.granlmp"
@@ -62,5 +64,12 @@ def wall_force_column(fix_id: str, axis: str) -> str:
 
 def quoted(path: str) -> str:
     """A path as a -var value LAMMPS substitutes into a command as one word: quoted if it holds a space
-    (LAMMPS splits a command into words after substituting its variables, and keeps quoted text whole)."""
-    return f'"{path}"' if any(c.isspace() for c in path) else path
+    (LAMMPS splits a command into words after substituting its variables, and keeps quoted text whole),
+    in double, single or triple quotes, whichever the path does not hold."""
+    if not any(c.isspace() for c in path):
+        return path   # a quote inside a word is kept as it is
+    for quote in ('"', "'", '"""'):
+        if quote not in path and not path.endswith(quote[0]):
+            return f"{quote}{path}{quote}"
+    raise SettingsError(f"LAMMPS cannot be given the path {path!r}: it holds white space and both kinds of "
+                        f"quotes; choose another directory")

@@ -246,6 +246,13 @@ def _pair_style(p: PreparedScene, types: list[dict]) -> dict | None:
     return {"kn": _num(p.law.history_stiffness(e_star)), "e_star": _num(e_star), "material": m.name}
 
 
+def check_step_count(settings) -> None:
+    """SettingsError if the run has more steps than one LAMMPS ``run`` command takes (a 32-bit count)."""
+    if settings.n_steps > contract.MAX_STEPS:
+        raise SettingsError(f"the run's tau_end / dt_tau is {settings.n_steps:.3g} steps, more than LAMMPS runs "
+                            f"at once ({contract.MAX_STEPS}); use a larger dt_tau or a smaller tau_end")
+
+
 def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = True,
                 binary_dump: bool = False, n_ranks: int = 1) -> Deck:
     """Render the deck of ``scene`` (a Scene or a PreparedScene) under ``settings`` (default :class:`RunSettings`).
@@ -270,9 +277,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
     settings = settings or RunSettings()
     p = as_prepared(scene)
     scene = p.scene
-    if settings.n_steps > contract.MAX_STEPS:
-        raise SettingsError(f"the run's tau_end / dt_tau is {settings.n_steps:.3g} steps, more than LAMMPS runs "
-                            f"at once ({contract.MAX_STEPS}); use a larger dt_tau or a smaller tau_end")
+    check_step_count(settings)
     atoms, types = _atoms_and_types(p)
     walls, groups = _wall_fixes(p, settings, prune)
     sqrt_zeta = math.sqrt(scene.zeta)

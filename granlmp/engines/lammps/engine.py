@@ -21,7 +21,7 @@ import numpy as np
 from ...errors import InstabilityError, LammpsError, SettingsError
 from ...machine import usable_cores
 from ...model import units
-from ...physics.guards import instability_message, lost_beads_message
+from ...physics.guards import dt_advice, instability_message, lost_beads_message
 from ...physics.prepared import as_prepared
 from ..base import Engine
 from . import contract
@@ -89,9 +89,9 @@ def plan(p, settings, n_ranks: int, binary_dump: bool) -> Plan:
 
 def series_from_dump(raw, p, deck, attrs: dict | None = None, energies=None):
     """A :class:`~granlmp.io.series.Series` from a :class:`~granlmp.io.dump.RawDump` of ``deck`` (rendered for
-    ``p`` by :func:`~deck.render_deck`); ``energies``: see :func:`~granlmp.physics.motion.series_from_motion`."""
+    ``p`` by :func:`~deck.render_deck`); ``energies``: see :func:`~granlmp.engines.motion.series_from_motion`."""
     from ...errors import GranlmpError
-    from ...physics.motion import series_from_motion
+    from ..motion import series_from_motion
 
     c = raw.columns
     if c["vx"].shape[1] != p.n_beads:
@@ -115,6 +115,7 @@ class LammpsEngine(Engine):
     label = "LAMMPS"
     description = "LAMMPS, velocity Verlet at the step dt_tau (pair_style granular or gran/hertz/history)"
     fixed_step = True
+    remedy = "a smaller dt_tau (or tol)"
     #: n_ranks: MPI ranks (1: the lammps module, in a worker process free of numpy for a text dump of
     #: WORKER_MIN_NUMBERS numbers or more, in this process otherwise; more: mpiexec -n n_ranks lmp).
     #: binary_dump: the dump as LAMMPS binary (dump.granlmp.bin): the same series, less time formatting
@@ -132,6 +133,11 @@ class LammpsEngine(Engine):
 
     def state(self, options) -> dict:
         return {"name": "lammps"}
+
+    def check_steps(self, settings) -> None:
+        from .deck import check_step_count
+
+        check_step_count(settings)
 
     def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, n_ranks: int, binary_dump: bool):
         from ...io import rundir
@@ -195,11 +201,12 @@ def _execute(how: Plan, p, settings, deck, run_dir: Path, worker, follower, prog
         return run_deck(run_dir, deck.n_steps, progress=progress, follower=follower, dump_file=deck.dump_file)
     except GuardHalt as halt:
         tau = units.tau_from_seconds(halt.time_s, p.scene.zeta)
-        raise InstabilityError(instability_message(p, "LAMMPS", settings.dt_tau, tau, halt.ke_ratio)) from None
+        raise InstabilityError(instability_message(LammpsEngine.label, tau, halt.ke_ratio,
+                                                   dt_advice(p, settings.dt_tau))) from None
     except LammpsError as exc:
         if "lost atoms" in str(exc).lower():
             # Beads cannot leave the box of an energy-conserving run (deck.box_bounds): an unstable one.
-            raise InstabilityError(lost_beads_message(p, "LAMMPS", settings.dt_tau)) from None
+            raise InstabilityError(lost_beads_message(LammpsEngine.label, dt_advice(p, settings.dt_tau))) from None
         raise
 
 

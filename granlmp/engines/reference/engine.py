@@ -21,7 +21,7 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
                        attrs: dict | None = None):
     """A :class:`~granlmp.io.series.Series` (SI) of ``scene`` (a Scene or a PreparedScene) from the
     dimensionless frames of :func:`solve`."""
-    from ...physics.motion import series_from_motion
+    from ..motion import series_from_motion
     from ...physics.prepared import as_prepared
 
     p = as_prepared(scene)
@@ -59,6 +59,7 @@ class ReferenceEngine(Engine):
         self.series_engine = f"reference-{method}"
         self.label = f"reference {method}"
         self.fixed_step = method == "rk4"
+        self.remedy = "a smaller dt_tau" if method == "rk4" else "a smaller rtol"
         self.options = {"rtol": DOP853_RTOL} if method == "dop853" else {}
         self.description = ("reference solver, classic RK4 at the fixed step dt_tau (the paper's method)"
                             if method == "rk4" else
@@ -79,13 +80,16 @@ class ReferenceEngine(Engine):
     def state(self, options) -> dict:
         return {"name": "reference", "method": self.method, **options}
 
-    def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, **options):
-        from ...io import rundir
-
+    def check_steps(self, settings) -> None:
+        # DOP853 chooses its own steps, but its frame times too are counted in units of dt_tau
         if settings.n_steps > MAX_STEPS:
             raise SettingsError(f"the run's tau_end / dt_tau is {settings.n_steps:.3g} steps, more than the reference "
                                 f"solver counts ({MAX_STEPS:.3g}, its 64-bit step counter); use a larger dt_tau or a "
                                 f"smaller tau_end")
+
+    def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, **options):
+        from ...io import rundir
+
         start = time.perf_counter()
         taus, frames = solve(p, settings, method=self.method, **options)
         attrs = {"solve_time_s": time.perf_counter() - start, "dt_tau": settings.dt_tau,

@@ -15,7 +15,7 @@ import numpy as np
 
 from ...errors import GranlmpError, InstabilityError
 from ...model.settings import RunSettings
-from ...physics.guards import KE_GUARD_RTOL, instability_message
+from ...physics.guards import KE_GUARD_RTOL, dt_advice, instability_message
 from ...physics.prepared import as_prepared
 from .. import DOP853_RTOL  # noqa: F401  (the registry holds the engines' defaults; re-exported)
 from .equations import Equations, check_model, initial_state, kinetic_energy
@@ -116,4 +116,6 @@ def _guard(p, method: str, dt_tau: float, taus: np.ndarray, frames: np.ndarray, 
         k = int(np.argmax(bad))
         e0 = ke_limit / (1.0 + KE_GUARD_RTOL)
         ratio = float(ke[k] / e0) if e0 > 0 else math.inf
-        raise InstabilityError(instability_message(p, f"reference {method}", dt_tau, float(taus[k]), ratio))
+        # RK4's step is dt_tau; DOP853 chooses its own, to its tolerance
+        advice = dt_advice(p, dt_tau, tol=False) if method == "rk4" else "try a smaller rtol"
+        raise InstabilityError(instability_message(f"reference {method}", float(taus[k]), ratio, advice))

@@ -55,7 +55,7 @@ def rk4_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, p
     """Classic RK4 of q' = p, p' = a(q) from (q0, p0); frames every ``stride`` steps, the first at t = 0.
 
     Stops early at the first frame whose kinetic energy sum 1/2 mbar p^2 exceeds
-    ``ke_limit`` or is not finite (an unstable integration; see granlmp.guards).
+    ``ke_limit`` or is not finite (an unstable integration; see granlmp.physics.guards).
 
     Returns q and p of each frame, arrays (n_frames, n, 2), and the number of
     frames computed (n_frames unless the guard stopped the run; that frame included).

@@ -6,7 +6,7 @@
     mdanalysis  the same arrays through MDAnalysis, for dumps with x y z and for cross-checks
 
 This layer only turns a file into arrays; units and derived quantities belong to the series
-(:mod:`granlmp.physics.motion`).
+(:mod:`granlmp.engines.motion`).
 """
 
 from __future__ import annotations

@@ -52,13 +52,14 @@ The package, a module a job:
     store     the files of a sweep directory (manifest, point records, events, lock)
     runner    running the points: in a pool of processes or on any executor
     summary   status and the summary table (summary.csv, summary.h5)
+    plot      its figures: a metric against one or two parameters
 
-The runs are the engines' (:mod:`granlmp.engines`), the numbers :mod:`granlmp.analysis`'s; the figures
-of a sweep are :mod:`granlmp.plots.sweep`'s.
+The runs are the engines' (:mod:`granlmp.engines`), the numbers :mod:`granlmp.analysis`'s.
 """
 
 from __future__ import annotations
 
+from ...lazy import exports
 from .runner import SweepReport, prepare_worker, run_point, run_sweep
 from .spec import HASH_LENGTH, Point, Sweep, canonical_json, load_sweep, state_hash, sweep_from_dict
 from .store import (DONE, ERROR_FILE, EVENTS_FILE, FAILED, MANIFEST_FILE, PENDING, POINT_FILE, POINTS_DIR, RESULT_FILE,
@@ -66,11 +67,8 @@ from .store import (DONE, ERROR_FILE, EVENTS_FILE, FAILED, MANIFEST_FILE, PENDIN
 from .summary import METRICS, status_text, summary_rows, sweep_status, write_summary
 
 
-def plot_sweep(*args, **kwargs):
-    """:func:`granlmp.plots.sweep.plot_sweep` (a metric against the sweep's parameters)."""
-    from ...plots.sweep import plot_sweep
-
-    return plot_sweep(*args, **kwargs)
+# plot_sweep loads matplotlib: on first use only (a sweep's worker processes never draw)
+__getattr__, __dir__ = exports(__name__, {"plot_sweep": "plot"})
 
 
 __all__ = ["SweepReport", "prepare_worker", "run_point", "run_sweep", "HASH_LENGTH", "Point", "Sweep", "canonical_json",

@@ -55,7 +55,13 @@ def resolve(base_scene: Mapping[str, Any], base_run: Mapping[str, Any], base_eng
             raise SweepError(f"{path!r}: the reference kind {reference!r} has no radius to scale")
         scene["kinds"][kind]["radius_m"] = float(value) * r1
     built = prepare(Scene.from_dict(scene))   # the geometry too: overlapping beads are found here, not in a run
-    return {"scene": _pruned(built.scene), "run": _resolve_run(built, run), "engine": _resolve_engine(engine)}
+    settings, run_data = _resolve_run(built, run)
+    chosen, options = _resolve_engine(engine)
+    try:   # what the engine would refuse at the start of the point's run (its step count, its series' size)
+        chosen.check_run(built, settings, options)
+    except SettingsError as exc:
+        raise SweepError(str(exc)) from None
+    return {"scene": _pruned(built.scene), "run": run_data, "engine": chosen.state(options)}
 
 
 def _valid_keys(data: dict, parts: list[str], depth: int, node: dict) -> list[str]:
@@ -120,7 +126,8 @@ def _pruned(scene: Scene) -> dict:
     return Scene.from_dict(data).to_dict()
 
 
-def _resolve_run(p, run: Mapping[str, Any]) -> dict:
+def _resolve_run(p, run: Mapping[str, Any]) -> tuple[RunSettings, dict]:
+    """The point's run settings, and its run part of the state point (with the tol that chose dt_tau)."""
     from ...physics.timestep import check_tolerance, settings_for_tolerance
 
     run = dict(run)
@@ -137,11 +144,12 @@ def _resolve_run(p, run: Mapping[str, Any]) -> dict:
     out = settings.to_dict()
     if tol is not None:
         out["tol"] = tol
-    return out
+    return settings, out
 
 
-def _resolve_engine(engine: Mapping[str, Any]) -> dict:
-    """The engine's part of the state point (:meth:`Engine.state <granlmp.engines.base.Engine.state>`)."""
+def _resolve_engine(engine: Mapping[str, Any]):
+    """(engine, options) of the sweep's engine keys; the state point's part is ``engine.state(options)``
+    (:meth:`Engine.state <granlmp.engines.base.Engine.state>`)."""
     name = engine.get("engine", "lammps")
     if name == "reference":   # the sweep file's older spelling: engine = "reference", method = "rk4" | "dop853"
         name = engine.get("method", registry.DEFAULT_REFERENCE)
@@ -160,11 +168,11 @@ def _resolve_engine(engine: Mapping[str, Any]) -> dict:
         options = chosen.check_options({k: engine[k] for k in chosen.options if k in engine})
     except SettingsError as exc:
         raise SweepError(str(exc)) from None
-    return chosen.state(options)
+    return chosen, options
 
 
 def engine_from_state(state: Mapping[str, Any]):
-    """(engine, options) of a state point's engine part: the inverse of :func:`_resolve_engine`."""
+    """(engine, options) of a state point's engine part: the inverse of ``engine.state(options)``."""
     name = state["name"] if state["name"] != "reference" else state["method"]
     engine = registry.get(name)
     return engine, {k: state[k] for k in engine.options if k in state}

@@ -59,12 +59,18 @@ def _pool_initializer() -> None:
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     parent = os.getppid()
 
+    main = threading.main_thread().ident
+
     def watch():
         while True:
             time.sleep(0.5)
             if os.getppid() != parent:
-                os.kill(os.getpid(), signal.SIGTERM)
-                return
+                # To the main thread itself: a signal to the process may land on this thread, and the main
+                # thread would wait for its next point forever (it holds the point queue's write end too, so
+                # its read never ends). If the SIGTERM does not end it in a few seconds, leave at once.
+                signal.pthread_kill(main, signal.SIGTERM)
+                time.sleep(5.0)
+                os._exit(143)
     threading.Thread(target=watch, daemon=True, name="granlmp-parent-watch").start()
     prepare_worker()
 

@@ -1,4 +1,8 @@
-"""Figures of a sweep: a metric against one parameter (a line per value of the others) or two (a map)."""
+"""Figures of a sweep: a metric against one parameter (a line per value of the others) or two (a map).
+
+Here, with the sweep, because they read its summary table and parameter names; the figure helpers are
+granlmp.plots's (studies sit above plots).
+"""
 
 from __future__ import annotations
 
@@ -6,11 +10,11 @@ import math
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..errors import SweepError
-from ..studies.sweep.spec import RADIUS_RATIO, canonical, canonical_json, safe_name
-from ..studies.sweep.store import DONE
-from ..studies.sweep.summary import METRICS, metric_label, parameter_label, summary_rows
-from .common import pyplot, save
+from ...errors import SweepError
+from ...plots.common import pyplot, save
+from .spec import RADIUS_RATIO, canonical, canonical_json, safe_name
+from .store import DONE
+from .summary import METRICS, metric_label, parameter_label, summary_rows
 
 def plot_sweep(out: str | Path, metric: str, x: str, y: str | None = None, path: str | Path | None = None,
                where: Mapping[str, str] | None = None) -> Path:

@@ -1,6 +1,6 @@
 """From the motion of every bead to a series: energies, wall forces in compression, the transmitted force.
 
-Whatever engine moved the beads, :func:`series_from_motion` derives the rest the same way: kinetic
+What every engine ends in (so it sits above io's Series and physics' energies). Whatever engine moved the beads, :func:`series_from_motion` derives the rest the same way: kinetic
 energies from the velocities, contact energies from the float64 displacements and the network of t = 0
 (never from float32 positions), the transmitted force from the right wall's force on the bead the layout
 names, and a warning if a pair outside the network came into contact.
@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..machine import usable_cores
-from .energies import MotionEnergies
+from ..physics.energies import MotionEnergies
 
 
 def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, time_s: np.ndarray,
