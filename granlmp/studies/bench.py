@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -245,7 +246,10 @@ def run_bench(scene, config: BenchConfig | None = None,
                 computed.append(float(series.attrs[engine.time_attr]))
                 return series
             try:
-                whole, series = _timed(once, config.repeats)
+                with warnings.catch_warnings():
+                    # an inaccurate run's drift is a result here, recorded in its point, as in granlmp stress
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    whole, series = _timed(once, config.repeats)
             except GranlmpError as exc:
                 point.status, point.reason = "failed", str(exc).splitlines()[0]
                 log(f"  {point.label}: failed ({point.reason})")
