@@ -36,7 +36,7 @@ from .lazy import exports
 # LAMMPS worker process (granlmp/engines/lammps/worker.py) stays free of it too.
 _LAZY = {
     **dict.fromkeys(["PRESETS", "BeadKind", "ChannelLayout", "Excitation", "Material", "RunSettings", "Scene",
-                     "Segment", "chain_1d", "load", "paper_heterogeneous", "paper_homogeneous", "preset",
+                     "Segment", "chain_1d", "channel", "load", "paper_heterogeneous", "paper_homogeneous", "preset",
                      "two_chain"], "model"),
     **dict.fromkeys(["PreparedScene", "prepare", "HERTZ"], "physics"),
     **dict.fromkeys(["run", "run_lammps", "run_reference", "get_engine"], "engines"),

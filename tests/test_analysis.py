@@ -43,7 +43,7 @@ def synthetic(scene, a1, a2, last_ux_m=0.0, vy_near=0.0, vy_beads=None):
     v0 = scene.v0_m_s
     z = np.zeros((len(TAU), n_beads))
     vx, vy, ux = z.copy(), z.copy(), z.copy()
-    n = scene.layout.beads_per_chain
+    n = scene.layout.chain_length(1)
     for i in range(1, n + 1):
         vx[:, scene.bead_position(CHAIN_EXCITED, i)] = pulse(5.0 + 7.0 * i, a1[i - 1] * v0)
         vx[:, scene.bead_position(CHAIN_ABSORBING, i)] = pulse(5.0 + 7.0 * i, a2[i - 1] * v0)
@@ -109,7 +109,7 @@ def test_pulses_after_the_peak_force_are_outside_the_primary_window(scene):
 
 
 def test_no_equipartition_when_peaks_never_meet(scene):
-    n = scene.layout.beads_per_chain
+    n = scene.layout.chain_length(1)
     s = synthetic(scene, np.full(n, 0.8), np.full(n, 0.2))
     assert analysis.equipartition_bead(s) is None
     assert math.isnan(analysis.equipartition_crossing(s))

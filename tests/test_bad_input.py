@@ -466,6 +466,7 @@ def test_long_valid_chain_is_accepted(tmp_path):
 
 @pytest.mark.parametrize("old, new", [
     ("count = 20", "count = 100000000000"),  # far too many beads: refused, not built
+    ("chains = 2", "chains = 1000000000000"),  # as many chains: refused before any is walked (the property tests)
     ('names = [\n    "bottom",', 'names = [\n    ["bottom"],'),  # a nested wall list
 ])
 def test_absurd_scenes_are_refused_quickly(tmp_path, old, new):

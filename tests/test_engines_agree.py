@@ -12,16 +12,26 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from granlmp import RunSettings, preset, run_lammps, run_reference
+from granlmp import RunSettings, channel, preset, run_lammps, run_reference
 from granlmp.analysis import compare
 
 #: tau 250 takes the leading pulse to the right wall (peak at tau 153-168 on the presets) and past it.
 SETTINGS = RunSettings(tau_end=250.0, frame_every_tau=0.5)
 
 
-@pytest.fixture(scope="module", params=["paper-homogeneous", "paper-heterogeneous", "chain-1d"])
+def three_chains():
+    """Three coupled chains of 20 heavy beads, the middle one struck (SPEC sec. 5): two coupling rows."""
+    return channel([("heavy", 20, True)], 3, struck_chain=2, name="three-chains")
+
+
+SCENES = {"paper-homogeneous": lambda: preset("paper-homogeneous"),
+          "paper-heterogeneous": lambda: preset("paper-heterogeneous"), "chain-1d": lambda: preset("chain-1d"),
+          "three-chains": three_chains}
+
+
+@pytest.fixture(scope="module", params=list(SCENES))
 def both(request, lammps_module):
-    scene = preset(request.param)
+    scene = SCENES[request.param]()
     return (scene, run_lammps(scene, None, SETTINGS, progress=False),
             run_reference(scene, None, SETTINGS, method="rk4"))
 
@@ -29,7 +39,8 @@ def both(request, lammps_module):
 def test_peak_transmitted_force_and_its_arrival_agree(both):
     scene, lammps, reference = both
     c = compare(lammps, reference)
-    # validation/REPORT.md: 90.2 N (het), 115.6 N (hom), 307.8 N (1D); before arrival the force is ~5e-15 N
+    # validation/REPORT.md: 90.2 N (het), 115.6 N (hom), 307.8 N (1D); three chains 82.1 N (measured, both
+    # engines); before arrival the force is ~5e-15 N
     assert c.peak_force_b_n > 50.0, "the pulse reached the right wall"
     assert abs(c.peak_force_rel_error) < 1e-5
     assert abs(c.arrival_shift_tau) < 1e-3
@@ -52,6 +63,27 @@ def test_every_walls_force_agrees_in_size_and_sign(both):
 
 def test_transmitted_force_is_the_right_walls_force_on_the_struck_chains_last_bead(both):
     scene, lammps, reference = both
-    last = scene.bead_position(scene.excitation.chain, scene.layout.beads_per_chain)
+    last = scene.bead_position(scene.excitation.chain, scene.layout.chain_length(scene.excitation.chain))
     for series in (lammps, reference):
         np.testing.assert_array_equal(series.transmitted_force, series.wall_force["right"][:, last])
+
+
+@pytest.mark.parametrize("engine", ["lammps", "rk4"])
+def test_three_chains_struck_in_the_middle_are_mirror_images(lammps_module, engine):
+    """Struck on the middle chain, the scene is symmetric about it: chains 1 and 3 move alike (vx equal, vy
+    opposite), the middle chain not at all across. Rounding breaks the symmetry and the dynamics amplify it:
+    measured to tau 250, chains 1 and 3 differ by up to 1.1e-9 V0 (LAMMPS; its SI y coordinates round unlike)
+    and 1.4e-10 V0 (RK4), the wall forces by 3.5e-9 and 2.8e-10 of the largest. One row of coupling beads
+    1e-6 smaller than its gaps makes chains 1 and 3 differ by 0.04 V0 (tried)."""
+    scene = three_chains()
+    series = (run_lammps(scene, None, SETTINGS, progress=False) if engine == "lammps"
+              else run_reference(scene, None, SETTINGS, method="rk4"))
+    p = series.prepared
+    one, three, middle = (p.chain_columns(c) for c in (1, 3, 2))
+    v0 = series.v0_m_s
+    assert np.abs(series.vx[:, one]).max() > 0.1 * v0   # the outer chains are reached
+    np.testing.assert_allclose(series.vx[:, one], series.vx[:, three], rtol=0, atol=1e-8 * v0)
+    np.testing.assert_allclose(series.vy[:, one], -series.vy[:, three], rtol=0, atol=1e-8 * v0)
+    assert np.abs(series.vy[:, middle]).max() < 1e-8 * v0
+    np.testing.assert_allclose(series.wall_force["bottom"].sum(axis=1), series.wall_force["top"].sum(axis=1),
+                               rtol=0, atol=1e-7 * np.abs(series.wall_force["top"]).max())

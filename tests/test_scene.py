@@ -55,7 +55,7 @@ def test_homogeneous_geometry():
 
 def test_heterogeneous_geometry():
     scene = preset("paper-heterogeneous")
-    assert scene.layout.beads_per_chain == 23
+    assert scene.layout.chain_length(1) == 23
     assert scene.layout.chain_length_m(scene) == pytest.approx(0.5, rel=1e-14)  # the homogeneous system's length
     c1 = [b for b in scene.beads if b.chain == 1]
     assert [b.kind for b in c1] == ["heavy"] * 7 + ["light"] * 6 + ["heavy"] * 10
@@ -66,8 +66,50 @@ def test_heterogeneous_geometry():
 
 def test_segment_list_builder_is_general():
     scene = two_chain([("heavy", 3, True), ("light", 2, False), ("heavy", 4, True)], name="mine")
-    assert scene.layout.beads_per_chain == 9
+    assert scene.layout.chain_length(1) == 9
     assert sum(b.chain == 3 for b in scene.beads) == 2 + 3
+
+
+def test_n_chains_in_a_channel():
+    """SPEC sec. 5: chain c along y = (2c - 1) R1; the coupling row between chains c and c + 1 at y = 2c R1,
+    one bead in each square gap, numbered as chain N + c; walls at y = 0 and 2 N R1."""
+    scene = granlmp.channel([("heavy", 6, True)], 4, struck_chain=3, name="four")
+    by_chain = {}
+    for b in scene.beads:
+        by_chain.setdefault(b.chain, []).append(b)
+    assert sorted(by_chain) == [1, 2, 3, 4, 5, 6, 7]
+    for c in (1, 2, 3, 4):
+        assert len(by_chain[c]) == 6 and all(b.y_m == (2 * c - 1) * R1 and b.role == "chain" for b in by_chain[c])
+        assert [b.x_m for b in by_chain[c]] == pytest.approx([(2 * i - 1) * R1 for i in range(1, 7)], rel=1e-14)
+    for lower in (1, 2, 3):
+        row = by_chain[4 + lower]
+        assert [b.index for b in row] == [1, 2, 3, 4, 5] and all(b.role == "coupling" for b in row)
+        assert all(b.y_m == 2 * lower * R1 for b in row)
+        assert [b.x_m for b in row] == pytest.approx([2 * i * R1 for i in range(1, 6)], rel=1e-14)
+    walls = {w.name: w.position_m for w in scene.wall_objects}
+    assert walls["top"] == pytest.approx(8 * R1) and walls["right"] == pytest.approx(12 * R1)
+    # contacts: along each chain (4 x 5), across between stacked beads 2 R1 apart (3 x 6), and each coupling
+    # bead with its square's four beads (15 x 4)
+    net = prepare(scene).network
+    assert net.n_pairs == 4 * 5 + 3 * 6 + 15 * 4
+    assert scene.excitation.chain == 3 and granlmp.Scene.from_toml(scene.to_toml()) == scene
+
+
+def test_chains_with_their_own_segments():
+    """Coupling beads only where neighbouring chains are both coupled; the right wall at the longest chain."""
+    scene = granlmp.channel([[("heavy", 10, True), ("heavy", 10)], [("heavy", 20, True)],
+                             [("heavy", 5, True), ("light", 4), ("heavy", 5)]], 3, name="mixed")
+    layout = scene.layout
+    assert [layout.chain_length(c) for c in (1, 2, 3)] == [20, 20, 14]
+    assert layout.chain_length(4) == 9 and layout.chain_length(5) == 4   # gaps 1-9 of chains 1|2, 1-4 of 2|3
+    assert layout.segment_ends(3) == (5, 9)
+    walls = {w.name: w.position_m for w in scene.wall_objects}
+    assert walls["right"] == pytest.approx(40 * R1)   # chain 3: 10 R1 + 4 R1 + 10 R1 = 24 R1 long
+    back = Scene.from_toml(scene.to_toml())
+    assert back == scene and [b.x_m for b in back.beads] == [b.x_m for b in scene.beads]
+    assert isinstance(back.to_dict()["layout"]["segments"][0], list)   # one list per chain in the file
+    # the same segments for every chain are written once, as today's files do
+    assert isinstance(granlmp.channel([("heavy", 3)], 3).to_dict()["layout"]["segments"][0], dict)
 
 
 def test_toml_round_trip_is_exact(tmp_path):
@@ -110,6 +152,11 @@ def test_toml_round_trip_is_exact(tmp_path):
      "overlap"),
     (lambda: two_chain([("light", 4, True)]), "coupled"),
     (lambda: chain_1d(n=3).with_changes(layout=ChannelLayout((Segment("heavy", 3, True),), chains=1)), "chains = 2"),
+    (lambda: ChannelLayout((Segment("heavy", 3),), chains=0), "chains must be a whole number >= 1"),
+    (lambda: ChannelLayout(((Segment("heavy", 3),), (Segment("heavy", 3),)), chains=3), "2 chain"),
+    # chain 2's coupled beads 3-6 sit 1 R1 further right than chain 1's (a light pair before them)
+    (lambda: prepare(granlmp.channel([[("heavy", 2), ("heavy", 4, True)], [("light", 2), ("heavy", 1), ("heavy", 4, True)]],
+                                     2)), "do not face each other"),
 ])
 def test_invalid_scenes_are_rejected(make, match):
     with pytest.raises(SceneError, match=match):

@@ -87,7 +87,7 @@ paper = [{kind = "heavy", count = 7, coupled = true}, {kind = "light", count = 6
     assert s.points[0].parameters["layout.segments"] == "paper"
     assert "light" not in s.points[2].state["scene"]["kinds"]
     assert s.points[2].state["run"]["tau_end"] == 20.0
-    assert Scene.from_dict(s.points[0].state["scene"]).layout.beads_per_chain == 23
+    assert Scene.from_dict(s.points[0].state["scene"]).layout.chain_length(1) == 23
     assert s.points[0].state["engine"] == {"name": "lammps"}
 
 

@@ -18,7 +18,7 @@ _LAZY = {
     **dict.fromkeys(["Comparison", "common_frames", "compare", "parse_beads"], "comparison"),
     **dict.fromkeys(["bead_contact_energy", "chain_columns", "chain_energy_share",
                      "coupling_groups", "end_beads", "end_energies", "energy_attenuation", "energy_drift",
-                     "equipartition_bead", "equipartition_crossing", "impact_energy", "other_chain",
+                     "equipartition_bead", "equipartition_crossing", "impact_energy", "other_chain", "other_chains",
                      "peak_transmitted_force", "primary_peaks", "primary_window", "pulse_arrived", "refined_peak",
                      "struck_chain", "transverse_reach"], "quantities"),
     **dict.fromkeys(["Summary", "summarize"], "summary"),

@@ -79,11 +79,19 @@ def struck_chain(series) -> int:
 
 
 def other_chain(series) -> int | None:
-    """The absorbing chain of a two-chain scene (the one not struck); None for one chain."""
+    """The chain the struck chain passes its pulse to, the one the equipartition compares it with: the
+    absorbing chain of two, and of more chains the struck chain's neighbour (the one below it, if it has
+    one); None for one chain."""
     chains = series.prepared.chain_numbers
-    if len(chains) != 2:
+    if len(chains) < 2:
         return None
-    return next(c for c in chains if c != struck_chain(series))
+    struck = struck_chain(series)
+    return struck - 1 if struck - 1 in chains else struck + 1
+
+
+def other_chains(series) -> list[int]:
+    """Every chain but the struck one (the absorbing chains), in order."""
+    return [c for c in series.prepared.chain_numbers if c != struck_chain(series)]
 
 
 def chain_columns(series, chain: int) -> np.ndarray:
@@ -106,7 +114,7 @@ def equipartition_bead(series, rtol: float = EQUIPARTITION_RTOL) -> int | None:
     struck = struck_chain(series)
     p1, p2 = primary_peaks(series, struck), primary_peaks(series, other)
     heavy = series.prepared.is_reference_kind[chain_columns(series, struck)]
-    for i in range(1, len(p1)):
+    for i in range(1, min(len(p1), len(p2))):   # chains may differ in length
         if heavy[i] and abs(p1[i] - p2[i]) <= rtol * max(p1[i], p2[i]):
             return i + 1
     return None
@@ -126,7 +134,9 @@ def equipartition_crossing(series) -> float:
     other = other_chain(series)
     if other is None:
         return math.nan
-    d = primary_peaks(series, struck_chain(series)) - primary_peaks(series, other)
+    p1, p2 = primary_peaks(series, struck_chain(series)), primary_peaks(series, other)
+    n = min(len(p1), len(p2))   # chains may differ in length
+    d = p1[:n] - p2[:n]
     for i in range(1, len(d)):
         if d[i - 1] > 0 >= d[i]:
             return float(i + d[i - 1] / (d[i - 1] - d[i]))   # 1-based: bead i at d[i-1], bead i+1 at d[i]

@@ -5,10 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-import numpy as np
-
-from . import quantities as q
 from . import EQUIPARTITION_RTOL
+from . import quantities as q
 
 
 @dataclass(frozen=True)
@@ -75,7 +73,7 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
         equipartition_crossing=q.equipartition_crossing(series),
         attenuation_kinetic=att["kinetic"], attenuation_total=att["total"],
         final_share_excited=float(share[q.struck_chain(series)][-1]),
-        final_share_absorbing=float(share.get(other, np.zeros(1))[-1]),
+        final_share_absorbing=float(sum(share[c][-1] for c in q.other_chains(series) if c in share)),
         final_share_coupling=float(sum(share[c][-1] for c in coupling)) if coupling else 0.0,
         vy_near_over_far=ratio(float(reach[1:5].mean()), far),
         energy_drift=q.energy_drift(series))

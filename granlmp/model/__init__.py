@@ -11,7 +11,7 @@
 from .layouts import (LAYOUTS, ROLE_CHAIN, ROLE_COUPLING, WALL_NAMES, Bead, ChannelLayout, Layout, Segment, Wall,
                       coupling_radius)
 from .materials import STEEL, BeadKind, Material
-from .presets import PAPER_R1_M, PAPER_V0_BAR, PRESETS, chain_1d, load, paper_heterogeneous, paper_homogeneous, \
+from .presets import PAPER_R1_M, PAPER_V0_BAR, PRESETS, chain_1d, channel, load, paper_heterogeneous, paper_homogeneous, \
     preset, two_chain
 from .scene import Excitation, Scene
 from .settings import RunSettings
@@ -19,5 +19,5 @@ from .validate import UnitsWarning
 
 __all__ = ["LAYOUTS", "ROLE_CHAIN", "ROLE_COUPLING", "WALL_NAMES", "Bead", "ChannelLayout", "Layout", "Segment",
            "Wall", "coupling_radius", "STEEL", "BeadKind", "Material", "PAPER_R1_M", "PAPER_V0_BAR", "PRESETS",
-           "chain_1d", "load", "paper_heterogeneous", "paper_homogeneous", "preset", "two_chain", "Excitation",
+           "chain_1d", "channel", "load", "paper_heterogeneous", "paper_homogeneous", "preset", "two_chain", "Excitation",
            "Scene", "RunSettings", "UnitsWarning"]

@@ -6,11 +6,9 @@ deck, series, analysis, plots) asks the beads it builds for ``chain``, ``index``
 layout for its chains, never a chain number with a meaning of its own. A new packing is a new Layout
 subclass registered in :data:`LAYOUTS`.
 
-:class:`ChannelLayout` is the paper's: one or two chains of segments in a rigid channel (SPEC sec. 2).
-The reference kind (the heavy bead, radius R1) sets the channel. Chain 1 runs along y = R1, chain 2
-along y = 3 R1; beads of a chain touch along x from x = 0. A coupling bead sits at (x midway between
-beads k, k+1, y = 2 R1) for each pair of consecutive beads inside a coupled segment. Walls: bottom
-y = 0, top y = 2 R1 * chains, left x = 0, right x = the chain length.
+:class:`ChannelLayout` is the paper's, generalised: N parallel chains of segments in a rigid channel (SPEC
+secs. 2 and 5), coupling beads in the square gaps between neighbouring chains. The reference kind (the heavy
+bead, radius R1) sets the channel. N = 2 with the same segments in both chains is the paper.
 
 This module describes; it computes no contact and knows no engine.
 """
@@ -143,129 +141,216 @@ class Layout:
 
 @dataclass(frozen=True)
 class ChannelLayout(Layout):
-    """One or two chains of segments in a rigid channel, coupling beads in the coupled segments' gaps.
+    """N parallel chains of segments in a rigid channel, coupling beads in the square gaps between chains.
+
+    Chain c runs along y = (2c - 1) R1 (c = 1..N), its beads touching along x from x = 0. Between chains
+    c and c + 1 a coupling bead sits at (x midway between beads k, k + 1, y = 2c R1) wherever beads k and
+    k + 1 belong to one coupled segment in both chains (the gap is then a square of four R1 beads); it is
+    numbered as bead n of chain N + c in series.h5's /beads/chain (N = 2: chain 3, SPEC sec. 4). Walls:
+    bottom y = 0, top y = 2 N R1, left x = 0, right x = the longest chain's length. N = 2 is the paper.
 
     Parameters
     ----------
-    segments : tuple of Segment
-        The segments of each chain, from the struck (left) end.
+    segments : tuple of Segment, or tuple of tuples of Segment
+        The segments of every chain, from the struck (left) end; or one tuple of segments per chain,
+        from chain 1 (chains may differ).
     chains : int
-        1 (a single chain) or 2 (excited + absorbing chain).
+        The number of chains N >= 1.
     reference_kind : str
         The kind whose radius R1 and material set the channel and the paper's dimensionless units.
     coupling_kind : str or None
         The kind of the coupling beads (needed if any segment is coupled).
     """
 
-    segments: tuple[Segment, ...]
+    segments: tuple
     chains: int = 2
     reference_kind: str = "heavy"
     coupling_kind: str | None = None
 
-    #: The chain number of coupling beads in /beads/chain (SPEC sec. 4: 1 excited, 2 absorbing, 3 coupling).
-    COUPLING_CHAIN = 3
-
     def __post_init__(self):
-        object.__setattr__(self, "segments", tuple(self.segments))
-        if self.chains not in (1, 2) or isinstance(self.chains, bool):
-            raise SceneError(f"chains must be 1 or 2, got {self.chains!r}")
-        if not self.segments:
+        if isinstance(self.chains, bool) or not isinstance(self.chains, int) or self.chains < 1:
+            raise SceneError(f"chains must be a whole number >= 1, got {self.chains!r}")
+        segments = tuple(self.segments)
+        if not segments:
             raise SceneError("a scene needs at least one segment")
+        if all(isinstance(s, Segment) for s in segments):
+            rows = (segments,)
+        elif all(isinstance(s, (tuple, list)) for s in segments):
+            rows = tuple(tuple(row) for row in segments)
+            if len(rows) != self.chains:
+                raise SceneError(f"segments gives {len(rows)} chain(s) of segments, but chains = {self.chains}")
+            for c, row in enumerate(rows, start=1):
+                if not row:
+                    raise SceneError(f"chain {c} has no segments")
+                if not all(isinstance(s, Segment) for s in row):
+                    raise SceneError(f"chain {c}: segments must be Segment objects, got {row!r}")
+        else:
+            raise SceneError("segments must be Segments (every chain), or one tuple of Segments per chain")
+        # one form for one arrangement: the shared list wherever the chains agree (equal scenes hash equal)
+        object.__setattr__(self, "segments", rows[0] if len(set(rows)) == 1 else rows)
+
+    @property
+    def shared(self) -> bool:
+        """Whether every chain has the same segments."""
+        return isinstance(self.segments[0], Segment)
+
+    def row(self, chain: int) -> tuple[Segment, ...]:
+        """The segments of chain ``chain`` (1-based)."""
+        return self.segments if self.shared else self.segments[chain - 1]
+
+    def _distinct_rows(self) -> tuple[tuple[Segment, ...], ...]:
+        # the shared list once, not once per chain: a file may ask for a billion chains before it is refused
+        return (self.segments,) if self.shared else self.segments
 
     # ----- what it places
     def kinds_used(self) -> set[str]:
-        used = {s.kind for s in self.segments} | {self.reference_kind}
-        if any(s.coupled for s in self.segments) and self.coupling_kind is not None:
+        used = {s.kind for row in self._distinct_rows() for s in row} | {self.reference_kind}
+        if self._any_coupled and self.coupling_kind is not None:
             used.add(self.coupling_kind)
         return used
 
+    @property
+    def _any_coupled(self) -> bool:
+        return any(s.coupled for row in self._distinct_rows() for s in row)
+
     def validate(self, scene) -> None:
         ref = scene.kind(self.reference_kind)
-        for s in self.segments:
-            kind = scene.kind(s.kind)
-            if kind.radius_m > ref.radius_m:
-                raise SceneError(f"segment kind {s.kind!r}: radius {kind.radius_m!r} m exceeds the reference "
-                                 f"radius R1 = {ref.radius_m!r} m, so it would not fit the channel")
-            if s.coupled:
-                if self.chains != 2:
-                    raise SceneError("coupled segments need chains = 2 (coupling beads join two chains)")
-                if kind.radius_m != ref.radius_m:
-                    raise SceneError(f"segment of {s.kind!r} is coupled, but coupling beads sit in the square "
-                                     f"gaps of beads of radius R1 = {ref.radius_m!r} m; its radius is {kind.radius_m!r} m")
-                if self.coupling_kind is None:
-                    raise SceneError("a segment is coupled, but coupling_kind is not set")
+        for row in self._distinct_rows():
+            for s in row:
+                kind = scene.kind(s.kind)
+                if kind.radius_m > ref.radius_m:
+                    raise SceneError(f"segment kind {s.kind!r}: radius {kind.radius_m!r} m exceeds the reference "
+                                     f"radius R1 = {ref.radius_m!r} m, so it would not fit the channel")
+                if s.coupled:
+                    if self.chains < 2:
+                        raise SceneError("coupled segments need chains = 2 or more (coupling beads join two chains)")
+                    if kind.radius_m != ref.radius_m:
+                        raise SceneError(f"segment of {s.kind!r} is coupled, but coupling beads sit in the square "
+                                         f"gaps of beads of radius R1 = {ref.radius_m!r} m; its radius is "
+                                         f"{kind.radius_m!r} m")
+                    if self.coupling_kind is None:
+                        raise SceneError("a segment is coupled, but coupling_kind is not set")
         if self.coupling_kind is not None:
             scene.kind(self.coupling_kind)
 
-    @property
-    def beads_per_chain(self) -> int:
-        return sum(s.count for s in self.segments)
-
     def bead_count(self) -> int:
-        return self.chains * self.beads_per_chain * (2 if self.coupling_kind else 1)
+        in_chains = sum(sum(s.count for s in row) for row in self._distinct_rows())
+        if self.shared:
+            in_chains *= self.chains
+        return in_chains * (2 if self.coupling_kind else 1)
 
     def chain_numbers(self) -> tuple[int, ...]:
         return tuple(range(1, self.chains + 1))
 
+    def coupling_chain(self, lower: int) -> int:
+        """The /beads/chain number of the coupling beads between chains ``lower`` and ``lower`` + 1."""
+        return self.chains + lower
+
     def chain_length(self, chain: int) -> int:
         if 1 <= chain <= self.chains:
-            return self.beads_per_chain
-        if chain == self.COUPLING_CHAIN and self.chains == 2 and self.coupling_kind is not None:
-            return sum(s.count - 1 for s in self.segments if s.coupled)
+            return sum(s.count for s in self.row(chain))
+        lower = chain - self.chains
+        if 1 <= lower < self.chains and self.coupling_kind is not None:
+            return sum(k1 - k0 + 1 for k0, k1 in self._coupled_gaps(lower))
         return 0
 
     def segment_ends(self, chain: int) -> tuple[int, ...]:
+        if not 1 <= chain <= self.chains:
+            return ()
         ends, at = [], 0
-        for s in self.segments[:-1]:
+        for s in self.row(chain)[:-1]:
             at += s.count
             ends.append(at)
         return tuple(ends)
 
     def has_site(self, chain: int, index: int) -> bool:
-        return 1 <= chain <= self.chains and 1 <= index <= self.beads_per_chain
+        return 1 <= chain <= self.chains and 1 <= index <= self.chain_length(chain)
 
     # ----- geometry
-    def _chain(self, scene) -> list[tuple[Any, float, int]]:
-        """(kind, centre x, segment number) of each bead of a chain, from its left end at x = 0."""
+    def _chain(self, scene, chain: int) -> list[tuple[Any, float, int]]:
+        """(kind, centre x, segment number) of each bead of ``chain``, from its left end at x = 0."""
         beads: list[tuple[Any, float, int]] = []
         x_right = 0.0
-        for seg_no, s in enumerate(self.segments):
+        for seg_no, s in enumerate(self.row(chain)):
             kind = scene.kind(s.kind)
             for _ in range(s.count):
                 beads.append((kind, x_right + kind.radius_m, seg_no))
                 x_right += 2.0 * kind.radius_m
         return beads
 
-    def chain_length_m(self, scene) -> float:
-        """Length of one chain along x (m): the sum of its bead diameters, as :meth:`beads` places them.
+    def _coupled_gaps(self, lower: int) -> list[tuple[int, int]]:
+        """Runs (first k, last k) of the gaps k, k + 1 that lie inside one coupled segment both in chain
+        ``lower`` and in the chain above it (as ranges: a chain may hold billions of beads)."""
+        def runs(row):
+            out, at = [], 0
+            for s in row:
+                if s.coupled and s.count > 1:
+                    out.append((at + 1, at + s.count - 1))
+                at += s.count
+            return out
+        both = []
+        for a0, a1 in runs(self.row(lower)):
+            for b0, b1 in runs(self.row(lower + 1)):
+                if max(a0, b0) <= min(a1, b1):
+                    both.append((max(a0, b0), min(a1, b1)))
+        return sorted(both)
+
+    def _coupling_sites(self, scene) -> list[tuple[int, float]]:
+        """(lower chain, x) of every coupling bead, in bead order; SceneError where the two chains' beads
+        k, k + 1 do not sit face to face (a square gap needs them so)."""
+        if self.coupling_kind is None:
+            return []
+        r1 = scene.kind(self.reference_kind).radius_m
+        out = []
+        for lower in range(1, self.chains):
+            gaps = self._coupled_gaps(lower)
+            if not gaps:
+                continue
+            a, b = self._chain(scene, lower), self._chain(scene, lower + 1)
+            for k0, k1 in gaps:
+                for k in range(k0, k1 + 1):
+                    xa, xb = a[k - 1][1], a[k][1]
+                    # the same running sum of diameters in both chains unless the segments before differ
+                    if abs(xa - b[k - 1][1]) > 1e-9 * r1 or abs(xb - b[k][1]) > 1e-9 * r1:
+                        raise SceneError(f"beads {k} and {k + 1} of chains {lower} and {lower + 1} are coupled in "
+                                         f"both chains but do not face each other (x = {xa:.6g} m against "
+                                         f"{b[k - 1][1]:.6g} m): the segments before them differ in length")
+                    out.append((lower, 0.5 * (xa + xb)))
+        return out
+
+    def chain_length_m(self, scene, chain: int | None = None) -> float:
+        """Length along x (m) of ``chain``, or of the longest chain: the sum of its bead diameters, as
+        :meth:`beads` places them.
 
         The same running sum as the bead positions, so that the last bead touches the right wall to the
         last bit, however long the chain.
         """
-        x_right = 0.0
-        for s in self.segments:
-            diameter = 2.0 * scene.kind(s.kind).radius_m
-            for _ in range(s.count):
-                x_right += diameter
-        return x_right
+        def length(row):
+            x_right = 0.0
+            for s in row:
+                diameter = 2.0 * scene.kind(s.kind).radius_m
+                for _ in range(s.count):
+                    x_right += diameter
+            return x_right
+        if chain is not None:
+            return length(self.row(chain))
+        return max(length(row) for row in self._distinct_rows())
 
     def beads(self, scene) -> tuple[Bead, ...]:
-        """All beads, in order: chain 1, chain 2, coupling beads; positions at t = 0."""
+        """All beads, in order: chain 1, ..., chain N, then the coupling beads row by row; positions at t = 0."""
         r1 = scene.kind(self.reference_kind).radius_m
-        chain_beads = self._chain(scene)
         out: list[Bead] = []
         for chain in range(1, self.chains + 1):
             y = (2 * chain - 1) * r1
-            for i, (kind, x, _) in enumerate(chain_beads, start=1):
+            for i, (kind, x, _) in enumerate(self._chain(scene, chain), start=1):
                 out.append(Bead(chain, i, kind.name, kind.material, kind.radius_m, x, y))
-        if self.coupling_kind is not None and self.chains == 2:
+        if self.coupling_kind is not None:
             ck = scene.kind(self.coupling_kind)
-            n = 0
-            for (ka, xa, sa), (_, xb, sb) in zip(chain_beads, chain_beads[1:]):
-                if sa == sb and self.segments[sa].coupled:
-                    n += 1
-                    out.append(Bead(self.COUPLING_CHAIN, n, ck.name, ck.material, ck.radius_m,
-                                    0.5 * (xa + xb), 2.0 * r1, ROLE_COUPLING))
+            numbers: dict[int, int] = {}
+            for lower, x in self._coupling_sites(scene):
+                numbers[lower] = numbers.get(lower, 0) + 1
+                out.append(Bead(self.coupling_chain(lower), numbers[lower], ck.name, ck.material, ck.radius_m,
+                                x, 2.0 * lower * r1, ROLE_COUPLING))
         return tuple(out)
 
     def wall(self, name: str, scene, material: str) -> Wall:
@@ -283,7 +368,10 @@ class ChannelLayout(Layout):
         layout: dict[str, Any] = {"chains": self.chains, "reference_kind": self.reference_kind}
         if self.coupling_kind is not None:
             layout["coupling_kind"] = self.coupling_kind
-        layout["segments"] = [{"kind": s.kind, "count": s.count, "coupled": s.coupled} for s in self.segments]
+
+        def table(row):
+            return [{"kind": s.kind, "count": s.count, "coupled": s.coupled} for s in row]
+        layout["segments"] = table(self.segments) if self.shared else [table(row) for row in self.segments]
         return layout
 
     @classmethod
@@ -291,17 +379,27 @@ class ChannelLayout(Layout):
         v.keys("[layout]", layout, required={"segments"}, optional={"chains", "reference_kind", "coupling_kind"})
         segs = layout["segments"]
         if not isinstance(segs, list):
-            raise SceneError(f"[layout] segments must be a list of tables, got {segs!r}")
-        segments = []
-        for n, s in enumerate(segs, start=1):
-            s = v.table(f"segment {n}", s)
-            v.keys(f"segment {n}", s, required={"kind", "count"}, optional={"coupled"})
-            segments.append(Segment(s["kind"], s["count"], s.get("coupled", False)))
-        return cls(segments=tuple(segments), chains=layout.get("chains", 2),
-                   reference_kind=layout.get("reference_kind", "heavy"), coupling_kind=layout.get("coupling_kind"))
+            raise SceneError(f"[layout] segments must be a list of tables (every chain) or a list of lists of "
+                             f"tables (one per chain), got {segs!r}")
+
+        def row(items, where):
+            out = []
+            for n, s in enumerate(items, start=1):
+                s = v.table(f"{where}segment {n}", s)
+                v.keys(f"{where}segment {n}", s, required={"kind", "count"}, optional={"coupled"})
+                out.append(Segment(s["kind"], s["count"], s.get("coupled", False)))
+            return tuple(out)
+        if segs and all(isinstance(s, list) for s in segs):
+            segments: tuple = tuple(row(items, f"chain {c}: ") for c, items in enumerate(segs, start=1))
+            chains = layout.get("chains", len(segs))
+        else:
+            segments = row(segs, "")
+            chains = layout.get("chains", 2)
+        return cls(segments=segments, chains=chains, reference_kind=layout.get("reference_kind", "heavy"),
+                   coupling_kind=layout.get("coupling_kind"))
 
     def pruned(self) -> "ChannelLayout":
-        if any(s.coupled for s in self.segments):
+        if self._any_coupled:
             return self
         return ChannelLayout(self.segments, self.chains, self.reference_kind, None)
 

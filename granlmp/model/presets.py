@@ -25,31 +25,44 @@ def chain_1d(n: int = 20, *, material: Material = STEEL, radius_m: float = PAPER
         excitation=_excitation(v0_bar, v0_m_s))
 
 
-def two_chain(segments: Iterable[Segment | tuple], *, kinds: Iterable[BeadKind] | None = None,
-              material: Material = STEEL, r1_m: float = PAPER_R1_M,
-              v0_bar: float | None = PAPER_V0_BAR, v0_m_s: float | None = None,
-              walls: tuple[str, ...] = ("bottom", "top", "right"), name: str = "two-chain") -> Scene:
-    """Two identical chains (excited and absorbing) from a segment list.
+def channel(segments: Iterable, chains: int = 2, *, kinds: Iterable[BeadKind] | None = None,
+            material: Material = STEEL, r1_m: float = PAPER_R1_M, struck_chain: int = 1,
+            v0_bar: float | None = PAPER_V0_BAR, v0_m_s: float | None = None,
+            walls: tuple[str, ...] = ("bottom", "top", "right"), name: str = "channel") -> Scene:
+    """``chains`` parallel chains in a channel (SPEC sec. 5), the first bead of ``struck_chain`` struck along +x.
 
-    ``segments`` holds :class:`Segment` objects or ``(kind, count, coupled)``
-    tuples. Kinds default to 'heavy' (R1), 'light' (R1 / 2) and 'coupling'
+    ``segments`` holds :class:`Segment` objects or ``(kind, count, coupled)`` tuples, the same for every
+    chain; or one such list per chain, from chain 1. Coupling beads fill the square gaps where
+    neighbouring chains are both coupled. Kinds default to 'heavy' (R1), 'light' (R1 / 2) and 'coupling'
     ((sqrt(2) - 1) R1), all of ``material``.
     """
-    segs = tuple(s if isinstance(s, Segment) else Segment(*s) for s in segments)
+    def row(items):
+        return tuple(s if isinstance(s, Segment) else Segment(*s) for s in items)
+    items = list(segments)
+    per_chain = bool(items) and all(isinstance(s, (list, tuple)) and s and not isinstance(s[0], str)
+                                    and not isinstance(s, Segment) for s in items)
+    segs = tuple(row(r) for r in items) if per_chain else row(items)
+    rows = segs if per_chain else (segs,)
     if kinds is None:
         kinds = (BeadKind("heavy", r1_m, material.name),
                  BeadKind("light", 0.5 * r1_m, material.name),
                  BeadKind("coupling", coupling_radius(r1_m), material.name))
     kinds = tuple(kinds)
-    coupled = any(s.coupled for s in segs)
-    used = {s.kind for s in segs} | {"heavy"}
+    coupled = any(s.coupled for r in rows for s in r)
+    used = {s.kind for r in rows for s in r} | {"heavy"}
     if coupled:
         used.add("coupling")
     kinds = tuple(k for k in kinds if k.name in used)
     return Scene(
         name=name, materials=(material,), kinds=kinds, walls=walls,
-        layout=ChannelLayout(segments=segs, chains=2, coupling_kind="coupling" if coupled else None),
-        excitation=_excitation(v0_bar, v0_m_s))
+        layout=ChannelLayout(segments=segs, chains=chains, coupling_kind="coupling" if coupled else None),
+        excitation=_excitation(v0_bar, v0_m_s, struck_chain))
+
+
+def two_chain(segments: Iterable[Segment | tuple], **kw) -> Scene:
+    """Two identical chains (excited and absorbing) from a segment list: :func:`channel` with two chains."""
+    kw.setdefault("name", "two-chain")
+    return channel(segments, 2, **kw)
 
 
 def paper_homogeneous(**kw) -> Scene:
@@ -64,10 +77,10 @@ def paper_heterogeneous(**kw) -> Scene:
                      name="paper-heterogeneous", **kw)
 
 
-def _excitation(v0_bar: float | None, v0_m_s: float | None) -> Excitation:
+def _excitation(v0_bar: float | None, v0_m_s: float | None, chain: int = 1) -> Excitation:
     if v0_m_s is not None:
-        return Excitation(v0_m_s=v0_m_s)
-    return Excitation(v0_bar=v0_bar)
+        return Excitation(chain=chain, v0_m_s=v0_m_s)
+    return Excitation(chain=chain, v0_bar=v0_bar)
 
 
 PRESETS = {

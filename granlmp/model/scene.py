@@ -111,10 +111,11 @@ class Scene:
                 raise SceneError(f"wall {w!r} is not a valid wall. Please choose from {', '.join(WALL_NAMES)}")
         for k in self.kinds:
             self.material(k.material)  # raises if unknown
-        self.layout.validate(self)
+        # the size first: the checks after it may walk the layout's chains
         n_beads = self.layout.bead_count()
         if n_beads > MAX_BEADS:
             raise SceneError(f"the scene would hold about {n_beads:.3g} beads; granlmp builds at most {MAX_BEADS}")
+        self.layout.validate(self)
         # Finite inputs can still make infinite or zero scales (e.g. radius 1e308).
         for what, value in (("zeta", lambda: self.zeta), ("V0 (m/s)", lambda: self.v0_m_s),
                             ("V0_bar", lambda: self.v0_bar)):

@@ -78,19 +78,26 @@ def title(series, what: str) -> str:
 
 
 def chains(series) -> list[int]:
-    """The chains a figure shows, one panel each: the struck chain, then the absorbing one if there is one."""
+    """The chains a figure shows, one panel each: the struck chain, then the absorbing one if there is one;
+    of three chains or more, every chain from the top of the channel down (as they sit)."""
+    numbers = series.prepared.chain_numbers
+    if len(numbers) > 2:
+        return sorted(numbers, reverse=True)
     other = analysis.other_chain(series)
     return [analysis.struck_chain(series)] + ([other] if other is not None else [])
 
 
 def chain_name(series, chain: int) -> str:
     """What a chain (or the coupling beads' group) is called in a figure."""
+    many = len(series.prepared.chain_numbers) > 2
     if chain == analysis.struck_chain(series):
-        return "excited chain"
-    if chain == analysis.other_chain(series):
+        return f"chain {chain} (excited)" if many else "excited chain"
+    if chain == analysis.other_chain(series) and not many:
         return "absorbing chain"
-    if chain in analysis.coupling_groups(series):
-        return "coupling beads"
+    groups = analysis.coupling_groups(series)
+    if chain in groups:
+        # rows of coupling beads numbered from the bottom of the channel when there are several
+        return f"coupling row {groups.index(chain) + 1}" if len(groups) > 1 else "coupling beads"
     return f"chain {chain}"
 
 

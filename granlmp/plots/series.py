@@ -219,7 +219,7 @@ def energy_share(series, path, *, si: bool = False) -> Path:
     share = analysis.chain_energy_share(series)
     fig, ax = plt.subplots(figsize=(8.5, 3.8), constrained_layout=True)
     ax.stackplot(sc.t, *share.values(), labels=[chain_name(series, c) for c in share],
-                 colors=["C0", "C1", "C2"][:len(share)], alpha=0.85)
+                 colors=[f"C{n % 10}" for n in range(len(share))], alpha=0.85)
     ax.set_ylim(0, 1)
     ax.set_xlim(sc.t[0], sc.t[-1])
     ax.set_ylabel("share of the energy")
