@@ -58,7 +58,10 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
                       f"contact though they were apart at t = 0; the potential energy leaves such contacts out",
                       RuntimeWarning, stacklevel=2)
     if "right" in wall_force:
-        transmitted = wall_force["right"][:, prepared.transmitting_bead].copy()
+        beads = prepared.transmitting_beads
+        right = wall_force["right"]
+        # one bead (a channel): its column as it is; several (a packing's far side): their sum
+        transmitted = right[:, beads[0]].copy() if len(beads) == 1 else right[:, beads].sum(axis=1)
     else:
         transmitted = np.full(len(time_s), np.nan)
     return Series(prepared=prepared, engine=engine, dt_s=float(dt_s), frame_stride=int(frame_stride),

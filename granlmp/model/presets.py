@@ -6,7 +6,8 @@ from pathlib import Path
 from typing import Iterable
 
 from ..errors import SceneError, SettingsError
-from .layouts import ChannelLayout, Segment, coupling_radius
+from .impact import Striker
+from .layouts import ChannelLayout, HexagonalLayout, Intruder, ListedLayout, Segment, coupling_radius, inline_bead_file
 from .materials import STEEL, BeadKind, Material
 from .scene import Excitation, Scene, read_toml_file
 from .settings import RunSettings
@@ -77,6 +78,51 @@ def paper_heterogeneous(**kw) -> Scene:
                      name="paper-heterogeneous", **kw)
 
 
+def hexagonal_strip(rows: int = 5, beads: int | Iterable[int] = 20, *, material: Material = STEEL,
+                    radius_m: float = PAPER_R1_M, struck_row: int | None = None, v0_bar: float | None = PAPER_V0_BAR,
+                    v0_m_s: float | None = None, walls: tuple[str, ...] = ("bottom", "top", "right"),
+                    intruders: Iterable = (), name: str = "hexagonal") -> Scene:
+    """A close-packed strip of ``rows`` rows of ``beads`` equal beads each (SPEC sec. 5), the first bead of
+    ``struck_row`` (default the middle row) struck along +x; ``intruders`` as (row, index, kind) tuples or
+    :class:`~granlmp.model.layouts.Intruder`."""
+    struck_row = (rows + 1) // 2 if struck_row is None else struck_row
+    per_row = beads if isinstance(beads, int) else tuple(beads)
+    return Scene(
+        name=name, materials=(material,), kinds=(BeadKind("heavy", radius_m, material.name),), walls=walls,
+        layout=HexagonalLayout(rows=rows, per_row=per_row, intruders=_intruders(intruders)),
+        excitation=_excitation(v0_bar, v0_m_s, struck_row))
+
+
+def bead_list(beads: Iterable, *, kinds: Iterable[BeadKind], materials: Iterable[Material] = (STEEL,),
+              reference_kind: str = "heavy", struck: tuple[int, int] = (1, 1), v0_bar: float | None = PAPER_V0_BAR,
+              v0_m_s: float | None = None, direction: tuple[float, float] = (1.0, 0.0),
+              walls: tuple[str, ...] = (), name: str = "beads") -> Scene:
+    """Beads where a list puts them: (x_m, y_m, kind[, chain[, role]]) tuples, or tables of those keys;
+    the bead ``struck`` = (chain, index) moves at V0 along ``direction``. Walls touch the list's extremes."""
+    return Scene(name=name, materials=tuple(materials), kinds=tuple(kinds), walls=walls,
+                 layout=ListedLayout(listed=tuple(beads), reference_kind=reference_kind),
+                 excitation=Excitation(chain=struck[0], index=struck[1], v0_bar=None if v0_m_s is not None else v0_bar,
+                                       v0_m_s=v0_m_s, direction=direction))
+
+
+def with_striker(scene: Scene, kind: BeadKind | str, *, count: int = 1, gap_m: float = 0.0,
+                 materials: Iterable[Material] = ()) -> Scene:
+    """``scene`` with its struck bead hit by a free striker of ``count`` beads of ``kind`` (a BeadKind is
+    added to the scene's kinds, with any new ``materials``) at V0, ``gap_m`` m before it."""
+    kinds, mats = scene.kinds, scene.materials + tuple(m for m in materials if m not in scene.materials)
+    if isinstance(kind, BeadKind):
+        kinds = tuple(k for k in kinds if k.name != kind.name) + (kind,)
+        kind = kind.name
+    exc = scene.excitation
+    return scene.with_changes(kinds=kinds, materials=mats, excitation=Excitation(
+        chain=exc.chain, index=exc.index, v0_m_s=exc.v0_m_s, v0_bar=exc.v0_bar, direction=exc.direction,
+        striker=Striker(kind, count, gap_m)))
+
+
+def _intruders(items: Iterable) -> tuple[Intruder, ...]:
+    return tuple(i if isinstance(i, Intruder) else Intruder(*i) for i in items)
+
+
 def _excitation(v0_bar: float | None, v0_m_s: float | None, chain: int = 1) -> Excitation:
     if v0_m_s is not None:
         return Excitation(chain=chain, v0_m_s=v0_m_s)
@@ -108,6 +154,7 @@ def load(spec: str | Path) -> tuple[Scene, RunSettings | None]:
         data = read_toml_file(path)
         run = data.pop("run", None)
         try:
+            data = inline_bead_file(data, path.parent)
             scene = Scene.from_dict(data)
             settings = RunSettings.from_dict(run) if run is not None else None
         except (SceneError, SettingsError) as exc:

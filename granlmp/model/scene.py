@@ -23,6 +23,7 @@ from typing import Any, Mapping
 from ..errors import SceneError
 from . import units
 from . import validate as v
+from .impact import Excitation
 from .layouts import WALL_NAMES, Bead, Layout, Wall, layout_from_dict
 from .materials import BeadKind, Material
 
@@ -32,38 +33,6 @@ MAX_BEADS = 10_000_000
 #: goes as V0_bar^(4/5) (2e-2 R1 at 1e-2, validation/STABILITY.md), about R1 / 3 at 0.3.
 MAX_V0_BAR = 0.3
 WARN_V0_BAR = 0.03
-
-
-@dataclass(frozen=True)
-class Excitation:
-    """Initial velocity along +x given to one bead; all else starts at rest.
-
-    Give exactly one of ``v0_m_s`` (m/s) and ``v0_bar`` (the paper's
-    dimensionless V0_bar = V0 / (sqrt(zeta) R1)).
-    """
-
-    chain: int = 1
-    index: int = 1
-    v0_m_s: float | None = None
-    v0_bar: float | None = None
-
-    def __post_init__(self):
-        v.positive_int("excitation: chain", self.chain)
-        v.positive_int("excitation: index", self.index)
-        if (self.v0_m_s is None) == (self.v0_bar is None):
-            raise SceneError("excitation: give exactly one of v0_m_s (m/s) and v0_bar (dimensionless)")
-        if self.v0_m_s is not None:
-            object.__setattr__(self, "v0_m_s", v.positive("excitation: v0_m_s", self.v0_m_s))
-        else:
-            object.__setattr__(self, "v0_bar", v.positive("excitation: v0_bar", self.v0_bar))
-
-    def to_dict(self) -> dict:
-        exc: dict[str, Any] = {"chain": self.chain, "index": self.index}
-        if self.v0_m_s is not None:
-            exc["v0_m_s"] = self.v0_m_s
-        else:
-            exc["v0_bar"] = self.v0_bar
-        return exc
 
 
 @dataclass(frozen=True)
@@ -136,11 +105,15 @@ class Scene:
                           stacklevel=3)
         if self.wall_material is not None:
             self.material(self.wall_material)
-        if not self.layout.has_site(self.excitation.chain, self.excitation.index):
-            chains = self.layout.chain_numbers()
-            raise SceneError(f"excitation names chain {self.excitation.chain}, bead {self.excitation.index}, "
-                             f"which this scene does not have ({len(chains)} chain(s) of "
-                             f"{self.layout.chain_length(chains[0])} beads)")
+        exc = self.excitation
+        for chain, index in [(exc.chain, exc.index)] + [(s.chain, s.index) for s in exc.also]:
+            if not self.layout.has_site(chain, index):
+                chains = self.layout.chain_numbers()
+                raise SceneError(f"excitation names chain {chain}, bead {index}, which this scene does not have "
+                                 f"({len(chains)} chain(s), chain {chains[0]} of {self.layout.chain_length(chains[0])} "
+                                 f"beads)")
+        if exc.striker is not None:
+            self.kind(exc.striker.kind)
 
     # ----- look-ups
     def material(self, name: str) -> Material:
@@ -191,8 +164,20 @@ class Scene:
     # ----- the arrangement the recipe builds
     @functools.cached_property
     def beads(self) -> tuple[Bead, ...]:
-        """All beads in the layout's order, positions at t = 0."""
-        return self.layout.beads(self)
+        """All beads in the layout's order, then the striker's (if any); positions at t = 0."""
+        placed = self.layout.beads(self)
+        exc = self.excitation
+        if exc.striker is None:
+            return placed
+        target = next(b for b in placed if (b.chain, b.index) == (exc.chain, exc.index))
+        return placed + exc.striker_beads(self, target, chain=max(b.chain for b in placed) + 1)
+
+    @property
+    def striker_chain(self) -> int | None:
+        """The /beads/chain number of the striker's beads, or None without a striker."""
+        if self.excitation.striker is None:
+            return None
+        return self.beads[-1].chain
 
     @functools.cached_property
     def wall_objects(self) -> tuple[Wall, ...]:
@@ -202,7 +187,10 @@ class Scene:
 
     @property
     def excited_bead(self) -> int:
-        """0-based position in ``beads`` of the struck bead."""
+        """0-based position in ``beads`` of the bead moving at V0 at t = 0: the struck bead, or the
+        striker's bead next to it."""
+        if self.excitation.striker is not None:
+            return self.bead_position(self.striker_chain, 1)
         return self.bead_position(self.excitation.chain, self.excitation.index)
 
     def bead_position(self, chain: int, index: int) -> int:
@@ -256,7 +244,6 @@ class Scene:
         walls = v.table("walls", data.get("walls", {}))
         v.keys("[walls]", walls, required=set(), optional={"names", "material"})
         exc = v.table("excitation", data["excitation"])
-        v.keys("[excitation]", exc, required=set(), optional={"chain", "index", "v0_m_s", "v0_bar"})
         materials = []
         for name, m in v.table("materials", data["materials"]).items():
             m = v.table(f"materials.{name}", m)
@@ -271,7 +258,7 @@ class Scene:
         if not isinstance(wall_names, list):
             raise SceneError(f"[walls] names must be a list, got {wall_names!r}")
         return cls(name=data["name"], materials=tuple(materials), kinds=tuple(kinds), layout=layout,
-                   excitation=Excitation(**exc), walls=tuple(wall_names), wall_material=walls.get("material"))
+                   excitation=Excitation.from_dict(exc), walls=tuple(wall_names), wall_material=walls.get("material"))
 
     @classmethod
     def from_toml(cls, text: str, source: str = "scene") -> "Scene":

@@ -130,12 +130,13 @@ def _candidate_pairs(pos: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.nda
 
 
 def find_contacts(scene, beads, walls, pos: np.ndarray, rad: np.ndarray, e: np.ndarray, nu: np.ndarray, law,
-                  rtol: float = TOUCH_RTOL) -> ContactNetwork:
+                  rtol: float = TOUCH_RTOL, expected=()) -> ContactNetwork:
     """The contact network at t = 0 of ``beads`` (positions ``pos`` (n, 2) m, radii ``rad`` m, moduli ``e`` Pa and
     Poisson ratios ``nu``) and ``walls`` of ``scene``; raises SceneError on overlaps.
 
     ``law`` gives the coefficients (:mod:`granlmp.physics.hertz`). Surfaces closer than rtol * (R_i + R_j)
-    (or rtol * R for a wall) count as touching.
+    (or rtol * R for a wall) count as touching. ``expected`` pairs (i, j) are in the network even if they
+    are apart at t = 0: contacts that are made during the run by design (a striker and its target).
     """
     if not len(beads):
         raise SceneError("the scene has no bead")
@@ -148,12 +149,23 @@ def find_contacts(scene, beads, walls, pos: np.ndarray, rad: np.ndarray, e: np.n
     if overlapping.any():
         n = int(np.argmax(overlapping))
         p, q = beads[i[n]], beads[j[n]]
+        hint = (" (touching beads count as touching within a relative 1e-9 of their radius sum: give "
+                "coordinates to about 12 significant digits)" if -gap[n] < 1e-4 * contact[n] else "")
         raise SceneError(f"beads overlap at t = 0: chain {p.chain} bead {p.index} and chain {q.chain} bead "
-                         f"{q.index} by {-gap[n]:.3g} m (beads must touch or be apart)")
+                         f"{q.index} by {-gap[n]:.3g} m (beads must touch or be apart){hint}")
     touching = np.abs(gap) <= tol
+    expected = {(min(a, b), max(a, b)) for a, b in expected}
+    if expected:
+        touching |= np.array([(a, b) in expected for a, b in zip(i.tolist(), j.tolist())], dtype=bool)
     near = ~touching & (dist <= 4.0 * rad.max())
     near_i, near_j = i[near], j[near]
     i, j = i[touching], j[touching]
+    if expected:  # those beyond the candidates' reach, then all in (i, j) order again
+        have = set(zip(i.tolist(), j.tolist()))
+        extra = np.array(sorted(expected - have), dtype=np.int64).reshape(-1, 2)
+        i, j = np.concatenate([i, extra[:, 0]]), np.concatenate([j, extra[:, 1]])
+        order = np.lexsort((j, i))
+        i, j = i[order], j[order]
     # out-of-range moduli overflow here; they are reported below instead of warned about
     with np.errstate(all="ignore"):
         k = law.pair_coefficient(e[i], nu[i], rad[i], e[j], nu[j], rad[j])

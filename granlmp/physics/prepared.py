@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.layouts import ROLE_CHAIN, ROLE_COUPLING, Bead, Wall
+from ..errors import SceneError
+from ..model.layouts import ROLE_CHAIN, ROLE_COUPLING, ROLE_STRIKER, Bead, Wall
 from ..model.scene import Scene
 from .hertz import HERTZ, HertzLaw
 from .network import ContactNetwork, find_contacts
@@ -69,20 +70,43 @@ class PreparedScene:
         return self.scene.bead_position(chain, index)
 
     @functools.cached_property
+    def initial_velocity_v0(self) -> np.ndarray:
+        """Velocity of each bead at t = 0 (n_beads, 2), in V0: the struck beads' (or the striker's), else 0."""
+        exc = self.scene.excitation
+        velocity = np.zeros((self.n_beads, 2))
+        for chain, index, vel in exc.moving():
+            velocity[self.bead_position(chain, index)] = vel
+        if exc.striker is not None:
+            for n in range(1, exc.striker.count + 1):
+                velocity[self.bead_position(self.scene.striker_chain, n)] = exc.direction
+        return _read_only(velocity)
+
+    @functools.cached_property
+    def moving_beads(self) -> np.ndarray:
+        """Positions of the beads moving at t = 0, in ``beads`` order."""
+        return _read_only(np.flatnonzero(np.any(self.initial_velocity_v0 != 0.0, axis=1)))
+
+    @functools.cached_property
+    def impact_mass_kg(self) -> float:
+        """The mass that, moving at V0, holds the impact's energy: sum of m |v / V0|^2 over the moving beads
+        (the struck bead's mass for one bead struck at V0, the striker's mass for a striker)."""
+        return float(np.sum(self.mass * np.sum(self.initial_velocity_v0**2, axis=1)))
+
+    @functools.cached_property
     def impact_energy_j(self) -> float:
-        """E0 = 1/2 m V0^2 of the struck bead, J: the energy the scene holds."""
-        return 0.5 * self.mass[self.excited_bead] * self.scene.v0_m_s ** 2
+        """E0 = 1/2 M V0^2 (M: :attr:`impact_mass_kg`), J: the energy the scene holds."""
+        return 0.5 * self.impact_mass_kg * self.scene.v0_m_s ** 2
 
     @functools.cached_property
     def speed_bounds(self) -> np.ndarray:
-        """The fastest each bead can ever move (n_beads,), m/s: V0 sqrt(m_struck / m_i).
+        """The fastest each bead can ever move (n_beads,), m/s: V0 sqrt(M / m_i), M the impact mass.
 
         With all contacts at rest at t = 0 and no dissipation, no bead's kinetic
-        energy exceeds the struck bead's 1/2 m_struck V0^2. The box, the walls a
+        energy exceeds the impact's 1/2 M V0^2. The box, the walls a
         bead can reach, the neighbour checks and the expected impact speeds all
         rest on this bound.
         """
-        return _read_only(self.scene.v0_m_s * np.sqrt(self.mass[self.excited_bead] / self.mass))
+        return _read_only(self.scene.v0_m_s * np.sqrt(self.impact_mass_kg / self.mass))
 
     # ----- roles: what the layout says each bead is
     @functools.cached_property
@@ -110,10 +134,17 @@ class PreparedScene:
         n = self.scene.layout.chain_length(chain)
         return np.array([self.bead_position(chain, i) for i in range(1, n + 1)], dtype=np.int64)
 
+    @functools.cached_property
+    def transmitting_beads(self) -> np.ndarray:
+        """Positions of the beads whose right-wall forces add up to the transmitted force (the layout's:
+        the struck chain's last bead in a channel)."""
+        sites = self.scene.layout.transmitting_sites(self.struck_chain)
+        return _read_only(np.array([self.bead_position(*site) for site in sites], dtype=np.int64))
+
     @property
     def transmitting_bead(self) -> int:
-        """Position of the bead whose right-wall force is the transmitted force (the struck chain's last)."""
-        return self.bead_position(*self.scene.layout.transmitting_site(self.struck_chain))
+        """Position of the (first) transmitting bead."""
+        return int(self.transmitting_beads[0])
 
     def groups(self) -> dict[int, np.ndarray]:
         """Bool masks of the beads of each chain and of the coupling beads, keyed by their /beads/chain number."""
@@ -134,6 +165,32 @@ class PreparedScene:
         in_chains = {b.kind for b in self.beads if b.role == ROLE_CHAIN}
         coupling = {b.kind for b in self.beads if b.role == ROLE_COUPLING}
         return in_chains, coupling
+
+
+def _striker_pairs(scene: Scene) -> list[tuple[int, int]]:
+    """The contacts a striker makes by design: its first bead with the struck bead, its beads with each other."""
+    striker = scene.excitation.striker
+    if striker is None:
+        return []
+    exc, chain = scene.excitation, scene.striker_chain
+    ids = [scene.bead_position(exc.chain, exc.index)] + [scene.bead_position(chain, n)
+                                                         for n in range(1, striker.count + 1)]
+    return list(zip(ids[:-1], ids[1:]))
+
+
+def _refuse_floating(beads, network: ContactNetwork) -> None:
+    """SceneError for a bead that touches nothing at t = 0 in an assembly of several (a striker apart: it
+    is free by design): no wave reaches it, and in a packing it is almost always a misplaced coordinate."""
+    if len(beads) < 2:
+        return
+    touching = np.zeros(len(beads), dtype=bool)
+    touching[network.pair_i] = touching[network.pair_j] = True
+    touching[network.wall_bead] = True
+    for n in np.flatnonzero(~touching):
+        if beads[n].role != ROLE_STRIKER:
+            b = beads[n]
+            raise SceneError(f"chain {b.chain} bead {b.index} ({b.kind}, at x = {b.x_m:.6g} m, y = {b.y_m:.6g} m) "
+                             f"touches no bead and no wall at t = 0: it would float free")
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -160,7 +217,9 @@ def prepare(scene: Scene, law: HertzLaw = HERTZ) -> PreparedScene:
     }
     for a in arrays.values():
         a.flags.writeable = False
-    network = find_contacts(scene, beads, walls, arrays["position"], radius, arrays["E"], arrays["nu"], law)
+    network = find_contacts(scene, beads, walls, arrays["position"], radius, arrays["E"], arrays["nu"], law,
+                            expected=_striker_pairs(scene))
+    _refuse_floating(beads, network)
     return PreparedScene(scene=scene, beads=beads, walls=walls, law=law, network=network, **arrays)
 
 

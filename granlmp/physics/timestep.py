@@ -159,10 +159,10 @@ def expected_speeds(scene) -> np.ndarray:
     """
     p = as_prepared(scene)
     mass = p.mass
-    struck_mass = mass[p.excited_bead]
+    struck_mass = p.impact_mass_kg
     v0 = p.scene.v0_m_s
     speeds = np.minimum(2.0 * struck_mass / (struck_mass + mass) * SOLITARY_WAVE_PEAK * v0, p.speed_bounds)
-    speeds[p.excited_bead] = v0
+    speeds[p.moving_beads] = np.maximum(speeds[p.moving_beads], v0 * np.hypot(*p.initial_velocity_v0[p.moving_beads].T))
     return speeds
 
 

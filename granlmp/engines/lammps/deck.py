@@ -246,6 +246,17 @@ def _pair_style(p: PreparedScene, types: list[dict]) -> dict | None:
     return {"kn": _num(p.law.history_stiffness(e_star)), "e_star": _num(e_star), "material": m.name}
 
 
+def _moving(p) -> list[dict]:
+    """The beads moving at t = 0: atom id, site and velocity components (m/s; vy only where it is not 0)."""
+    out = []
+    for n in p.moving_beads:
+        vx, vy = p.scene.v0_m_s * p.initial_velocity_v0[n]
+        b = p.beads[n]
+        out.append({"atom_id": int(n) + 1, "label": f"{b.role} bead" if b.role != "chain" else "bead",
+                    "chain": b.chain, "index": b.index, "vx": _num(vx), "vy": _num(vy) if vy != 0.0 else None})
+    return out
+
+
 def check_step_count(settings) -> None:
     """SettingsError if the run has more steps than one LAMMPS ``run`` command takes (a 32-bit count)."""
     if settings.n_steps > contract.MAX_STEPS:
@@ -319,8 +330,8 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
         "thermo_every": max(1, settings.n_steps // 10),
         "guard": {"e0": _num(p.impact_energy_j), "limit": _num(1.0 + KE_GUARD_RTOL),
                   "every": check_every(p, settings.dt_tau, settings.n_steps)},
-        "excitation": {"chain": exc.chain, "index": exc.index, "atom_id": p.excited_bead + 1,
-                       "v0": _num(scene.v0_m_s), "v0_bar": _num(scene.v0_bar)},
+        "excitation": {"chain": exc.chain, "index": exc.index, "v0": _num(scene.v0_m_s), "v0_bar": _num(scene.v0_bar),
+                       "striker": exc.striker, "moving": _moving(p)},
     }
     files = {INPUT_FILE: _template("in.granlmp.j2").render(context),
              DATA_FILE: _template("data.granlmp.j2").render(context)}

@@ -122,12 +122,12 @@ def reference_bead(p: PreparedScene) -> int:
 
 
 def initial_state(scene) -> np.ndarray:
-    """y at tau = 0 of ``scene`` (a Scene or a PreparedScene): all displacements zero, the struck bead moving
-    at V0_bar along +x."""
+    """y at tau = 0 of ``scene`` (a Scene or a PreparedScene): all displacements zero, the struck beads (or
+    the striker) moving at their velocities in V0 (q' in units of V0_bar)."""
     p = as_prepared(scene)
     n = p.n_beads
     y = np.zeros(4 * n)
-    y[2 * n + 2 * p.excited_bead] = p.scene.v0_bar
+    y[2 * n:] = p.scene.v0_bar * p.initial_velocity_v0.ravel()
     return y
 
 

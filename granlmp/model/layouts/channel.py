@@ -1,10 +1,4 @@
-"""Layouts: where a scene's beads sit, what each one is, and where its walls are.
-
-A :class:`Layout` is the one place that knows a packing's geometry and the role of each bead
-(chain beads of numbered chains, coupling beads between chains). Everything downstream (contact network,
-deck, series, analysis, plots) asks the beads it builds for ``chain``, ``index`` and ``role``, and the
-layout for its chains, never a chain number with a meaning of its own. A new packing is a new Layout
-subclass registered in :data:`LAYOUTS`.
+"""The channel layout: N parallel chains of segments between walls, coupling beads between them.
 
 :class:`ChannelLayout` is the paper's, generalised: N parallel chains of segments in a rigid channel (SPEC
 secs. 2 and 5), coupling beads in the square gaps between neighbouring chains. The reference kind (the heavy
@@ -15,54 +9,12 @@ This module describes; it computes no contact and knows no engine.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from ..errors import SceneError
-from . import validate as v
-
-WALL_NAMES = ("left", "right", "bottom", "top")
-#: Roles of beads: in a chain (numbered from 1), or a coupling bead between chains.
-ROLE_CHAIN, ROLE_COUPLING = "chain", "coupling"
-
-
-@dataclass(frozen=True)
-class Bead:
-    """One bead of the arrangement, positions at t = 0 in m.
-
-    ``chain`` and ``index`` name its site (``index`` 1-based along the chain; coupling beads are numbered
-    as a chain of their own, with the number the layout gives them, which is what series.h5 stores in
-    /beads/chain); ``role`` says what it is: :data:`ROLE_CHAIN` or :data:`ROLE_COUPLING`.
-    """
-
-    chain: int
-    index: int
-    kind: str
-    material: str
-    radius_m: float
-    x_m: float
-    y_m: float
-    role: str = ROLE_CHAIN
-
-
-@dataclass(frozen=True)
-class Wall:
-    """A rigid plane. ``axis`` 'x' or 'y' is its normal; ``position_m`` its
-    coordinate; ``side`` 'lo' if the beads lie on its + side (it bounds them
-    from below), 'hi' if they lie on its - side."""
-
-    name: str
-    axis: str
-    position_m: float
-    side: str
-    material: str
-
-    @property
-    def inward_normal(self) -> tuple[float, float]:
-        """Unit vector from the wall into the beads' half-plane."""
-        sign = 1.0 if self.side == "lo" else -1.0
-        return (sign, 0.0) if self.axis == "x" else (0.0, sign)
+from ...errors import SceneError
+from .. import validate as v
+from .base import ROLE_COUPLING, Bead, Layout, Wall, intruders_from, keys_of
 
 
 @dataclass(frozen=True)
@@ -79,64 +31,6 @@ class Segment:
         v.positive_int(f"segment of {self.kind!r}: count", self.count)
         if not isinstance(self.coupled, bool):
             raise SceneError(f"segment of {self.kind!r}: coupled must be true or false, got {self.coupled!r}")
-
-
-class Layout:
-    """What every layout answers. Subclasses are frozen dataclasses (a scene's equality and hash include them).
-
-    ``reference_kind``: the kind whose radius R1 and material set the geometry and the paper's units.
-    """
-
-    reference_kind: str
-
-    def kinds_used(self) -> set[str]:
-        """Names of the kinds the layout places (the reference kind included)."""
-        raise NotImplementedError
-
-    def validate(self, scene) -> None:
-        """SceneError if the layout cannot be built from the scene's kinds."""
-        raise NotImplementedError
-
-    def bead_count(self) -> int:
-        """How many beads the layout places (an upper bound, known without the geometry)."""
-        raise NotImplementedError
-
-    def beads(self, scene) -> tuple[Bead, ...]:
-        """Every bead, positions at t = 0 (m), in the order of series.h5's /beads."""
-        raise NotImplementedError
-
-    def wall(self, name: str, scene, material: str) -> Wall:
-        """The wall called ``name`` (one of :data:`WALL_NAMES`) of this layout in ``scene``."""
-        raise NotImplementedError
-
-    def chain_numbers(self) -> tuple[int, ...]:
-        """The numbers of the chains (the rows of chain beads), in order."""
-        raise NotImplementedError
-
-    def chain_length(self, chain: int) -> int:
-        """How many beads chain ``chain`` holds."""
-        raise NotImplementedError
-
-    def segment_ends(self, chain: int) -> tuple[int, ...]:
-        """Indices after which a segment of ``chain`` ends and another begins (for figures)."""
-        return ()
-
-    def has_site(self, chain: int, index: int) -> bool:
-        """Whether bead ``index`` (1-based) of chain ``chain`` exists."""
-        return chain in self.chain_numbers() and 1 <= index <= self.chain_length(chain)
-
-    def transmitting_site(self, struck_chain: int) -> tuple[int, int]:
-        """(chain, index) of the bead whose right-wall force is the transmitted force: the struck chain's last."""
-        return struck_chain, self.chain_length(struck_chain)
-
-    def to_dict(self) -> dict:
-        """The [layout] table of a scene file."""
-        raise NotImplementedError
-
-    def pruned(self) -> "Layout":
-        """The same arrangement without settings it does not use (two layouts that build the same beads
-        then have one sweep state point)."""
-        return self
 
 
 @dataclass(frozen=True)
@@ -160,12 +54,16 @@ class ChannelLayout(Layout):
         The kind whose radius R1 and material set the channel and the paper's dimensionless units.
     coupling_kind : str or None
         The kind of the coupling beads (needed if any segment is coupled).
+    intruders : tuple of Intruder
+        Chain beads of another kind than their segment's; the chain closes up around them (its beads
+        touch), and one in a coupled segment must have the radius R1 (it sits in the square gaps' corners).
     """
 
     segments: tuple
     chains: int = 2
     reference_kind: str = "heavy"
     coupling_kind: str | None = None
+    intruders: tuple = ()
 
     def __post_init__(self):
         if isinstance(self.chains, bool) or not isinstance(self.chains, int) or self.chains < 1:
@@ -188,6 +86,7 @@ class ChannelLayout(Layout):
             raise SceneError("segments must be Segments (every chain), or one tuple of Segments per chain")
         # one form for one arrangement: the shared list wherever the chains agree (equal scenes hash equal)
         object.__setattr__(self, "segments", rows[0] if len(set(rows)) == 1 else rows)
+        object.__setattr__(self, "intruders", intruders_from(self.intruders))
 
     @property
     def shared(self) -> bool:
@@ -205,6 +104,7 @@ class ChannelLayout(Layout):
     # ----- what it places
     def kinds_used(self) -> set[str]:
         used = {s.kind for row in self._distinct_rows() for s in row} | {self.reference_kind}
+        used |= {i.kind for i in self.intruders}
         if self._any_coupled and self.coupling_kind is not None:
             used.add(self.coupling_kind)
         return used
@@ -232,6 +132,24 @@ class ChannelLayout(Layout):
                         raise SceneError("a segment is coupled, but coupling_kind is not set")
         if self.coupling_kind is not None:
             scene.kind(self.coupling_kind)
+        self.validate_intruders(scene)
+        for i in self.intruders:
+            kind, segment = scene.kind(i.kind), self._segment_of(i.chain, i.index)
+            if kind.radius_m > ref.radius_m:
+                raise SceneError(f"intruder {i.kind!r} at chain {i.chain} bead {i.index}: radius {kind.radius_m!r} m "
+                                 f"exceeds R1 = {ref.radius_m!r} m, so it would not fit the channel")
+            if segment.coupled and self.chains > 1 and kind.radius_m != ref.radius_m:
+                raise SceneError(f"intruder {i.kind!r} at chain {i.chain} bead {i.index} is in a coupled segment, "
+                                 f"where beads need the radius R1 = {ref.radius_m!r} m to hold the coupling beads; "
+                                 f"its radius is {kind.radius_m!r} m")
+
+    def _segment_of(self, chain: int, index: int) -> Segment:
+        at = 0
+        for s in self.row(chain):
+            at += s.count
+            if index <= at:
+                return s
+        raise SceneError(f"chain {chain} has no bead {index}")
 
     def bead_count(self) -> int:
         in_chains = sum(sum(s.count for s in row) for row in self._distinct_rows())
@@ -269,14 +187,22 @@ class ChannelLayout(Layout):
     # ----- geometry
     def _chain(self, scene, chain: int) -> list[tuple[Any, float, int]]:
         """(kind, centre x, segment number) of each bead of ``chain``, from its left end at x = 0."""
+        return self._placed(scene, chain)[0]
+
+    def _placed(self, scene, chain: int) -> tuple[list[tuple[Any, float, int]], float]:
+        """The beads of ``chain`` as :meth:`_chain` gives them, and the x (m) of its right end: one running
+        sum of diameters, so that the last bead touches the right wall to the last bit, however long the chain."""
         beads: list[tuple[Any, float, int]] = []
-        x_right = 0.0
+        intruders = {i.index: scene.kind(i.kind) for i in self.intruders if i.chain == chain}
+        x_right, index = 0.0, 0
         for seg_no, s in enumerate(self.row(chain)):
             kind = scene.kind(s.kind)
             for _ in range(s.count):
-                beads.append((kind, x_right + kind.radius_m, seg_no))
-                x_right += 2.0 * kind.radius_m
-        return beads
+                index += 1
+                here = intruders.get(index, kind) if intruders else kind
+                beads.append((here, x_right + here.radius_m, seg_no))
+                x_right += 2.0 * here.radius_m
+        return beads, x_right
 
     def _coupled_gaps(self, lower: int) -> list[tuple[int, int]]:
         """Runs (first k, last k) of the gaps k, k + 1 that lie inside one coupled segment both in chain
@@ -320,21 +246,12 @@ class ChannelLayout(Layout):
 
     def chain_length_m(self, scene, chain: int | None = None) -> float:
         """Length along x (m) of ``chain``, or of the longest chain: the sum of its bead diameters, as
-        :meth:`beads` places them.
-
-        The same running sum as the bead positions, so that the last bead touches the right wall to the
-        last bit, however long the chain.
-        """
-        def length(row):
-            x_right = 0.0
-            for s in row:
-                diameter = 2.0 * scene.kind(s.kind).radius_m
-                for _ in range(s.count):
-                    x_right += diameter
-            return x_right
+        :meth:`beads` places them."""
         if chain is not None:
-            return length(self.row(chain))
-        return max(length(row) for row in self._distinct_rows())
+            return self._placed(scene, chain)[1]
+        if self.shared and not self.intruders:
+            return self._placed(scene, 1)[1]
+        return max(self._placed(scene, c)[1] for c in self.chain_numbers())
 
     def beads(self, scene) -> tuple[Bead, ...]:
         """All beads, in order: chain 1, ..., chain N, then the coupling beads row by row; positions at t = 0."""
@@ -372,11 +289,11 @@ class ChannelLayout(Layout):
         def table(row):
             return [{"kind": s.kind, "count": s.count, "coupled": s.coupled} for s in row]
         layout["segments"] = table(self.segments) if self.shared else [table(row) for row in self.segments]
-        return layout
+        return self.intruders_dict(layout)
 
     @classmethod
     def from_dict(cls, layout: Mapping[str, Any]) -> "ChannelLayout":
-        v.keys("[layout]", layout, required={"segments"}, optional={"chains", "reference_kind", "coupling_kind"})
+        keys_of("[layout]", layout, required={"segments"}, optional={"chains", "reference_kind", "coupling_kind"})
         segs = layout["segments"]
         if not isinstance(segs, list):
             raise SceneError(f"[layout] segments must be a list of tables (every chain) or a list of lists of "
@@ -396,27 +313,9 @@ class ChannelLayout(Layout):
             segments = row(segs, "")
             chains = layout.get("chains", 2)
         return cls(segments=segments, chains=chains, reference_kind=layout.get("reference_kind", "heavy"),
-                   coupling_kind=layout.get("coupling_kind"))
+                   coupling_kind=layout.get("coupling_kind"), intruders=intruders_from(layout.get("intruders", [])))
 
     def pruned(self) -> "ChannelLayout":
         if self._any_coupled:
             return self
-        return ChannelLayout(self.segments, self.chains, self.reference_kind, None)
-
-
-#: Layouts by the name a scene file's [layout] may give as ``type`` (the channel, the default, needs none).
-LAYOUTS = {"channel": ChannelLayout}
-
-
-def layout_from_dict(data: Mapping[str, Any]) -> Layout:
-    """The layout of a scene file's [layout] table: ``type`` (default 'channel') picks the class."""
-    data = dict(v.table("layout", data))
-    kind = data.pop("type", "channel")
-    if kind not in LAYOUTS:
-        raise SceneError(f"[layout] type {kind!r} is not a valid layout. Please choose one of: {', '.join(LAYOUTS)}")
-    return LAYOUTS[kind].from_dict(data)
-
-
-def coupling_radius(r1_m: float) -> float:
-    """Radius (m) of a bead touching four beads of radius R1 in a square: (sqrt(2) - 1) R1."""
-    return (math.sqrt(2.0) - 1.0) * r1_m
+        return ChannelLayout(self.segments, self.chains, self.reference_kind, None, self.intruders)
