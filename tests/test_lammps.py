@@ -154,8 +154,12 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
                     assert f[f"{name}/{wall}"].attrs["units"] == "N"
                     assert f[f"{name}/{wall}"].shape == (n_frames, n_beads)
                 continue
+            if name == "series/dissipated_energy":   # only where contacts are damped
+                assert name not in f
+                continue
             assert f[name].attrs["units"] == unit, name
         assert f["beads/chain"][()].tolist() == [1] * 20 + [2] * 20 + [3] * 19
+        assert [r.decode() for r in f["beads/role"][()]] == ["chain"] * 40 + ["coupling"] * 19
         assert f["beads/index"][()].tolist() == list(range(1, 21)) * 2 + list(range(1, 20))
         assert f["series/time"].shape == (n_frames,)
         for name in ("vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy"):

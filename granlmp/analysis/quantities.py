@@ -122,7 +122,7 @@ def equipartition_bead(series, rtol: float = EQUIPARTITION_RTOL) -> int | None:
 
 def energy_drift(series) -> float:
     """max |E(t) / E(0) - 1| of the scene's total energy."""
-    return guards.energy_drift(series.total_energy)
+    return guards.energy_drift(series.balance_energy)
 
 
 def equipartition_crossing(series) -> float:

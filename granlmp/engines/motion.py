@@ -14,13 +14,15 @@ from typing import Any
 import numpy as np
 
 from ..machine import usable_cores
+from ..physics.damping import dissipated_energy_from_frames, dissipated_power
 from ..physics.energies import MotionEnergies
+from ..physics.guards import INTEGRATED_WITH_MOTION
 
 
 def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, time_s: np.ndarray,
                        vx: np.ndarray, vy: np.ndarray, ux: np.ndarray, uy: np.ndarray,
                        wall_force: dict[str, np.ndarray], attrs: dict[str, Any] | None = None,
-                       energies: MotionEnergies | None = None):
+                       energies: MotionEnergies | None = None, dissipated_energy: np.ndarray | None = None):
     """A :class:`~granlmp.io.series.Series` from the motion of every bead of ``prepared``.
 
     Parameters
@@ -37,6 +39,10 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
     energies : MotionEnergies, optional
         The contact energies of the first frames, computed already (while the dump was parsed);
         the rest are computed here. Used only if it was made for n_frames frames.
+    dissipated_energy : (n_frames,) J, optional
+        The energy the damping took, as the engine integrated it; for a damped scene without it, it is
+        integrated here over the frames (:func:`~granlmp.physics.damping.dissipated_energy_from_frames`),
+        and the attribute ``dissipated_energy_method`` says which.
     """
     from ..io.series import Series
 
@@ -64,7 +70,15 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
         transmitted = right[:, beads[0]].copy() if len(beads) == 1 else right[:, beads].sum(axis=1)
     else:
         transmitted = np.full(len(time_s), np.nan)
+    if prepared.damping is not None:
+        if dissipated_energy is None:
+            power = dissipated_power(prepared, ux, uy, vx, vy)
+            dissipated_energy = dissipated_energy_from_frames(np.asarray(time_s, dtype=float), power)
+            attrs["dissipated_energy_method"] = "Simpson's rule over the frames of the damping power"
+        else:
+            attrs["dissipated_energy_method"] = INTEGRATED_WITH_MOTION
     return Series(prepared=prepared, engine=engine, dt_s=float(dt_s), frame_stride=int(frame_stride),
                   time_s=np.asarray(time_s, dtype=float), vx=vx, vy=vy, ux=ux, uy=uy,
                   wall_force=dict(wall_force), kinetic_energy=kinetic, potential_energy=potential,
-                  pair_energy=pair_energy, wall_energy=wall_energy, transmitted_force=transmitted, attrs=attrs)
+                  pair_energy=pair_energy, wall_energy=wall_energy, transmitted_force=transmitted, attrs=attrs,
+                  dissipated_energy=None if dissipated_energy is None else np.asarray(dissipated_energy, dtype=float))

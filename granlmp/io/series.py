@@ -7,12 +7,16 @@ the prepared scene they belong to. Engines build one with
 produced the motion, the file has one schema (SPEC sec. 4), SI units, a ``units`` attribute on every
 dataset:
 
-    /beads/{chain, index, radius, mass, x0, y0}
+    /beads/{chain, index, role, kind, radius, mass, x0, y0}
     /contacts/{pair_i, pair_j, pair_k, wall_bead, wall_index, wall_k}   (0-based bead numbers)
     /series/{time, tau, vx, vy, ux, uy, kinetic_energy, potential_energy,
              pair_energy, wall_energy, total_energy, transmitted_force}
+    /series/dissipated_energy                                  (only where contacts are damped)
     /series/wall_force/<wall>
     root attributes: engine, dt, v0, zeta, scene (TOML), tau_end, frame_stride, ...
+
+Schema 2 added /beads/role, /beads/kind and /series/dissipated_energy; files of schema 1 read as they are
+(the roles and kinds come from the scene, which every file holds).
 
 Writes are atomic (:mod:`granlmp.io.atomic`).
 """
@@ -29,18 +33,19 @@ from ..errors import GranlmpError
 from ..model import units
 from .atomic import atomic_path
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 #: Units of every dataset, by its path in series.h5.
 UNITS = {
-    "beads/chain": "1", "beads/index": "1", "beads/radius": "m", "beads/mass": "kg",
+    "beads/chain": "1", "beads/index": "1", "beads/role": "1", "beads/kind": "1", "beads/radius": "m",
+    "beads/mass": "kg",
     "beads/x0": "m", "beads/y0": "m",
     "contacts/pair_i": "1", "contacts/pair_j": "1", "contacts/pair_k": "N/m^1.5",
     "contacts/wall_bead": "1", "contacts/wall_index": "1", "contacts/wall_k": "N/m^1.5",
     "series/time": "s", "series/tau": "1", "series/vx": "m/s", "series/vy": "m/s",
     "series/ux": "m", "series/uy": "m", "series/kinetic_energy": "J", "series/potential_energy": "J",
     "series/pair_energy": "J", "series/wall_energy": "J", "series/total_energy": "J",
-    "series/transmitted_force": "N", "series/wall_force": "N",
+    "series/transmitted_force": "N", "series/wall_force": "N", "series/dissipated_energy": "J",
 }
 
 DESCRIPTIONS = {
@@ -48,8 +53,11 @@ DESCRIPTIONS = {
     "contacts/pair_j": "0-based position in /beads of the pair's second bead",
     "contacts/wall_bead": "0-based position in /beads of the bead touching the wall",
     "contacts/wall_index": "0-based position of the wall in the root attribute wall_names",
-    "beads/chain": "1 excited chain, 2 absorbing chain, 3 coupling beads",
+    "beads/chain": "chain number: the layout's chains (rows) from 1, then coupling rows and a striker "
+                   "(paper scenes: 1 excited chain, 2 absorbing chain, 3 coupling beads)",
     "beads/index": "1-based position along its chain",
+    "beads/role": "what the bead is: chain, coupling (between chains) or striker",
+    "beads/kind": "the bead's kind (a [kinds] table of the scene)",
     "series/tau": "dimensionless time sqrt(zeta) t",
     "series/ux": "x displacement from t = 0", "series/uy": "y displacement from t = 0",
     "series/kinetic_energy": "per bead, 1/2 m (vx^2 + vy^2)",
@@ -57,7 +65,11 @@ DESCRIPTIONS = {
     "series/pair_energy": "Hertz energy 2/5 k delta^2.5 of each network pair (contacts/pair_i, pair_j)",
     "series/wall_energy": "Hertz energy of each network bead-wall contact (contacts/wall_bead)",
     "series/total_energy": "kinetic plus contact potential energy of the whole scene",
-    "series/transmitted_force": "normal force on the right wall from the excited chain's last bead, positive in compression",
+    "series/transmitted_force": "normal force on the right wall from the layout's transmitting beads (the excited "
+                                "chain's last bead in a channel; every row ending on the wall in a hexagonal "
+                                "strip), positive in compression",
+    "series/dissipated_energy": "energy the contacts' damping took since t = 0 (total_energy + dissipated_energy "
+                                "is the impact's energy, to the integration's accuracy)",
     "series/wall_force": "normal force of that wall on each bead, positive in compression",
 }
 #: Root attributes that the file's own fields hold; the others come back in ``Series.attrs``.
@@ -90,6 +102,8 @@ class Series:
     wall_energy: np.ndarray
     transmitted_force: np.ndarray
     attrs: dict[str, Any] = field(default_factory=dict)
+    #: Energy the damping took since t = 0 (J, per frame), for scenes whose contacts dissipate; else None.
+    dissipated_energy: np.ndarray | None = None
 
     # ----- derived views
     @property
@@ -109,6 +123,14 @@ class Series:
     def total_energy(self) -> np.ndarray:
         """Kinetic plus contact potential energy of the scene (J), per frame."""
         return self.kinetic_energy.sum(axis=1) + self.potential_energy.sum(axis=1)
+
+    @property
+    def balance_energy(self) -> np.ndarray:
+        """Total plus dissipated energy (J), per frame: the impact's energy E0 throughout, to the accuracy
+        of the integration (the total energy itself for elastic contacts)."""
+        if self.dissipated_energy is None:
+            return self.total_energy
+        return self.total_energy + self.dissipated_energy
 
     @property
     def n_frames(self) -> int:
@@ -154,6 +176,10 @@ class Series:
                 "series/total_energy": self.total_energy,
                 "series/transmitted_force": self.transmitted_force,
             }
+            data["beads/role"] = np.array([b.role for b in p.beads], dtype=h5py.string_dtype())
+            data["beads/kind"] = np.array([b.kind for b in p.beads], dtype=h5py.string_dtype())
+            if self.dissipated_energy is not None:
+                data["series/dissipated_energy"] = self.dissipated_energy
             for name, array in data.items():
                 _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name))
             for wall, array in self.wall_force.items():
@@ -185,7 +211,8 @@ class Series:
                     kinetic_energy=s["kinetic_energy"][()], potential_energy=s["potential_energy"][()],
                     pair_energy=s["pair_energy"][()], wall_energy=s["wall_energy"][()],
                     transmitted_force=s["transmitted_force"][()],
-                    attrs={k: v for k, v in f.attrs.items() if k not in _RESERVED})
+                    attrs={k: v for k, v in f.attrs.items() if k not in _RESERVED},
+                    dissipated_energy=s["dissipated_energy"][()] if "dissipated_energy" in s else None)
             except KeyError as exc:
                 raise GranlmpError(f"{path} is not a granlmp series file (missing {exc})") from None
 

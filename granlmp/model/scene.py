@@ -23,6 +23,7 @@ from typing import Any, Mapping
 from ..errors import SceneError
 from . import units
 from . import validate as v
+from .dissipation import check_materials, damping_from_list
 from .impact import Excitation
 from .layouts import WALL_NAMES, Bead, Layout, Wall, layout_from_dict
 from .materials import BeadKind, Material
@@ -51,6 +52,9 @@ class Scene:
         Which of 'left', 'right', 'bottom', 'top' are present.
     wall_material : str or None
         Material of the walls; default the reference kind's material.
+    damping : tuple of Damping
+        Normal damping of the contacts of pairs of materials (:mod:`granlmp.model.dissipation`); default
+        none: elastic contacts, as in the paper.
     """
 
     name: str
@@ -60,6 +64,7 @@ class Scene:
     excitation: Excitation
     walls: tuple[str, ...] = ("bottom", "top", "right")
     wall_material: str | None = None
+    damping: tuple = ()
 
     def __post_init__(self):
         v.name("scene name", self.name)
@@ -80,6 +85,8 @@ class Scene:
                 raise SceneError(f"wall {w!r} is not a valid wall. Please choose from {', '.join(WALL_NAMES)}")
         for k in self.kinds:
             self.material(k.material)  # raises if unknown
+        object.__setattr__(self, "damping", damping_from_list(self.damping))
+        check_materials(self.damping, {m.name: m for m in self.materials})
         # the size first: the checks after it may walk the layout's chains
         n_beads = self.layout.bead_count()
         if n_beads > MAX_BEADS:
@@ -224,6 +231,7 @@ class Scene:
                                    "poisson_ratio": m.poisson_ratio,
                                    "density_kg_m3": m.density_kg_m3} for m in self.materials},
             "kinds": {k.name: {"radius_m": k.radius_m, "material": k.material} for k in self.kinds},
+            **({"damping": [d.to_dict() for d in self.damping]} if self.damping else {}),
         }
 
     def to_toml(self, settings=None) -> str:
@@ -239,7 +247,7 @@ class Scene:
     def from_dict(cls, data: Mapping[str, Any]) -> "Scene":
         """Build a scene from plain data (parsed TOML); unknown or missing keys are errors."""
         v.keys("scene file", data, required={"name", "layout", "excitation", "materials", "kinds"},
-               optional={"walls", "run"})
+               optional={"walls", "run", "damping"})
         layout = layout_from_dict(data["layout"])
         walls = v.table("walls", data.get("walls", {}))
         v.keys("[walls]", walls, required=set(), optional={"names", "material"})
@@ -258,7 +266,8 @@ class Scene:
         if not isinstance(wall_names, list):
             raise SceneError(f"[walls] names must be a list, got {wall_names!r}")
         return cls(name=data["name"], materials=tuple(materials), kinds=tuple(kinds), layout=layout,
-                   excitation=Excitation.from_dict(exc), walls=tuple(wall_names), wall_material=walls.get("material"))
+                   excitation=Excitation.from_dict(exc), walls=tuple(wall_names), wall_material=walls.get("material"),
+                   damping=damping_from_list(data.get("damping", [])))
 
     @classmethod
     def from_toml(cls, text: str, source: str = "scene") -> "Scene":

@@ -65,3 +65,8 @@ def hertz_coefficient_scale(r1_m: float, zeta_per_s2: float, m1_kg: float) -> fl
     """Factor from a Hertz coefficient k (N/m^1.5) to the paper's kbar: sqrt(R1) / (zeta m1), m1 the
     reference bead's mass (kbar / mbar of two heavy beads is then exactly 1)."""
     return math.sqrt(r1_m) / (zeta_per_s2 * m1_kg)
+
+
+def energy_scale(zeta_per_s2: float, r1_m: float, m1_kg: float) -> float:
+    """J per unit of the dimensionless energy 1/2 mbar q'^2 (mbar = m / m1, q = u / R1, time tau): m1 zeta R1^2."""
+    return m1_kg * zeta_per_s2 * r1_m**2

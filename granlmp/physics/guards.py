@@ -87,8 +87,19 @@ def drift_message(engine: str, drift: float, remedy: str) -> str:
             f"its velocities are inaccurate; {remedy} fixes it")
 
 
+#: The series attribute that says how the dissipated energy was found (physics.damping's two ways).
+INTEGRATED_WITH_MOTION = "integrated with the motion"
+
+
 def warn_drift(series, engine: str, remedy: str) -> None:
-    """Warn if the finished run's energy drifted more than DRIFT_WARN."""
-    drift = energy_drift(series.total_energy)
+    """Warn if the finished run's energy (total plus dissipated) drifted more than DRIFT_WARN.
+
+    Where the dissipated energy was integrated over the frames afterwards (LAMMPS's damped runs: LAMMPS
+    reports no damping work) its quadrature error, not the run's, dominates the balance (1e-3 of E0 at
+    frames of 0.5 tau on the paper's scenes), so the balance says nothing about the run and is not checked.
+    """
+    if series.dissipated_energy is not None and series.attrs.get("dissipated_energy_method") != INTEGRATED_WITH_MOTION:
+        return
+    drift = energy_drift(series.balance_energy)
     if not drift <= DRIFT_WARN:
         warnings.warn(drift_message(engine, drift, remedy), RuntimeWarning, stacklevel=3)

@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import SceneError
 from ..model.layouts import ROLE_CHAIN, ROLE_COUPLING, ROLE_STRIKER, Bead, Wall
 from ..model.scene import Scene
+from .damping import ContactDamping, contact_damping
 from .hertz import HERTZ, HertzLaw
 from .network import ContactNetwork, find_contacts
 
@@ -107,6 +108,11 @@ class PreparedScene:
         rest on this bound.
         """
         return _read_only(self.scene.v0_m_s * np.sqrt(self.impact_mass_kg / self.mass))
+
+    @functools.cached_property
+    def damping(self) -> ContactDamping | None:
+        """The damping of each contact (:mod:`granlmp.physics.damping`), or None if no contact dissipates."""
+        return contact_damping(self)
 
     # ----- roles: what the layout says each bead is
     @functools.cached_property

@@ -126,7 +126,7 @@ def run_engine(engine: str, scene, settings: RunSettings):
     except LammpsError as exc:   # lost atoms and guard stops already arrive as InstabilityError
         return None, "failed", str(exc), time.perf_counter() - start
     wall = time.perf_counter() - start
-    e = series.total_energy
+    e = series.balance_energy
     if not np.all(np.isfinite(e)) or not np.all(np.isfinite(series.vx)):
         return None, "unstable", "non-finite velocities or energy", wall
     return series, "ok", "", wall
@@ -319,7 +319,7 @@ def long_study(scene: Scene, tau_end: float, engines=ENGINES, dt: float = 0.01,
         p = _point("long", engine, scene, settings, tc, status=status, message=message, wall_s=wall)
         if series is not None:
             _measure(p, series, None)
-            e = series.total_energy
+            e = series.balance_energy
             curves[engine] = (series.tau.tolist(), (e / e[0] - 1.0).tolist())
         points.append(p)
         report(f"  long {engine:6s} tau_end = {tau_end:g}, dt = {dt:g}: {p.status}, max |E/E0 - 1| = "

@@ -21,6 +21,7 @@ import numpy as np
 
 from ...errors import OutputExistsError, SettingsError
 from ...model import units
+from ...model.dissipation import lookup
 from ...model.settings import RunSettings
 from ...physics.guards import KE_GUARD_RTOL, check_every
 from ...physics.prepared import PreparedScene, as_prepared
@@ -50,6 +51,8 @@ class WallFix:
     E: str
     nu: str
     e_star: str
+    damp: str = "0.0"     # the damping model's coefficient (0.0: the default model, switched off)
+    damping: str = ""     # ' damping MODEL' where the contacts dissipate, else nothing
 
     @property
     def force_column(self) -> str:
@@ -192,8 +195,46 @@ def _wall_fixes(p: PreparedScene, settings: RunSettings, prune: bool) -> tuple[l
             fixes.append(WallFix(
                 id=fix_id, name=wall.name, group=group,
                 plane=f"{wall.axis}plane {lo_hi}", axis=wall.axis,
-                E=_num(e_fix), nu=_num(wm.poisson_ratio), e_star=_num(e_star)))
+                E=_num(e_fix), nu=_num(wm.poisson_ratio), e_star=_num(e_star),
+                **_damping_words(scene, mat_name, wall.material)))
     return fixes, groups
+
+
+def _damping_words(scene, material_a: str, material_b: str) -> dict:
+    """The damp coefficient and ' damping MODEL' words of a contact between two materials (WallFix fields)."""
+    d = lookup(scene.damping, material_a, material_b)
+    if d is None or not d.dissipates:
+        return {}
+    return {"damp": _num(d.value), "damping": f" damping {d.model}"}
+
+
+def _pair_coeffs(p: PreparedScene, types: list[dict]) -> list[dict] | None:
+    """One pair_coeff per pair of atom types (bead materials) where some contact dissipates, else None.
+
+    Every pair then has its own damping model and coefficient, which LAMMPS would otherwise mix (a
+    geometric mean). An explicit i j pair of hertz/material takes E* = E / (2 (1 - nu^2)) from its own E and
+    nu, so a pair of two materials gets E = 2 (1 - nu_i^2) E*(i, j) with nu = nu_i, as the walls do.
+    """
+    if p.damping is None:
+        return None
+    scene, out = p.scene, []
+    for a in types:
+        for b in types:
+            if b["id"] < a["id"]:
+                continue
+            ma, mb = scene.material(a["material"]), scene.material(b["material"])
+            if ma == mb:
+                e = ma.youngs_modulus_pa
+            else:
+                e_star = p.law.effective_modulus(ma.youngs_modulus_pa, ma.poisson_ratio, mb.youngs_modulus_pa,
+                                                 mb.poisson_ratio)
+                e = 2.0 * (1.0 - ma.poisson_ratio**2) * e_star
+            d = lookup(scene.damping, ma.name, mb.name)
+            words = _damping_words(scene, ma.name, mb.name)
+            out.append({"i": a["id"], "j": b["id"], "E": _num(e), "nu": _num(ma.poisson_ratio),
+                        "damp": words.get("damp", "0.0"), "damping": words.get("damping", ""),
+                        "comment": f"{ma.name}-{mb.name}" + (f": {d.model} {d.value!r}" if words else ": elastic")})
+    return out
 
 
 def _neighbour_check_every(p: PreparedScene, settings: RunSettings, skin: float) -> int:
@@ -239,7 +280,7 @@ def _pair_style(p: PreparedScene, types: list[dict]) -> dict | None:
     gran/hertz/history has one stiffness for all pairs, so it serves scenes of one bead material:
     F = Kn delta sqrt(delta R*) with Kn = 4/3 E* is eq. 2, and it is about twice as fast as granular.
     """
-    if len(types) != 1:
+    if len(types) != 1 or p.damping is not None:   # its damping is not LAMMPS granular's models
         return None
     m = p.scene.material(types[0]["material"])
     e_star = p.law.effective_modulus(m.youngs_modulus_pa, m.poisson_ratio, m.youngs_modulus_pa, m.poisson_ratio)
@@ -309,6 +350,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
         "n_types": len(types),
         "types": types,
         "hertz_kn": _pair_style(p, types),
+        "pair_coeffs": _pair_coeffs(p, types),
         "groups": groups,
         "walls": walls,
         "n_scene_walls": len(p.walls),

@@ -14,13 +14,14 @@ import numpy as np
 from ...errors import SettingsError
 from ...model import units
 from ..base import Engine
-from .integrators import DOP853_RTOL, solve
+from .equations import reference_bead
+from .integrators import DOP853_RTOL, solve, solve_with_dissipation  # noqa: F401  (solve: re-exported)
 
 
 def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, method: str,
-                       attrs: dict | None = None):
+                       attrs: dict | None = None, dissipated: np.ndarray | None = None):
     """A :class:`~granlmp.io.series.Series` (SI) of ``scene`` (a Scene or a PreparedScene) from the
-    dimensionless frames of :func:`solve`."""
+    dimensionless frames of :func:`solve` (and the dissipated energy of :func:`solve_with_dissipation`)."""
     from ..motion import series_from_motion
     from ...physics.prepared import as_prepared
 
@@ -32,7 +33,11 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
     v = frames[:, 2 * n:].reshape(len(frames), n, 2) * units.velocity_scale(zeta, r1)  # m/s
     u = q * r1
     wall_force = {}
-    f_contact = p.law.force(network.wall_k, network.wall_overlaps(u))
+    overlaps = network.wall_overlaps(u)
+    f_contact = p.law.force(network.wall_k, overlaps)
+    if p.damping is not None:   # the damping's share of each wall's force, from the velocities
+        rate = -(v[:, network.wall_bead, :] * network.wall_normal).sum(axis=-1)
+        f_contact = f_contact + p.damping.wall_force(overlaps, rate)
     for w_no, name in enumerate(network.wall_names):
         forces = np.zeros((len(frames), n))
         on_wall = network.wall_index == w_no
@@ -41,7 +46,8 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
     return series_from_motion(p, engine=f"reference-{method}", dt_s=units.seconds_from_tau(settings.dt_tau, zeta),
                               frame_stride=settings.frame_stride, time_s=units.seconds_from_tau(taus, zeta),
                               vx=v[..., 0], vy=v[..., 1], ux=u[..., 0], uy=u[..., 1], wall_force=wall_force,
-                              attrs=attrs)
+                              attrs=attrs, dissipated_energy=None if dissipated is None else
+                              dissipated * units.energy_scale(zeta, r1, p.mass[reference_bead(p)]))
 
 
 #: The compiled loops count steps in 64-bit integers.
@@ -91,10 +97,10 @@ class ReferenceEngine(Engine):
         from ...io import rundir
 
         start = time.perf_counter()
-        taus, frames = solve(p, settings, method=self.method, **options)
+        taus, frames, dissipated = solve_with_dissipation(p, settings, method=self.method, **options)
         attrs = {"solve_time_s": time.perf_counter() - start, "dt_tau": settings.dt_tau,
                  "tau_end_requested": settings.tau_end, "method": self.method, **options}
-        series = series_from_frames(p, settings, taus, frames, self.method, attrs)
+        series = series_from_frames(p, settings, taus, frames, self.method, attrs, dissipated)
         if out is not None:
             with rundir.staged_directory(out, force) as run_dir:
                 rundir.write_run_files(run_dir, p.scene, settings)

@@ -9,7 +9,9 @@ variables: displacements q = u / R1, time tau = sqrt(zeta) t, so that
     q_i'' = sum over contacts c of kbar_c delta_c^(3/2) n_c / mbar_i,
     kbar = k sqrt(R1) / (zeta m1),  mbar = m / m1      (m1: the reference bead's mass)
 
-where the heavy-heavy kbar / mbar is exactly 1. Displacements are kept
+where the heavy-heavy kbar / mbar is exactly 1. A damped contact (:mod:`granlmp.physics.damping`) adds
+gbar delta^p delta' along the same normal, gbar = g R1^p / (sqrt(zeta) m1), and the energy it takes,
+in units of m1 zeta R1^2, grows at the rate sum gbar delta^p delta'^2. Displacements are kept
 apart from the positions of t = 0 so that micrometre overlaps keep full
 float64 precision. The force law is the prepared scene's (:mod:`granlmp.physics.hertz`);
 :mod:`kernels` compiles the same right-hand side, and the tests hold the two equal.
@@ -27,6 +29,7 @@ import numpy as np
 
 from ...errors import GranlmpError
 from ...model import units
+from ...physics.damping import damping_force
 from ...physics.hertz import HertzLaw
 from ...physics.prepared import PreparedScene, as_prepared
 
@@ -54,6 +57,15 @@ class Equations:
     wall_kbar: np.ndarray
     inv_mbar: np.ndarray     # (n,) m1 / m_i
     law: HertzLaw            # the contact law
+    pair_gbar: np.ndarray | None = None   # damping gamma = gbar delta^p per pair (None: no contact dissipates)
+    pair_p: np.ndarray | None = None
+    wall_gbar: np.ndarray | None = None
+    wall_p: np.ndarray | None = None
+
+    @property
+    def damped(self) -> bool:
+        """Whether any contact dissipates (the forces then depend on the velocities too)."""
+        return self.pair_gbar is not None
 
     @classmethod
     def of(cls, scene) -> "Equations":
@@ -64,33 +76,60 @@ class Equations:
         m1 = p.mass[reference_bead(p)]
         pos = p.position / r1
         scale = units.hertz_coefficient_scale(r1, zeta, m1)
+        damping = {}
+        if p.damping is not None:
+            d = p.damping
+            # gamma delta' in the units of the Hertz force: g (R1 delta)^p R1 sqrt(zeta) delta' / (m1 R1 zeta)
+            g_scale = lambda g, e: g * r1**e / (np.sqrt(zeta) * m1)  # noqa: E731
+            damping = {"pair_gbar": g_scale(d.pair_g, d.pair_p), "pair_p": d.pair_p,
+                       "wall_gbar": g_scale(d.wall_g, d.wall_p), "wall_p": d.wall_p}
         return cls(n=p.n_beads, pair_i=network.pair_i, pair_j=network.pair_j,
                    pair_d0=pos[network.pair_j] - pos[network.pair_i], pair_c=network.pair_contact_m / r1,
                    pair_kbar=network.pair_k * scale, wall_bead=network.wall_bead,
                    wall_normal=network.wall_normal, wall_gap=network.wall_gap_m / r1,
-                   wall_kbar=network.wall_k * scale, inv_mbar=m1 / p.mass, law=p.law)
+                   wall_kbar=network.wall_k * scale, inv_mbar=m1 / p.mass, law=p.law, **damping)
 
-    def accelerations(self, q: np.ndarray) -> np.ndarray:
-        """q'' (n, 2) at displacements q (n, 2): vectorized over contacts, no loop."""
+    def accelerations(self, q: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
+        """q'' (n, 2) at displacements q (n, 2) and, for a damped scene, velocities q' (n, 2): vectorized over
+        contacts, no loop."""
+        return self._forces(q, v)[0]
+
+    def dissipation_rate(self, q: np.ndarray, v: np.ndarray) -> float:
+        """d W / d tau, the dimensionless power the damping takes at (q, q'); 0 for an elastic scene."""
+        return self._forces(q, v)[1]
+
+    def _forces(self, q, v):
         force = self.law.force
         d = self.pair_d0 + (q[self.pair_j] - q[self.pair_i])
         dist = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
-        f = force(self.pair_kbar, self.pair_c - dist) / dist
+        delta = self.pair_c - dist
+        delta_w = -self.wall_gap - (q[self.wall_bead] * self.wall_normal).sum(axis=1)
+        f_pair, f_wall, power = force(self.pair_kbar, delta), force(self.wall_kbar, delta_w), 0.0
+        if self.damped:
+            rate = -((v[self.pair_j] - v[self.pair_i]) * d).sum(axis=1) / dist
+            rate_w = -(v[self.wall_bead] * self.wall_normal).sum(axis=1)
+            damp = damping_force(self.pair_gbar, self.pair_p, delta, rate)
+            damp_w = damping_force(self.wall_gbar, self.wall_p, delta_w, rate_w)
+            f_pair, f_wall = f_pair + damp, f_wall + damp_w
+            power = float((damp * rate).sum() + (damp_w * rate_w).sum())
+        f = f_pair / dist
         fx, fy = f * d[:, 0], f * d[:, 1]  # force on j, along i -> j
         n = self.n
         ax = np.bincount(self.pair_j, fx, n) - np.bincount(self.pair_i, fx, n)
         ay = np.bincount(self.pair_j, fy, n) - np.bincount(self.pair_i, fy, n)
-        delta_w = -self.wall_gap - (q[self.wall_bead] * self.wall_normal).sum(axis=1)
-        fw = force(self.wall_kbar, delta_w)
-        ax += np.bincount(self.wall_bead, fw * self.wall_normal[:, 0], n)
-        ay += np.bincount(self.wall_bead, fw * self.wall_normal[:, 1], n)
-        return np.stack([ax * self.inv_mbar, ay * self.inv_mbar], axis=1)
+        ax += np.bincount(self.wall_bead, f_wall * self.wall_normal[:, 0], n)
+        ay += np.bincount(self.wall_bead, f_wall * self.wall_normal[:, 1], n)
+        return np.stack([ax * self.inv_mbar, ay * self.inv_mbar], axis=1), power
 
     def rhs(self, tau: float, y: np.ndarray) -> np.ndarray:
-        """dy/dtau for the flat state y = [q, q']."""
+        """dy/dtau for the flat state y = [q, q'] (and, for a damped scene, the dissipated energy W last)."""
         half = 2 * self.n
         q = y[:half].reshape(self.n, 2)
-        return np.concatenate([y[half:], self.accelerations(q).ravel()])
+        if not self.damped:
+            return np.concatenate([y[half:], self.accelerations(q).ravel()])
+        v = y[half:2 * half].reshape(self.n, 2)
+        a, power = self._forces(q, v)
+        return np.concatenate([y[half:2 * half], a.ravel(), [power]])
 
     @property
     def kernel_args(self) -> tuple:
@@ -101,12 +140,26 @@ class Equations:
                 as_f(self.pair_kbar), as_i(self.wall_bead), as_f(self.wall_normal).reshape(-1, 2),
                 as_f(self.wall_gap), as_f(self.wall_kbar), as_f(self.inv_mbar))
 
+    @property
+    def damping_args(self) -> tuple:
+        """The damping arrays the compiled damped kernels take after :attr:`kernel_args`."""
+        as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        return as_f(self.pair_gbar), as_f(self.pair_p), as_f(self.wall_gbar), as_f(self.wall_p)
+
     def compiled_rhs(self):
         """The same rhs with the compiled acceleration kernel."""
         from . import kernels
 
         args, n, half = self.kernel_args, self.n, 2 * self.n
         acc = np.empty((n, 2))
+        if self.damped:
+            args = args + self.damping_args
+
+            def damped_rhs(tau, y):
+                power = kernels.damped_accelerations(y[:half].reshape(n, 2), y[half:2 * half].reshape(n, 2), *args,
+                                                     acc)
+                return np.concatenate([y[half:2 * half], acc.ravel(), [power]])
+            return damped_rhs
 
         def rhs(tau, y):
             kernels.accelerations(y[:half].reshape(n, 2), *args, acc)

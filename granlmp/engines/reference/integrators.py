@@ -31,33 +31,50 @@ def rk4_step(f, t: float, y: np.ndarray, h: float) -> np.ndarray:
 
 
 def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_):
-    """Frames of RK4 at step h, a frame every ``stride`` steps; stops at the first frame above ``ke_limit``."""
+    """Frames of RK4 at step h, a frame every ``stride`` steps; stops at the first frame above ``ke_limit``.
+    Returns (frames, W): W the dissipated energy of each frame for a damped scene, else None."""
     n = eq.n
     if compiled:
         from . import kernels
-        qs, ps, n_done = kernels.rk4_frames(y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2), h, len(taus),
-                                            stride, ke_limit, *eq.kernel_args)
-        return np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)[:n_done]
-    frames = np.empty((len(taus), y0.size))
-    frames[0] = y = y0
+        q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
+        if eq.damped:
+            qs, ps, ws, n_done = kernels.rk4_frames_damped(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args,
+                                                           *eq.damping_args)
+        else:
+            qs, ps, n_done = kernels.rk4_frames(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args)
+            ws = None
+        frames = np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)[:n_done]
+        return frames, (ws[:n_done] if ws is not None else None)
+    y = np.concatenate([y0, [0.0]]) if eq.damped else y0   # the dissipated energy W rides last
+    frames = np.empty((len(taus), y.size))
+    frames[0] = y
     for k in range(1, len(taus)):
         for s in range(stride):
             y = rk4_step(eq.rhs, ((k - 1) * stride + s) * h, y, h)
         frames[k] = y
-        if not kinetic_energy(y, mbar) <= ke_limit:
-            return frames[:k + 1]
-    return frames
+        if not kinetic_energy(y[:4 * n], mbar) <= ke_limit:
+            frames = frames[:k + 1]
+            break
+    return _split(eq, frames)
 
 
 def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, **_):
-    """Frames of scipy's DOP853 (order 8, adaptive) at the frame times."""
+    """Frames of scipy's DOP853 (order 8, adaptive) at the frame times; (frames, W) as :func:`_rk4`."""
     from scipy.integrate import solve_ivp
 
     rhs = eq.compiled_rhs() if compiled else eq.rhs
-    sol = solve_ivp(rhs, (0.0, taus[-1]), y0, method="DOP853", t_eval=taus, rtol=rtol, atol=atol)
+    y = np.concatenate([y0, [0.0]]) if eq.damped else y0
+    sol = solve_ivp(rhs, (0.0, taus[-1]), y, method="DOP853", t_eval=taus, rtol=rtol, atol=atol)
     if not sol.success:
         raise GranlmpError(f"DOP853 failed: {sol.message}")
-    return sol.y.T
+    return _split(eq, sol.y.T)
+
+
+def _split(eq: Equations, frames: np.ndarray):
+    """(frames of q and q', W) of frames that carry W last (a damped scene); (frames, None) otherwise."""
+    if not eq.damped:
+        return frames, None
+    return np.ascontiguousarray(frames[:, :4 * eq.n]), frames[:, 4 * eq.n].copy()
 
 
 #: The integrators by name: the reference engines of :mod:`granlmp.engines` are these.
@@ -67,6 +84,19 @@ METHODS = {"rk4": _rk4, "dop853": _dop853}
 def solve(scene, settings: RunSettings | None = None, method: str = "rk4", rtol: float = DOP853_RTOL,
           atol: float | None = None, compiled: bool = True, y0: np.ndarray | None = None):
     """Solve the scene's equations; return frames (tau (n_f,), y (n_f, 4 n)) on the settings' frame grid.
+
+    :func:`solve_with_dissipation` gives the dissipated energy too.
+    """
+    taus, frames, _ = solve_with_dissipation(scene, settings, method, rtol, atol, compiled, y0)
+    return taus, frames
+
+
+def solve_with_dissipation(scene, settings: RunSettings | None = None, method: str = "rk4",
+                           rtol: float = DOP853_RTOL, atol: float | None = None, compiled: bool = True,
+                           y0: np.ndarray | None = None):
+    """Solve the scene's equations; return (tau (n_f,), y (n_f, 4 n), W (n_f,) or None) on the settings' frame
+    grid: W the energy the damping took up to each frame, in units of m1 zeta R1^2 (None if no contact
+    dissipates).
 
     Parameters
     ----------
@@ -100,11 +130,12 @@ def solve(scene, settings: RunSettings | None = None, method: str = "rk4", rtol:
     taus = np.arange(0, n_steps + 1, stride) * h
     mbar = 1.0 / eq.inv_mbar
     ke_limit = (1.0 + KE_GUARD_RTOL) * kinetic_energy(impact, mbar)
-    frames = METHODS[method](eq, y0, taus, h=h, stride=stride, ke_limit=ke_limit, mbar=mbar, compiled=compiled,
-                             rtol=rtol, atol=atol if atol is not None else rtol * p.scene.v0_bar)
+    frames, dissipated = METHODS[method](eq, y0, taus, h=h, stride=stride, ke_limit=ke_limit, mbar=mbar,
+                                         compiled=compiled, rtol=rtol,
+                                         atol=atol if atol is not None else rtol * p.scene.v0_bar)
     _guard(p, method, h, taus, frames, mbar, ke_limit)
     check_model(p, frames)
-    return taus, frames
+    return taus, frames, dissipated
 
 
 def _guard(p, method: str, dt_tau: float, taus: np.ndarray, frames: np.ndarray, mbar: np.ndarray,

@@ -90,3 +90,95 @@ def rk4_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, p
         if not ke <= ke_limit:  # also true for nan
             return qs, ps, frame + 1
     return qs, ps, n_frames
+
+
+#: The damping force of one overlapping contact: gbar delta^p rate (granlmp.physics.damping), compiled.
+@njit(inline="always")
+def _damping(gbar, p, delta, rate):
+    return gbar * delta**p * rate
+
+
+@njit(cache=True, fastmath=False)
+def damped_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap,
+                         wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p, out):
+    """q'' into ``out`` at displacements q and velocities v (n, 2) of a damped scene; returns the
+    dissipation rate dW/dtau. See Equations.accelerations."""
+    out[:, :] = 0.0
+    power = 0.0
+    for c in range(pair_i.shape[0]):
+        i, j = pair_i[c], pair_j[c]
+        dx = pair_d0[c, 0] + q[j, 0] - q[i, 0]
+        dy = pair_d0[c, 1] + q[j, 1] - q[i, 1]
+        dist = np.sqrt(dx * dx + dy * dy)
+        delta = pair_c[c] - dist
+        if delta > 0.0:
+            rate = -((v[j, 0] - v[i, 0]) * dx + (v[j, 1] - v[i, 1]) * dy) / dist
+            fd = _damping(pair_gbar[c], pair_p[c], delta, rate)
+            power += fd * rate
+            f = (_force(pair_kbar[c], delta) + fd) / dist
+            out[j, 0] += f * dx
+            out[j, 1] += f * dy
+            out[i, 0] -= f * dx
+            out[i, 1] -= f * dy
+    for c in range(wall_bead.shape[0]):
+        b = wall_bead[c]
+        delta = -wall_gap[c] - (q[b, 0] * wall_normal[c, 0] + q[b, 1] * wall_normal[c, 1])
+        if delta > 0.0:
+            rate = -(v[b, 0] * wall_normal[c, 0] + v[b, 1] * wall_normal[c, 1])
+            fd = _damping(wall_gbar[c], wall_p[c], delta, rate)
+            power += fd * rate
+            f = _force(wall_kbar[c], delta) + fd
+            out[b, 0] += f * wall_normal[c, 0]
+            out[b, 1] += f * wall_normal[c, 1]
+    for b in range(out.shape[0]):
+        out[b, 0] *= inv_mbar[b]
+        out[b, 1] *= inv_mbar[b]
+    return power
+
+
+@njit(cache=True, fastmath=False)
+def rk4_frames_damped(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead,
+                      wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p):
+    """:func:`rk4_frames` of a damped scene: the forces depend on the velocities, so each stage takes its own
+    (p, p + h/2 a1, p + h/2 a2, p + h a3), and the dissipated energy W is integrated by the same stages.
+
+    Returns q and p of each frame, W of each frame (n_frames,), and the number of frames computed.
+    """
+    n = q0.shape[0]
+    qs = np.empty((n_frames, n, 2))
+    ps = np.empty((n_frames, n, 2))
+    ws = np.zeros(n_frames)
+    q, p = q0.copy(), p0.copy()
+    qs[0], ps[0] = q, p
+    w = 0.0
+    a1 = np.empty((n, 2))
+    a2 = np.empty((n, 2))
+    a3 = np.empty((n, 2))
+    a4 = np.empty((n, 2))
+    qt = np.empty((n, 2))
+    pt = np.empty((n, 2))
+    args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
+            pair_gbar, pair_p, wall_gbar, wall_p)
+    for frame in range(1, n_frames):
+        for _ in range(stride):
+            w1 = damped_accelerations(q, p, *args, a1)
+            qt[:, :] = q + 0.5 * h * p
+            pt[:, :] = p + 0.5 * h * a1
+            w2 = damped_accelerations(qt, pt, *args, a2)
+            qt[:, :] = q + 0.5 * h * p + 0.25 * h * h * a1
+            pt[:, :] = p + 0.5 * h * a2
+            w3 = damped_accelerations(qt, pt, *args, a3)
+            qt[:, :] = q + h * p + 0.5 * h * h * a2
+            pt[:, :] = p + h * a3
+            w4 = damped_accelerations(qt, pt, *args, a4)
+            q[:, :] = q + h * p + (h * h / 6.0) * (a1 + a2 + a3)
+            p[:, :] = p + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            w += (h / 6.0) * (w1 + 2.0 * w2 + 2.0 * w3 + w4)
+        qs[frame], ps[frame] = q, p
+        ws[frame] = w
+        ke = 0.0
+        for b in range(n):
+            ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
+        if not ke <= ke_limit:  # also true for nan
+            return qs, ps, ws, frame + 1
+    return qs, ps, ws, n_frames
