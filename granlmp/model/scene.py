@@ -25,6 +25,7 @@ from . import units
 from . import validate as v
 from .dissipation import check_materials, damping_from_list
 from .impact import Excitation
+from .loading import Precompression, check_walls
 from .layouts import WALL_NAMES, Bead, Layout, Wall, layout_from_dict
 from .materials import BeadKind, Material
 
@@ -55,6 +56,8 @@ class Scene:
     damping : tuple of Damping
         Normal damping of the contacts of pairs of materials (:mod:`granlmp.model.dissipation`); default
         none: elastic contacts, as in the paper.
+    precompression : Precompression or None
+        A static force on the chains' first beads, held during the run (:mod:`granlmp.model.loading`).
     """
 
     name: str
@@ -65,6 +68,7 @@ class Scene:
     walls: tuple[str, ...] = ("bottom", "top", "right")
     wall_material: str | None = None
     damping: tuple = ()
+    precompression: Precompression | None = None
 
     def __post_init__(self):
         v.name("scene name", self.name)
@@ -87,6 +91,11 @@ class Scene:
             self.material(k.material)  # raises if unknown
         object.__setattr__(self, "damping", damping_from_list(self.damping))
         check_materials(self.damping, {m.name: m for m in self.materials})
+        if isinstance(self.precompression, Mapping):
+            object.__setattr__(self, "precompression", Precompression.from_dict(self.precompression))
+        if self.precompression is not None and not isinstance(self.precompression, Precompression):
+            raise SceneError(f"precompression must be a Precompression, got {self.precompression!r}")
+        check_walls(self.precompression, self.walls)
         # the size first: the checks after it may walk the layout's chains
         n_beads = self.layout.bead_count()
         if n_beads > MAX_BEADS:
@@ -200,6 +209,14 @@ class Scene:
             return self.bead_position(self.striker_chain, 1)
         return self.bead_position(self.excitation.chain, self.excitation.index)
 
+    @property
+    def loaded_beads(self) -> tuple[int, ...]:
+        """0-based positions in ``beads`` of the beads the precompression pushes (the first of every chain);
+        () without one."""
+        if self.precompression is None:
+            return ()
+        return tuple(self.bead_position(c, 1) for c in self.layout.chain_numbers())
+
     def bead_position(self, chain: int, index: int) -> int:
         """0-based position in ``beads`` of bead ``index`` (1-based) of ``chain``."""
         positions = self._positions
@@ -232,6 +249,7 @@ class Scene:
                                    "density_kg_m3": m.density_kg_m3} for m in self.materials},
             "kinds": {k.name: {"radius_m": k.radius_m, "material": k.material} for k in self.kinds},
             **({"damping": [d.to_dict() for d in self.damping]} if self.damping else {}),
+            **({"precompression": self.precompression.to_dict()} if self.precompression else {}),
         }
 
     def to_toml(self, settings=None) -> str:
@@ -247,7 +265,7 @@ class Scene:
     def from_dict(cls, data: Mapping[str, Any]) -> "Scene":
         """Build a scene from plain data (parsed TOML); unknown or missing keys are errors."""
         v.keys("scene file", data, required={"name", "layout", "excitation", "materials", "kinds"},
-               optional={"walls", "run", "damping"})
+               optional={"walls", "run", "damping", "precompression"})
         layout = layout_from_dict(data["layout"])
         walls = v.table("walls", data.get("walls", {}))
         v.keys("[walls]", walls, required=set(), optional={"names", "material"})
@@ -267,7 +285,9 @@ class Scene:
             raise SceneError(f"[walls] names must be a list, got {wall_names!r}")
         return cls(name=data["name"], materials=tuple(materials), kinds=tuple(kinds), layout=layout,
                    excitation=Excitation.from_dict(exc), walls=tuple(wall_names), wall_material=walls.get("material"),
-                   damping=damping_from_list(data.get("damping", [])))
+                   damping=damping_from_list(data.get("damping", [])),
+                   precompression=Precompression.from_dict(data["precompression"]) if "precompression" in data
+                   else None)
 
     @classmethod
     def from_toml(cls, text: str, source: str = "scene") -> "Scene":

@@ -57,16 +57,23 @@ class MotionEnergies:
     def __init__(self, prepared, n_frames: int, block_elements: int = 1 << 18):
         network = prepared.network
         self.network, self.law, self.n_frames, self.done = network, prepared.law, n_frames, 0
-        positions = prepared.position
         n_beads = prepared.n_beads
         n_p, n_w, n_near = network.n_pairs, network.n_wall_contacts, len(network.near_i)
         self.pair_energy = np.empty((n_frames, n_p))
         self.wall_energy = np.empty((n_frames, n_w))
         self.potential = np.empty((n_frames, n_beads))
         self.closing = np.full(n_near, -np.inf)
-        self._pair_d0 = positions[network.pair_j] - positions[network.pair_i]
-        self._near_d0 = positions[network.near_j] - positions[network.near_i]
+        self._pair_d0 = prepared.offsets(network.pair_i, network.pair_j)
+        self._near_d0 = prepared.offsets(network.near_i, network.near_j)
         self._table = bead_terms(network, n_beads)
+        # a precompressed scene's energies are counted from its static state (the positions of t = 0):
+        # each contact's energy less its static one, and the load's potential -F0 . u on the beads it pushes
+        self._static = None
+        if prepared.load is not None:
+            zero = np.zeros((1, n_beads, 2))  # the walls' overlaps at the static state
+            static_overlap = network.pair_contact_m - np.sqrt((self._pair_d0**2).sum(axis=1))
+            self._static = (self.law.energy(network.pair_k, static_overlap),
+                            self.law.energy(network.wall_k, network.wall_overlaps(zero)[0]), prepared.load)
         self._step = max(1, block_elements // max(1, n_p + n_near + n_w))
 
     def _block(self, ux: np.ndarray, uy: np.ndarray, f: slice) -> np.ndarray:
@@ -85,6 +92,10 @@ class MotionEnergies:
                                 + take(by, net.wall_bead, axis=1) * net.wall_normal[:, 1])
         we = self.wall_energy[f]
         self.law.energy(net.wall_k, wd, out=we)
+        if self._static is not None:
+            pair0, wall0, load = self._static
+            pe -= pair0
+            we -= wall0
         near = np.full(len(net.near_i), -np.inf)
         if len(net.near_i):
             dx = near_d0[:, 0] + (take(bx, net.near_j, axis=1) - take(bx, net.near_i, axis=1))
@@ -97,6 +108,8 @@ class MotionEnergies:
         pot.fill(0.0)  # a block computed again (after a failure half-way) must not add its terms twice
         for column in self._table:
             pot += take(terms, column, axis=1)
+        if self._static is not None:
+            pot -= load[:, 0] * bx + load[:, 1] * by
         return near
 
     def extend(self, ux: np.ndarray, uy: np.ndarray, upto: int, threads: int = 1) -> None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -21,6 +21,7 @@ from ..model.scene import Scene
 from .damping import ContactDamping, contact_damping
 from .hertz import HERTZ, HertzLaw
 from .network import ContactNetwork, find_contacts
+from .statics import StaticState, load_forces, static_state
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +42,11 @@ class PreparedScene:
     law : HertzLaw
         The contact law of the network's coefficients.
     network : ContactNetwork
+        The contacts of the unloaded layout; for a precompressed scene with the gaps of the static state
+        (the walls' overlaps).
+    static : StaticState or None
+        A precompressed scene's static equilibrium (:mod:`granlmp.physics.statics`): ``position`` is then
+        the static positions, and every displacement is from them.
     """
 
     scene: Scene
@@ -56,6 +62,7 @@ class PreparedScene:
     index: np.ndarray
     law: HertzLaw
     network: ContactNetwork
+    static: StaticState | None = None
 
     @property
     def n_beads(self) -> int:
@@ -113,6 +120,25 @@ class PreparedScene:
     def damping(self) -> ContactDamping | None:
         """The damping of each contact (:mod:`granlmp.physics.damping`), or None if no contact dissipates."""
         return contact_damping(self)
+
+    def offsets(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Centre offsets r_j - r_i (m) of bead pairs at t = 0, (len(i), 2).
+
+        For a precompressed scene, the layout's offsets plus the static displacements' difference: the
+        static positions themselves, rounded at 0.5 m to 1e-16 m, would carry 1e-10 of a micrometre overlap.
+        """
+        if self.static is None:
+            return self.position[j] - self.position[i]
+        layout = np.array([[b.x_m, b.y_m] for b in self.beads])
+        u = self.static.displacement_m
+        return (layout[j] - layout[i]) + (u[j] - u[i])
+
+    @functools.cached_property
+    def load(self) -> np.ndarray | None:
+        """The precompression's force on each bead (n_beads, 2) N, held during the run; None without one."""
+        if self.scene.precompression is None:
+            return None
+        return _read_only(load_forces(self.scene, self.n_beads))
 
     # ----- roles: what the layout says each bead is
     @functools.cached_property
@@ -226,7 +252,16 @@ def prepare(scene: Scene, law: HertzLaw = HERTZ) -> PreparedScene:
     network = find_contacts(scene, beads, walls, arrays["position"], radius, arrays["E"], arrays["nu"], law,
                             expected=_striker_pairs(scene))
     _refuse_floating(beads, network)
-    return PreparedScene(scene=scene, beads=beads, walls=walls, law=law, network=network, **arrays)
+    static = None
+    if scene.precompression is not None:
+        # the same contacts, from the static positions: the walls' gaps are then their static overlaps
+        static = static_state(scene, beads, arrays["position"], network, law)
+        moved = arrays["position"] + static.displacement_m
+        moved.flags.writeable = False
+        gap = network.wall_gap_m + (static.displacement_m[network.wall_bead] * network.wall_normal).sum(axis=1)
+        gap.flags.writeable = False
+        arrays["position"], network = moved, replace(network, wall_gap_m=gap)
+    return PreparedScene(scene=scene, beads=beads, walls=walls, law=law, network=network, static=static, **arrays)
 
 
 def as_prepared(scene_or_prepared) -> PreparedScene:

@@ -185,18 +185,28 @@ def contact_times(scene) -> list[ContactTime]:
     times: list[ContactTime] = []
     seen: set[tuple] = set()
 
+    # a precompressed contact vibrates about its static overlap delta0: its time is the shorter of the
+    # collision's and half the period pi sqrt(m* / K) of the linearised contact, K = dF/d delta at delta0
+    zero = np.zeros((1, p.n_beads, 2))
+    static = p.static is not None
+    pair0 = np.maximum(net.pair_contact_m - np.sqrt((p.offsets(net.pair_i, net.pair_j) ** 2).sum(axis=1)), 0.0) \
+        if static else np.zeros(net.n_pairs)
+    wall0 = np.maximum(net.wall_overlaps(zero)[0], 0.0) if static else np.zeros(net.n_wall_contacts)
+
     def add_first(groups: np.ndarray, contact) -> None:
         """One ContactTime per distinct row of ``groups`` (contacts in network order), from its first contact."""
         if not len(groups):
             return
         _, first = np.unique(groups, axis=0, return_index=True)
         for n in np.sort(first):
-            label, m_eff, r_eff, e_eff, speed = contact(int(n))
-            key = (label, round(math.log(speed), 9))
+            label, m_eff, r_eff, e_eff, speed, k, delta0 = contact(int(n))
+            key = (label, round(math.log(speed), 9), round(delta0 / r_eff, 12))
             if key not in seen:
                 seen.add(key)
-                t = units.tau_from_seconds(law.contact_time_s(m_eff, r_eff, e_eff, speed), scene.zeta)
-                times.append(ContactTime(label, m_eff, r_eff, e_eff, speed, t))
+                t_s = law.contact_time_s(m_eff, r_eff, e_eff, speed)
+                if delta0 > 0.0:
+                    t_s = min(t_s, math.pi * math.sqrt(m_eff / float(law.stiffness(k, delta0))))
+                times.append(ContactTime(label, m_eff, r_eff, e_eff, speed, float(units.tau_from_seconds(t_s, scene.zeta))))
 
     def speed_keys(speed: np.ndarray) -> np.ndarray:
         """An integer per speed, equal for speeds of equal key round(math.log(speed), 9) (the listing's key)."""
@@ -214,21 +224,29 @@ def contact_times(scene) -> list[ContactTime]:
         m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
         r_eff = radius[i] * radius[j] / (radius[i] + radius[j])
         e_eff = law.effective_modulus(e[i], nu[i], e[j], nu[j])
-        return f"{ki}-{kj}", m_eff, r_eff, e_eff, float(pair_speed[n])
+        return f"{ki}-{kj}", m_eff, r_eff, e_eff, float(pair_speed[n]), net.pair_k[n], float(pair0[n])
 
     # A kind fixes a bead's mass, radius and material, so kinds and speed fix the contact time.
     add_first(np.column_stack([np.minimum(code[i_all], code[j_all]), np.maximum(code[i_all], code[j_all]),
-                               speed_keys(pair_speed)]), pair)
+                               speed_keys(pair_speed)] + ([_keys(pair0)] if static else [])), pair)
 
     def wall(n):
         bead, w = int(net.wall_bead[n]), int(net.wall_index[n])
         wm = scene.material(walls[w].material)
         e_eff = law.effective_modulus(e[bead], nu[bead], wm.youngs_modulus_pa, wm.poisson_ratio)
         return (f"{beads[bead].kind}-wall:{walls[w].name}", mass[bead], radius[bead], e_eff,
-                float(speeds[bead]))
+                float(speeds[bead]), net.wall_k[n], float(wall0[n]))
 
-    add_first(np.column_stack([code[net.wall_bead], net.wall_index, speed_keys(speeds[net.wall_bead])]), wall)
+    add_first(np.column_stack([code[net.wall_bead], net.wall_index, speed_keys(speeds[net.wall_bead])]
+                              + ([_keys(wall0)] if static else [])), wall)
     return sorted(times, key=lambda c: c.time_tau)
+
+
+def _keys(values: np.ndarray) -> np.ndarray:
+    """An integer per value, equal for values equal to 12 significant digits (static overlaps that differ
+    only by rounding share one contact time)."""
+    rounded = np.array([float(f"{v:.12g}") for v in values.tolist()])
+    return np.unique(rounded, return_inverse=True)[1].ravel().astype(np.int64)
 
 
 def heavy_contact_time_tau(scene) -> float:

@@ -237,6 +237,16 @@ def _pair_coeffs(p: PreparedScene, types: list[dict]) -> list[dict] | None:
     return out
 
 
+def _load(p: PreparedScene) -> dict | None:
+    """The precompression's held force: the group of beads it pushes and the force (N) on each, or None."""
+    if p.load is None:
+        return None
+    beads = np.flatnonzero(np.any(p.load != 0.0, axis=1))
+    fx, fy = p.load[beads[0]]
+    return {"ids": _id_ranges(beads + 1), "count": len(beads), "fx": _num(fx), "fy": _num(fy),
+            "residual": f"{p.static.residual_n:.2g}", "f0": _num(p.scene.precompression.force_n)}
+
+
 def _neighbour_check_every(p: PreparedScene, settings: RunSettings, skin: float) -> int:
     """Steps between neighbour-list checks: a bead moves less than a quarter skin in that many steps.
 
@@ -266,9 +276,10 @@ def _atoms_and_types(p: PreparedScene) -> tuple[list[dict], list[dict]]:
     for bead in p.beads:
         material_types.setdefault(bead.material, len(material_types) + 1)
     mats = {m.name: m for m in p.scene.materials}
+    # the prepared positions: the layout's, or a precompressed scene's static ones
     atoms = [{"id": n + 1, "type": material_types[bead.material], "diameter": _num(2.0 * bead.radius_m),
-              "density": _num(mats[bead.material].density_kg_m3), "x": _num(bead.x_m), "y": _num(bead.y_m)}
-             for n, bead in enumerate(p.beads)]
+              "density": _num(mats[bead.material].density_kg_m3), "x": _num(x), "y": _num(y)}
+             for n, (bead, (x, y)) in enumerate(zip(p.beads, p.position.tolist()))]
     types = [{"id": t, "material": name, "E": _num(mats[name].youngs_modulus_pa), "nu": _num(mats[name].poisson_ratio)}
              for name, t in material_types.items()]
     return atoms, types
@@ -351,6 +362,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
         "types": types,
         "hertz_kn": _pair_style(p, types),
         "pair_coeffs": _pair_coeffs(p, types),
+        "load": _load(p),
         "groups": groups,
         "walls": walls,
         "n_scene_walls": len(p.walls),

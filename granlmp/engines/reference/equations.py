@@ -61,11 +61,17 @@ class Equations:
     pair_p: np.ndarray | None = None
     wall_gbar: np.ndarray | None = None
     wall_p: np.ndarray | None = None
+    load: np.ndarray | None = None        # (n, 2) held force on each bead (precompression), as kbar scales k
 
     @property
     def damped(self) -> bool:
         """Whether any contact dissipates (the forces then depend on the velocities too)."""
         return self.pair_gbar is not None
+
+    @property
+    def general(self) -> bool:
+        """Whether the scene needs the general kernels (damped contacts or a held load)."""
+        return self.damped or self.load is not None
 
     @classmethod
     def of(cls, scene) -> "Equations":
@@ -75,6 +81,9 @@ class Equations:
         r1, zeta = scene.r1_m, scene.zeta
         m1 = p.mass[reference_bead(p)]
         pos = p.position / r1
+        # a precompressed scene's offsets come from the layout and the static displacements (PreparedScene.offsets)
+        pair_d0 = (pos[network.pair_j] - pos[network.pair_i] if p.static is None
+                   else p.offsets(network.pair_i, network.pair_j) / r1)
         scale = units.hertz_coefficient_scale(r1, zeta, m1)
         damping = {}
         if p.damping is not None:
@@ -83,8 +92,10 @@ class Equations:
             g_scale = lambda g, e: g * r1**e / (np.sqrt(zeta) * m1)  # noqa: E731
             damping = {"pair_gbar": g_scale(d.pair_g, d.pair_p), "pair_p": d.pair_p,
                        "wall_gbar": g_scale(d.wall_g, d.wall_p), "wall_p": d.wall_p}
+        if p.load is not None:   # a force F in the units of kbar delta^1.5: F / (m1 R1 zeta)
+            damping["load"] = p.load / (m1 * r1 * zeta)
         return cls(n=p.n_beads, pair_i=network.pair_i, pair_j=network.pair_j,
-                   pair_d0=pos[network.pair_j] - pos[network.pair_i], pair_c=network.pair_contact_m / r1,
+                   pair_d0=pair_d0, pair_c=network.pair_contact_m / r1,
                    pair_kbar=network.pair_k * scale, wall_bead=network.wall_bead,
                    wall_normal=network.wall_normal, wall_gap=network.wall_gap_m / r1,
                    wall_kbar=network.wall_k * scale, inv_mbar=m1 / p.mass, law=p.law, **damping)
@@ -119,15 +130,19 @@ class Equations:
         ay = np.bincount(self.pair_j, fy, n) - np.bincount(self.pair_i, fy, n)
         ax += np.bincount(self.wall_bead, f_wall * self.wall_normal[:, 0], n)
         ay += np.bincount(self.wall_bead, f_wall * self.wall_normal[:, 1], n)
+        if self.load is not None:
+            ax, ay = ax + self.load[:, 0], ay + self.load[:, 1]
         return np.stack([ax * self.inv_mbar, ay * self.inv_mbar], axis=1), power
 
     def rhs(self, tau: float, y: np.ndarray) -> np.ndarray:
         """dy/dtau for the flat state y = [q, q'] (and, for a damped scene, the dissipated energy W last)."""
         half = 2 * self.n
         q = y[:half].reshape(self.n, 2)
-        if not self.damped:
+        if not self.general:
             return np.concatenate([y[half:], self.accelerations(q).ravel()])
         v = y[half:2 * half].reshape(self.n, 2)
+        if not self.damped:
+            return np.concatenate([y[half:], self.accelerations(q, v).ravel()])
         a, power = self._forces(q, v)
         return np.concatenate([y[half:2 * half], a.ravel(), [power]])
 
@@ -141,10 +156,14 @@ class Equations:
                 as_f(self.wall_gap), as_f(self.wall_kbar), as_f(self.inv_mbar))
 
     @property
-    def damping_args(self) -> tuple:
-        """The damping arrays the compiled damped kernels take after :attr:`kernel_args`."""
+    def general_args(self) -> tuple:
+        """The arrays the general kernels take after :attr:`kernel_args`: damping (zeros where elastic), load."""
         as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
-        return as_f(self.pair_gbar), as_f(self.pair_p), as_f(self.wall_gbar), as_f(self.wall_p)
+        n_p, n_w = len(self.pair_i), len(self.wall_bead)
+        damped = self.damped
+        return (as_f(self.pair_gbar) if damped else np.zeros(n_p), as_f(self.pair_p) if damped else np.zeros(n_p),
+                as_f(self.wall_gbar) if damped else np.zeros(n_w), as_f(self.wall_p) if damped else np.zeros(n_w),
+                as_f(self.load).reshape(-1, 2) if self.load is not None else np.zeros((self.n, 2)))
 
     def compiled_rhs(self):
         """The same rhs with the compiled acceleration kernel."""
@@ -152,14 +171,14 @@ class Equations:
 
         args, n, half = self.kernel_args, self.n, 2 * self.n
         acc = np.empty((n, 2))
-        if self.damped:
-            args = args + self.damping_args
+        if self.general:
+            args, damped = args + self.general_args, self.damped
 
-            def damped_rhs(tau, y):
-                power = kernels.damped_accelerations(y[:half].reshape(n, 2), y[half:2 * half].reshape(n, 2), *args,
-                                                     acc)
-                return np.concatenate([y[half:2 * half], acc.ravel(), [power]])
-            return damped_rhs
+            def general_rhs(tau, y):
+                power = kernels.general_accelerations(y[:half].reshape(n, 2), y[half:2 * half].reshape(n, 2), *args,
+                                                      acc)
+                return np.concatenate([y[half:2 * half], acc.ravel()] + ([[power]] if damped else []))
+            return general_rhs
 
         def rhs(tau, y):
             kernels.accelerations(y[:half].reshape(n, 2), *args, acc)

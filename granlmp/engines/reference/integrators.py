@@ -37,9 +37,10 @@ def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_
     if compiled:
         from . import kernels
         q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
-        if eq.damped:
-            qs, ps, ws, n_done = kernels.rk4_frames_damped(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args,
-                                                           *eq.damping_args)
+        if eq.general:
+            qs, ps, ws, n_done = kernels.rk4_frames_general(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args,
+                                                            *eq.general_args)
+            ws = ws if eq.damped else None
         else:
             qs, ps, n_done = kernels.rk4_frames(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args)
             ws = None

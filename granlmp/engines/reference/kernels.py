@@ -99,11 +99,12 @@ def _damping(gbar, p, delta, rate):
 
 
 @njit(cache=True, fastmath=False)
-def damped_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap,
-                         wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p, out):
-    """q'' into ``out`` at displacements q and velocities v (n, 2) of a damped scene; returns the
-    dissipation rate dW/dtau. See Equations.accelerations."""
-    out[:, :] = 0.0
+def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap,
+                          wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p, load, out):
+    """q'' into ``out`` at displacements q and velocities v (n, 2) of a damped or loaded scene (damping
+    gbar = 0 where a contact is elastic, load the held force on each bead); returns the dissipation rate
+    dW/dtau. See Equations.accelerations."""
+    out[:, :] = load
     power = 0.0
     for c in range(pair_i.shape[0]):
         i, j = pair_i[c], pair_j[c]
@@ -137,9 +138,10 @@ def damped_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_
 
 
 @njit(cache=True, fastmath=False)
-def rk4_frames_damped(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead,
-                      wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p):
-    """:func:`rk4_frames` of a damped scene: the forces depend on the velocities, so each stage takes its own
+def rk4_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar,
+                       wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p,
+                       load):
+    """:func:`rk4_frames` of a damped or loaded scene: the forces depend on the velocities, so each stage takes its own
     (p, p + h/2 a1, p + h/2 a2, p + h a3), and the dissipated energy W is integrated by the same stages.
 
     Returns q and p of each frame, W of each frame (n_frames,), and the number of frames computed.
@@ -158,19 +160,19 @@ def rk4_frames_damped(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pai
     qt = np.empty((n, 2))
     pt = np.empty((n, 2))
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
-            pair_gbar, pair_p, wall_gbar, wall_p)
+            pair_gbar, pair_p, wall_gbar, wall_p, load)
     for frame in range(1, n_frames):
         for _ in range(stride):
-            w1 = damped_accelerations(q, p, *args, a1)
+            w1 = general_accelerations(q, p, *args, a1)
             qt[:, :] = q + 0.5 * h * p
             pt[:, :] = p + 0.5 * h * a1
-            w2 = damped_accelerations(qt, pt, *args, a2)
+            w2 = general_accelerations(qt, pt, *args, a2)
             qt[:, :] = q + 0.5 * h * p + 0.25 * h * h * a1
             pt[:, :] = p + 0.5 * h * a2
-            w3 = damped_accelerations(qt, pt, *args, a3)
+            w3 = general_accelerations(qt, pt, *args, a3)
             qt[:, :] = q + h * p + 0.5 * h * h * a2
             pt[:, :] = p + h * a3
-            w4 = damped_accelerations(qt, pt, *args, a4)
+            w4 = general_accelerations(qt, pt, *args, a4)
             q[:, :] = q + h * p + (h * h / 6.0) * (a1 + a2 + a3)
             p[:, :] = p + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
             w += (h / 6.0) * (w1 + 2.0 * w2 + 2.0 * w3 + w4)

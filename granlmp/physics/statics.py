@@ -1,0 +1,152 @@
+"""The static state of a precompressed scene: where the beads sit when the load is balanced by the contacts.
+
+SPEC sec. 5: a static axial force F0 on the chains' first beads, held by the right wall. In a 1D chain every
+contact then carries F0, with the overlap delta0 = (F0 / k)^(2/3) (the wall's with k_w); in 2D the state is
+not uniform (the coupling beads push the chains into the walls), so it is solved here for any network:
+Newton's method on the force balance R(u) = F_contacts(u) + F_load = 0 of the exact 2D Hertz network
+(centre distances, the geometric stiffness of compressed pairs included), from the solution of the same
+network with linear springs of the stiffness F0 gives a 1D contact, with a backtracking line search on |R|.
+Both engines start from this one solution (the prepared scene's positions are its positions).
+
+Its residual is kept in the prepared scene and must be below :data:`RESIDUAL_RTOL` of F0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SceneError
+
+#: The static solve's target: the largest net force on any bead, relative to F0 (the rounding floor of Hertz
+#: forces from centre distances: an overlap of 1e-6 m read off 0.025 m carries about 4e-12 of itself).
+RESIDUAL_RTOL = 1e-11
+#: What a static state must reach to be used at all (the issue's bound; the solve normally ends far below).
+ACCEPT_RTOL = 1e-10
+MAX_ITERATIONS = 60
+
+
+@dataclass(frozen=True, eq=False)
+class StaticState:
+    """The solution: displacements from the unloaded layout (n, 2) m, the largest net force left on a bead
+    (N), and the Newton iterations it took."""
+
+    displacement_m: np.ndarray
+    residual_n: float
+    iterations: int
+
+
+def load_forces(scene, n_beads: int) -> np.ndarray:
+    """The precompression's force on each bead (n, 2) N: F0 along +x on the first bead of every chain."""
+    load = np.zeros((n_beads, 2))
+    if scene.precompression is not None:
+        load[list(scene.loaded_beads), 0] = scene.precompression.force_n
+    return load
+
+
+def _net_force(net, law, d0, u, load):
+    """Net force (n, 2) on every bead at displacements u: contacts plus load."""
+    n = len(u)
+    d = d0 + (u[net.pair_j] - u[net.pair_i])
+    dist = np.sqrt((d * d).sum(axis=1))
+    f = law.force(net.pair_k, net.pair_contact_m - dist) / dist
+    fx, fy = f * d[:, 0], f * d[:, 1]
+    out = load.copy()
+    out[:, 0] += np.bincount(net.pair_j, fx, n) - np.bincount(net.pair_i, fx, n)
+    out[:, 1] += np.bincount(net.pair_j, fy, n) - np.bincount(net.pair_i, fy, n)
+    fw = law.force(net.wall_k, net.wall_overlaps(u))
+    out[:, 0] += np.bincount(net.wall_bead, fw * net.wall_normal[:, 0], n)
+    out[:, 1] += np.bincount(net.wall_bead, fw * net.wall_normal[:, 1], n)
+    return out
+
+
+def _stiffness(net, law, d0, u, linear_k=None):
+    """K = -dF/du (2n x 2n, sparse): each compressed pair's normal stiffness and geometric term, each wall
+    contact's normal stiffness. ``linear_k``: springs of these stiffnesses along the t = 0 normals instead."""
+    from scipy.sparse import coo_matrix
+
+    n = len(u)
+    d = d0 + (u[net.pair_j] - u[net.pair_i])
+    dist = np.sqrt((d * d).sum(axis=1))
+    normal = d / dist[:, None]
+    nn = normal[:, :, None] * normal[:, None, :]
+    if linear_k is None:
+        delta = net.pair_contact_m - dist
+        stiff = law.stiffness(net.pair_k, delta)
+        geometric = law.force(net.pair_k, delta) / dist
+        block = stiff[:, None, None] * nn - geometric[:, None, None] * (np.eye(2) - nn)
+        wall_stiff = law.stiffness(net.wall_k, net.wall_overlaps(u))
+    else:
+        pair_lin, wall_lin = linear_k
+        block = pair_lin[:, None, None] * nn
+        wall_stiff = wall_lin
+    rows, cols, vals = [], [], []
+
+    def add(a, b, blocks, sign):
+        for r in range(2):
+            for c in range(2):
+                rows.append(2 * a + r)
+                cols.append(2 * b + c)
+                vals.append(sign * blocks[:, r, c])
+    i, j = net.pair_i, net.pair_j
+    add(i, i, block, 1.0)
+    add(j, j, block, 1.0)
+    add(i, j, block, -1.0)
+    add(j, i, block, -1.0)
+    wn = net.wall_normal
+    add(net.wall_bead, net.wall_bead, wall_stiff[:, None, None] * (wn[:, :, None] * wn[:, None, :]), 1.0)
+    return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(2 * n, 2 * n)).tocsr()
+
+
+def _solve(k, rhs):
+    """k x = rhs with a tiny diagonal shift: directions no contact holds (a straight chain's y) carry no
+    load and stay where they are."""
+    from scipy.sparse import identity
+    from scipy.sparse.linalg import spsolve
+
+    diag = np.abs(k.diagonal())
+    shift = 1e-12 * (diag.max() if diag.size and diag.max() > 0 else 1.0)
+    return spsolve((k + shift * identity(k.shape[0], format="csr")).tocsc(), rhs)
+
+
+def static_state(scene, beads, position: np.ndarray, network, law) -> StaticState:
+    """The static equilibrium of ``scene``'s beads (unloaded positions ``position`` (n, 2) m) under its
+    precompression, on the contact ``network`` of the unloaded layout; SceneError if there is none."""
+    f0 = scene.precompression.force_n
+    n = len(position)
+    load = load_forces(scene, n)
+    net = network
+    d0 = position[net.pair_j] - position[net.pair_i]
+    # start: the network with linear springs of a contact carrying F0, K_lin = (3/2) k^(2/3) F0^(1/3)
+    lin = (1.5 * net.pair_k ** (2 / 3) * f0 ** (1 / 3), 1.5 * net.wall_k ** (2 / 3) * f0 ** (1 / 3))
+    u = np.zeros((n, 2))
+    u = u + _solve(_stiffness(net, law, d0, u, lin), load.ravel()).reshape(n, 2)
+    residual = _net_force(net, law, d0, u, load)
+    size = np.abs(residual).max()
+    for iteration in range(1, MAX_ITERATIONS + 1):
+        if size <= RESIDUAL_RTOL * f0:
+            return StaticState(displacement_m=u, residual_n=float(size), iterations=iteration - 1)
+        step = _solve(_stiffness(net, law, d0, u), residual.ravel()).reshape(n, 2)
+        scale = 1.0
+        while True:   # backtrack until the largest net force falls (Newton's full step, near the solution)
+            trial = u + scale * step
+            r_trial = _net_force(net, law, d0, trial, load)
+            s_trial = np.abs(r_trial).max()
+            if s_trial < size or scale < 1e-6:
+                break
+            scale *= 0.5
+        if not s_trial < size:
+            break
+        stalled = s_trial > 0.5 * size and s_trial <= ACCEPT_RTOL * f0   # at the rounding floor: done
+        u, residual, size = trial, r_trial, s_trial
+        if stalled:
+            return StaticState(displacement_m=u, residual_n=float(size), iterations=iteration)
+    if size <= ACCEPT_RTOL * f0:
+        return StaticState(displacement_m=u, residual_n=float(size), iterations=MAX_ITERATIONS)
+    worst = int(np.argmax(np.abs(residual).max(axis=1)))
+    b = beads[worst]
+    raise SceneError(f"the precompression of {f0:g} N has no static equilibrium on this arrangement: after "
+                     f"{iteration} Newton steps chain {b.chain} bead {b.index} still feels {size:.3g} N "
+                     f"(a bead the load pushes that no contact holds?)")
