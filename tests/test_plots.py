@@ -101,10 +101,10 @@ def test_cli_plot_and_summary(runs, tmp_path):
     r = cli("plot", str(h5), "--out", str(tmp_path / "figs"), "--format", "svg", "--si")
     assert r.returncode == 0, r.stderr
     # len(STANDARD_FIGURES) - 3: one chain has no equipartition, spacetime-vy, energy-share
-    assert "4 figures of chain-1d" in r.stdout
+    assert "5 figures of chain-1d" in r.stdout
     # (another process drew them: the files are checked here, what the same functions draw in
     # test_every_standard_figure)
-    for stem in ("velocities", "spacetime-vx", "spacetime-ke", "end-energies"):
+    for stem in ("layout", "velocities", "spacetime-vx", "spacetime-ke", "end-energies"):
         assert_file_is_a_figure(tmp_path / "figs" / f"{stem}.svg", "svg")
     r = cli("summary", str(h5), "--json")
     assert r.returncode == 0, r.stderr
@@ -147,3 +147,35 @@ def test_cli_refusals(runs, tmp_path, args, message):
     assert r.returncode == 2
     assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
+
+
+def test_the_layout_figure_draws_every_bead_and_wall_to_scale(tmp_path, saved_figures):
+    """One circle per bead at its centre with its radius (mm), a line per wall at its position, an arrow per
+    moving bead: a hexagonal strip with a striker and a precompression."""
+    import granlmp
+    from granlmp.model.loading import Precompression
+
+    scene = granlmp.with_striker(granlmp.hexagonal_strip(3, 6), "heavy", gap_m=1e-3).with_changes(
+        walls=("bottom", "top", "right"), precompression=Precompression(5.0))
+    path = plots.layout(scene, tmp_path / "layout.png")
+    fig = saved_figures[path]
+    ax = fig.axes[0]
+    p = granlmp.prepare(scene)
+    from matplotlib.collections import PatchCollection
+
+    circles = [path.vertices for coll in ax.collections if isinstance(coll, PatchCollection)
+               for path in coll.get_paths()]
+    assert len(circles) == p.n_beads
+    drawn = sorted((round(float((v[:, 0].max() + v[:, 0].min()) / 2), 6), round(float((v[:, 1].max() + v[:, 1].min()) / 2), 6),
+                    round(float((v[:, 0].max() - v[:, 0].min()) / 2), 6)) for v in circles)
+    expected = sorted((round(float(x * 1e3), 6), round(float(y * 1e3), 6), round(float(r * 1e3), 6))
+                      for (x, y), r in zip(p.position, p.radius))
+    np.testing.assert_allclose(drawn, expected, atol=1e-6)
+    walls = [line for line in ax.get_lines() if line.get_linewidth() == 4 and len(line.get_xdata())]
+    at = sorted(set(np.round(np.r_[[line.get_xdata()[0] for line in walls if line.get_xdata()[0] ==
+                                    line.get_xdata()[1]], [line.get_ydata()[0] for line in walls
+                                                           if line.get_ydata()[0] == line.get_ydata()[1]]], 9)))
+    expected = sorted(np.round([w.position_m * 1e3 for w in p.walls], 9))
+    assert at == expected
+    arrows = [t for t in ax.texts if getattr(t, "arrow_patch", None) is not None]
+    assert len(arrows) == len(p.moving_beads) + len(p.scene.loaded_beads)

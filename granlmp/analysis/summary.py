@@ -27,6 +27,7 @@ class Summary:
     final_share_coupling: float
     vy_near_over_far: float       # mean max|vy| of beads 2-5 over that of the last 5 beads, primary pulse (nan in 1D)
     energy_drift: float
+    dissipated_fraction: float = math.nan   # energy the damping took by the end, of E0 (nan: elastic contacts)
 
     def as_dict(self) -> dict:
         """The fields; quantities that do not apply to the scene (nan) are None, so the dict is valid JSON."""
@@ -44,8 +45,12 @@ class Summary:
             ("final energy share", f"excited {self.final_share_excited:.3f}, absorbing "
                                    f"{self.final_share_absorbing:.3f}, coupling {self.final_share_coupling:.3f}"),
             ("S-wave reach: max|vy| beads 2-5 / last 5", f"{self.vy_near_over_far:.3g}"),
-            ("energy drift max |E/E0 - 1|", f"{self.energy_drift:.2e}"),
         ]
+        if math.isfinite(self.dissipated_fraction):
+            rows += [("dissipated by the end", f"{self.dissipated_fraction:.1%} of E0"),
+                     ("energy balance max |(E + dissipated)/E0 - 1|", f"{self.energy_drift:.2e}")]
+        else:
+            rows.append(("energy drift max |E/E0 - 1|", f"{self.energy_drift:.2e}"))
         width = max(len(k) for k, _ in rows)
         return "\n".join([f"{self.scene} ({self.engine})"] + [f"  {k:<{width}}  {v}" for k, v in rows])
 
@@ -76,4 +81,6 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
         final_share_absorbing=float(sum(share[c][-1] for c in q.other_chains(series) if c in share)),
         final_share_coupling=float(sum(share[c][-1] for c in coupling)) if coupling else 0.0,
         vy_near_over_far=ratio(float(reach[1:5].mean()), far),
-        energy_drift=q.energy_drift(series))
+        energy_drift=q.energy_drift(series),
+        dissipated_fraction=(float(series.dissipated_energy[-1] / series.balance_energy[0])
+                             if series.dissipated_energy is not None else math.nan))

@@ -87,8 +87,24 @@ def _summary(series, engine_line: str, out: Path) -> str:
     from ..analysis import refined_peak as peak
     from ..io.rundir import SERIES_FILE
 
-    lines = [f"{series.scene.name}: {series.n_frames} frames to tau = {series.tau[-1]:.6g}, {engine_line}",
-             f"  max relative energy drift {energy_drift(series):.2e}"]
+    from ..physics.guards import INTEGRATED_WITH_MOTION
+
+    lines = [f"{series.scene.name}: {series.n_frames} frames to tau = {series.tau[-1]:.6g}, {engine_line}"]
+    static = series.prepared.static
+    if static is not None:
+        f0 = series.scene.precompression.force_n
+        lines.append(f"  precompressed by F0 = {f0:g} N: static state balanced to {static.residual_n:.2g} N "
+                     f"({static.residual_n / f0:.1g} F0)")
+    if series.dissipated_energy is None:
+        lines.append(f"  max relative energy drift {energy_drift(series):.2e}")
+    else:
+        e0 = series.balance_energy[0]
+        lines.append(f"  dissipated {series.dissipated_energy[-1] / e0:.1%} of E0 = {e0:.4g} J")
+        if series.attrs.get("dissipated_energy_method") == INTEGRATED_WITH_MOTION:
+            lines.append(f"  max relative drift of kinetic + contact + dissipated energy {energy_drift(series):.2e}")
+        else:
+            lines.append(f"  kinetic + contact + dissipated energy within {energy_drift(series):.2e} of E0 (the "
+                         f"dissipated energy summed over the frames afterwards: denser frames tighten it)")
     if pulse_arrived(series):
         f, t = peak(series.tau, series.transmitted_force)
         lines.append(f"  peak transmitted force {f:.4g} N at tau = {t:.4g}")

@@ -188,13 +188,16 @@ class Series:
 
     @classmethod
     def from_h5(cls, path: str | Path) -> "Series":
-        """Read a ``series.h5`` written by :meth:`to_h5` (its scene prepared once, here)."""
+        """Read a ``series.h5`` written by :meth:`to_h5` (its scene prepared once, here), or the one in a run
+        directory."""
         import h5py
 
         from ..model.scene import Scene
         from ..physics.prepared import prepare
 
         path = Path(path)
+        if path.is_dir() and (path / "series.h5").is_file():
+            path = path / "series.h5"
         try:
             f = h5py.File(path, "r")
         except (OSError, FileNotFoundError) as exc:

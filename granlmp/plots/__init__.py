@@ -1,6 +1,7 @@
 """The plots layer: figures of series, of comparisons and of studies (matplotlib, no display needed).
 
     common    units of the axes (the paper's or SI), atomic saving, chain names
+    arrangement  the layout figure: a scene to scale (beads, walls, impact, load)
     series    the paper's figures of one series (velocities, space-time maps, end energies, shares)
     compare   two series of one scene overlaid (DEM against reference)
     studies   work-precision (granlmp bench) and stability maps (granlmp stress)
@@ -16,6 +17,7 @@ FORMATS = ("png", "pdf", "svg")
 
 _LAZY = {
     "overlay": "compare",
+    "layout": "arrangement",
     **dict.fromkeys(["SPACE_TIME_QUANTITIES", "STANDARD_FIGURES", "end_energies", "energy_share", "equipartition",
                      "plot_series", "space_time", "transmitted_forces", "transverse_reach", "velocities"], "series"),
 }

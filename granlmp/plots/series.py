@@ -277,6 +277,7 @@ def transverse_reach(series_list, path, labels=None) -> Path:
 
 #: The figures :func:`plot_series` writes: file stem -> what it shows.
 STANDARD_FIGURES = {
+    "layout": "the arrangement to scale: beads, walls, impact, load",
     "velocities": "vx, vy of every heavy bead (Fig. 2)",
     "equipartition": "both chains' peak vx against bead index",
     "spacetime-vx": "bead x time map of vx (Fig. 3)",
@@ -294,7 +295,10 @@ def plot_series(series, out_dir, *, fmt: str = "png", si: bool = False, progress
     out_dir = Path(out_dir)
     # a single chain has neither S waves nor a second chain to share with
     transverse = analysis.other_chain(series) is not None
+    from .arrangement import layout
+
     jobs = {
+        "layout": lambda p: layout(series, p),
         "velocities": lambda p: velocities(series, p, si=si),
         "equipartition": lambda p: equipartition(series, p),
         "spacetime-vx": lambda p: space_time(series, p, "vx", si=si),
