@@ -53,3 +53,70 @@ def test_readme_sweep_file_is_a_valid_sweep(tmp_path):
     path.write_text(block)
     sweep = load_sweep(path)
     assert len(sweep.points) == 2 * 2 * 1 + 1     # the grid's 4 and one explicit point
+
+
+# ----- the section "Beyond the paper": scene-file fragments and the builders' example
+SCENE_BLOCK_START = 'name = "paper-heterogeneous"'
+
+
+def fragment_blocks() -> list[str]:
+    """The README's TOML blocks that are neither the sweep file nor the scene file: parts of a scene file."""
+    return [b for b in toml_blocks() if not b.startswith(SCENE_BLOCK_START) and "[[grid]]" not in b]
+
+
+def completed(fragment: dict, base: dict) -> dict:
+    """The README's convention: a fragment's tables replace the scene file's of the same name whole, and its
+    [materials.X] and [kinds.X] tables add materials and kinds to the scene file's."""
+    import copy
+
+    data = copy.deepcopy(base)
+    for key, value in fragment.items():
+        if key in ("materials", "kinds"):
+            data[key].update(value)
+        else:
+            data[key] = value
+    return data
+
+
+def test_readme_scene_fragments_load_and_prepare(tmp_path):
+    """Every scene-file fragment of the README, completed with the README's scene file, is a valid scene whose
+    beads can be placed; the CSV block is the bead file a fragment names."""
+    import tomllib
+
+    import tomli_w
+
+    from granlmp import prepare
+
+    text = README.read_text()
+    base = tomllib.loads(next(b for b in toml_blocks() if b.startswith(SCENE_BLOCK_START)))
+    for csv in re.findall(r"```csv\n(.*?)```", text, re.S):
+        (tmp_path / "beads.csv").write_text(csv)
+    fragments = fragment_blocks()
+    assert len(fragments) >= 8      # N chains, hexagonal, bead list, bead file, impact, striker, damping, load
+    names, layouts = [], set()
+    for block in fragments:
+        fragment = tomllib.loads(block)
+        path = tmp_path / f"{fragment['name']}.toml"
+        path.write_text(tomli_w.dumps(completed(fragment, base)))
+        scene, _ = load(path)
+        assert scene.name == fragment["name"] and scene != preset("paper-heterogeneous")
+        prepare(scene)   # overlaps, floating beads and a precompression without equilibrium are refused here
+        names.append(scene.name)
+        layouts.add(type(scene.layout).__name__)
+    assert len(set(names)) == len(names)
+    assert layouts == {"ChannelLayout", "HexagonalLayout", "ListedLayout"}
+
+
+def test_readme_builders_example_runs(tmp_path):
+    """The Python example of the section (the second python block): builders, a layout figure and a short
+    RK4 run of a damped scene, no LAMMPS."""
+    import subprocess
+    import sys
+
+    code = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)[1]
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "static state balanced to" in r.stdout and "of E0" in r.stdout
+    assert "['chain', 'striker']" in r.stdout
+    assert (tmp_path / "three-chains.png").is_file()
+    assert (tmp_path / "runs" / "damped" / "series.h5").is_file()

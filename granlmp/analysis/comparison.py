@@ -104,7 +104,7 @@ def compare(a, b) -> Comparison:
         max_dv_heavy=float(dv[:, heavy].max()), max_dv_all=float(dv.max()),
         max_dv_light=float(dv[:, ~heavy].max()) if (~heavy).any() else math.nan,
         worst_bead=f"{worst.chain}:{worst.index}",
-        peak_force_a_n=fa, peak_force_b_n=fb, peak_force_rel_error=(fa - fb) / fb,
+        peak_force_a_n=fa, peak_force_b_n=fb, peak_force_rel_error=(fa - fb) / fb if fb > 0 else math.nan,
         peak_tau_a=ta_peak, peak_tau_b=tb_peak, arrival_shift_tau=ta_peak - tb_peak,
         energy_drift_a=energy_drift(a), energy_drift_b=energy_drift(b))
 

@@ -8,7 +8,10 @@ Newton's method on the force balance R(u) = F_contacts(u) + F_load = 0 of the ex
 network with linear springs of the stiffness F0 gives a 1D contact, with a backtracking line search on |R|.
 Both engines start from this one solution (the prepared scene's positions are its positions).
 
-Its residual is kept in the prepared scene and must be below :data:`RESIDUAL_RTOL` of F0.
+Its residual (the largest net force left on a bead) is kept in the prepared scene; the solve aims at
+:data:`RESIDUAL_RTOL` of F0 and refuses a state above :data:`ACCEPT_RTOL`. LAMMPS reads the static positions
+as SI coordinates, whose rounding near 0.5 m (5.5e-17 m) adds about 3e-10 N to its residual whatever F0:
+above 1e-10 F0 for loads below a few newtons (validation/general_systems.md, section 1b).
 """
 
 from __future__ import annotations
@@ -61,9 +64,13 @@ def _net_force(net, law, d0, u, load):
     return out
 
 
-def _stiffness(net, law, d0, u, linear_k=None):
+def _stiffness(net, law, d0, u, linear_k=None, floor_m=0.0):
     """K = -dF/du (2n x 2n, sparse): each compressed pair's normal stiffness and geometric term, each wall
-    contact's normal stiffness. ``linear_k``: springs of these stiffnesses along the t = 0 normals instead."""
+    contact's normal stiffness. ``linear_k``: springs of these stiffnesses along the t = 0 normals instead.
+
+    Contacts at an overlap below ``floor_m`` (m; open ones too) get the stiffness of that overlap: Hertz's
+    stiffness vanishes at zero overlap, so a bead that must press a contact it only touches (a chain bead
+    onto a wall it touches at t = 0) would get no Newton step at all; the residual stays exact."""
     from scipy.sparse import coo_matrix
 
     n = len(u)
@@ -73,10 +80,10 @@ def _stiffness(net, law, d0, u, linear_k=None):
     nn = normal[:, :, None] * normal[:, None, :]
     if linear_k is None:
         delta = net.pair_contact_m - dist
-        stiff = law.stiffness(net.pair_k, delta)
+        stiff = law.stiffness(net.pair_k, np.maximum(delta, floor_m))
         geometric = law.force(net.pair_k, delta) / dist
         block = stiff[:, None, None] * nn - geometric[:, None, None] * (np.eye(2) - nn)
-        wall_stiff = law.stiffness(net.wall_k, net.wall_overlaps(u))
+        wall_stiff = law.stiffness(net.wall_k, np.maximum(net.wall_overlaps(u), floor_m))
     else:
         pair_lin, wall_lin = linear_k
         block = pair_lin[:, None, None] * nn
@@ -121,26 +128,30 @@ def static_state(scene, beads, position: np.ndarray, network, law) -> StaticStat
     d0 = position[net.pair_j] - position[net.pair_i]
     # start: the network with linear springs of a contact carrying F0, K_lin = (3/2) k^(2/3) F0^(1/3)
     lin = (1.5 * net.pair_k ** (2 / 3) * f0 ** (1 / 3), 1.5 * net.wall_k ** (2 / 3) * f0 ** (1 / 3))
+    # a trillionth of a contact's static overlap under F0 (see _stiffness)
+    floor = 1e-12 * float((f0 / net.pair_k.max()) ** (2 / 3)) if net.n_pairs else 0.0
     u = np.zeros((n, 2))
     u = u + _solve(_stiffness(net, law, d0, u, lin), load.ravel()).reshape(n, 2)
     residual = _net_force(net, law, d0, u, load)
-    size = np.abs(residual).max()
+    size, merit = np.abs(residual).max(), np.sum(residual**2)
     for iteration in range(1, MAX_ITERATIONS + 1):
         if size <= RESIDUAL_RTOL * f0:
             return StaticState(displacement_m=u, residual_n=float(size), iterations=iteration - 1)
-        step = _solve(_stiffness(net, law, d0, u), residual.ravel()).reshape(n, 2)
+        step = _solve(_stiffness(net, law, d0, u, floor_m=floor), residual.ravel()).reshape(n, 2)
         scale = 1.0
-        while True:   # backtrack until the largest net force falls (Newton's full step, near the solution)
+        # backtrack on |R|^2, along which Newton's direction always descends (Newton's full step near the solution)
+        while True:
             trial = u + scale * step
             r_trial = _net_force(net, law, d0, trial, load)
-            s_trial = np.abs(r_trial).max()
-            if s_trial < size or scale < 1e-6:
+            m_trial = np.sum(r_trial**2)
+            if m_trial < merit or scale < 1e-6:
                 break
             scale *= 0.5
-        if not s_trial < size:
+        if not m_trial < merit:
             break
-        stalled = s_trial > 0.5 * size and s_trial <= ACCEPT_RTOL * f0   # at the rounding floor: done
-        u, residual, size = trial, r_trial, s_trial
+        # at the rounding floor (accepted, and the norm no longer falls by a tenth a step): done
+        stalled = m_trial > 0.81 * merit and np.abs(r_trial).max() <= ACCEPT_RTOL * f0
+        u, residual, size, merit = trial, r_trial, np.abs(r_trial).max(), m_trial
         if stalled:
             return StaticState(displacement_m=u, residual_n=float(size), iterations=iteration)
     if size <= ACCEPT_RTOL * f0:
