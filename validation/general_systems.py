@@ -29,9 +29,9 @@ import numpy as np
 import granlmp
 from granlmp import RunSettings, prepare
 from granlmp.analysis import compare
-from granlmp.model import BeadKind, Excitation, Material, Striker, Struck
+from granlmp.model import BeadKind, Excitation, Material, Struck
 from granlmp.model.dissipation import Damping
-from granlmp.model.layouts import ChannelLayout, Intruder, Segment
+from granlmp.model.layouts import ChannelLayout, Intruder
 from granlmp.model.loading import Precompression
 
 HERE = Path(__file__).parent
