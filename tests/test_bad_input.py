@@ -548,3 +548,50 @@ def test_steps_that_cannot_be_counted_are_refused(tmp_path):
     line = check_refused(tmp_path, "deck", "paper-homogeneous", "--tau-end", "1e12")
     # LAMMPS runs at most 2^31 - 1 steps in one run command
     assert "more than LAMMPS runs at once (2147483647)" in line
+
+
+# --------------------------------------------------------------------------- the general systems' tables
+
+def _extended(preset: str, extra: str) -> str:
+    return base_toml(preset) + "\n" + extra
+
+
+GENERAL_CASES = {
+    # (scene text, what the line must say)
+    "restitution-above-1": (_extended("chain-1d", '[[damping]]\nmaterials = ["steel", "steel"]\n'
+                                      'model = "coeff_restitution"\nvalue = 1.5\n'), "restitution must lie in (0, 1]"),
+    "restitution-zero": (_extended("chain-1d", '[[damping]]\nmaterials = ["steel", "steel"]\n'
+                                   'model = "coeff_restitution"\nvalue = 0.0\n'), "restitution must lie in (0, 1]"),
+    "damping-unknown-model": (_extended("chain-1d", '[[damping]]\nmaterials = ["steel", "steel"]\n'
+                                        'model = "sticky"\nvalue = 0.5\n'), "not a valid damping model"),
+    "damping-unknown-material": (_extended("chain-1d", '[[damping]]\nmaterials = ["steel", "rubber"]\n'
+                                           'model = "viscoelastic"\nvalue = 1.0\n'), "'rubber'"),
+    "precompression-no-wall": (replace_once(_extended("chain-1d", "[precompression]\nforce_n = 10.0\n"),
+                                            'names = [\n    "right",\n]', "names = []"), "no wall to push against"),
+    "precompression-negative": (_extended("chain-1d", "[precompression]\nforce_n = -10.0\n"), "force_n"),
+    "striker-overlapping": (_extended("chain-1d", '[excitation.striker]\nkind = "heavy"\ngap_m = -0.001\n'),
+                            "striker overlapping its target"),
+    "striker-into-a-wall": (replace_once(_extended("chain-1d", '[excitation.striker]\nkind = "heavy"\n'),
+                                         'names = [\n    "right",\n]', 'names = ["left", "right"]'),
+                            "striker bead 1 overlaps or crosses the left wall"),
+    "layout-unknown-type": (replace_once(base_toml("chain-1d"), "[layout]\n", '[layout]\ntype = "cubic"\n'),
+                            "not a valid layout"),
+    "hexagonal-no-rows": ('name = "h"\n[layout]\ntype = "hexagonal"\nrows = 0\nbeads = 5\n' +
+                          base_toml("chain-1d").split("[walls]")[1].join(["[walls]", ""]), "rows must be"),
+    "bead-list-overlap": ('name = "b"\n[layout]\ntype = "beads"\nbeads = [{ x_m = 0.0125, y_m = 0.0125, kind = "heavy" }, '
+                          '{ x_m = 0.037, y_m = 0.0125, kind = "heavy" }]\n' +
+                          base_toml("chain-1d").split("[walls]")[1].join(["[walls]", ""]),
+                          "beads overlap at t = 0: chain 1 bead 1 and chain 1 bead 2"),
+    "bead-list-floating": ('name = "b"\n[layout]\ntype = "beads"\nbeads = [{ x_m = 0.0125, y_m = 0.0125, kind = "heavy" }, '
+                           '{ x_m = 0.0375, y_m = 0.0125, kind = "heavy" }, { x_m = 0.2, y_m = 0.0125, kind = "heavy" }]\n' +
+                           base_toml("chain-1d").split("[walls]")[1].join(["[walls]", ""]).replace(
+                               'names = [\n    "right",\n]', "names = []"), "float free"),
+}
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+@pytest.mark.parametrize("case", sorted(GENERAL_CASES))
+def test_general_systems_bad_input(tmp_path, command, case):
+    text, mentions = GENERAL_CASES[case]
+    line = check_refused(tmp_path, command, write_scene(tmp_path, text))
+    assert mentions in line, line

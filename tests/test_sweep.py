@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import granlmp
 from granlmp import cli
 from granlmp.studies import sweep as sw
 from granlmp.errors import SweepError
@@ -445,3 +446,31 @@ def test_dask_local_cluster_runs_the_same_sweep(tmp_path, lammps_module):
     # the local pool sees the points as finished: the product is the same whoever made it
     again = sw.run_sweep(sweep, out, jobs=1, progress=False, log=lambda m: None)
     assert again.skipped == 4 and not again.done
+
+
+def test_sweeps_reach_the_general_systems_tables(tmp_path):
+    """Dotted paths into the new tables, including a precompression and a damping list the base scene lacks,
+    a striker as a named table, and a hexagonal layout's rows."""
+    s = sw.load_sweep(_write(tmp_path, """
+base = "paper-heterogeneous"
+[[grid]]
+"precompression.force_n" = [1.0, 10.0]
+[grid.damping]
+elastic = []
+e09 = [{ materials = ["steel", "steel"], model = "coeff_restitution", value = 0.9 }]
+[[points]]
+"excitation.striker" = { heavy = { kind = "heavy", gap_m = 1e-4 } }
+"""))
+    scenes = [Scene.from_dict(p.state["scene"]) for p in s.points]
+    assert sorted((sc.precompression.force_n if sc.precompression else None, len(sc.damping)) for sc in scenes[:4]) \
+        == [(1.0, 0), (1.0, 1), (10.0, 0), (10.0, 1)]
+    assert scenes[4].excitation.striker.gap_m == 1e-4 and scenes[4].precompression is None
+    hexa = tmp_path / "hex.toml"
+    hexa.write_text(granlmp.hexagonal_strip(3, 6).to_toml())
+    s = sw.load_sweep(_write(tmp_path, """
+base = "hex.toml"
+[[grid]]
+"layout.rows" = [3, 5]
+"layout.beads" = [6, 10]
+"""))
+    assert sorted(Scene.from_dict(p.state["scene"]).layout.bead_count() for p in s.points) == [18, 30, 30, 50]

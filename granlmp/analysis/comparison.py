@@ -57,7 +57,8 @@ class Comparison:
                                            f"rel. error {self.peak_force_rel_error:.3e}"),
             ("peak arrival (tau)", f"A {self.peak_tau_a:.6g}   B {self.peak_tau_b:.6g}   "
                                    f"shift {self.arrival_shift_tau:.3e}"),
-            ("energy drift max |E/E0 - 1|", f"A {self.energy_drift_a:.3e}   B {self.energy_drift_b:.3e}"),
+            ("energy drift max |E/E0 - 1| (E with the dissipated energy where damped)",
+             f"A {self.energy_drift_a:.3e}   B {self.energy_drift_b:.3e}"),
         ]
         width = max(len(k) for k, v in rows if v)
         return "\n".join(k if not v else f"  {k:<{width}}  {v}" for k, v in rows)

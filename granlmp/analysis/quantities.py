@@ -55,13 +55,16 @@ def peak_transmitted_force(series) -> tuple[float, float]:
 
 
 def pulse_arrived(series) -> bool:
-    """Whether a pulse reached the right wall: the peak force exceeds 1e-6 E0 / R1.
+    """Whether a pulse reached the right wall: the peak force (above the static load of a precompressed
+    scene) exceeds 1e-6 E0 / R1.
 
     E0 / R1 (about 0.08 N for the paper's beads) is the force scale of the
     impact; the contacts of t = 0 carry forces of rounding size (1e-15 N)
     before the pulse arrives.
     """
     force, _ = peak_transmitted_force(series)
+    if series.prepared.static is not None and math.isfinite(force):
+        force -= float(series.transmitted_force[0])   # a precompressed wall carries the static load from t = 0
     return math.isfinite(force) and force > 1e-6 * impact_energy(series) / series.scene.r1_m
 
 

@@ -129,6 +129,15 @@ def _candidate_pairs(pos: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.nda
     return i[keep], j[keep]
 
 
+def _name(bead) -> str:
+    """'chain 1 bead 13', or 'striker bead 1' / 'coupling bead 4 of chain 3' for beads of those roles."""
+    if bead.role == "striker":
+        return f"striker bead {bead.index}"
+    if bead.role == "coupling":
+        return f"coupling bead {bead.index} of chain {bead.chain}"
+    return f"chain {bead.chain} bead {bead.index}"
+
+
 def find_contacts(scene, beads, walls, pos: np.ndarray, rad: np.ndarray, e: np.ndarray, nu: np.ndarray, law,
                   rtol: float = TOUCH_RTOL, expected=()) -> ContactNetwork:
     """The contact network at t = 0 of ``beads`` (positions ``pos`` (n, 2) m, radii ``rad`` m, moduli ``e`` Pa and
@@ -151,8 +160,8 @@ def find_contacts(scene, beads, walls, pos: np.ndarray, rad: np.ndarray, e: np.n
         p, q = beads[i[n]], beads[j[n]]
         hint = (" (touching beads count as touching within a relative 1e-9 of their radius sum: give "
                 "coordinates to about 12 significant digits)" if -gap[n] < 1e-4 * contact[n] else "")
-        raise SceneError(f"beads overlap at t = 0: chain {p.chain} bead {p.index} and chain {q.chain} bead "
-                         f"{q.index} by {-gap[n]:.3g} m (beads must touch or be apart){hint}")
+        raise SceneError(f"beads overlap at t = 0: {_name(p)} and {_name(q)} by {-gap[n]:.3g} m (beads must touch "
+                         f"or be apart){hint}")
     touching = np.abs(gap) <= tol
     expected = {(min(a, b), max(a, b)) for a, b in expected}
     if expected:
@@ -180,8 +189,8 @@ def find_contacts(scene, beads, walls, pos: np.ndarray, rad: np.ndarray, e: np.n
         bad = gap_w < -rtol * rad
         if bad.any():
             n = int(np.argmax(bad))
-            raise SceneError(f"chain {beads[n].chain} bead {beads[n].index} overlaps or crosses the "
-                             f"{wall.name} wall at t = 0 by {-gap_w[n]:.3g} m")
+            raise SceneError(f"{_name(beads[n])} overlaps or crosses the {wall.name} wall at t = 0 by "
+                             f"{-gap_w[n]:.3g} m")
         wm = scene.material(wall.material)
         for n in np.flatnonzero(np.abs(gap_w) <= rtol * rad):
             wb.append(n)

@@ -425,7 +425,14 @@ def settings_for_tolerance(scene, settings, tol: float):
     :func:`on_frame_grid`, so that frames fall where a reference run of these settings has them)."""
     from dataclasses import replace
 
-    dt = on_frame_grid(dt_for_tolerance(scene, tol, settings.tau_end), settings.frame_every_tau)
+    p = as_prepared(scene)
+    if p.damping is not None:
+        import warnings
+        warnings.warn("the tolerance's error model is measured on elastic contacts; LAMMPS integrates the damping "
+                      "force to first order in dt (its forces see half-step velocities), so on a damped scene the "
+                      "error can exceed tol several-fold (validation/general_systems.md): check against the "
+                      "reference (granlmp compare)", RuntimeWarning, stacklevel=2)
+    dt = on_frame_grid(dt_for_tolerance(p, tol, settings.tau_end), settings.frame_every_tau)
     try:
         return replace(settings, dt_tau=dt)
     except SettingsError as exc:

@@ -68,10 +68,14 @@ def _valid_keys(data: dict, parts: list[str], depth: int, node: dict) -> list[st
     """What may follow ``parts[:depth]`` in a parameter path."""
     if depth == 0:
         tables = [f"{k}.*" for k in sorted(node) if isinstance(node[k], dict)]
-        return tables + ["layout.segments", "run.*", "engine", "method", "rtol", "v0_bar", "v0_m_s"]
+        # tables a base scene may lack: a sweep may add them (a precompression by its force, a damping list whole)
+        optional = [k for k in ("precompression.*", "damping") if k.split(".")[0] not in node]
+        return tables + optional + ["layout.segments", "run.*", "engine", "method", "rtol", "v0_bar", "v0_m_s"]
     valid = set(node)
     if parts[:depth] == ["excitation"]:
-        valid |= {"v0_bar", "v0_m_s"}
+        valid |= {"v0_bar", "v0_m_s", "direction", "also", "striker"}
+    if parts[:depth] == ["precompression"]:
+        valid |= {"force_n"}
     if depth == 2 and parts[0] == "kinds":
         valid.add(RADIUS_RATIO)
     return sorted(valid)
@@ -90,6 +94,8 @@ def _set_path(data: dict, path: str, value: Any) -> None:
             key: Any = int(part)
         elif isinstance(node, dict):
             valid = _valid_keys(data, parts, depth, node)
+            if depth == 0 and part == "precompression" and part not in node and len(parts) > 1:
+                node[part] = {}   # added by the sweep: [precompression] holds only force_n
             if part not in node and part not in valid:
                 what = "a valid parameter" if depth == 0 else f"a valid key of {where}"
                 raise SweepError(f"{path!r}: {part!r} is not {what}. Please choose from: {', '.join(valid)}"
