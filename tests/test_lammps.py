@@ -574,3 +574,19 @@ def test_a_run_changes_no_working_directory_and_takes_paths_with_spaces(tmp_path
         directory = deck.write(tmp_path / name)
         run_deck(directory, deck.n_steps, progress=False)
         assert read_dump(directory / DUMP_FILE, deck.dump_columns).n_frames == 26
+
+
+def test_a_schema_1_file_still_reads(tmp_path):
+    """tests/static/schema1/chain-1d.h5 was written by the version before schema 2 (2f7fc93: `granlmp run chain-1d
+    --tau-end 10 --frame-every 1`). It reads, its beads' roles come from its scene, and today's run of the same
+    scene and settings gives the same series bit for bit."""
+    old = Series.from_h5(Path(__file__).parent / "static" / "schema1" / "chain-1d.h5")
+    with h5py.File(Path(__file__).parent / "static" / "schema1" / "chain-1d.h5") as f:
+        assert f.attrs["schema_version"] == 1 and "role" not in f["beads"]
+    assert {b.role for b in old.prepared.beads} == {"chain"} and old.dissipated_energy is None
+    new = run_lammps(preset("chain-1d"), tmp_path / "new", RunSettings(tau_end=10.0, frame_every_tau=1.0),
+                     progress=False)
+    for name in ("vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy", "transmitted_force", "time_s"):
+        np.testing.assert_array_equal(getattr(new, name), getattr(old, name), err_msg=name)
+    with h5py.File(tmp_path / "new" / "series.h5") as f:
+        assert f.attrs["schema_version"] == 2
