@@ -66,19 +66,27 @@ def test_a_bead_bouncing_off_a_damped_wall_returns_e(lammps_module, engine):
     assert series.wall_force["right"].min() < 0.0     # the damping pulls at the very end (no limit_damping)
 
 
-def _viscoelastic_restitution(scene, eta):
-    """e of the collision of ``scene``'s two beads under F = k delta^1.5 + eta m* sqrt(R* delta) delta',
-    integrated here (scipy, independently of granlmp) from the beads' own masses, radii and modulus."""
+#: The damping coefficient gamma(delta) of each model, written here from LAMMPS's documentation of pair_style
+#: granular (m*: reduced mass, k: Hertz coefficient, R*: reduced radius); tsuji's eta is Marshall's (2009)
+#: eq. 53 fit in e, as the LAMMPS of the wheel uses it (later sources multiply it by sqrt 2).
+GAMMA = {
+    "velocity": lambda value, m, k, r, d: value,
+    "mass_velocity": lambda value, m, k, r, d: value * m,
+    "viscoelastic": lambda value, m, k, r, d: value * m * math.sqrt(r * d),
+    "tsuji": lambda value, m, k, r, d: (1.2728 - 4.2783 * value + 11.087 * value**2 - 22.348 * value**3
+                                        + 27.467 * value**4 - 18.022 * value**5 + 4.8218 * value**6)
+    * math.sqrt(m * k * math.sqrt(d)),
+}
+
+
+def _restitution(model, value, v0, m_striker, m_target, e_eff):
+    """e of a binary collision of two beads of radius R1 at approach speed v0 (m/s) under F = k delta^1.5 +
+    gamma(delta) delta', integrated here (scipy) independently of granlmp."""
     from scipy.integrate import solve_ivp
 
-    from anchors import e_star
-
-    steel = granlmp.model.STEEL
-    m = 4 / 3 * math.pi * granlmp.model.PAPER_R1_M**3 * steel.density_kg_m3
-    m_eff, r_eff = m / 2, granlmp.model.PAPER_R1_M / 2
-    k = 4 / 3 * e_star(steel.youngs_modulus_pa, steel.poisson_ratio, steel.youngs_modulus_pa,
-                       steel.poisson_ratio) * math.sqrt(r_eff)
-    v0 = scene.v0_m_s
+    r1 = granlmp.model.PAPER_R1_M
+    m_eff, r_eff = m_striker * m_target / (m_striker + m_target), r1 / 2
+    k = 4 / 3 * e_eff * math.sqrt(r_eff)
     scale_d = (5 * m_eff * v0**2 / (4 * k)) ** 0.4     # the elastic largest overlap, m
     scale_t = scale_d / v0
 
@@ -86,7 +94,8 @@ def _viscoelastic_restitution(scene, eta):
         x, xdot = y
         if x <= 0:
             return [xdot, 0.0]
-        force = k * (x * scale_d) ** 1.5 + eta * m_eff * math.sqrt(r_eff * x * scale_d) * xdot * v0
+        d = x * scale_d
+        force = k * d**1.5 + GAMMA[model](value, m_eff, k, r_eff, d) * xdot * v0
         return [xdot, -force / m_eff * scale_t**2 / scale_d]
     end = lambda t, y: y[0]  # noqa: E731
     end.terminal, end.direction = True, -1
@@ -95,12 +104,21 @@ def _viscoelastic_restitution(scene, eta):
     return -sol.y_events[0][0][1]
 
 
+def _steel():
+    from anchors import e_star
+
+    steel = granlmp.model.STEEL
+    m = 4 / 3 * math.pi * granlmp.model.PAPER_R1_M**3 * steel.density_kg_m3
+    return m, e_star(steel.youngs_modulus_pa, steel.poisson_ratio, steel.youngs_modulus_pa, steel.poisson_ratio)
+
+
 @pytest.mark.parametrize("engine", ["lammps", "rk4"])
 def test_viscoelastic_restitution_falls_with_the_impact_speed(lammps_module, engine):
     """e of viscoelastic spheres depends on the impact speed (1 - e grows as v^(1/5) at weak damping):
     eta_n = 2e7 /(m s) gives e = 0.859 at V0_bar = 1e-4 and 0.788 at 1e-3 (measured, both engines, and as
     integrated above): 1 - e grows 1.50-fold for a tenfold speed, 10^(1/5) = 1.58 at weak damping."""
     eta = 2e7
+    m, e_eff = _steel()
     measured = []
     for v0_bar in (1e-4, 1e-3):
         scene = damped(striker_on_a_free_bead(), "viscoelastic", eta).with_changes(
@@ -109,10 +127,40 @@ def test_viscoelastic_restitution_falls_with_the_impact_speed(lammps_module, eng
         series = run(engine, scene, tau_end=tau_end)
         target, striker = series.vx[-1] / series.v0_m_s
         assert series.pair_energy[-1].max() == 0.0
-        expected = _viscoelastic_restitution(scene, eta)
+        expected = _restitution("viscoelastic", eta, scene.v0_m_s, m, m, e_eff)
         assert target - striker == pytest.approx(expected, abs=E_TOL)
         measured.append(target - striker)
     assert 0.7 < measured[1] < measured[0] < 0.95
+
+
+@pytest.mark.parametrize("engine", ["lammps", "rk4"])
+@pytest.mark.parametrize("model,value", [("tsuji", 0.7), ("mass_velocity", 3e3), ("velocity", 100.0)])
+def test_every_damping_model_gives_the_collision_its_law_gives(lammps_module, engine, model, value):
+    """tsuji, mass_velocity and velocity in both engines against the collision integrated above (tsuji's e
+    = 0.7 returns 0.778: its fit is of another damping convention, as the tsuji_damping_ratio docstring says)."""
+    m, e_eff = _steel()
+    scene = damped(striker_on_a_free_bead(), model, value)
+    series = run(engine, scene, tau_end=30.0)
+    target, striker = series.vx[-1] / series.v0_m_s
+    assert series.pair_energy[-1].max() == 0.0
+    expected = _restitution(model, value, scene.v0_m_s, m, m, e_eff)
+    assert 0.3 < expected < 0.95                       # the damping is felt
+    assert target - striker == pytest.approx(expected, abs=E_TOL)
+
+
+@pytest.mark.parametrize("engine", ["lammps", "rk4"])
+def test_a_damped_pair_of_two_materials(lammps_module, engine):
+    """A glass striker (R1) on a free steel bead, their pair damped (coeff_restitution e = 0.6): e and momentum
+    kept, whatever the two masses and moduli (the deck's explicit pair_coeff E of the pair's E*)."""
+    glass = granlmp.Material("glass", 63e9, 0.2, 2500.0)
+    scene = granlmp.with_striker(granlmp.chain_1d(1, walls=()), granlmp.BeadKind("glassy", granlmp.model.PAPER_R1_M,
+                                                                                 "glass"), materials=(glass,))
+    scene = scene.with_changes(damping=(Damping(("glass", "steel"), "coeff_restitution", 0.6),))
+    series = run(engine, scene, tau_end=30.0)
+    target, striker = series.vx[-1] / series.v0_m_s
+    m_s, m_t = series.prepared.mass[1], series.prepared.mass[0]
+    assert target - striker == pytest.approx(0.6, abs=E_TOL)
+    assert m_t * target + m_s * striker == pytest.approx(m_s, rel=1e-9)     # momentum, in V0 units
 
 
 def test_damping_is_in_the_deck_per_pair_of_materials():
@@ -125,7 +173,7 @@ def test_damping_is_in_the_deck_per_pair_of_materials():
     lines = [line.split("#")[0].split() for line in deck.splitlines() if line.startswith("pair_coeff")]
     assert [line[1:3] for line in lines] == [["1", "1"], ["1", "2"], ["2", "2"]]
     assert lines[0][3:9] == ["hertz/material", "193000000000.0", "0.8", "0.3", "damping", "coeff_restitution"]
-    assert lines[1][4:9] == [lines[1][4], "1000000.0", "0.3", "damping", "viscoelastic"]
+    assert lines[1][5:9] == ["1000000.0", "0.3", "damping", "viscoelastic"]
     assert lines[2][4:7] == ["63000000000.0", "0.0", "0.2"] and "damping" not in lines[2]   # glass-glass: elastic
     # the steel-glass pair's E gives its E* through LAMMPS's E / (2 (1 - nu^2)) of an explicit pair
     from anchors import e_star

@@ -249,3 +249,35 @@ def test_a_striker_on_a_free_bead_is_a_binary_collision(lammps_module, engine, d
     r = density_ratio
     assert series.pair_energy[-1].max() == 0.0                # apart again
     np.testing.assert_allclose(series.vx[-1] / series.v0_m_s, [2 * r / (r + 1), (r - 1) / (r + 1)], atol=1e-6)
+
+
+def test_oblique_directions_read_back_equal():
+    """A direction is normalized once: read back from the scene's TOML it is left as it is (a second
+    normalization moves the last bit of a fifth of all unit vectors)."""
+    for direction in ((1.0, 1.0), (3.0, 7.0), (0.1, -0.9)):
+        scene = granlmp.chain_1d(3, walls=()).with_changes(excitation=Excitation(v0_bar=1e-4, direction=direction))
+        assert Scene.from_toml(scene.to_toml()) == scene
+        assert math.hypot(*scene.excitation.direction) == pytest.approx(1.0, abs=4e-16)
+
+
+def test_a_sweep_keeps_a_striker_of_its_own_kind(tmp_path):
+    from granlmp.studies import sweep as sw
+
+    scene = granlmp.with_striker(granlmp.chain_1d(10), BeadKind("big", 2 * R1, "steel"))
+    (tmp_path / "s.toml").write_text(scene.to_toml())
+    (tmp_path / "sweep.toml").write_text('base = "s.toml"\n[[grid]]\n"excitation.striker.gap_m" = [0.0, 1e-4]\n')
+    points = sw.load_sweep(tmp_path / "sweep.toml").points
+    assert sorted(Scene.from_dict(p.state["scene"]).excitation.striker.gap_m for p in points) == [0.0, 1e-4]
+
+
+def test_the_chain_a_bead_list_compares_the_struck_one_with_exists():
+    """Chains 1 and 3 with a coupling row numbered 2 between them: the absorbing chain is 3, not the row."""
+    from granlmp import analysis
+
+    beads = [(R1 + 2 * R1 * i, R1, "heavy", 1) for i in range(4)] + \
+            [(R1 + 2 * R1 * i, 3 * R1, "heavy", 3) for i in range(4)] + \
+            [(2 * R1 + 2 * R1 * i, 2 * R1, "small", 2, "coupling") for i in range(3)]
+    kinds = (BeadKind("heavy", R1, "steel"), BeadKind("small", (math.sqrt(2) - 1) * R1, "steel"))
+    scene = granlmp.bead_list(beads, kinds=kinds, walls=("bottom", "top", "right"))
+    series = run_reference(scene, None, RunSettings(tau_end=2.0, frame_every_tau=1.0), method="rk4")
+    assert analysis.other_chain(series) == 3

@@ -122,3 +122,51 @@ def test_bad_precompression_is_refused_in_one_line():
         precompressed(granlmp.chain_1d(5, walls=("left", "right")))
     with pytest.raises(SceneError, match="force_n must be"):
         Precompression(-1.0)
+
+
+def test_a_small_load_is_balanced_to_the_rounding_floor():
+    """Under 0.1 N the forces' rounding (about 1e-11 N: overlaps of 1e-7 m read off centre distances of
+    0.025 m) is above 1e-10 F0: the static state is then accepted at the rounding floor, not refused."""
+    from granlmp.physics.statics import rounding_floor_n
+
+    p = prepare(precompressed(granlmp.preset("paper-heterogeneous"), 0.1))
+    assert p.static.residual_n <= max(1e-10 * 0.1, rounding_floor_n(p.network, p.law, 0.1))
+    zero = np.zeros((1, p.n_beads, 2))
+    # 1D check of the state: the struck end's contacts carry F0 (the first pair of chain 1)
+    delta = p.network.pair_overlaps(p.position, zero)[0]
+    assert delta.max() > 0.0
+
+
+def test_the_load_acts_on_the_beads_a_piston_touches():
+    """A bead list in any order: the load on each chain's leftmost bead, the transmitted force from the
+    struck chain's rightmost; a hexagonal strip: only the rows that start at x = 0 (1, 3, ...) are pushed."""
+    r = granlmp.model.PAPER_R1_M
+    kinds = (granlmp.BeadKind("heavy", r, "steel"),)
+    listed = [((2 * i + 1) * r, r, "heavy") for i in range(5)]
+    forward = precompressed(granlmp.bead_list(listed, kinds=kinds, walls=("right",)))
+    backward = precompressed(granlmp.bead_list(listed[::-1], kinds=kinds, walls=("right",), struck=(1, 5)))
+    for scene in (forward, backward):
+        p = prepare(scene)
+        loaded = np.flatnonzero(p.load[:, 0])
+        assert p.position[loaded, 0] == pytest.approx([r + 4 * (F0 / p.network.pair_k[0]) ** (2 / 3)
+                                                       + (F0 / p.network.wall_k[0]) ** (2 / 3)], rel=1e-6)
+        assert p.position[p.transmitting_beads[0], 0] == pytest.approx(9 * r + (F0 / p.network.wall_k[0]) ** (2 / 3),
+                                                                       rel=1e-12)
+    strip = prepare(precompressed(granlmp.hexagonal_strip(5, 6)))
+    assert sorted(strip.chain[np.flatnonzero(strip.load[:, 0])]) == [1, 3, 5]
+
+
+def test_a_load_that_closes_a_gap_is_refused():
+    """A bead resting on the last bead of a loaded chain, 2e-8 m from the one before it: as the chain shortens
+    under the load that gap closes (by 8e-7 m), which the static solve, on the unloaded contacts, never
+    balanced."""
+    r = granlmp.model.PAPER_R1_M
+    kinds = (granlmp.BeadKind("heavy", r, "steel"),)
+    tilt = 2e-8 / (2 * r * math.cos(math.pi / 6))          # rotation about bead 3 that opens a 2e-8 m gap
+    angle = 2 * math.pi / 3 - tilt
+    beads = [(r, r, "heavy"), (3 * r, r, "heavy"), (5 * r, r, "heavy"),
+             (5 * r + 2 * r * math.cos(angle), r + 2 * r * math.sin(angle), "heavy")]
+    scene = granlmp.bead_list(beads, kinds=kinds, walls=("right",))
+    prepare(scene)                                           # unloaded, the arrangement is fine
+    with pytest.raises(SceneError, match="closes the gap between chain 1 bead 2 and chain 1 bead 4"):
+        prepare(precompressed(scene))

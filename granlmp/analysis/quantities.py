@@ -89,7 +89,9 @@ def other_chain(series) -> int | None:
     if len(chains) < 2:
         return None
     struck = struck_chain(series)
-    return struck - 1 if struck - 1 in chains else struck + 1
+    others = [c for c in chains if c != struck]
+    # the nearest chain number, the lower one of two as near (a bead list may number its chains with gaps)
+    return min(others, key=lambda c: (abs(c - struck), c))
 
 
 def other_chains(series) -> list[int]:

@@ -62,8 +62,10 @@ DESCRIPTIONS = {
     "series/ux": "x displacement from t = 0", "series/uy": "y displacement from t = 0",
     "series/kinetic_energy": "per bead, 1/2 m (vx^2 + vy^2)",
     "series/potential_energy": "per bead: half of each of its pair contacts' Hertz energy plus its wall contacts' energy",
-    "series/pair_energy": "Hertz energy 2/5 k delta^2.5 of each network pair (contacts/pair_i, pair_j)",
-    "series/wall_energy": "Hertz energy of each network bead-wall contact (contacts/wall_bead)",
+    "series/pair_energy": "Hertz energy 2/5 k delta^2.5 of each network pair (contacts/pair_i, pair_j); "
+                          "precompressed: less its energy in the static state",
+    "series/wall_energy": "Hertz energy of each network bead-wall contact (contacts/wall_bead); precompressed: "
+                          "less its energy in the static state",
     "series/total_energy": "kinetic plus contact potential energy of the whole scene",
     "series/transmitted_force": "normal force on the right wall from the layout's transmitting beads (the excited "
                                 "chain's last bead in a channel; every row ending on the wall in a hexagonal "

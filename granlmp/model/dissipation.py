@@ -21,7 +21,7 @@ from . import validate as v
 #: coefficient of restitution e of a binary collision; the others a damping coefficient eta_n.
 DAMPING_MODELS = {
     "coeff_restitution": "e, the coefficient of restitution of a binary collision, in (0, 1]",
-    "tsuji": "e, the coefficient of restitution (Tsuji's fit, Marshall 2009 eq. 53), in (0, 1]",
+    "tsuji": "e in (0, 1], through Marshall's (2009) fit of Tsuji's damping (returns a higher e than asked)",
     "viscoelastic": "eta_n in 1/(m s): gamma = eta_n m* a, a = sqrt(R* delta) the contact radius",
     "mass_velocity": "eta_n in 1/s: gamma = eta_n m*",
     "velocity": "eta_n in N s/m (kg/s): gamma = eta_n",

@@ -28,7 +28,10 @@ def _direction(where: str, value: Any) -> tuple[float, float]:
     norm = math.hypot(x, y)
     if norm == 0.0:
         raise SceneError(f"{where} must not be [0, 0]")
-    # (1, 0) stays (1.0, 0.0) exactly: the paper's impact has the same numbers as before directions existed
+    if abs(norm - 1.0) <= 4.0 * 2.0**-52:
+        # a unit vector (one normalized already, e.g. read back from a scene file) stays as it is: normalizing
+        # it again could move its last bit, and a scene would not read back equal to itself
+        return (x, y)
     return (x / norm, y / norm)
 
 

@@ -1,6 +1,7 @@
 """Precompression: a static axial force F0 on the chains' struck ends, held during the run.
 
-A :class:`Precompression` pushes the first bead of every chain along +x with ``force_n`` (N), through a
+A :class:`Precompression` pushes the first bead of every chain (the layout's loaded sites: in a hexagonal
+strip the rows that touch x = 0, in a bead list each chain's leftmost bead) along +x with ``force_n`` (N), through a
 piston of negligible mass that keeps pushing (a soft load, as a weight or a spring would), against the
 right wall, which must be there. The assembly starts in its static equilibrium under that load (solved
 by :mod:`granlmp.physics.statics`, once, for both engines); displacements and energies are reported from
@@ -16,10 +17,6 @@ from typing import Any, Mapping
 
 from ..errors import SceneError
 from . import validate as v
-
-#: Where the load acts: the first bead of every chain (the struck end), pushed along +x.
-LOADED_END = "left"
-
 
 @dataclass(frozen=True)
 class Precompression:

@@ -114,6 +114,9 @@ def with_striker(scene: Scene, kind: BeadKind | str, *, count: int = 1, gap_m: f
         kinds = tuple(k for k in kinds if k.name != kind.name) + (kind,)
         kind = kind.name
     exc = scene.excitation
+    if exc.also:
+        raise SceneError("with_striker: the scene's impact sets further beads moving (also); a striker does not "
+                         "go with them")
     return scene.with_changes(kinds=kinds, materials=mats, excitation=Excitation(
         chain=exc.chain, index=exc.index, v0_m_s=exc.v0_m_s, v0_bar=exc.v0_bar, direction=exc.direction,
         striker=Striker(kind, count, gap_m)))

@@ -211,11 +211,11 @@ class Scene:
 
     @property
     def loaded_beads(self) -> tuple[int, ...]:
-        """0-based positions in ``beads`` of the beads the precompression pushes (the first of every chain);
-        () without one."""
+        """0-based positions in ``beads`` of the beads the precompression pushes (the layout's: the first of
+        every chain in a channel); () without one."""
         if self.precompression is None:
             return ()
-        return tuple(self.bead_position(c, 1) for c in self.layout.chain_numbers())
+        return tuple(self.bead_position(c, i) for c, i in self.layout.loaded_sites())
 
     def bead_position(self, chain: int, index: int) -> int:
         """0-based position in ``beads`` of bead ``index`` (1-based) of ``chain``."""

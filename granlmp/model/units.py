@@ -70,3 +70,15 @@ def hertz_coefficient_scale(r1_m: float, zeta_per_s2: float, m1_kg: float) -> fl
 def energy_scale(zeta_per_s2: float, r1_m: float, m1_kg: float) -> float:
     """J per unit of the dimensionless energy 1/2 mbar q'^2 (mbar = m / m1, q = u / R1, time tau): m1 zeta R1^2."""
     return m1_kg * zeta_per_s2 * r1_m**2
+
+
+def force_scale(r1_m: float, zeta_per_s2: float, m1_kg: float) -> float:
+    """Factor from a force (N) to the units of kbar delta^1.5 in the reference's equations: 1 / (m1 R1 zeta)."""
+    return 1.0 / (m1_kg * r1_m * zeta_per_s2)
+
+
+def damping_coefficient_scale(r1_m: float, zeta_per_s2: float, m1_kg: float, p):
+    """Factor from a damping factor g of gamma = g delta^p (N s / m^(1 + p)) to the reference's gbar, so that
+    gbar delta_bar^p delta_bar' is the damping force in the units of kbar delta^1.5: R1^p / (sqrt(zeta) m1)
+    (the force g (R1 delta_bar)^p R1 sqrt(zeta) delta_bar', over m1 R1 zeta)."""
+    return r1_m**p / (math.sqrt(zeta_per_s2) * m1_kg)

@@ -14,6 +14,7 @@ bead's for a wall; R* the reduced radius, the bead's for a wall; k the Hertz coe
     mass_velocity       gamma = eta_n m*                            g = eta_n m*,         p = 0
     viscoelastic        gamma = eta_n m* a,  a = sqrt(R* delta)     g = eta_n m* sqrt R*, p = 1/2
     tsuji               gamma = eta sqrt(m* F_hertz / delta)        g = eta sqrt(m* k),   p = 1/4
+                        eta = Marshall's (2009) eq. 53 fit in e
     coeff_restitution   the same, eta = -sqrt 5 ln e / sqrt(pi^2 + ln^2 e)
 
 For coeff_restitution the collision of two free beads then returns e exactly, at every speed (the
@@ -47,9 +48,11 @@ def restitution_damping_ratio(e: float) -> float:
 
 
 def tsuji_damping_ratio(e: float) -> float:
-    """eta of LAMMPS's tsuji model: Marshall's (2009) eq. 53 fit in e, times sqrt 2 (Tsuji's reduced mass)."""
-    poly = 1.2728 - 4.2783 * e + 11.087 * e**2 - 22.348 * e**3 + 27.467 * e**4 - 18.022 * e**5 + 4.8218 * e**6
-    return poly * math.sqrt(2.0)
+    """eta of LAMMPS's tsuji model as the LAMMPS of the ``lammps`` wheel (2025.7.22) computes it: Marshall's
+    (2009) eq. 53 fit in e. (Later LAMMPS sources multiply it by sqrt 2, for Tsuji's reduced mass; a
+    collision then returns the e asked for, while this fit returns a higher one: 0.778 for e = 0.7. The
+    reference follows the LAMMPS it is checked against; tests/test_dissipation.py holds the two equal.)"""
+    return 1.2728 - 4.2783 * e + 11.087 * e**2 - 22.348 * e**3 + 27.467 * e**4 - 18.022 * e**5 + 4.8218 * e**6
 
 
 def damping_factor(model: str, value: float, m_eff_kg, r_eff_m, k):
@@ -126,10 +129,11 @@ def dissipated_power(prepared, ux, uy, vx, vy) -> np.ndarray:
     n_frames = np.shape(ux)[0]
     if damping is None:
         return np.zeros(n_frames)
-    net, pos = prepared.network, prepared.position
+    net = prepared.network
     i, j = net.pair_i, net.pair_j
-    dx = (pos[j, 0] - pos[i, 0]) + (ux[:, j] - ux[:, i])
-    dy = (pos[j, 1] - pos[i, 1]) + (uy[:, j] - uy[:, i])
+    d0 = prepared.offsets(i, j)
+    dx = d0[:, 0] + (ux[:, j] - ux[:, i])
+    dy = d0[:, 1] + (uy[:, j] - uy[:, i])
     dist = np.sqrt(dx * dx + dy * dy)
     delta = net.pair_contact_m - dist
     rate = -((vx[:, j] - vx[:, i]) * dx + (vy[:, j] - vy[:, i]) * dy) / dist

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError
+from ..model.layouts import bead_name
 
 #: Relative tolerance (of the radius sum) within which surfaces count as touching.
 TOUCH_RTOL = 1e-9
@@ -129,15 +130,6 @@ def _candidate_pairs(pos: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.nda
     return i[keep], j[keep]
 
 
-def _name(bead) -> str:
-    """'chain 1 bead 13', or 'striker bead 1' / 'coupling bead 4 of chain 3' for beads of those roles."""
-    if bead.role == "striker":
-        return f"striker bead {bead.index}"
-    if bead.role == "coupling":
-        return f"coupling bead {bead.index} of chain {bead.chain}"
-    return f"chain {bead.chain} bead {bead.index}"
-
-
 def find_contacts(scene, beads, walls, pos: np.ndarray, rad: np.ndarray, e: np.ndarray, nu: np.ndarray, law,
                   rtol: float = TOUCH_RTOL, expected=()) -> ContactNetwork:
     """The contact network at t = 0 of ``beads`` (positions ``pos`` (n, 2) m, radii ``rad`` m, moduli ``e`` Pa and
@@ -160,7 +152,7 @@ def find_contacts(scene, beads, walls, pos: np.ndarray, rad: np.ndarray, e: np.n
         p, q = beads[i[n]], beads[j[n]]
         hint = (" (touching beads count as touching within a relative 1e-9 of their radius sum: give "
                 "coordinates to about 12 significant digits)" if -gap[n] < 1e-4 * contact[n] else "")
-        raise SceneError(f"beads overlap at t = 0: {_name(p)} and {_name(q)} by {-gap[n]:.3g} m (beads must touch "
+        raise SceneError(f"beads overlap at t = 0: {bead_name(p)} and {bead_name(q)} by {-gap[n]:.3g} m (beads must touch "
                          f"or be apart){hint}")
     touching = np.abs(gap) <= tol
     expected = {(min(a, b), max(a, b)) for a, b in expected}
@@ -189,7 +181,7 @@ def find_contacts(scene, beads, walls, pos: np.ndarray, rad: np.ndarray, e: np.n
         bad = gap_w < -rtol * rad
         if bad.any():
             n = int(np.argmax(bad))
-            raise SceneError(f"{_name(beads[n])} overlaps or crosses the {wall.name} wall at t = 0 by "
+            raise SceneError(f"{bead_name(beads[n])} overlaps or crosses the {wall.name} wall at t = 0 by "
                              f"{-gap_w[n]:.3g} m")
         wm = scene.material(wall.material)
         for n in np.flatnonzero(np.abs(gap_w) <= rtol * rad):

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import SceneError
-from ..model.layouts import ROLE_CHAIN, ROLE_COUPLING, ROLE_STRIKER, Bead, Wall
+from ..model.layouts import ROLE_CHAIN, ROLE_COUPLING, ROLE_STRIKER, Bead, Wall, bead_name
 from ..model.scene import Scene
 from .damping import ContactDamping, contact_damping
 from .hertz import HERTZ, HertzLaw
@@ -185,12 +185,13 @@ class PreparedScene:
             out[c] = (self.chain == c) & ~self.is_coupling
         for c in sorted({b.chain for b in self.beads if b.role == ROLE_COUPLING}):
             out[c] = (self.chain == c) & self.is_coupling
+        if self.scene.striker_chain is not None:   # the striker's energy too: the shares add up to one
+            out[self.scene.striker_chain] = self.chain == self.scene.striker_chain
         return {c: m for c, m in out.items() if m.any()}
 
     def label(self, bead: int) -> str:
-        """'chain 1 bead 13' of the bead at position ``bead``."""
-        b = self.beads[bead]
-        return f"chain {b.chain} bead {b.index}"
+        """'chain 1 bead 13' (or 'striker bead 1', ...) of the bead at position ``bead``."""
+        return bead_name(self.beads[bead])
 
     def kinds_by_role(self) -> tuple[set[str], set[str]]:
         """(kinds of chain beads, kinds of coupling beads)."""
@@ -210,6 +211,28 @@ def _striker_pairs(scene: Scene) -> list[tuple[int, int]]:
     return list(zip(ids[:-1], ids[1:]))
 
 
+def _striker_keeps_its_gap(scene: Scene, static: StaticState) -> StaticState:
+    """A striker (free, held by nothing) moves with the bead it will hit, so that its gap stays the one asked for."""
+    if scene.excitation.striker is None:
+        return static
+    u = static.displacement_m.copy()
+    target = scene.bead_position(scene.excitation.chain, scene.excitation.index)
+    for n in range(1, scene.excitation.striker.count + 1):
+        u[scene.bead_position(scene.striker_chain, n)] = u[target]
+    return replace(static, displacement_m=u)
+
+
+def _refuse_closed_gaps(beads, network: ContactNetwork, position: np.ndarray, static: StaticState) -> None:
+    """SceneError if the static state closes a gap of the layout: a pair apart at t = 0 would then overlap
+    with a force the static solve never balanced (the network holds the contacts of the unloaded layout)."""
+    overlap = network.near_overlaps(position, static.displacement_m[None])[0] if len(network.near_i) else []
+    if len(overlap) and np.max(overlap) > 0.0:
+        n = int(np.argmax(overlap))
+        raise SceneError(f"the precompression closes the gap between {bead_name(beads[network.near_i[n]])} and "
+                         f"{bead_name(beads[network.near_j[n]])} (they would overlap by {overlap[n]:.3g} m in the "
+                         f"static state): open the gap wider or lower the force")
+
+
 def _refuse_floating(beads, network: ContactNetwork) -> None:
     """SceneError for a bead that touches nothing at t = 0 in an assembly of several (a striker apart: it
     is free by design): no wave reaches it, and in a packing it is almost always a misplaced coordinate."""
@@ -221,7 +244,7 @@ def _refuse_floating(beads, network: ContactNetwork) -> None:
     for n in np.flatnonzero(~touching):
         if beads[n].role != ROLE_STRIKER:
             b = beads[n]
-            raise SceneError(f"chain {b.chain} bead {b.index} ({b.kind}, at x = {b.x_m:.6g} m, y = {b.y_m:.6g} m) "
+            raise SceneError(f"{bead_name(b)} ({b.kind}, at x = {b.x_m:.6g} m, y = {b.y_m:.6g} m) "
                              f"touches no bead and no wall at t = 0: it would float free")
 
 
@@ -256,6 +279,8 @@ def prepare(scene: Scene, law: HertzLaw = HERTZ) -> PreparedScene:
     if scene.precompression is not None:
         # the same contacts, from the static positions: the walls' gaps are then their static overlaps
         static = static_state(scene, beads, arrays["position"], network, law)
+        static = _striker_keeps_its_gap(scene, static)
+        _refuse_closed_gaps(beads, network, arrays["position"], static)
         moved = arrays["position"] + static.displacement_m
         moved.flags.writeable = False
         gap = network.wall_gap_m + (static.displacement_m[network.wall_bead] * network.wall_normal).sum(axis=1)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError
+from ..model.layouts import bead_name
 
 #: The static solve's target: the largest net force on any bead, relative to F0 (the rounding floor of Hertz
 #: forces from centre distances: an overlap of 1e-6 m read off 0.025 m carries about 4e-12 of itself).
@@ -118,14 +119,33 @@ def _solve(k, rhs):
     return spsolve((k + shift * identity(k.shape[0], format="csr")).tocsc(), rhs)
 
 
+def rounding_floor_n(network, law, f0: float) -> float:
+    """The net force (N) a bead may feel from rounding alone in the solve: the stiffest contact under F0 times
+    the spacing of doubles at a contact's centre distance (the solve reads overlaps off the layout's centre
+    offsets plus the small displacements), with a margin of 5 (a force sums several contacts)."""
+    k = np.concatenate([network.pair_k, network.wall_k])
+    if not k.size:
+        return 0.0
+    stiffest = float(law.stiffness(k.max(), (f0 / k.max()) ** (2 / 3)))
+    distance = float(network.pair_contact_m.max()) if network.n_pairs else 1.0
+    return 5.0 * stiffest * float(np.spacing(distance))
+
+
 def static_state(scene, beads, position: np.ndarray, network, law) -> StaticState:
     """The static equilibrium of ``scene``'s beads (unloaded positions ``position`` (n, 2) m) under its
-    precompression, on the contact ``network`` of the unloaded layout; SceneError if there is none."""
+    precompression, on the contact ``network`` of the unloaded layout; SceneError if there is none.
+
+    It aims at :data:`RESIDUAL_RTOL` of F0 and accepts :data:`ACCEPT_RTOL` of F0, or the rounding floor
+    (:func:`rounding_floor_n`) where that is larger: under a small F0 (0.1 N) the forces' rounding, which
+    does not shrink with F0, is above 1e-10 F0 however exact the solve.
+    """
     f0 = scene.precompression.force_n
     n = len(position)
     load = load_forces(scene, n)
     net = network
     d0 = position[net.pair_j] - position[net.pair_i]
+    rounding = rounding_floor_n(net, law, f0)
+    target, accept = max(RESIDUAL_RTOL * f0, 0.1 * rounding), max(ACCEPT_RTOL * f0, rounding)
     # start: the network with linear springs of a contact carrying F0, K_lin = (3/2) k^(2/3) F0^(1/3)
     lin = (1.5 * net.pair_k ** (2 / 3) * f0 ** (1 / 3), 1.5 * net.wall_k ** (2 / 3) * f0 ** (1 / 3))
     # a trillionth of a contact's static overlap under F0 (see _stiffness)
@@ -134,8 +154,9 @@ def static_state(scene, beads, position: np.ndarray, network, law) -> StaticStat
     u = u + _solve(_stiffness(net, law, d0, u, lin), load.ravel()).reshape(n, 2)
     residual = _net_force(net, law, d0, u, load)
     size, merit = np.abs(residual).max(), np.sum(residual**2)
+    iteration = 0
     for iteration in range(1, MAX_ITERATIONS + 1):
-        if size <= RESIDUAL_RTOL * f0:
+        if size <= target:
             return StaticState(displacement_m=u, residual_n=float(size), iterations=iteration - 1)
         step = _solve(_stiffness(net, law, d0, u, floor_m=floor), residual.ravel()).reshape(n, 2)
         scale = 1.0
@@ -150,14 +171,14 @@ def static_state(scene, beads, position: np.ndarray, network, law) -> StaticStat
         if not m_trial < merit:
             break
         # at the rounding floor (accepted, and the norm no longer falls by a tenth a step): done
-        stalled = m_trial > 0.81 * merit and np.abs(r_trial).max() <= ACCEPT_RTOL * f0
+        stalled = m_trial > 0.81 * merit and np.abs(r_trial).max() <= accept
         u, residual, size, merit = trial, r_trial, np.abs(r_trial).max(), m_trial
         if stalled:
             return StaticState(displacement_m=u, residual_n=float(size), iterations=iteration)
-    if size <= ACCEPT_RTOL * f0:
-        return StaticState(displacement_m=u, residual_n=float(size), iterations=MAX_ITERATIONS)
+    if size <= accept:
+        return StaticState(displacement_m=u, residual_n=float(size), iterations=iteration)
     worst = int(np.argmax(np.abs(residual).max(axis=1)))
     b = beads[worst]
     raise SceneError(f"the precompression of {f0:g} N has no static equilibrium on this arrangement: after "
-                     f"{iteration} Newton steps chain {b.chain} bead {b.index} still feels {size:.3g} N "
-                     f"(a bead the load pushes that no contact holds?)")
+                     f"{iteration} Newton steps {bead_name(b)} still feels {size:.3g} N, more than "
+                     f"{accept:.2g} N (a bead the load pushes that no contact holds back?)")

@@ -94,6 +94,8 @@ def chain_name(series, chain: int) -> str:
         return f"chain {chain} (excited)" if many else "excited chain"
     if chain == analysis.other_chain(series) and not many:
         return "absorbing chain"
+    if chain == series.scene.striker_chain:
+        return "striker"
     groups = analysis.coupling_groups(series)
     if chain in groups:
         # rows of coupling beads numbered from the bottom of the channel when there are several

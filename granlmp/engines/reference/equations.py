@@ -88,12 +88,12 @@ class Equations:
         damping = {}
         if p.damping is not None:
             d = p.damping
-            # gamma delta' in the units of the Hertz force: g (R1 delta)^p R1 sqrt(zeta) delta' / (m1 R1 zeta)
-            g_scale = lambda g, e: g * r1**e / (np.sqrt(zeta) * m1)  # noqa: E731
-            damping = {"pair_gbar": g_scale(d.pair_g, d.pair_p), "pair_p": d.pair_p,
-                       "wall_gbar": g_scale(d.wall_g, d.wall_p), "wall_p": d.wall_p}
-        if p.load is not None:   # a force F in the units of kbar delta^1.5: F / (m1 R1 zeta)
-            damping["load"] = p.load / (m1 * r1 * zeta)
+            damping = {"pair_gbar": d.pair_g * units.damping_coefficient_scale(r1, zeta, m1, d.pair_p),
+                       "pair_p": d.pair_p,
+                       "wall_gbar": d.wall_g * units.damping_coefficient_scale(r1, zeta, m1, d.wall_p),
+                       "wall_p": d.wall_p}
+        if p.load is not None:
+            damping["load"] = p.load * units.force_scale(r1, zeta, m1)
         return cls(n=p.n_beads, pair_i=network.pair_i, pair_j=network.pair_j,
                    pair_d0=pair_d0, pair_c=network.pair_contact_m / r1,
                    pair_kbar=network.pair_k * scale, wall_bead=network.wall_bead,
@@ -104,10 +104,6 @@ class Equations:
         """q'' (n, 2) at displacements q (n, 2) and, for a damped scene, velocities q' (n, 2): vectorized over
         contacts, no loop."""
         return self._forces(q, v)[0]
-
-    def dissipation_rate(self, q: np.ndarray, v: np.ndarray) -> float:
-        """d W / d tau, the dimensionless power the damping takes at (q, q'); 0 for an elastic scene."""
-        return self._forces(q, v)[1]
 
     def _forces(self, q, v):
         force = self.law.force

@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 from ...errors import SceneError
 from .. import validate as v
-from .base import ROLE_CHAIN, ROLE_COUPLING, ROLE_STRIKER, ROLES, WALL_NAMES, Bead, Intruder, Layout, Wall
+from .base import ROLE_CHAIN, ROLE_COUPLING, ROLE_STRIKER, ROLES, WALL_NAMES, Bead, Intruder, Layout, Wall, bead_name
 from .channel import ChannelLayout, Segment
 from .hexagonal import HexagonalLayout
 from .listed import ListedBead, ListedLayout, inline_bead_file, read_bead_csv
@@ -43,5 +43,5 @@ def coupling_radius(r1_m: float) -> float:
 
 
 __all__ = ["LAYOUTS", "ROLE_CHAIN", "ROLE_COUPLING", "ROLE_STRIKER", "ROLES", "WALL_NAMES", "Bead", "ChannelLayout",
-           "HexagonalLayout", "Intruder", "Layout", "ListedBead", "ListedLayout", "Segment", "Wall", "coupling_radius",
+           "HexagonalLayout", "Intruder", "Layout", "ListedBead", "ListedLayout", "Segment", "Wall", "bead_name", "coupling_radius",
            "inline_bead_file", "layout_from_dict", "read_bead_csv"]

@@ -41,6 +41,15 @@ class Bead:
     role: str = ROLE_CHAIN
 
 
+def bead_name(bead: Bead) -> str:
+    """What a message calls a bead: 'chain 1 bead 13', 'striker bead 1', 'coupling bead 4 of chain 3'."""
+    if bead.role == ROLE_STRIKER:
+        return f"striker bead {bead.index}"
+    if bead.role == ROLE_COUPLING:
+        return f"coupling bead {bead.index} of chain {bead.chain}"
+    return f"chain {bead.chain} bead {bead.index}"
+
+
 @dataclass(frozen=True)
 class Wall:
     """A rigid plane. ``axis`` 'x' or 'y' is its normal; ``position_m`` its
@@ -147,6 +156,10 @@ class Layout:
         the struck chain's last bead (the paper's)."""
         return ((struck_chain, self.chain_length(struck_chain)),)
 
+    def loaded_sites(self) -> tuple[tuple[int, int], ...]:
+        """(chain, index) of the beads a precompression's piston pushes: by default every chain's first bead."""
+        return tuple((c, 1) for c in self.chain_numbers())
+
     def axis_y_m(self, scene) -> float | None:
         """The y (m) of the layout's mirror axis if it has one (a symmetric packing), else None."""
         return None
@@ -161,13 +174,6 @@ class Layout:
         return self
 
     # ----- intruders, the same for every layout
-    def intruder_kind(self, chain: int, index: int, default: str) -> str:
-        """The kind of the bead at site (chain, index): an intruder's, or ``default``."""
-        for i in self.intruders:
-            if (i.chain, i.index) == (chain, index):
-                return i.kind
-        return default
-
     def _intruder_table(self) -> dict[tuple[int, int], str]:
         return {(i.chain, i.index): i.kind for i in self.intruders}
 

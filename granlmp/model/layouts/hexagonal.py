@@ -127,6 +127,11 @@ class HexagonalLayout(Layout):
         far = max(self._right_end_in_r(row) for row in self.chain_numbers())
         return tuple((row, self.row_length(row)) for row in self.chain_numbers() if self._right_end_in_r(row) == far)
 
+    def loaded_sites(self) -> tuple[tuple[int, int], ...]:
+        """The first bead of every row a flat piston at x = 0 touches: rows 1, 3, ... (rows 2, 4, ... start R
+        behind it and are pushed through their neighbours)."""
+        return tuple((row, 1) for row in self.chain_numbers() if row % 2 == 1)
+
     def axis_y_m(self, scene) -> float | None:
         """The strip's mid-line: a mirror axis when M is odd (rows k and M - 1 - k have the same offset)."""
         if self.rows % 2 == 0 or not isinstance(self.per_row, int):

@@ -113,6 +113,19 @@ class ListedLayout(Layout):
     def chain_length(self, chain: int) -> int:
         return sum(1 for b in self.listed if b.chain == chain)
 
+    def _ends(self, chain: int) -> tuple[int, int]:
+        """Indices (1-based, in list order) of the leftmost and the rightmost bead of ``chain``."""
+        xs = [b.x_m for b in self.listed if b.chain == chain]
+        return xs.index(min(xs)) + 1, xs.index(max(xs)) + 1
+
+    def loaded_sites(self) -> tuple[tuple[int, int], ...]:
+        """Every chain's leftmost bead (whatever the list's order)."""
+        return tuple((c, self._ends(c)[0]) for c in self.chain_numbers())
+
+    def transmitting_sites(self, struck_chain: int) -> tuple[tuple[int, int], ...]:
+        """The struck chain's rightmost bead (whatever the list's order)."""
+        return ((struck_chain, self._ends(struck_chain)[1]),)
+
     def beads(self, scene) -> tuple[Bead, ...]:
         """The beads in the list's order, numbered along their chains in that order."""
         intruders, numbers, out = self._intruder_table(), {}, []

@@ -124,11 +124,16 @@ def _pruned(scene: Scene) -> dict:
     layout = scene.layout.pruned()
     data["layout"] = layout.to_dict()
     used_kinds = layout.kinds_used()
+    if scene.excitation.striker is not None:
+        used_kinds.add(scene.excitation.striker.kind)
     data["kinds"] = {k: v for k, v in data["kinds"].items() if k in used_kinds}
     used_materials = {v["material"] for v in data["kinds"].values()}
-    if scene.wall_material is not None:
-        used_materials.add(scene.wall_material)
+    used_materials.add(scene.wall_material or scene.kind(scene.reference_kind).material)
     data["materials"] = {k: v for k, v in data["materials"].items() if k in used_materials}
+    if "damping" in data:   # a damping of materials no bead or wall is made of damps nothing
+        data["damping"] = [d for d in data["damping"] if set(d["materials"]) <= used_materials]
+        if not data["damping"]:
+            del data["damping"]
     return Scene.from_dict(data).to_dict()
 
 
