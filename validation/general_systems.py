@@ -263,13 +263,18 @@ def striker_trains(out: list[str]) -> None:
     path = save(fig, FIGURES / "striker_trains.png")
     out += ["## 3. Strikers: one solitary wave or a train", "",
             f"A free steel-sized striker of mass m_s (its density scaled) at V0 on a chain of {n_beads} beads with no walls;",
-            f"RK4 at dt = 0.01 tau; the solitary waves are the local maxima of bead {probe}'s vx above 1 % of the",
-            "leading one. Job, Melo, Sokolow & Sen (2007) report, in experiments and simulations, a single solitary",
+            f"RK4 at dt = 0.01 tau to tau = 1400; the solitary waves are the local maxima of bead {probe}'s vx above 1 %",
+            "of the leading one (the heaviest striker's train is still arriving at tau = 1400: its count is a floor).",
+            "Job, Melo, Sokolow & Sen (2007) report, in experiments and simulations, a single solitary",
             "wave for a striker of the beads' mass and a train of waves of decreasing amplitude for heavier",
-            "strikers, more waves the heavier the striker; a lighter striker rebounds. That is what granlmp gives:",
-            "", "| m_s / m | waves | first amplitudes (V0) | striker's final vx (V0) |", "|---|---|---|---|"]
+            "strikers, more waves the heavier the striker; a lighter striker rebounds. Their analysis has the force",
+            "at the struck end unload nearly exponentially, so the train's amplitudes fall nearly geometrically,",
+            "more slowly the heavier the striker: the ratio of successive amplitudes below. That is what granlmp gives:",
+            "", "| m_s / m | waves | first amplitudes (V0) | successive ratios | striker's final vx (V0) |",
+            "|---|---|---|---|---|"]
     for ratio, n, peaks, sv in rows:
-        out.append(f"| {ratio:g} | {n} | {', '.join(f'{x:.3f}' for x in peaks)} | {sv:+.3f} |")
+        ratios = ", ".join(f"{b / a:.2f}" for a, b in zip(peaks[:-1], peaks[1:])) or "-"
+        out.append(f"| {ratio:g} | {n} | {', '.join(f'{x:.3f}' for x in peaks)} | {ratios} | {sv:+.3f} |")
     out += ["", f"![striker trains]({path.relative_to(HERE)})", "",
             "The equal-mass leading wave is the SPEC anchor's 0.682 V0 (section 2). The comparison with the",
             "literature is of the trend (number of waves and ordering of amplitudes against mass ratio); Job et",
@@ -333,7 +338,16 @@ def study(out: list[str]) -> None:
     out += [f"| {n} | {f:.2f} | {w:.2f} |" for n, f, w in by_chains]
     out += ["", "| variant | homogeneous (N) | heterogeneous (N) | heterogeneous / homogeneous |", "|---|---|---|---|"]
     out += [f"| {label} | {h:.2f} | {t:.2f} | {t / h:.3f} |" for label, h, t in mitigation]
-    out += ["", f"![study]({path.relative_to(HERE)})", ""]
+    shares = [t / h for _, h, t in mitigation]
+    out += ["", f"What it says: coupling spreads the struck chain's pulse over its neighbours, and its last bead's",
+            f"force falls from {by_chains[0][1]:.1f} N alone to {by_chains[1][1]:.1f} N with one neighbour and "
+            f"{by_chains[-1][1]:.1f} N with {by_chains[-1][0] - 1};",
+            "beyond the struck chain's second neighbour more chains change it little (the table). Damping lowers",
+            "both scenes' force together, and precompression a little: the light segment's share of the",
+            f"homogeneous force stays between {min(shares):.2f} and {max(shares):.2f} in every variant, so its "
+            "mitigation neither needs",
+            "elastic contacts nor is undone by a static load of up to 50 N.",
+            "", f"![study]({path.relative_to(HERE)})", ""]
 
 
 def main() -> int:
