@@ -339,7 +339,7 @@ def study(out: list[str]) -> None:
     out += ["", "| variant | homogeneous (N) | heterogeneous (N) | heterogeneous / homogeneous |", "|---|---|---|---|"]
     out += [f"| {label} | {h:.2f} | {t:.2f} | {t / h:.3f} |" for label, h, t in mitigation]
     shares = [t / h for _, h, t in mitigation]
-    out += ["", f"What it says: coupling spreads the struck chain's pulse over its neighbours, and its last bead's",
+    out += ["", "What it says: coupling spreads the struck chain's pulse over its neighbours, and its last bead's",
             f"force falls from {by_chains[0][1]:.1f} N alone to {by_chains[1][1]:.1f} N with one neighbour and "
             f"{by_chains[-1][1]:.1f} N with {by_chains[-1][0] - 1};",
             "beyond the struck chain's second neighbour more chains change it little (the table). Damping lowers",
