@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from granlmp import RunSettings, preset
+from granlmp import Damping, Precompression, RunSettings, preset
 from granlmp.engines.reference import kernels
 from granlmp.engines.reference.equations import Equations
 from granlmp.engines.reference.integrators import solve
@@ -34,3 +34,23 @@ def test_compiled_rk4_equals_the_step_function():
     # the same RK4 steps with sums in another order: measured 8e-14 after 1500 steps; a factor ~100 of room for
     # rounding growth
     assert np.abs(fast - slow).max() / scene.v0_bar < 1e-11
+
+
+@pytest.mark.parametrize("make", [lambda: preset("paper-heterogeneous"),
+                                  lambda: preset("paper-homogeneous").with_changes(
+                                      damping=(Damping(("steel", "steel"), "coeff_restitution", 0.8),),
+                                      precompression=Precompression(10.0))],
+                         ids=["elastic", "damped-precompressed"])
+def test_compiled_general_kernels_equal_the_numpy_definition(make):
+    """The compiled velocity Verlet and the general (damped, loaded) RK4 and Verlet step what the numpy
+    definition steps, dissipated energy included (rounding only: sums in another order)."""
+    from granlmp.engines.reference.integrators import solve_with_dissipation
+
+    scene = make()
+    settings = RunSettings(tau_end=15.0, dt_tau=0.01, frame_every_tau=1.0)
+    for method in ("verlet", "rk4"):
+        _, fast, w_fast = solve_with_dissipation(scene, settings, method, compiled=True)
+        _, slow, w_slow = solve_with_dissipation(scene, settings, method, compiled=False)
+        assert np.abs(fast - slow).max() / scene.v0_bar < 1e-11, method
+        if w_fast is not None:
+            assert np.abs(w_fast - w_slow).max() <= 1e-11 * np.abs(w_slow).max(), method

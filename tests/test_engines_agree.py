@@ -87,3 +87,18 @@ def test_three_chains_struck_in_the_middle_are_mirror_images(lammps_module, engi
     assert np.abs(series.vy[:, middle]).max() < 1e-8 * v0
     np.testing.assert_allclose(series.wall_force["bottom"].sum(axis=1), series.wall_force["top"].sum(axis=1),
                                rtol=0, atol=1e-7 * np.abs(series.wall_force["top"]).max())
+
+
+@pytest.mark.parametrize("name", ["paper-homogeneous", "paper-heterogeneous", "chain-1d"])
+def test_the_reference_s_velocity_verlet_is_lammps_s_trajectory(lammps_module, name):
+    """The reference's velocity Verlet at LAMMPS's dt steps the same equations as LAMMPS's fix nve: the two
+    trajectories differ by rounding only (dimensionless against SI coordinates), amplified by the dynamics.
+    Measured to tau 100: 4.7e-9, 5.6e-9 and 2.2e-10 V0 (3e-10, 3e-10 and 9e-11 to tau 50). The integration
+    error itself is 1e-5 V0 at this dt (validation/reference.md), so a Verlet step written wrong shows."""
+    scene = preset(name)
+    settings = RunSettings(tau_end=100.0, frame_every_tau=0.5)
+    lmp = run_lammps(scene, None, settings, progress=False)
+    verlet = run_reference(scene, None, settings, method="verlet")
+    dv = np.hypot(lmp.vx - verlet.vx, lmp.vy - verlet.vy) / lmp.v0_m_s
+    assert dv.max() < 2e-8
+    assert dv[lmp.tau <= 50].max() < 1e-9

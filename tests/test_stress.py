@@ -45,7 +45,9 @@ def test_dt_study_finds_the_instability_of_both_engines(lammps_module):
 def test_v0_study_covers_the_overlaps(lammps_module, tmp_path):
     points = stress.v0_study(chain_1d(n=5), 20.0, v0_bars=(1e-5, 1e-3), report=lambda m: None)
     assert [p.name for p in stability_maps(stress.StressResult("c", points), {}, tmp_path, "c", stress.ACCURATE)] == ["c-v0.png"]
-    assert len(points) == 2 * 2 * 2   # 2 V0 x 2 engines x (fixed, tol) dt
+    from granlmp.engines import fixed_step_engines
+
+    assert len(points) == 2 * len(fixed_step_engines()) * 2   # 2 V0 x the fixed-step engines x (fixed, tol) dt
     rk4_fixed = {p.v0_bar: p for p in points if p.engine == "rk4" and p.dt_choice == "fixed"}
     # Hertz: the overlap grows as V0^(4/5), exactly for the same dimensionless motion; what remains is the sampling
     # of the largest overlap on frames: measured 2.7e-4 off (validation/stability/chain-1d.csv, 20 beads: 3.5e-3)
@@ -90,7 +92,7 @@ def test_cli_writes_table_and_plots(tmp_path, capsys, saved_figures):
 
 @pytest.mark.parametrize("args, message", [
     (["--studies", "dt,heat"], "--studies must be chosen from dt, v0, mass, long; got heat"),
-    (["--engines", "gromacs"], "--engines must be chosen from lammps, rk4 (the stress studies sweep the timestep); got gromacs"),
+    (["--engines", "gromacs"], "--engines must be chosen from lammps, rk4, verlet (the stress studies sweep the timestep); got gromacs"),
     (["--tau-end", "-1"], "--tau-end must be a finite number > 0"),
     (["--long-tau-end", "nan"], "--long-tau-end must be a finite number > 0"),
 ])

@@ -133,7 +133,7 @@ def test_engines_by_their_registry_names_are_the_older_spelling():
     assert dop == {"name": "reference", "method": "dop853", "rtol": 1e-9}
     with pytest.raises(SweepError, match="rtol applies to the engine dop853 only"):
         sw.sweep_from_dict({"base": "chain-1d", "engine": "rk4", "rtol": 1e-9})
-    with pytest.raises(SweepError, match="engine 'gromacs' is not valid. Please choose one of: lammps, rk4, dop853"):
+    with pytest.raises(SweepError, match="engine 'gromacs' is not valid. Please choose one of: lammps, rk4, verlet, dop853"):
         sw.sweep_from_dict({"base": "chain-1d", "engine": "gromacs"})
 
 

@@ -77,7 +77,8 @@ def reference(args) -> int:
     if args.resume and series.attrs.get("resumed"):
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
-    how = (f"RK4 dt = {settings.dt_tau:g} tau" if args.method == "rk4" else f"DOP853 rtol = {args.rtol:g}")
+    how = {"rk4": f"RK4 dt = {settings.dt_tau:g} tau", "verlet": f"velocity Verlet dt = {settings.dt_tau:g} tau"}.get(
+        args.method, f"DOP853 rtol = {args.rtol:g}")
     print(_summary(series, f"{how}, solved in {series.attrs['solve_time_s']:.3g} s", out))
     return 0
 

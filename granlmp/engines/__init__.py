@@ -2,6 +2,7 @@
 
     lammps    LAMMPS (velocity Verlet) through the lammps module, a worker process, or mpiexec
     rk4       the reference solver, classic RK4 at a fixed step (the paper's method)
+    verlet    the reference solver, velocity Verlet at a fixed step (LAMMPS's integrator, on the same equations)
     dop853    the reference solver, DOP853 (adaptive, order 8) to a relative tolerance
 
 What they share: the interface (base.py) and the series every one of them ends in (motion.py).
@@ -21,6 +22,7 @@ from ..errors import SettingsError
 _REGISTRY = {
     "lammps": ("granlmp.engines.lammps.engine", "LammpsEngine", {}),
     "rk4": ("granlmp.engines.reference.engine", "ReferenceEngine", {"method": "rk4"}),
+    "verlet": ("granlmp.engines.reference.engine", "ReferenceEngine", {"method": "verlet"}),
     "dop853": ("granlmp.engines.reference.engine", "ReferenceEngine", {"method": "dop853"}),
 }
 #: Every engine's name, in the order help texts list them.
@@ -60,7 +62,8 @@ def run_lammps(scene, out=None, settings=None, **options):
 
 
 def run_reference(scene, out=None, settings=None, *, method: str = DEFAULT_REFERENCE, **options):
-    """Solve ``scene`` with the reference solver: ``method`` 'rk4' (fixed step dt_tau) or 'dop853' (``rtol``)."""
+    """Solve ``scene`` with the reference solver: ``method`` 'rk4' or 'verlet' (fixed step dt_tau) or 'dop853'
+    (``rtol``)."""
     if method not in REFERENCE_METHODS:
         raise SettingsError(f"{method!r} is not a valid method. Please choose one of: {', '.join(REFERENCE_METHODS)}")
     if method != "dop853":

@@ -61,8 +61,9 @@ def work_precision(result, path: str | Path) -> Path:
 
 
 #: How the stability maps draw each engine: colour and legend label.
-_COLOURS = {"lammps": "C0", "rk4": "C3", "dop853": "C2"}
-_LABELS = {"lammps": "LAMMPS (velocity Verlet)", "rk4": "reference RK4", "dop853": "reference DOP853"}
+_COLOURS = {"lammps": "C0", "rk4": "C3", "verlet": "C4", "dop853": "C2"}
+_LABELS = {"lammps": "LAMMPS (velocity Verlet)", "rk4": "reference RK4", "verlet": "reference velocity Verlet",
+           "dop853": "reference DOP853"}
 
 
 def stability_maps(result, curves: dict, out: Path, stem: str, accurate: float) -> list[Path]:

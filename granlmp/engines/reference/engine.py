@@ -64,12 +64,14 @@ class ReferenceEngine(Engine):
         self.name = method
         self.series_engine = f"reference-{method}"
         self.label = f"reference {method}"
-        self.fixed_step = method == "rk4"
-        self.remedy = "a smaller dt_tau" if method == "rk4" else "a smaller rtol"
+        self.fixed_step = method != "dop853"
+        self.remedy = "a smaller rtol" if method == "dop853" else "a smaller dt_tau"
         self.options = {"rtol": DOP853_RTOL} if method == "dop853" else {}
-        self.description = ("reference solver, classic RK4 at the fixed step dt_tau (the paper's method)"
-                            if method == "rk4" else
-                            f"reference solver, DOP853 (adaptive, order 8) to rtol (default {DOP853_RTOL:g})")
+        self.description = {
+            "rk4": "reference solver, classic RK4 at the fixed step dt_tau (the paper's method)",
+            "verlet": "reference solver, velocity Verlet at the fixed step dt_tau (LAMMPS's integrator: at "
+                      "LAMMPS's dt the same trajectory to rounding)",
+            "dop853": f"reference solver, DOP853 (adaptive, order 8) to rtol (default {DOP853_RTOL:g})"}[method]
 
     def check_options(self, options):
         options = super().check_options(options)

@@ -106,6 +106,7 @@ class Equations:
         return self._forces(q, v)[0]
 
     def _forces(self, q, v):
+        """(q'' (n, 2), the damping's power dW/dtau) at displacements q and velocities v (v unused when elastic)."""
         force = self.law.force
         d = self.pair_d0 + (q[self.pair_j] - q[self.pair_i])
         dist = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)

@@ -59,6 +59,39 @@ def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_
     return _split(eq, frames)
 
 
+def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_):
+    """Frames of velocity Verlet at step h, LAMMPS's integrator step for step (the forces after the drift see
+    the half-step velocities); (frames, W) as :func:`_rk4`."""
+    n = eq.n
+    q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
+    if compiled:
+        from . import kernels
+        if eq.general:
+            qs, ps, ws, n_done = kernels.verlet_frames_general(q0, p0, h, len(taus), stride, ke_limit,
+                                                               *eq.kernel_args, *eq.general_args)
+            ws = ws if eq.damped else None
+        else:
+            qs, ps, n_done = kernels.verlet_frames(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args)
+            ws = None
+        frames = np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)[:n_done]
+        return frames, (ws[:n_done] if ws is not None else None)
+    q, p = q0.copy(), p0.copy()
+    a, power = eq._forces(q, p)
+    w, frames, ws = 0.0, [np.concatenate([q.ravel(), p.ravel()])], [0.0]
+    for _ in range(1, len(taus)):
+        for _ in range(stride):
+            p = p + 0.5 * h * a
+            q = q + h * p
+            a, power = eq._forces(q, p)
+            w += h * power
+            p = p + 0.5 * h * a
+        frames.append(np.concatenate([q.ravel(), p.ravel()]))
+        ws.append(w)
+        if not kinetic_energy(frames[-1], mbar) <= ke_limit:
+            break
+    return np.array(frames), (np.array(ws) if eq.damped else None)
+
+
 def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, **_):
     """Frames of scipy's DOP853 (order 8, adaptive) at the frame times; (frames, W) as :func:`_rk4`."""
     from scipy.integrate import solve_ivp
@@ -79,7 +112,7 @@ def _split(eq: Equations, frames: np.ndarray):
 
 
 #: The integrators by name: the reference engines of :mod:`granlmp.engines` are these.
-METHODS = {"rk4": _rk4, "dop853": _dop853}
+METHODS = {"rk4": _rk4, "verlet": _verlet, "dop853": _dop853}
 
 
 def solve(scene, settings: RunSettings | None = None, method: str = "rk4", rtol: float = DOP853_RTOL,
@@ -102,7 +135,8 @@ def solve_with_dissipation(scene, settings: RunSettings | None = None, method: s
     Parameters
     ----------
     scene : Scene or PreparedScene
-    method : 'rk4' (fixed step settings.dt_tau) or 'dop853' (adaptive, rtol, atol)
+    method : 'rk4' or 'verlet' (fixed step settings.dt_tau; velocity Verlet is LAMMPS's integrator) or
+        'dop853' (adaptive, rtol, atol)
     atol : float, optional
         Absolute tolerance of DOP853 in the dimensionless state; default rtol * V0_bar.
     compiled : bool
@@ -148,6 +182,6 @@ def _guard(p, method: str, dt_tau: float, taus: np.ndarray, frames: np.ndarray, 
         k = int(np.argmax(bad))
         e0 = ke_limit / (1.0 + KE_GUARD_RTOL)
         ratio = float(ke[k] / e0) if e0 > 0 else math.inf
-        # RK4's step is dt_tau; DOP853 chooses its own, to its tolerance
-        advice = dt_advice(p, dt_tau, tol=False) if method == "rk4" else "try a smaller rtol"
+        # RK4's and Verlet's step is dt_tau; DOP853 chooses its own, to its tolerance
+        advice = "try a smaller rtol" if method == "dop853" else dt_advice(p, dt_tau, tol=False)
         raise InstabilityError(instability_message(f"reference {method}", float(taus[k]), ratio, advice))

@@ -184,3 +184,68 @@ def rk4_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pa
         if not ke <= ke_limit:  # also true for nan
             return qs, ps, ws, frame + 1
     return qs, ps, ws, n_frames
+
+
+@njit(cache=True, fastmath=False)
+def verlet_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead,
+                  wall_normal, wall_gap, wall_kbar, inv_mbar):
+    """Velocity Verlet of q' = p, p' = a(q), LAMMPS's integrator (fix nve): p += h/2 a; q += h p; a = a(q);
+    p += h/2 a. Frames and the energy guard as :func:`rk4_frames`."""
+    n = q0.shape[0]
+    qs = np.empty((n_frames, n, 2))
+    ps = np.empty((n_frames, n, 2))
+    q, p = q0.copy(), p0.copy()
+    qs[0], ps[0] = q, p
+    a = np.empty((n, 2))
+    args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar)
+    accelerations(q, *args, a)
+    for frame in range(1, n_frames):
+        for _ in range(stride):
+            p[:, :] = p + 0.5 * h * a
+            q[:, :] = q + h * p
+            accelerations(q, *args, a)
+            p[:, :] = p + 0.5 * h * a
+        qs[frame], ps[frame] = q, p
+        ke = 0.0
+        for b in range(n):
+            ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
+        if not ke <= ke_limit:  # also true for nan
+            return qs, ps, frame + 1
+    return qs, ps, n_frames
+
+
+@njit(cache=True, fastmath=False)
+def verlet_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar,
+                          wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p,
+                          load):
+    """:func:`verlet_frames` of a damped or loaded scene, as LAMMPS steps it: the forces after the drift see
+    the half-step velocities (so a velocity-dependent force is first order in h, as in LAMMPS); the
+    dissipated energy W grows by h times the damping power of that evaluation.
+
+    Returns q and p of each frame, W of each frame (n_frames,), and the number of frames computed.
+    """
+    n = q0.shape[0]
+    qs = np.empty((n_frames, n, 2))
+    ps = np.empty((n_frames, n, 2))
+    ws = np.zeros(n_frames)
+    q, p = q0.copy(), p0.copy()
+    qs[0], ps[0] = q, p
+    w = 0.0
+    a = np.empty((n, 2))
+    args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
+            pair_gbar, pair_p, wall_gbar, wall_p, load)
+    general_accelerations(q, p, *args, a)
+    for frame in range(1, n_frames):
+        for _ in range(stride):
+            p[:, :] = p + 0.5 * h * a
+            q[:, :] = q + h * p
+            w += h * general_accelerations(q, p, *args, a)
+            p[:, :] = p + 0.5 * h * a
+        qs[frame], ps[frame] = q, p
+        ws[frame] = w
+        ke = 0.0
+        for b in range(n):
+            ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
+        if not ke <= ke_limit:  # also true for nan
+            return qs, ps, ws, frame + 1
+    return qs, ps, ws, n_frames
