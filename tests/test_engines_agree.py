@@ -89,13 +89,31 @@ def test_three_chains_struck_in_the_middle_are_mirror_images(lammps_module, engi
                                rtol=0, atol=1e-7 * np.abs(series.wall_force["top"]).max())
 
 
-@pytest.mark.parametrize("name", ["paper-homogeneous", "paper-heterogeneous", "chain-1d"])
+def _verlet_scenes():
+    from granlmp import Damping, Precompression, hexagonal_strip, with_striker, chain_1d
+
+    het = preset("paper-heterogeneous")
+    return {"paper-homogeneous": lambda: preset("paper-homogeneous"), "paper-heterogeneous": lambda: het,
+            "chain-1d": lambda: preset("chain-1d"),
+            "damped-restitution": lambda: het.with_changes(damping=(Damping(("steel", "steel"), "coeff_restitution",
+                                                                            0.8),)),
+            "damped-viscoelastic": lambda: preset("paper-homogeneous").with_changes(
+                damping=(Damping(("steel", "steel"), "viscoelastic", 2e7),)),
+            "precompressed": lambda: het.with_changes(precompression=Precompression(10.0)),
+            "hexagonal": lambda: hexagonal_strip(5, 16),
+            "striker": lambda: with_striker(chain_1d(20), "heavy", gap_m=1e-4)}
+
+
+@pytest.mark.parametrize("name", list(_verlet_scenes()))
 def test_the_reference_s_velocity_verlet_is_lammps_s_trajectory(lammps_module, name):
-    """The reference's velocity Verlet at LAMMPS's dt steps the same equations as LAMMPS's fix nve: the two
-    trajectories differ by rounding only (dimensionless against SI coordinates), amplified by the dynamics.
-    Measured to tau 100: 4.7e-9, 5.6e-9 and 2.2e-10 V0 (3e-10, 3e-10 and 9e-11 to tau 50). The integration
-    error itself is 1e-5 V0 at this dt (validation/reference.md), so a Verlet step written wrong shows."""
-    scene = preset(name)
+    """The reference's velocity Verlet at LAMMPS's dt steps the same equations as LAMMPS's fix nve (with the
+    half-step velocities in a damped force, as LAMMPS): the two trajectories differ by rounding only
+    (dimensionless against SI coordinates), amplified by the dynamics. That checks each deck against the
+    equations apart from any integration error: the damping models, the static state and its load, the strip's
+    walls, the striker. Measured to tau 100: 4.7e-9, 5.6e-9, 2.2e-10 V0 on the presets; 2.8e-9, 1.7e-9, 1.4e-9,
+    9.6e-10, 2.7e-10 on the others (4.6e-10 or less to tau 50). The integration error itself is 1e-5 V0 at this
+    dt (1e-3 on damped scenes, validation/general_systems.md), so a Verlet step or a force written wrong shows."""
+    scene = _verlet_scenes()[name]()
     settings = RunSettings(tau_end=100.0, frame_every_tau=0.5)
     lmp = run_lammps(scene, None, settings, progress=False)
     verlet = run_reference(scene, None, settings, method="verlet")
