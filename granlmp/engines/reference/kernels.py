@@ -71,18 +71,28 @@ def rk4_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, p
     a4 = np.empty((n, 2))
     qt = np.empty((n, 2))
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar)
+    hh4, hh2, hh6, h6 = 0.25 * h * h, 0.5 * h * h, h * h / 6.0, h / 6.0
     for frame in range(1, n_frames):
         for _ in range(stride):
-            # stages of RK4 for y = (q, p), y' = (p, a(q))
+            # stages of RK4 for y = (q, p), y' = (p, a(q)), element by element: the same arithmetic, in the
+            # same order, as the array expressions q + 0.5 h p ... it replaces, without their temporaries
             accelerations(q, *args, a1)
-            qt[:, :] = q + 0.5 * h * p
+            for b in range(n):
+                for c in range(2):
+                    qt[b, c] = q[b, c] + 0.5 * h * p[b, c]
             accelerations(qt, *args, a2)
-            qt[:, :] = q + 0.5 * h * p + 0.25 * h * h * a1
+            for b in range(n):
+                for c in range(2):
+                    qt[b, c] = q[b, c] + 0.5 * h * p[b, c] + hh4 * a1[b, c]
             accelerations(qt, *args, a3)
-            qt[:, :] = q + h * p + 0.5 * h * h * a2
+            for b in range(n):
+                for c in range(2):
+                    qt[b, c] = q[b, c] + h * p[b, c] + hh2 * a2[b, c]
             accelerations(qt, *args, a4)
-            q[:, :] = q + h * p + (h * h / 6.0) * (a1 + a2 + a3)
-            p[:, :] = p + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            for b in range(n):
+                for c in range(2):
+                    q[b, c] = q[b, c] + h * p[b, c] + hh6 * (a1[b, c] + a2[b, c] + a3[b, c])
+                    p[b, c] = p[b, c] + h6 * (a1[b, c] + 2.0 * a2[b, c] + 2.0 * a3[b, c] + a4[b, c])
         qs[frame], ps[frame] = q, p
         ke = 0.0
         for b in range(n):
@@ -161,21 +171,31 @@ def rk4_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pa
     pt = np.empty((n, 2))
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
             pair_gbar, pair_p, wall_gbar, wall_p, load)
+    hh4, hh2, hh6, h6 = 0.25 * h * h, 0.5 * h * h, h * h / 6.0, h / 6.0
     for frame in range(1, n_frames):
         for _ in range(stride):
+            # the stages element by element, as in rk4_frames
             w1 = general_accelerations(q, p, *args, a1)
-            qt[:, :] = q + 0.5 * h * p
-            pt[:, :] = p + 0.5 * h * a1
+            for b in range(n):
+                for c in range(2):
+                    qt[b, c] = q[b, c] + 0.5 * h * p[b, c]
+                    pt[b, c] = p[b, c] + 0.5 * h * a1[b, c]
             w2 = general_accelerations(qt, pt, *args, a2)
-            qt[:, :] = q + 0.5 * h * p + 0.25 * h * h * a1
-            pt[:, :] = p + 0.5 * h * a2
+            for b in range(n):
+                for c in range(2):
+                    qt[b, c] = q[b, c] + 0.5 * h * p[b, c] + hh4 * a1[b, c]
+                    pt[b, c] = p[b, c] + 0.5 * h * a2[b, c]
             w3 = general_accelerations(qt, pt, *args, a3)
-            qt[:, :] = q + h * p + 0.5 * h * h * a2
-            pt[:, :] = p + h * a3
+            for b in range(n):
+                for c in range(2):
+                    qt[b, c] = q[b, c] + h * p[b, c] + hh2 * a2[b, c]
+                    pt[b, c] = p[b, c] + h * a3[b, c]
             w4 = general_accelerations(qt, pt, *args, a4)
-            q[:, :] = q + h * p + (h * h / 6.0) * (a1 + a2 + a3)
-            p[:, :] = p + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-            w += (h / 6.0) * (w1 + 2.0 * w2 + 2.0 * w3 + w4)
+            for b in range(n):
+                for c in range(2):
+                    q[b, c] = q[b, c] + h * p[b, c] + hh6 * (a1[b, c] + a2[b, c] + a3[b, c])
+                    p[b, c] = p[b, c] + h6 * (a1[b, c] + 2.0 * a2[b, c] + 2.0 * a3[b, c] + a4[b, c])
+            w += h6 * (w1 + 2.0 * w2 + 2.0 * w3 + w4)
         qs[frame], ps[frame] = q, p
         ws[frame] = w
         ke = 0.0
@@ -199,12 +219,17 @@ def verlet_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0
     a = np.empty((n, 2))
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar)
     accelerations(q, *args, a)
+    half = 0.5 * h
     for frame in range(1, n_frames):
         for _ in range(stride):
-            p[:, :] = p + 0.5 * h * a
-            q[:, :] = q + h * p
+            for b in range(n):   # element by element: no temporaries
+                for c in range(2):
+                    p[b, c] = p[b, c] + half * a[b, c]
+                    q[b, c] = q[b, c] + h * p[b, c]
             accelerations(q, *args, a)
-            p[:, :] = p + 0.5 * h * a
+            for b in range(n):
+                for c in range(2):
+                    p[b, c] = p[b, c] + half * a[b, c]
         qs[frame], ps[frame] = q, p
         ke = 0.0
         for b in range(n):
@@ -235,12 +260,17 @@ def verlet_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j,
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
             pair_gbar, pair_p, wall_gbar, wall_p, load)
     general_accelerations(q, p, *args, a)
+    half = 0.5 * h
     for frame in range(1, n_frames):
         for _ in range(stride):
-            p[:, :] = p + 0.5 * h * a
-            q[:, :] = q + h * p
+            for b in range(n):
+                for c in range(2):
+                    p[b, c] = p[b, c] + half * a[b, c]
+                    q[b, c] = q[b, c] + h * p[b, c]
             w += h * general_accelerations(q, p, *args, a)
-            p[:, :] = p + 0.5 * h * a
+            for b in range(n):
+                for c in range(2):
+                    p[b, c] = p[b, c] + half * a[b, c]
         qs[frame], ps[frame] = q, p
         ws[frame] = w
         ke = 0.0
