@@ -179,3 +179,24 @@ def test_the_layout_figure_draws_every_bead_and_wall_to_scale(tmp_path, saved_fi
     assert at == expected
     arrows = [t for t in ax.texts if getattr(t, "arrow_patch", None) is not None]
     assert len(arrows) == len(p.moving_beads) + len(p.scene.loaded_beads)
+
+
+def test_a_damped_run_s_energy_shares_stack_to_e0_with_the_dissipated_energy(tmp_path, saved_figures):
+    """With damped contacts the shares are of E0 and the dissipated energy is the top band: the stack reaches
+    1 at every frame to the reference's energy balance (1e-9)."""
+    import granlmp
+
+    scene = granlmp.preset("paper-homogeneous").with_changes(
+        damping=(granlmp.Damping(("steel", "steel"), "coeff_restitution", 0.7),))
+    series = granlmp.run_reference(scene, None, granlmp.RunSettings(tau_end=60.0), method="rk4")
+    path = plots.energy_share(series, tmp_path / "share.png")
+    ax = saved_figures[path].axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels[-1] == "dissipated" and len(labels) == len(series.prepared.groups()) + 1
+    v = ax.collections[-1].get_paths()[0].vertices          # the top band's polygon: upper and lower edges
+    upper = {}
+    for x, y in v:
+        upper[round(float(x), 9)] = max(upper.get(round(float(x), 9), -1.0), float(y))
+    assert len(upper) >= series.n_frames - 1
+    np.testing.assert_allclose(list(upper.values()), 1.0, atol=1e-6)
+    assert series.dissipated_energy[-1] / series.balance_energy[0] > 0.1      # the band is there

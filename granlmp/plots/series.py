@@ -213,20 +213,29 @@ def end_energies(series, path, *, si: bool = False) -> Path:
 
 
 def energy_share(series, path, *, si: bool = False) -> Path:
-    """Share of the scene's energy held by each chain (and the coupling beads) against time, stacked."""
+    """Share of the scene's energy held by each chain (and the coupling beads) against time, stacked; with
+    damped contacts, shares of E0 with the dissipated energy stacked on top."""
     plt = pyplot()
     sc = scales(series, si)
     share = analysis.chain_energy_share(series)
+    bands, labels = list(share.values()), [chain_name(series, c) for c in share]
+    colours = [f"C{n % 10}" for n in range(len(share))]
+    what = "share of the energy"
+    if series.dissipated_energy is not None:
+        # damped contacts: shares of E0, the energy the damping took stacked on top, so the bands fill 1
+        held = series.total_energy / series.balance_energy[0]
+        bands = [b * held for b in bands] + [series.dissipated_energy / series.balance_energy[0]]
+        labels, colours, what = labels + ["dissipated"], colours + ["0.75"], "share of E0"
     fig, ax = plt.subplots(figsize=(8.5, 3.8), constrained_layout=True)
-    ax.stackplot(sc.t, *share.values(), labels=[chain_name(series, c) for c in share],
-                 colors=[f"C{n % 10}" for n in range(len(share))], alpha=0.85)
+    ax.stackplot(sc.t, *bands, labels=labels, colors=colours, alpha=0.85)
     ax.set_ylim(0, 1)
     ax.set_xlim(sc.t[0], sc.t[-1])
-    ax.set_ylabel("share of the energy")
+    ax.set_ylabel(what)
     ax.set_xlabel(sc.t_label)
     ax.legend(loc="lower left", fontsize=8)
     ax.grid(alpha=0.3)
-    fig.suptitle(title(series, "energy (kinetic + contact) held by each chain"), fontsize=10)
+    fig.suptitle(title(series, "energy (kinetic + contact) held by each chain"
+                       + (", and dissipated" if series.dissipated_energy is not None else "")), fontsize=10)
     return save(fig, path)
 
 
