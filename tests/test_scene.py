@@ -190,3 +190,21 @@ def test_run_is_rounded_up_to_whole_frames():
     assert (s.frame_stride, s.n_steps) == (50, 550)  # the last step is a stored frame
     s = RunSettings(dt_tau=0.01, tau_end=2.0, frame_every_tau=1e300)
     assert (s.frame_stride, s.n_steps) == (200, 200)
+
+
+def test_a_starter_scene_file_from_the_command_line(tmp_path):
+    """`granlmp scenes --toml NAME > my.toml` gives a scene file that loads to the preset (a newcomer's first
+    scene of their own starts there); `granlmp --version` names the version."""
+    import subprocess
+    import sys
+
+    import granlmp
+    from granlmp.model import load, preset
+
+    r = subprocess.run([sys.executable, "-m", "granlmp.cli", "scenes", "--toml", "paper-heterogeneous"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    (tmp_path / "my.toml").write_text(r.stdout)
+    assert load(tmp_path / "my.toml")[0] == preset("paper-heterogeneous")
+    r = subprocess.run([sys.executable, "-m", "granlmp.cli", "--version"], capture_output=True, text=True, timeout=60)
+    assert r.stdout.strip() == f"granlmp {granlmp.__version__}"

@@ -36,6 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = Parser(prog="granlmp", description="LAMMPS-backed DEM of granular chains with Hertzian contacts.")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    from .. import __version__
+    parser.add_argument("--version", action="version", version=f"granlmp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     run.add_parsers(sub)
     series.add_parsers(sub)

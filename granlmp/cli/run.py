@@ -9,8 +9,12 @@ from .common import RK4_AS_COMMAND, debug_option, scene_and_settings, scene_argu
 
 
 def scenes(args) -> int:
-    from ..model import PRESETS
+    from ..model import PRESETS, preset
     from ..model.layouts import ROLE_COUPLING
+
+    if args.toml is not None:   # a starter scene file: granlmp scenes --toml NAME > my-scene.toml
+        print(preset(args.toml).to_toml(), end="")
+        return 0
 
     for name, build in PRESETS.items():
         scene = build()
@@ -119,7 +123,9 @@ def add_parsers(sub) -> None:
     from .. import engines
     from ..engines import DOP853_RTOL
 
-    p = sub.add_parser("scenes", help="list the preset scenes")
+    p = sub.add_parser("scenes", help="list the preset scenes, or print one as a scene file to start from")
+    p.add_argument("--toml", metavar="NAME", help="print preset NAME as a scene file (granlmp scenes --toml "
+                                                  "paper-heterogeneous > my-scene.toml), to edit and run")
     debug_option(p)
     p.set_defaults(func=scenes)
 
