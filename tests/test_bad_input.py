@@ -595,3 +595,9 @@ def test_general_systems_bad_input(tmp_path, command, case):
     text, mentions = GENERAL_CASES[case]
     line = check_refused(tmp_path, command, write_scene(tmp_path, text))
     assert mentions in line, line
+
+
+@pytest.mark.parametrize("command", ["run", "reference", "sweep"])
+def test_an_unknown_flag_points_to_the_command_s_own_help(tmp_path, command):
+    line = assert_one_line_error(run_cli(tmp_path, command, "chain-1d", "--bogus"))
+    assert line == f"granlmp {command}: error: unrecognized arguments: --bogus (see granlmp {command} --help)"

@@ -34,15 +34,25 @@ from .common import Parser, Vocabulary, flags, warning_text
 def build_parser() -> argparse.ArgumentParser:
     from . import run, series, studies
 
+    from .. import __version__
+
     parser = Parser(prog="granlmp", description="LAMMPS-backed DEM of granular chains with Hertzian contacts.")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
-    from .. import __version__
     parser.add_argument("--version", action="version", version=f"granlmp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     run.add_parsers(sub)
     series.add_parsers(sub)
     studies.add_parsers(sub)
+    parser.commands = sub.choices   # name -> its parser: an unknown flag is the command's to refuse
     return parser
+
+
+def parse(parser, argv):
+    """The arguments; an unknown flag refused by the command it was given to, pointing to its own --help."""
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        parser.commands[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
@@ -60,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     import threading
 
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parse(parser, argv)
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminated)
     if not args.debug:
