@@ -5,7 +5,7 @@
 1. LAMMPS against the reference (DOP853, rtol 1e-12) on every new scene class, at dt = 0.01 and 0.005 tau:
    the error should fall four-fold (velocity Verlet's dt^2).
 2. A small pulse in precompressed long chains: its front speed against the linear sound speed
-   c0 = a sqrt(K / m) of SPEC sec. 5, for three F0.
+   c0 = a sqrt(K / m) of the linearised precompressed contacts, for three F0.
 3. Strikers of mass ratio 1/4 to 8 on a long chain: the solitary waves of the train, their number and
    amplitudes, against the literature (Job, Melo, Sokolow & Sen 2007).
 4. A study the paper could not do: the transmitted force against the number of coupled chains, and how
@@ -209,7 +209,8 @@ def sound_speed(out: list[str]) -> None:
             f"A chain of {n_beads} steel beads (R1 = 12.5 mm) under F0, struck at V0_bar = 1e-7 (the pulse's overlaps",
             "are a small fraction of the static ones); RK4 at a step of 1/40 of a bead's linear time 1/sqrt(K/m).",
             "The front is where a bead's vx first reaches half its largest value; its speed between two beads against",
-            "c0 = a sqrt(K / m), K = (3/2) k^(2/3) F0^(1/3), a = 2 R1 - delta0 (SPEC sec. 5). The front of a linear",
+            "c0 = a sqrt(K / m), K = dF/d delta = (3/2) k^(2/3) F0^(1/3) the contacts' linearised stiffness, a = 2 R1 - delta0",
+            "the beads' spacing (the long-wave speed of a chain of masses m and springs K). The front of a linear",
             "lattice's pulse lags as the pulse spreads, less the farther it goes.",
             "",
             "| F0 (N) | delta0 (m) | c0 (m/s) | beads 100-200 | 200-400 | 250-500 | largest dynamic / static overlap |",
@@ -258,7 +259,7 @@ def striker_trains(out: list[str]) -> None:
     ax2.set_ylabel(r"peak $v_x / V_0$")
     ax2.set_title("amplitudes of the train's solitary waves", fontsize=10)
     ax2.axhline(0.682, color="gray", ls=":", lw=1)
-    ax2.annotate("0.682: equal-mass striker (SPEC sec. 2)", (1.05, 0.70), fontsize=8, color="gray")
+    ax2.annotate("0.682: the solitary wave of an equal-mass impact", (1.05, 0.70), fontsize=8, color="gray")
     ax2.legend(fontsize=8)
     path = save(fig, FIGURES / "striker_trains.png")
     out += ["## 3. Strikers: one solitary wave or a train", "",
@@ -276,7 +277,8 @@ def striker_trains(out: list[str]) -> None:
         ratios = ", ".join(f"{b / a:.2f}" for a, b in zip(peaks[:-1], peaks[1:])) or "-"
         out.append(f"| {ratio:g} | {n} | {', '.join(f'{x:.3f}' for x in peaks)} | {ratios} | {sv:+.3f} |")
     out += ["", f"![striker trains]({path.relative_to(HERE)})", "",
-            "The equal-mass leading wave is the SPEC anchor's 0.682 V0 (section 2). The comparison with the",
+            "The equal-mass leading wave is the solitary wave of a bead struck by one of its own mass, whose beads",
+            "peak at 0.682 V0 (the constant of granlmp/physics/timestep.py, SOLITARY_WAVE_PEAK). The comparison with the",
             "literature is of the trend (number of waves and ordering of amplitudes against mass ratio); Job et",
             "al.'s figures are not digitised here, so no amplitude is compared with theirs number for number.", ""]
 
