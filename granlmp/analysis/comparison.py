@@ -52,7 +52,8 @@ class Comparison:
             (f"A: {self.engine_a}   B: {self.engine_b}   ({self.n_frames} common frames to tau = {self.tau_end:g})", ""),
             ("max |dv| / V0, heavy beads", f"{self.max_dv_heavy:.3e}"),
             ("max |dv| / V0, all beads", f"{self.max_dv_all:.3e}  (worst: chain:bead {self.worst_bead})"),
-            ("max |dv| / V0, other beads", f"{self.max_dv_light:.3e}"),
+            ("max |dv| / V0, beads not of the reference kind (light, coupling: max_dv_light)",
+             f"{self.max_dv_light:.3e}"),
             ("peak transmitted force (N)", f"A {self.peak_force_a_n:.6g}   B {self.peak_force_b_n:.6g}   "
                                            f"rel. error {self.peak_force_rel_error:.3e}"),
             ("peak arrival (tau)", f"A {self.peak_tau_a:.6g}   B {self.peak_tau_b:.6g}   "
