@@ -126,15 +126,30 @@ def test_bad_precompression_is_refused_in_one_line():
 
 def test_a_small_load_is_balanced_to_the_rounding_floor():
     """Under 0.1 N the forces' rounding (about 1e-11 N: overlaps of 1e-7 m read off centre distances of
-    0.025 m) is above 1e-10 F0: the static state is then accepted at the rounding floor, not refused."""
+    0.025 m) is above 1e-10 F0: the static state is then accepted at the rounding floor, not refused, and it
+    is still the right one: a chain's overlaps are (F0 / k)^(2/3) (until this was mended, 0.1 N was refused
+    on every preset)."""
     from granlmp.physics.statics import rounding_floor_n
 
-    p = prepare(precompressed(granlmp.preset("paper-heterogeneous"), 0.1))
-    assert p.static.residual_n <= max(1e-10 * 0.1, rounding_floor_n(p.network, p.law, 0.1))
+    force = 0.1
+    for scene in (granlmp.chain_1d(20), granlmp.preset("paper-heterogeneous")):
+        p = prepare(precompressed(scene, force))
+        assert p.static.residual_n <= max(1e-10 * force, rounding_floor_n(p.network, p.law, force))
+    p = prepare(precompressed(granlmp.chain_1d(20), force))
+    steel, r = granlmp.model.STEEL, granlmp.model.PAPER_R1_M
     zero = np.zeros((1, p.n_beads, 2))
-    # 1D check of the state: the struck end's contacts carry F0 (the first pair of chain 1)
-    delta = p.network.pair_overlaps(p.position, zero)[0]
-    assert delta.max() > 0.0
+    np.testing.assert_allclose(p.network.pair_overlaps(p.position, zero)[0],
+                               (force / _hertz_k(steel, r / 2)) ** (2 / 3), rtol=1e-6)
+
+
+def test_a_striker_keeps_its_gap_under_a_load():
+    """The load moves the struck bead by the chain's static shortening (about 19 overlaps); the free striker
+    moves with it, so the gap it closes at V0 is the one asked for (and its arrival time g / V0)."""
+    gap = 1e-4
+    p = prepare(precompressed(granlmp.with_striker(granlmp.chain_1d(20), "heavy", gap_m=gap)))
+    target, striker = p.position[0], p.position[-1]
+    assert p.static.displacement_m[0, 0] > 1e-5                  # the struck bead did move
+    assert np.hypot(*(target - striker)) - 2 * granlmp.model.PAPER_R1_M == pytest.approx(gap, abs=1e-15)
 
 
 def test_the_load_acts_on_the_beads_a_piston_touches():

@@ -7,7 +7,7 @@ from typing import Iterable
 
 from ..errors import SceneError, SettingsError
 from .impact import Striker
-from .layouts import ChannelLayout, HexagonalLayout, Intruder, ListedLayout, Segment, coupling_radius, inline_bead_file
+from .layouts import ChannelLayout, HexagonalLayout, ListedLayout, Segment, coupling_radius, inline_bead_file
 from .materials import STEEL, BeadKind, Material
 from .scene import Excitation, Scene, read_toml_file
 from .settings import RunSettings
@@ -89,7 +89,7 @@ def hexagonal_strip(rows: int = 5, beads: int | Iterable[int] = 20, *, material:
     per_row = beads if isinstance(beads, int) else tuple(beads)
     return Scene(
         name=name, materials=(material,), kinds=(BeadKind("heavy", radius_m, material.name),), walls=walls,
-        layout=HexagonalLayout(rows=rows, per_row=per_row, intruders=_intruders(intruders)),
+        layout=HexagonalLayout(rows=rows, per_row=per_row, intruders=tuple(intruders)),
         excitation=_excitation(v0_bar, v0_m_s, struck_row))
 
 
@@ -120,10 +120,6 @@ def with_striker(scene: Scene, kind: BeadKind | str, *, count: int = 1, gap_m: f
     return scene.with_changes(kinds=kinds, materials=mats, excitation=Excitation(
         chain=exc.chain, index=exc.index, v0_m_s=exc.v0_m_s, v0_bar=exc.v0_bar, direction=exc.direction,
         striker=Striker(kind, count, gap_m)))
-
-
-def _intruders(items: Iterable) -> tuple[Intruder, ...]:
-    return tuple(i if isinstance(i, Intruder) else Intruder(*i) for i in items)
 
 
 def _excitation(v0_bar: float | None, v0_m_s: float | None, chain: int = 1) -> Excitation:

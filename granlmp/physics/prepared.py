@@ -129,9 +129,13 @@ class PreparedScene:
         """
         if self.static is None:
             return self.position[j] - self.position[i]
-        layout = np.array([[b.x_m, b.y_m] for b in self.beads])
-        u = self.static.displacement_m
+        layout, u = self._layout_position, self.static.displacement_m
         return (layout[j] - layout[i]) + (u[j] - u[i])
+
+    @functools.cached_property
+    def _layout_position(self) -> np.ndarray:
+        """The beads' positions as the layout places them, before a precompression's static displacements."""
+        return _read_only(np.array([[b.x_m, b.y_m] for b in self.beads]).reshape(-1, 2))
 
     @functools.cached_property
     def load(self) -> np.ndarray | None:

@@ -22,7 +22,7 @@ import numpy as np
 from ...errors import OutputExistsError, SettingsError
 from ...model import units
 from ...model.dissipation import lookup
-from ...model.layouts import ROLE_CHAIN
+from ...model.layouts import bead_name
 from ...model.settings import RunSettings
 from ...physics.guards import KE_GUARD_RTOL, check_every
 from ...physics.prepared import PreparedScene, as_prepared
@@ -305,8 +305,8 @@ def _moving(p) -> list[dict]:
     for n in p.moving_beads:
         vx, vy = p.scene.v0_m_s * p.initial_velocity_v0[n]
         b = p.beads[n]
-        out.append({"atom_id": int(n) + 1, "label": f"{b.role} bead" if b.role != ROLE_CHAIN else "bead",
-                    "chain": b.chain, "index": b.index, "vx": _num(vx), "vy": _num(vy) if vy != 0.0 else None})
+        out.append({"atom_id": int(n) + 1, "name": bead_name(b), "vx": _num(vx),
+                    "vy": _num(vy) if vy != 0.0 else None})
     return out
 
 

@@ -103,9 +103,9 @@ class Equations:
     def accelerations(self, q: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
         """q'' (n, 2) at displacements q (n, 2) and, for a damped scene, velocities q' (n, 2): vectorized over
         contacts, no loop."""
-        return self._forces(q, v)[0]
+        return self.forces(q, v)[0]
 
-    def _forces(self, q, v):
+    def forces(self, q, v):
         """(q'' (n, 2), the damping's power dW/dtau) at displacements q and velocities v (v unused when elastic)."""
         force = self.law.force
         d = self.pair_d0 + (q[self.pair_j] - q[self.pair_i])
@@ -140,7 +140,7 @@ class Equations:
         v = y[half:2 * half].reshape(self.n, 2)
         if not self.damped:
             return np.concatenate([y[half:], self.accelerations(q, v).ravel()])
-        a, power = self._forces(q, v)
+        a, power = self.forces(q, v)
         return np.concatenate([y[half:2 * half], a.ravel(), [power]])
 
     @property

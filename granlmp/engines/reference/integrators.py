@@ -35,17 +35,7 @@ def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_
     Returns (frames, W): W the dissipated energy of each frame for a damped scene, else None."""
     n = eq.n
     if compiled:
-        from . import kernels
-        q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
-        if eq.general:
-            qs, ps, ws, n_done = kernels.rk4_frames_general(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args,
-                                                            *eq.general_args)
-            ws = ws if eq.damped else None
-        else:
-            qs, ps, n_done = kernels.rk4_frames(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args)
-            ws = None
-        frames = np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)[:n_done]
-        return frames, (ws[:n_done] if ws is not None else None)
+        return _compiled(eq, "rk4_frames", y0, taus, h, stride, ke_limit)
     y = np.concatenate([y0, [0.0]]) if eq.damped else y0   # the dissipated energy W rides last
     frames = np.empty((len(taus), y.size))
     frames[0] = y
@@ -62,27 +52,17 @@ def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_
 def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_):
     """Frames of velocity Verlet at step h, LAMMPS's integrator step for step (the forces after the drift see
     the half-step velocities); (frames, W) as :func:`_rk4`."""
-    n = eq.n
-    q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
     if compiled:
-        from . import kernels
-        if eq.general:
-            qs, ps, ws, n_done = kernels.verlet_frames_general(q0, p0, h, len(taus), stride, ke_limit,
-                                                               *eq.kernel_args, *eq.general_args)
-            ws = ws if eq.damped else None
-        else:
-            qs, ps, n_done = kernels.verlet_frames(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args)
-            ws = None
-        frames = np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)[:n_done]
-        return frames, (ws[:n_done] if ws is not None else None)
-    q, p = q0.copy(), p0.copy()
-    a, power = eq._forces(q, p)
+        return _compiled(eq, "verlet_frames", y0, taus, h, stride, ke_limit)
+    n = eq.n
+    q, p = y0[:2 * n].reshape(n, 2).copy(), y0[2 * n:].reshape(n, 2).copy()
+    a, power = eq.forces(q, p)
     w, frames, ws = 0.0, [np.concatenate([q.ravel(), p.ravel()])], [0.0]
     for _ in range(1, len(taus)):
         for _ in range(stride):
             p = p + 0.5 * h * a
             q = q + h * p
-            a, power = eq._forces(q, p)
+            a, power = eq.forces(q, p)
             w += h * power
             p = p + 0.5 * h * a
         frames.append(np.concatenate([q.ravel(), p.ravel()]))
@@ -90,6 +70,23 @@ def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, 
         if not kinetic_energy(frames[-1], mbar) <= ke_limit:
             break
     return np.array(frames), (np.array(ws) if eq.damped else None)
+
+
+def _compiled(eq: Equations, kernel: str, y0, taus, h, stride, ke_limit):
+    """(frames, W) of the fixed-step kernel ``kernel`` of :mod:`kernels` (its ``_general`` form for a damped or
+    loaded scene, which also integrates W)."""
+    from . import kernels
+
+    n = eq.n
+    q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
+    ws = None
+    if eq.general:
+        qs, ps, ws, n_done = getattr(kernels, f"{kernel}_general")(q0, p0, h, len(taus), stride, ke_limit,
+                                                                    *eq.kernel_args, *eq.general_args)
+    else:
+        qs, ps, n_done = getattr(kernels, kernel)(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args)
+    frames = np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)[:n_done]
+    return frames, (ws[:n_done] if eq.damped else None)
 
 
 def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, **_):

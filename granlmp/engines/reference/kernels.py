@@ -20,6 +20,15 @@ from ...physics.hertz import HERTZ
 _force = njit(inline="always")(HERTZ.force_of_overlap)
 
 
+@njit(inline="always")
+def _kinetic(p, inv_mbar):
+    """sum 1/2 mbar |p|^2 over the beads: the energy guard's kinetic energy (granlmp.physics.guards)."""
+    ke = 0.0
+    for b in range(p.shape[0]):
+        ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
+    return ke
+
+
 @njit(cache=True, fastmath=False)
 def accelerations(q, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar,
                   inv_mbar, out):
@@ -94,10 +103,7 @@ def rk4_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, p
                     q[b, c] = q[b, c] + h * p[b, c] + hh6 * (a1[b, c] + a2[b, c] + a3[b, c])
                     p[b, c] = p[b, c] + h6 * (a1[b, c] + 2.0 * a2[b, c] + 2.0 * a3[b, c] + a4[b, c])
         qs[frame], ps[frame] = q, p
-        ke = 0.0
-        for b in range(n):
-            ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
-        if not ke <= ke_limit:  # also true for nan
+        if not _kinetic(p, inv_mbar) <= ke_limit:  # also true for nan
             return qs, ps, frame + 1
     return qs, ps, n_frames
 
@@ -198,10 +204,7 @@ def rk4_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pa
             w += h6 * (w1 + 2.0 * w2 + 2.0 * w3 + w4)
         qs[frame], ps[frame] = q, p
         ws[frame] = w
-        ke = 0.0
-        for b in range(n):
-            ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
-        if not ke <= ke_limit:  # also true for nan
+        if not _kinetic(p, inv_mbar) <= ke_limit:  # also true for nan
             return qs, ps, ws, frame + 1
     return qs, ps, ws, n_frames
 
@@ -231,10 +234,7 @@ def verlet_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0
                 for c in range(2):
                     p[b, c] = p[b, c] + half * a[b, c]
         qs[frame], ps[frame] = q, p
-        ke = 0.0
-        for b in range(n):
-            ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
-        if not ke <= ke_limit:  # also true for nan
+        if not _kinetic(p, inv_mbar) <= ke_limit:  # also true for nan
             return qs, ps, frame + 1
     return qs, ps, n_frames
 
@@ -273,9 +273,6 @@ def verlet_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j,
                     p[b, c] = p[b, c] + half * a[b, c]
         qs[frame], ps[frame] = q, p
         ws[frame] = w
-        ke = 0.0
-        for b in range(n):
-            ke += 0.5 * (p[b, 0] * p[b, 0] + p[b, 1] * p[b, 1]) / inv_mbar[b]
-        if not ke <= ke_limit:  # also true for nan
+        if not _kinetic(p, inv_mbar) <= ke_limit:  # also true for nan
             return qs, ps, ws, frame + 1
     return qs, ps, ws, n_frames

@@ -87,13 +87,16 @@ class Intruder:
 
 
 def intruders_from(items: Any) -> tuple[Intruder, ...]:
-    """Intruders of a [layout] table's ``intruders`` list (tables of chain, index, kind)."""
+    """Intruders of a [layout] table's ``intruders`` list (tables of chain, index, kind, or such triples)."""
     if not isinstance(items, (list, tuple)):
         raise SceneError(f"[layout] intruders must be a list of tables of chain, index and kind, got {items!r}")
     out = []
     for n, item in enumerate(items, start=1):
         if isinstance(item, Intruder):
             out.append(item)
+            continue
+        if isinstance(item, (tuple, list)) and len(item) == 3:   # (chain, index, kind), as the builders take them
+            out.append(Intruder(*item))
             continue
         item = v.table(f"intruder {n}", item)
         v.keys(f"intruder {n}", item, required={"chain", "index", "kind"})

@@ -193,7 +193,7 @@ class ChannelLayout(Layout):
         """The beads of ``chain`` as :meth:`_chain` gives them, and the x (m) of its right end: one running
         sum of diameters, so that the last bead touches the right wall to the last bit, however long the chain."""
         beads: list[tuple[Any, float, int]] = []
-        intruders = {i.index: scene.kind(i.kind) for i in self.intruders if i.chain == chain}
+        intruders = {index: scene.kind(kind) for (c, index), kind in self._intruder_table().items() if c == chain}
         x_right, index = 0.0, 0
         for seg_no, s in enumerate(self.row(chain)):
             kind = scene.kind(s.kind)
