@@ -310,6 +310,27 @@ def test_stopped_sweep_resumes_and_runs_each_point_once(tmp_path, lammps_module)
     assert _done_records(out) == final
 
 
+def test_a_finished_point_missing_from_the_event_log_is_logged_once_on_restart(tmp_path, lammps_module):
+    # A worker killed between writing its result record and its event leaves a finished point that the
+    # log does not know (seen in CI after a SIGKILL); the next start adds that one event, reruns nothing.
+    sweep_file = _write(tmp_path, SMALL)
+    out = tmp_path / "out"
+    assert _cli("sweep", sweep_file, "--out", out, "--jobs", "2", "--quiet").returncode == 0
+    records = _done_records(out)
+    events = _events(out)
+    lost = events[1]["hash"]
+    kept = [json.dumps(e) for e in events if e["hash"] != lost]
+    (out / sw.EVENTS_FILE).write_text("\n".join(kept) + '\n{"hash": "cut sho', encoding="utf-8")  # and a torn line
+    again = _cli("sweep", sweep_file, "--out", out, "--quiet")
+    assert again.returncode == 0 and "nothing to run" in again.stderr
+    assert _done_records(out) == records   # nothing was run again
+    done = [e for e in sw.read_events(out) if e["state"] == "done"]
+    assert sorted(e["hash"] for e in done) == sorted(records)
+    assert [e["hash"] for e in done if e.get("recovered")] == [lost]
+    assert _cli("sweep", sweep_file, "--out", out, "--quiet").returncode == 0   # and only once
+    assert len([e for e in sw.read_events(out) if e["state"] == "done"]) == len(records)
+
+
 def test_failed_point_is_recorded_and_the_others_finish(tmp_path, lammps_module):
     # dt = 16 tau is a whole contact time: the run blows up and its energy guard stops it
     # (InstabilityError), which no validation of the scene or settings can foresee.

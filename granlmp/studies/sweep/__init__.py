@@ -63,7 +63,7 @@ from ...lazy import exports
 from .runner import SweepReport, prepare_worker, run_point, run_sweep
 from .spec import HASH_LENGTH, Point, Sweep, canonical_json, load_sweep, state_hash, sweep_from_dict
 from .store import (DONE, ERROR_FILE, EVENTS_FILE, FAILED, MANIFEST_FILE, PENDING, POINT_FILE, POINTS_DIR, RESULT_FILE,
-                    SUMMARY_CSV, SUMMARY_H5, point_state)
+                    SUMMARY_CSV, SUMMARY_H5, point_state, read_events)
 from .summary import METRICS, status_text, summary_rows, sweep_status, write_summary
 
 
@@ -74,4 +74,4 @@ __getattr__, __dir__ = exports(__name__, {"plot_sweep": "plot"})
 __all__ = ["SweepReport", "prepare_worker", "run_point", "run_sweep", "HASH_LENGTH", "Point", "Sweep", "canonical_json",
            "load_sweep", "state_hash", "sweep_from_dict", "DONE", "ERROR_FILE", "EVENTS_FILE", "FAILED",
            "MANIFEST_FILE", "PENDING", "POINT_FILE", "POINTS_DIR", "RESULT_FILE", "SUMMARY_CSV", "SUMMARY_H5",
-           "point_state", "METRICS", "status_text", "summary_rows", "sweep_status", "write_summary", "plot_sweep"]
+           "point_state", "read_events", "METRICS", "status_text", "summary_rows", "sweep_status", "write_summary", "plot_sweep"]

@@ -26,7 +26,7 @@ from .resolve import engine_from_state
 from .spec import Point, Sweep, load_sweep
 from .summary import write_summary
 from .store import (DONE, ERROR_FILE, FAILED, POINT_FILE, POINTS_DIR, RESULT_FILE, SUMMARY_CSV, SUMMARY_H5, append_event,
-                    locked, params_text, point_state, remove_leftovers, write_manifest)
+                    locked, log_missing_completions, params_text, point_state, remove_leftovers, write_manifest)
 
 _worker_ready = False
 _in_pool = False   # set in the default pool's workers, which leave at once when stopped
@@ -220,7 +220,9 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, executor: cf.Executor 
     with locked(out):
         remove_leftovers(points_dir)
         write_manifest(out, sweep)
-        pending = [p for p in sweep.points if point_state(points_dir / p.hash, p.hash) != DONE]
+        states = {p.hash: point_state(points_dir / p.hash, p.hash) for p in sweep.points}
+        log_missing_completions(out, [h for h, state in states.items() if state == DONE])
+        pending = [p for p in sweep.points if states[p.hash] != DONE]
         report = SweepReport(out=out, total=len(sweep.points), skipped=len(sweep.points) - len(pending))
         where = (f"{min(jobs, len(pending))} worker process(es)" if executor is None
                  else type(executor).__name__)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import time
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -46,6 +47,46 @@ def append_event(out: Path, record: Mapping[str, Any]) -> None:
         os.write(fd, line)
     finally:
         os.close(fd)
+
+
+def read_events(out: Path) -> list[dict]:
+    """The event log's records; a line cut short by a crash is skipped."""
+    try:
+        lines = (out / EVENTS_FILE).read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        return []
+    records = []
+    for line in lines:
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            pass
+    return records
+
+
+def log_missing_completions(out: Path, done: list[str]) -> int:
+    """End a torn last line, and append a DONE event for each finished point in ``done`` that has none.
+
+    Returns how many events were added.
+
+    A point's result record is written before its event, so a worker killed
+    between the two (a SIGKILL, its parent's death) leaves a finished point
+    that the log does not know. The event is added when the sweep next starts,
+    marked ``recovered``: the log then holds one completion per finished point.
+    """
+    logged = {e.get("hash") for e in read_events(out) if e.get("state") == DONE}
+    missing = [h for h in done if h not in logged]
+    path = out / EVENTS_FILE
+    if path.exists() and path.stat().st_size:
+        with open(path, "rb+") as log:   # a line cut short by a crash: end it, so the next one stands alone
+            log.seek(-1, os.SEEK_END)
+            if log.read(1) != b"\n":
+                log.write(b"\n")
+    for h in missing:
+        result = read_json(out / POINTS_DIR / h / RESULT_FILE) or {}
+        append_event(out, {"hash": h, "state": DONE, "time": time.time(), "recovered": True,
+                           "run_time_s": result.get("run_time_s")})
+    return len(missing)
 
 
 def point_state(point_dir: Path, h: str) -> str:
