@@ -478,10 +478,11 @@ def test_run_lengths_beyond_lammps_are_refused(tmp_path):
 
 
 def test_frame_interval_longer_than_the_run_gives_first_and_last_frame(tmp_path):
-    proc = run_cli(tmp_path, "deck", "chain-1d", "--out", OUT, "--tau-end", "2", "--frame-every", "1e300")
+    proc = run_cli(tmp_path, "deck", "chain-1d", "--out", OUT, "--tau-end", "2", "--frame-every", "1e300",
+                   "--dt", "0.01")
     assert proc.returncode == 0, proc.stderr
     deck = (tmp_path / OUT / "in.granlmp").read_text(encoding="utf-8")
-    # tau_end 2 / the default dt_tau 0.01 = 200 steps; an interval longer than the run is clamped to it: frames at
+    # tau_end 2 / dt_tau 0.01 = 200 steps; an interval longer than the run is clamped to it: frames at
     # steps 0 and 200
     assert "dump            frames all custom 200 " in deck and "variable        nsteps index 200" in deck
 
@@ -507,10 +508,10 @@ def test_each_command_names_only_its_own_flags(tmp_path):
     commands = build_parser()._subparsers._group_actions[0].choices
     names = {c: commands[c].get_default("vocabulary").names for c in ("deck", "run", "reference", "bench", "sweep")}
     assert "tol" not in names["deck"] and "n_ranks" not in names["deck"] and names["run"]["tol"] == "--tol"
-    assert "tol" not in names["reference"] and names["reference"]["rtol"] == "--rtol"
+    assert names["reference"]["tol"] == "--tol" and names["reference"]["rtol"] == "--rtol"
     assert names["bench"]["lammps_dt_tau"] == "--lammps-dt" and names["sweep"] == {"jobs": "--jobs"}
-    # RK4 at 5 tau (0.69 of the 7.27 tau contact time, stable to tau 20) drifts 2e-1: a smaller --dt is the remedy,
-    # not a --tol that granlmp reference does not have
+    # RK4 at 5 tau (0.69 of the 7.27 tau contact time, stable to tau 20) drifts 2e-1: a smaller --dt is the remedy
+    # (--tol would not go with the --dt given)
     proc = run_cli(tmp_path, "reference", "paper-homogeneous", "--method", "rk4", "--dt", "5", "--tau-end", "20",
                    "--out", OUT)
     assert proc.returncode == 0, proc.stderr
@@ -545,7 +546,7 @@ def test_a_series_too_big_for_memory_is_refused_before_it_runs(tmp_path, command
 def test_steps_that_cannot_be_counted_are_refused(tmp_path):
     line = check_refused(tmp_path, "deck", "paper-homogeneous", "--tau-end", "1e308", "--dt", "1e-9")
     assert "--tau-end" in line and "than can be counted" in line
-    line = check_refused(tmp_path, "deck", "paper-homogeneous", "--tau-end", "1e12")
+    line = check_refused(tmp_path, "deck", "paper-homogeneous", "--tau-end", "1e12", "--dt", "0.01")
     # LAMMPS runs at most 2^31 - 1 steps in one run command
     assert "more than LAMMPS runs at once (2147483647)" in line
 

@@ -62,7 +62,7 @@ def test_compare_a_series_with_a_perturbed_copy():
 @pytest.mark.usefixtures("lammps_module")
 def test_reference_and_compare_cli(tmp_path):
     assert cli(tmp_path, "reference", "chain-1d", "--tau-end", "5", "--out", "ref").returncode == 0
-    r = cli(tmp_path, "run", "chain-1d", "--tau-end", "5", "--out", "lmp", "--quiet")
+    r = cli(tmp_path, "run", "chain-1d", "--tau-end", "5", "--dt", "0.01", "--out", "lmp", "--quiet")
     assert r.returncode == 0, r.stderr
     ref = Series.from_h5(tmp_path / "ref" / "series.h5")
     # the reference CLI's default rtol, DOP853_RTOL (granlmp/engines/reference/integrators.py; SPEC sec. 4: the

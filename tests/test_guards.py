@@ -141,7 +141,8 @@ def test_beads_leaving_the_initial_arrangement_do_not_crash_a_run(lammps_module)
 def _start_run(tmp_path, out):
     env = dict(os.environ)
     return subprocess.Popen([sys.executable, "-m", "granlmp.cli", "run", "paper-homogeneous", "--out", str(out),
-                             "--tau-end", "4000", "--frame-every", "0.25", "--quiet"], cwd=tmp_path, env=env,
+                             "--tau-end", "4000", "--frame-every", "0.25", "--dt", "0.01", "--no-check", "--quiet"],
+                            cwd=tmp_path, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -154,6 +155,8 @@ def _wait_for_lammps(tmp_path, proc, timeout=120.0):
             return
         assert proc.poll() is None, proc.communicate()
         time.sleep(0.2)
+    proc.kill()   # not left running after the test
+    proc.communicate()
     raise AssertionError("LAMMPS did not start")
 
 

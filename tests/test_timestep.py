@@ -1,4 +1,5 @@
-"""Timestep from a tolerance: contact times, the choice of dt, and `granlmp run --tol`."""
+"""Timestep from a tolerance by the heavy-bead error model: contact times, the choice of dt, `--tol`'s refusals
+(the measured choice of `granlmp run` is tests/test_accuracy.py's)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from granlmp import RunSettings, Series, preset, run_lammps
+from granlmp import RunSettings, preset, run_lammps
 from granlmp.cli import main
 from granlmp.analysis import compare
 from granlmp.errors import SettingsError
@@ -17,7 +18,8 @@ from granlmp.model import BeadKind, paper_heterogeneous, paper_homogeneous
 from granlmp.physics import HERTZ
 from granlmp.physics.timestep import (ROUNDING_FLOOR, SAFETY_FACTOR, VERLET_ERROR_CONSTANT, check_reachable,
                                       contact_times, dt_for_tolerance, error_constant, heavy_contact_time_tau,
-                                      on_frame_grid, predicted_error, rounding_floor, scene_class)
+                                      on_frame_grid, predicted_error, rounding_floor, scene_class,
+                                      settings_for_tolerance)
 
 from anchors import CONTACT_TIME_FACTOR
 
@@ -181,14 +183,13 @@ def test_tolerance_checks_in_python():
 
 @pytest.mark.usefixtures("lammps_module")
 @pytest.mark.parametrize("name, tau_end", [("paper-homogeneous", 20.0), ("chain-1d", 40.0)])
-def test_loose_tolerance_is_met_on_a_short_run(name, tau_end, tmp_path, capsys):
+def test_loose_tolerance_is_met_on_a_short_run(name, tau_end, tmp_path):
+    # the heavy-bead model (what a run without the check, or a sweep's tol, uses): settings_for_tolerance
     tol = 1e-3
-    out = tmp_path / "run"
-    assert main(["run", name, "--tol", str(tol), "--tau-end", str(tau_end), "--out", str(out), "--quiet"]) == 0
-    assert "from --tol" in capsys.readouterr().out
-    series = Series.from_h5(out / "series.h5")
-    scene = series.scene
-    dt = series.attrs["dt_tau"]
+    scene = preset(name)
+    settings = settings_for_tolerance(scene, RunSettings(tau_end=tau_end), tol)
+    series = run_lammps(scene, tmp_path / "run", settings, progress=False)
+    dt = settings.dt_tau
     assert dt == pytest.approx(on_frame_grid(dt_for_tolerance(scene, tol, tau_end), 0.5))
     # the truth: RK4 at t_c / 4000 (0.002-0.004 tau) errs ~1e-10 V0 (validation/stability/chain-1d.csv: 4.8e-10
     # at dt 0.005), negligible against tol 1e-3

@@ -1,8 +1,8 @@
 """Comparing two series of the same scene (DEM against reference, or two timesteps).
 
 The metric is SPEC's: on the common time grid, max |v_A - v_B| / V0 over
-frames, over heavy beads (the scene's reference kind) and over all beads
-(|v| the 2D vector norm); the relative error of the peak transmitted force
+frames, over heavy beads (the scene's reference kind), over all beads, and
+over the chain beads and the coupling beads apart (|v| the 2D vector norm); the relative error of the peak transmitted force
 and the shift of its arrival time in tau; the energy drift of each series.
 Series of different scenes, or whose frame grids have no common frames
 covering both runs, are refused. The overlay plot is :func:`granlmp.plots.compare.overlay`.
@@ -34,6 +34,9 @@ class Comparison:
     max_dv_heavy: float          # max |v_A - v_B| / V0 over heavy beads
     max_dv_all: float            # the same over all beads
     max_dv_light: float          # over the beads that are not of the reference kind (nan if none)
+    max_dv_chain: float          # over the chains' beads (and a striker's): every bead but the coupling beads
+    max_dv_coupling: float       # over the coupling beads, whose rattling is chaotic (nan if none)
+    worst_chain_bead: str        # "chain:index" of the chain bead with the largest |dv| ("" if none)
     worst_bead: str              # "chain:index" of the bead with the largest |dv|
     peak_force_a_n: float
     peak_force_b_n: float
@@ -54,6 +57,8 @@ class Comparison:
             ("max |dv| / V0, all beads", f"{self.max_dv_all:.3e}  (worst: chain:bead {self.worst_bead})"),
             ("max |dv| / V0, beads not of the reference kind (light, coupling: max_dv_light)",
              f"{self.max_dv_light:.3e}"),
+            ("max |dv| / V0, chain beads (all but coupling beads: max_dv_chain)", f"{self.max_dv_chain:.3e}"),
+            ("max |dv| / V0, coupling beads (max_dv_coupling)", f"{self.max_dv_coupling:.3e}"),
             ("peak transmitted force (N)", f"A {self.peak_force_a_n:.6g}   B {self.peak_force_b_n:.6g}   "
                                            f"rel. error {self.peak_force_rel_error:.3e}"),
             ("peak arrival (tau)", f"A {self.peak_tau_a:.6g}   B {self.peak_tau_b:.6g}   "
@@ -97,7 +102,11 @@ def compare(a, b) -> Comparison:
     v0 = a.v0_m_s
     dv = np.hypot(a.vx[ia] - b.vx[ib], a.vy[ia] - b.vy[ib]) / v0
     heavy = a.prepared.is_reference_kind
+    coupling = a.prepared.is_coupling
     worst = a.prepared.beads[int(np.argmax(dv.max(axis=0)))]
+    chain_beads = np.flatnonzero(~coupling)
+    worst_chain = a.prepared.beads[int(chain_beads[np.argmax(dv[:, chain_beads].max(axis=0))])] \
+        if len(chain_beads) else None
     tau = a.tau[ia]
     fa, ta_peak = peak(tau, a.transmitted_force[ia]) if np.isfinite(a.transmitted_force).any() else (math.nan,) * 2
     fb, tb_peak = peak(tau, b.transmitted_force[ib]) if np.isfinite(b.transmitted_force).any() else (math.nan,) * 2
@@ -105,6 +114,9 @@ def compare(a, b) -> Comparison:
         engine_a=a.engine, engine_b=b.engine, n_frames=len(ia), tau_end=float(tau[-1]),
         max_dv_heavy=float(dv[:, heavy].max()), max_dv_all=float(dv.max()),
         max_dv_light=float(dv[:, ~heavy].max()) if (~heavy).any() else math.nan,
+        max_dv_chain=float(dv[:, ~coupling].max()) if (~coupling).any() else math.nan,
+        max_dv_coupling=float(dv[:, coupling].max()) if coupling.any() else math.nan,
+        worst_chain_bead=f"{worst_chain.chain}:{worst_chain.index}" if worst_chain is not None else "",
         worst_bead=f"{worst.chain}:{worst.index}",
         peak_force_a_n=fa, peak_force_b_n=fb, peak_force_rel_error=(fa - fb) / fb if fb > 0 else math.nan,
         peak_tau_a=ta_peak, peak_tau_b=tb_peak, arrival_shift_tau=ta_peak - tb_peak,

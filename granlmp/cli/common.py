@@ -23,7 +23,8 @@ FLAG_NAMES = {"dt_tau": "--dt", "tau_end": "--tau-end", "frame_every_tau": "--fr
               "lammps_dt_tau": "--lammps-dt", "rk4_dt_tau": "--rk4-dt", "dop853_rtol": "--rtol",
               "long_tau_end": "--long-tau-end", "studies": "--studies", "engines": "--engines"}
 #: Keyword arguments of the library that are flags of the commands that have them.
-FLAG_PHRASES = {"force=True": "--force", "resume=True": "--resume"}
+FLAG_PHRASES = {"force=True": "--force", "resume=True": "--resume", "force_check=True": "--check",
+                "check=False": "--no-check"}
 #: The library's name of the reference solver's fixed-step engine (physics/timestep.py's advice), as each
 #: kind of command reaches it.
 RK4_AS_COMMAND = {"the reference engine rk4": "`granlmp reference --method rk4`"}

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import SettingsError
-from .common import RK4_AS_COMMAND, debug_option, scene_and_settings, scene_argument, vocabulary
+from .common import RK4_AS_COMMAND, debug_option, in_flags, scene_and_settings, scene_argument, vocabulary
 
 
 def scenes(args) -> int:
@@ -31,43 +31,71 @@ def deck(args) -> int:
     from ..io import rundir
 
     p, settings = scene_and_settings(args)
+    how = "given"
+    rundir.check_output_dir(args.out, args.force)
+    if not _dt_given(args):
+        from ..studies import accuracy
+        plan = accuracy.plan_run(p, settings, dt_given=False, budget_s=accuracy.DECK_BUDGET_S, log=_note)
+        settings, how = plan.settings, plan.how
     deck = render_deck(p, settings)
     with rundir.staged_directory(args.out, force=args.force) as tmp:
         deck.write(tmp)
         rundir.write_run_files(tmp, p.scene, settings)
-    print(f"deck of {p.scene.name} written to {args.out} ({deck.n_steps} steps of {deck.dt_s:.6g} s); "
+    print(f"deck of {p.scene.name} written to {args.out} ({deck.n_steps} steps of {deck.dt_s:.6g} s, dt = "
+          f"{settings.dt_tau:.4g} tau: {how}); "
           f"run it with: cd {args.out} && lmp -in in.granlmp")
     return 0
 
 
 def run(args) -> int:
     from .. import engines
+    from ..io.rundir import SERIES_FILE
+    from ..studies import accuracy
+
+    from ..io import rundir
 
     p, settings = scene_and_settings(args)
-    how = ""
-    if args.tol is not None:
-        settings, how = _settings_for_tolerance(p, settings, args)
+    if args.tol is not None and args.dt is not None:
+        raise SettingsError("give --dt or --tol, not both (--tol chooses the timestep)")
     out = Path(args.out) if args.out else Path("runs") / p.scene.name
-    series = engines.get("lammps").run(p, out, settings, force=args.force, progress=not args.quiet,
-                                       resume=args.resume, n_ranks=args.np, binary_dump=args.binary_dump)
+    lammps = engines.get("lammps")
+    options = {"n_ranks": args.np, "binary_dump": args.binary_dump}
+    lammps.check_run(p, settings, options)   # what can be wrong before the reference is solved
+    if not args.resume:
+        rundir.check_output_dir(out, args.force)
+    plan = accuracy.plan_run(p, settings, dt_given=_dt_given(args), tol=args.tol, check=not args.no_check,
+                             force_check=args.check, n_ranks=args.np, log=None if args.quiet else _note)
+    series = lammps.run(p, out, plan.settings, force=args.force, progress=not args.quiet, resume=args.resume,
+                        **options)
     if args.resume and series.attrs.get("resumed"):
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
-    print(_summary(series, f"LAMMPS dt = {settings.dt_tau:g} tau{how}, loop {series.attrs['loop_time_s']:.3g} s",
-                   out))
+    check = plan.finish(series)
+    series.to_h5(out / SERIES_FILE)   # again, with the choice and the check in its attributes
+    print(_summary(series, f"LAMMPS dt = {plan.settings.dt_tau:.4g} tau ({plan.how}), "
+                           f"loop {series.attrs['loop_time_s']:.3g} s", out, in_flags(plan.check_line, args.vocabulary)))
+    if check is not None and not check.passed:
+        import warnings
+        warnings.warn(f"the run is off by {check.max_dv_chain:.2g} V0 on its chain beads (bead "
+                      f"{check.worst_bead}), above tol {check.tol:g}: "
+                      + ("run it again without --dt to have dt chosen for it, or give a smaller --dt"
+                         if plan.dt_given else "give a smaller --tol or --dt"), RuntimeWarning, stacklevel=2)
     return 0
 
 
-def _settings_for_tolerance(p, settings, args):
-    """The settings with the dt that --tol asks for (granlmp.physics.timestep), and a note saying so."""
-    from ..physics.timestep import check_tolerance, predicted_error, settings_for_tolerance
+def _note(message: str) -> None:
+    import sys
+    print(message, file=sys.stderr, flush=True)
 
-    tol = check_tolerance(args.tol)
+
+def _dt_given(args) -> bool:
+    """Whether the user fixed dt: --dt, or dt_tau in the scene file's [run] table."""
     if args.dt is not None:
-        raise SettingsError("give --dt or --tol, not both (--tol chooses the timestep)")
-    settings = settings_for_tolerance(p, settings, tol)
-    return settings, (f" (from --tol {tol:g}: predicted heavy-bead error "
-                      f"{predicted_error(p, settings.dt_tau, settings.tau_end):.2g} V0)")
+        return True
+    if str(args.scene).endswith(".toml") and Path(args.scene).is_file():
+        from ..model.presets import read_toml_file
+        return "dt_tau" in (read_toml_file(Path(args.scene)).get("run") or {})
+    return False
 
 
 def reference(args) -> int:
@@ -76,18 +104,42 @@ def reference(args) -> int:
     p, settings = scene_and_settings(args)
     engine = engines.get(args.method)
     options = {"rtol": args.rtol} if "rtol" in engine.options else {}
+    chosen = ""
+    if args.tol is not None and (args.dt is not None or not engine.fixed_step):
+        raise SettingsError("--tol chooses the dt of rk4 and verlet; not with --dt" if args.dt is not None
+                            else "--tol chooses the dt of rk4 and verlet; dop853 takes --rtol")
+    if engine.fixed_step and not _dt_given(args):
+        settings, chosen = _reference_dt(p, settings, args)
     out = Path(args.out) if args.out else Path("runs") / f"{p.scene.name}-{args.method}"
     series = engine.run(p, out, settings, force=args.force, resume=args.resume, **options)
     if args.resume and series.attrs.get("resumed"):
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
-    how = {"rk4": f"RK4 dt = {settings.dt_tau:g} tau", "verlet": f"velocity Verlet dt = {settings.dt_tau:g} tau"}.get(
+    how = {"rk4": f"RK4 dt = {settings.dt_tau:.4g} tau", "verlet": f"velocity Verlet dt = {settings.dt_tau:.4g} tau"}.get(
         args.method, f"DOP853 rtol = {args.rtol:g}")
-    print(_summary(series, f"{how}, solved in {series.attrs['solve_time_s']:.3g} s", out))
+    print(_summary(series, f"{how}{chosen}, solved in {series.attrs['solve_time_s']:.3g} s", out))
     return 0
 
 
-def _summary(series, engine_line: str, out: Path) -> str:
+def _reference_dt(p, settings, args):
+    """The dt of a fixed-step reference run that meets --tol (default DEFAULT_TOL) on the chain beads, and a
+    note saying how it was chosen: RK4's by its Richardson estimate against twice that dt, velocity Verlet's
+    by trial runs against such an RK4 solution (granlmp.studies.accuracy)."""
+    from ..studies import accuracy
+
+    tol = accuracy.check_tol(accuracy.DEFAULT_TOL if args.tol is None else args.tol)
+    base = accuracy.frame_grid(settings)
+    if args.method == "rk4":
+        ref = accuracy.reference_solution(p, base, tol, share=accuracy.RK4_RESULT_SHARE, largest=True)
+        return ref.series_settings, (f" (chosen for --tol {tol:g}: estimated {ref.error_estimate:.2g} V0 on the "
+                                     f"chain beads, against RK4 at twice this dt)")
+    ref = accuracy.reference_solution(p, base, tol)
+    choice = accuracy.choose_dt(p, base, ref, tol, method=args.method)
+    return accuracy.on_frames(base, choice.dt_tau), (f" (chosen for --tol {tol:g}: {choice.error:.2g} V0 on the "
+                                                     f"chain beads against RK4, {len(choice.probes)} trial run(s))")
+
+
+def _summary(series, engine_line: str, out: Path, check_line: str = "") -> str:
     from ..analysis import energy_drift, pulse_arrived
     from ..analysis import refined_peak as peak
     from ..io.rundir import SERIES_FILE
@@ -115,6 +167,8 @@ def _summary(series, engine_line: str, out: Path) -> str:
         lines.append(f"  peak transmitted force {f:.4g} N at tau = {t:.4g}")
     elif "right" in series.scene.walls:
         lines.append(f"  the pulse has not reached the right wall by tau = {series.tau[-1]:.4g}")
+    if check_line:
+        lines.append(f"  {check_line}")
     lines.append(f"  wrote {out / SERIES_FILE}")
     return "\n".join(lines)
 
@@ -122,6 +176,7 @@ def _summary(series, engine_line: str, out: Path) -> str:
 def add_parsers(sub) -> None:
     from .. import engines
     from ..engines import DOP853_RTOL
+    from ..studies.accuracy import CHECK_MAX_SHARE, DEFAULT_TOL
 
     p = sub.add_parser("scenes", help="list the preset scenes, or print one as a scene file to start from")
     p.add_argument("--toml", metavar="NAME", help="print preset NAME as a scene file (granlmp scenes --toml "
@@ -137,9 +192,17 @@ def add_parsers(sub) -> None:
     _scene_options(p, out_required=False)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--tol", type=float, metavar="TOL",
-                   help="choose dt so that max |dv| / V0 on heavy beads stays under TOL, in (0, 1) "
-                        "(from the scene's shortest Hertz contact time and velocity Verlet's measured "
-                        "error constant); not with --dt")
+                   help="the tolerance dt is chosen for, max |dv| / V0 on the chain beads (heavy and light; "
+                        f"coupling beads are reported apart), in (0, 1); default {DEFAULT_TOL:g}. Without --dt, "
+                        "dt is measured: trial runs of the reference's velocity Verlet (LAMMPS's trajectory to "
+                        "rounding) against an RK4 solution; not with --dt")
+    p.add_argument("--no-check", action="store_true",
+                   help="do not check the run against the reference (by default the reference solves the same "
+                        "scene on the same frames; without --dt, dt then comes from the heavy-bead error model, "
+                        "which does not bound light beads)")
+    p.add_argument("--check", action="store_true",
+                   help="check the run even where the check is estimated to cost more than "
+                        f"{CHECK_MAX_SHARE:g}x the LAMMPS loop (big scenes on many ranks)")
     p.add_argument("--np", type=int, default=1, metavar="N",
                    help="MPI ranks (default 1: the lammps module, in a worker process for big text dumps; "
                         "N > 1: mpiexec -n N lmp)")
@@ -155,6 +218,9 @@ def add_parsers(sub) -> None:
                         f"(default {engines.DEFAULT_REFERENCE})")
     p.add_argument("--rtol", type=float, default=DOP853_RTOL,
                    help=f"relative tolerance of dop853 (default {DOP853_RTOL:g})")
+    p.add_argument("--tol", type=float, metavar="TOL",
+                   help="rk4 and verlet without --dt: the dt is chosen so that max |dv| / V0 on the chain beads "
+                        f"stays under TOL (default {DEFAULT_TOL:g}); not with --dt")
     p.set_defaults(func=reference, **vocabulary(p))
 
 
@@ -163,7 +229,9 @@ def _scene_options(p, out_required: bool, resumable: bool = True):
     p.add_argument("--out", required=out_required, metavar="DIR",
                    help="output directory" + ("" if out_required else " (default runs/<scene name>)"))
     p.add_argument("--tau-end", type=float, metavar="T", help="simulated duration in tau (default 400)")
-    p.add_argument("--dt", type=float, metavar="DT_TAU", help="timestep in tau (default 0.01)")
+    p.add_argument("--dt", type=float, metavar="DT_TAU",
+                   help="timestep in tau (default: chosen for the tolerance, max |dv| / V0 <= 1e-3 on the chain "
+                        "beads; dop853 keeps its own steps, and dt only sets its frame grid)")
     p.add_argument("--frame-every", type=float, metavar="TAU",
                    help="interval between frames in tau (default 0.5); the run is rounded up to whole frames")
     p.add_argument("--force", action="store_true", help="replace an existing output directory")

@@ -300,7 +300,7 @@ def _curve_value(table, t: float) -> float:
         return float(np.exp(np.interp(t, ts, logv)))
     mid = int(np.searchsorted(ts, ts[-1] / 2))
     slope = (logv[-1] - logv[mid]) / (ts[-1] - ts[mid])
-    return float(np.exp(logv[-1] + max(slope, 0.0) * (t - ts[-1])))
+    return float(np.exp(min(logv[-1] + max(slope, 0.0) * (t - ts[-1]), 700.0)))   # 700: below double overflow
 
 
 def error_constant(scene_kind: str, t_over_tc: float) -> float:
@@ -420,9 +420,10 @@ def on_frame_grid(dt_tau: float, frame_every_tau: float) -> float:
     return frame_every_tau / math.ceil(frame_every_tau / dt_tau * (1 - 1e-12))
 
 
-def settings_for_tolerance(scene, settings, tol: float):
+def settings_for_tolerance(scene, settings, tol: float, *, check_floor: bool = True):
     """``settings`` with the dt_tau that tolerance ``tol`` asks for (:func:`dt_for_tolerance`, on the frame grid,
-    :func:`on_frame_grid`, so that frames fall where a reference run of these settings has them)."""
+    :func:`on_frame_grid`, so that frames fall where a reference run of these settings has them); ``check_floor``
+    as :func:`dt_for_tolerance`'s."""
     from dataclasses import replace
 
     p = as_prepared(scene)
@@ -432,7 +433,7 @@ def settings_for_tolerance(scene, settings, tol: float):
                       "force to first order in dt (its forces see half-step velocities), so on a damped scene the "
                       "error can exceed tol several-fold (validation/general_systems.md): check against the "
                       "reference (granlmp compare)", RuntimeWarning, stacklevel=2)
-    dt = on_frame_grid(dt_for_tolerance(p, tol, settings.tau_end), settings.frame_every_tau)
+    dt = on_frame_grid(dt_for_tolerance(p, tol, settings.tau_end, check_floor=check_floor), settings.frame_every_tau)
     try:
         return replace(settings, dt_tau=dt)
     except SettingsError as exc:

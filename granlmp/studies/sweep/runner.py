@@ -30,6 +30,7 @@ from .store import (DONE, ERROR_FILE, FAILED, POINT_FILE, POINTS_DIR, RESULT_FIL
 
 _worker_ready = False
 _in_pool = False   # set in the default pool's workers, which leave at once when stopped
+_stopping = False  # set in a pool worker by SIGTERM
 
 
 def prepare_worker() -> None:
@@ -46,6 +47,25 @@ def prepare_worker() -> None:
     _worker_ready = True
 
 
+#: A pool worker told to stop (SIGTERM) leaves at once after this many seconds if SystemExit did not end it.
+STOP_GRACE_S = 3.0
+
+
+def _stop_worker(*_) -> None:
+    """SIGTERM in a pool worker: SystemExit (a staged run removes its temporary directory on the way out),
+    and a mark that the worker is being stopped (raised inside compiled code, the exit comes back as another
+    exception, which must not be taken for the point's own). The executor's own code may swallow the exit:
+    a worker blocked on the result queue's lock, which a worker killed while sending held, catches it and
+    blocks again; so it also leaves at once after STOP_GRACE_S."""
+    global _stopping
+    if not _stopping:
+        _stopping = True
+        timer = threading.Timer(STOP_GRACE_S, os._exit, (143,))
+        timer.daemon = True
+        timer.start()
+    sys.exit(143)
+
+
 def _pool_initializer() -> None:
     """The default pool's worker set-up.
 
@@ -56,7 +76,7 @@ def _pool_initializer() -> None:
     global _in_pool
     _in_pool = True
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    signal.signal(signal.SIGTERM, _stop_worker)
     parent = os.getppid()
 
     main = threading.main_thread().ident
@@ -122,6 +142,8 @@ def run_point(task: Mapping[str, Any]) -> dict:
         append_event(out, {"hash": h, "state": DONE, "time": time.time(), "run_time_s": result["run_time_s"]})
         return {"hash": h, "state": DONE, "run_time_s": result["run_time_s"]}
     except Exception as exc:  # any failure of one point is recorded and the sweep goes on
+        if _stopping and _in_pool_worker():
+            os._exit(143)   # stopped, not failed: the point stays unfinished
         return _record_error(task, record, exc, time.perf_counter() - start)
     except (KeyboardInterrupt, SystemExit):
         # Stopped by the sweep: the staged run has removed its temporary directory on the way
@@ -235,60 +257,138 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, executor: cf.Executor 
     return report
 
 
+#: A point is recorded as failed once the worker running it has died this many times (a crash of its own,
+#: not a worker killed from outside while it ran, which is run again).
+MAX_WORKER_LOSSES = 3
+#: The default pool is started again after a worker dies, at most this many times in a row without a point
+#: finishing in between (a crash before any point gets going would otherwise repeat forever).
+MAX_RESTARTS_WITHOUT_PROGRESS = 3
+
+
+def _new_pool(jobs: int) -> cf.ProcessPoolExecutor:
+    import multiprocessing
+
+    from ...engines.lammps.library import lammps_loaded
+    # fork starts workers in milliseconds, but only a process that has not initialised MPI
+    # (has not loaded LAMMPS) may be forked into processes that each run LAMMPS.
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("fork" if not lammps_loaded() and "fork" in methods
+                                          else "forkserver" if "forkserver" in methods else None)
+    return cf.ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_pool_initializer)
+
+
 def _run_pending(sweep: Sweep, pending: list[Point], out: Path, executor: cf.Executor | None, jobs: int,
                  progress: bool, report: SweepReport) -> None:
+    """Run ``pending`` on ``executor`` (default: a process pool of ``jobs`` workers, started again when one of
+    its workers dies: the points it had not finished run again, those it had are kept)."""
+    from concurrent.futures.process import BrokenProcessPool
+
     from tqdm import tqdm
 
     own = executor is None
-    if own:
-        import multiprocessing
-
-        from ...engines.lammps.library import lammps_loaded
-        # fork starts workers in milliseconds, but only a process that has not initialised MPI
-        # (has not loaded LAMMPS) may be forked into processes that each run LAMMPS.
-        methods = multiprocessing.get_all_start_methods()
-        fresh = not lammps_loaded()
-        context = multiprocessing.get_context("fork" if fresh and "fork" in methods
-                                              else "forkserver" if "forkserver" in methods else None)
-        executor = cf.ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=context,
-                                          initializer=_pool_initializer)
+    losses: dict[str, int] = {}
+    queue = list(pending)
+    bar = tqdm(total=len(pending), unit="point", desc=f"sweep {sweep.name}", disable=not progress,
+               dynamic_ncols=True, smoothing=0.1)
+    bar.set_postfix_str(f"done 0, failed 0, remaining {len(pending)}")
     futures: dict[cf.Future, Point] = {}
-    bar = None
+    restarts = 0
     try:
-        for p in pending:
-            task = {"hash": p.hash, "state": p.state_json, "parameters": dict(p.parameters),
-                    "dir": str(out / POINTS_DIR / p.hash), "out": str(out), "keep_dump": sweep.keep_dump}
-            futures[executor.submit(run_point, task)] = p
-        bar = tqdm(total=len(pending), unit="point", desc=f"sweep {sweep.name}", disable=not progress,
-                   dynamic_ncols=True, smoothing=0.1)
-        bar.set_postfix_str(f"done 0, failed 0, remaining {len(pending)}")
-        remaining = set(futures)
-        for future in cf.as_completed(futures):
-            remaining.discard(future)
-            p = futures[future]
-            try:
-                result = future.result()
-            except Exception as exc:  # the worker itself died (a crash in LAMMPS, or out of memory)
-                result = _record_lost_worker(out, p, exc)
-            (report.done if result["state"] == DONE else report.failed).append(p.hash)
-            if result["state"] == FAILED and bar is not None:
-                bar.write(f"point {p.hash} ({params_text(p.parameters)}) failed: {result['error']}")
-            bar.set_postfix_str(f"done {len(report.done)}, failed {len(report.failed)}, "
-                                f"remaining {len(remaining)}", refresh=False)
-            bar.update(1)
+        while queue:
+            if own:
+                executor = _new_pool(min(jobs, len(queue)))
+            futures = {executor.submit(run_point, _task(sweep, out, p)): p for p in queue}
+            processes = list(getattr(executor, "_processes", {}).values()) if own else []
+            queue = []
+            remaining = set(futures)
+            progressed = False
+            lost: list[tuple[Point, BaseException]] = []
+
+            def count(p: Point, result: dict) -> None:
+                (report.done if result["state"] == DONE else report.failed).append(p.hash)
+                if result["state"] == FAILED:
+                    bar.write(f"point {p.hash} ({params_text(p.parameters)}) failed: {result['error']}")
+                bar.set_postfix_str(f"done {len(report.done)}, failed {len(report.failed)}, "
+                                    f"remaining {len(remaining) + len(lost)}", refresh=False)
+                bar.update(1)
+
+            for future in cf.as_completed(futures):
+                remaining.discard(future)
+                p = futures[future]
+                try:
+                    result = future.result()
+                except BrokenProcessPool as exc:   # a worker of our pool died: settled once the pool is gone
+                    lost.append((p, exc))
+                    continue
+                except Exception as exc:  # the worker itself died (a crash in LAMMPS, or out of memory)
+                    result = _record_lost_worker(out, p, exc)
+                progressed = True
+                count(p, result)
+            if own:
+                executor.shutdown(wait=True)
+            if lost:
+                # The other workers of a broken pool are stopped, but one may still finish the point it ran:
+                # only once every one of them is gone does a point's record say whether it is done.
+                _wait_for(processes)
+                for p, exc in lost:
+                    result = _after_lost_worker(out, p, exc, losses)
+                    if result is None:
+                        queue.append(p)
+                    else:
+                        progressed = True
+                        count(p, result)
+            restarts = 0 if progressed else restarts + 1
+            if queue and restarts >= MAX_RESTARTS_WITHOUT_PROGRESS:
+                for p in queue:
+                    result = _record_lost_worker(out, p, RuntimeError(
+                        f"the sweep's workers died {restarts} times in a row before any point finished"))
+                    report.failed.append(p.hash)
+                queue = []
+            elif queue:
+                bar.write(f"a worker process died; {len(queue)} unfinished point(s) go to a new pool")
     except KeyboardInterrupt:
         report.interrupted = True
         for future in futures:
             future.cancel()
         if own:
             _stop_pool(executor)
-        report.not_run = [p.hash for f, p in futures.items()
-                          if p.hash not in report.done and p.hash not in report.failed]
+        report.not_run = [p.hash for p in pending if p.hash not in report.done and p.hash not in report.failed]
     finally:
-        if bar is not None:
-            bar.close()
-        if own and not report.interrupted:
-            executor.shutdown(wait=True)
+        bar.close()
+
+
+def _wait_for(processes, timeout_s: float = 10.0) -> None:
+    """Until every process of ``processes`` (multiprocessing.Process) has ended; killed after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    for proc in processes:
+        proc.join(max(0.0, deadline - time.monotonic()))
+        if proc.is_alive():
+            proc.kill()
+            proc.join(1.0)
+
+
+def _task(sweep: Sweep, out: Path, p: Point) -> dict:
+    return {"hash": p.hash, "state": p.state_json, "parameters": dict(p.parameters),
+            "dir": str(out / POINTS_DIR / p.hash), "out": str(out), "keep_dump": sweep.keep_dump}
+
+
+def _after_lost_worker(out: Path, p: Point, exc: BaseException, losses: dict[str, int]) -> dict | None:
+    """What a point whose future a dead worker broke comes to: DONE if it had finished (its event logged
+    once), FAILED once its own runs have lost a worker MAX_WORKER_LOSSES times, else None (run it again)."""
+    points_dir = out / POINTS_DIR
+    if point_state(points_dir / p.hash, p.hash) == DONE:
+        log_missing_completions(out, [p.hash])
+        return {"hash": p.hash, "state": DONE}
+    # A point that had started leaves its staged run directory behind (.<hash>.tmp-*); one that was only
+    # queued does not, and is not counted against.
+    started = [d for d in points_dir.glob(f".{p.hash}.tmp-*")]
+    for leftover in started:
+        shutil.rmtree(leftover, ignore_errors=True)
+    if started:
+        losses[p.hash] = losses.get(p.hash, 0) + 1
+    if losses.get(p.hash, 0) >= MAX_WORKER_LOSSES:
+        return _record_lost_worker(out, p, RuntimeError(f"its worker died {losses[p.hash]} times ({exc})"))
+    return None
 
 
 def _stop_pool(executor: cf.ProcessPoolExecutor) -> None:

@@ -33,9 +33,10 @@ DONE, FAILED, PENDING = "done", "failed", "pending"
 
 
 def read_json(path: Path) -> Any | None:
+    """The JSON record at ``path``, or None if it is missing or not a whole JSON text (cut short, overwritten)."""
     try:
         return json.loads(path.read_text(encoding="utf-8"))
-    except (FileNotFoundError, json.JSONDecodeError):
+    except (OSError, ValueError):   # ValueError: not JSON, or not even UTF-8
         return None
 
 
