@@ -130,11 +130,14 @@ def test_the_chosen_dt_is_near_the_largest_that_meets_the_tolerance():
 
 
 def test_the_reference_estimate_bounds_its_error():
-    # Richardson's estimate against twice the dt: the reference's true error (DOP853) is within it, to a factor
-    # 2 and DOP853's own 1e-6 floor on the coupled scenes (validation/default_dt.md lists both for every scene)
+    # Richardson's estimate against twice the dt, where it matters most: RK4 as the result, at the largest dt it
+    # allows. The true error (DOP853) is within RK4_RESULT_SHARE's allowance of it (the estimate falls short by
+    # up to 3.2x at tens of steps a contact), so the run meets tol (validation/default_dt.md lists every scene)
     for scene in (aluminium_light(), preset("paper-homogeneous")):
         p = prepare(scene)
         settings = RunSettings(tau_end=100.0)
-        ref = accuracy.reference_solution(p, accuracy.frame_grid(settings), TOL)
-        assert ref.error_estimate <= accuracy.REFERENCE_SHARE * TOL
-        assert compare(ref.series, truth(p, settings)).max_dv_chain <= 2 * ref.error_estimate + 2e-6
+        ref = accuracy.reference_solution(p, accuracy.frame_grid(settings), TOL, share=accuracy.RK4_RESULT_SHARE,
+                                          largest=True)
+        true = compare(ref.series, truth(p, settings)).max_dv_chain
+        assert ref.error_estimate <= accuracy.RK4_RESULT_SHARE * TOL
+        assert true <= TOL and true <= 1 / accuracy.RK4_RESULT_SHARE * ref.error_estimate

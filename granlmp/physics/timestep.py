@@ -415,9 +415,10 @@ def on_frame_grid(dt_tau: float, frame_every_tau: float) -> float:
     reference solution of the same settings has. A dt above the frame
     interval is kept (every step is then a frame).
     """
-    if dt_tau >= frame_every_tau:
+    steps = frame_every_tau / dt_tau
+    if dt_tau >= frame_every_tau or not math.isfinite(steps):   # (beyond doubles: no grid to round onto)
         return dt_tau
-    return frame_every_tau / math.ceil(frame_every_tau / dt_tau * (1 - 1e-12))
+    return frame_every_tau / math.ceil(steps * (1 - 1e-12))
 
 
 def settings_for_tolerance(scene, settings, tol: float, *, check_floor: bool = True):
@@ -433,7 +434,8 @@ def settings_for_tolerance(scene, settings, tol: float, *, check_floor: bool = T
                       "force to first order in dt (its forces see half-step velocities), so on a damped scene the "
                       "error can exceed tol several-fold (validation/general_systems.md): check against the "
                       "reference (granlmp compare)", RuntimeWarning, stacklevel=2)
-    dt = on_frame_grid(dt_for_tolerance(p, tol, settings.tau_end, check_floor=check_floor), settings.frame_every_tau)
+    every = min(settings.frame_every_tau, settings.tau_end)   # a frame interval beyond the run is the run
+    dt = on_frame_grid(dt_for_tolerance(p, tol, settings.tau_end, check_floor=check_floor), every)
     try:
         return replace(settings, dt_tau=dt)
     except SettingsError as exc:
