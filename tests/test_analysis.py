@@ -159,7 +159,22 @@ def test_transverse_reach_and_summary(scene):
     d = summary.as_dict()
     json.dumps(d, allow_nan=False)   # nan/inf are not JSON: they must come out as None
     assert d["vy_near_over_far"] is None
-    assert "equipartition" in summary.text()
+    text = summary.text()
+    assert "equipartition" in text and "not measurable (no transverse motion at the far end)" in text
+    assert "nan" not in text and "inf" not in text
+
+
+def test_a_summary_says_what_does_not_apply_and_why():
+    from granlmp import RunSettings, chain_1d, run_reference
+
+    # one chain, to tau 5: the pulse (contacts of 15 tau) has not reached the wall, and there are no chains
+    # to share energy with, no coupling beads and no S waves between chains
+    series = run_reference(chain_1d(n=5), None, RunSettings(tau_end=5.0), method="rk4", progress=False)
+    text = analysis.summarize(series).text()
+    assert "none yet: the pulse has not reached the right wall by tau = 5" in text
+    assert text.count("does not apply (one chain") == 3
+    assert "excited 1.000" in text and "absorbing" not in text and "coupling" not in text
+    assert "nan" not in text and "none (" not in text
 
 
 def test_s_wave_reach_is_the_ratio_of_mean_amplitudes(scene):

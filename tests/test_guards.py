@@ -216,3 +216,38 @@ def test_a_killed_run_leaves_no_complete_looking_series(tmp_path, lammps_module,
     assert r.returncode == 2 and "already exists; --force replaces it" in r.stderr
     r = rerun("--force")
     assert r.returncode == 0 and (out / SERIES_FILE).is_file()
+
+
+@pytest.mark.usefixtures("lammps_module")
+def test_a_plain_rerun_clears_what_a_hard_kill_left(tmp_path):
+    # a hard kill leaves the staging directory .run.tmp-<pid>-*; the next run into the same directory removes it
+    # if that process has ended, and leaves one of a live process (another run in progress) alone
+    ended = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    dead = tmp_path / f".run.tmp-{int(ended.stdout)}-x1"
+    live = tmp_path / f".run.tmp-{os.getppid()}-x2"
+    dead.mkdir()
+    live.mkdir()
+    r = subprocess.run([sys.executable, "-m", "granlmp.cli", "run", "chain-1d", "--tau-end", "5", "--dt", "0.01",
+                        "--out", "run", "--quiet"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "run" / SERIES_FILE).is_file() and not dead.exists() and live.exists()
+
+
+def test_frames_moved_by_rounding_or_too_sparse_for_the_pulse_are_said():
+    from granlmp.physics.guards import frame_warnings
+    from granlmp.physics.timestep import heavy_contact_time_tau
+
+    scene = chain_1d()
+    assert frame_warnings(scene, RunSettings()) == []
+    # a frame is a whole number of steps: 0.003 / 0.01 rounds to 1 step, 0.015 / 0.01 to 2
+    (note,) = frame_warnings(scene, RunSettings(dt_tau=0.01, frame_every_tau=0.003))
+    assert "every 0.003 tau were asked for and every 0.01 tau are stored" in note
+    (note,) = frame_warnings(scene, RunSettings(dt_tau=0.01, frame_every_tau=0.015))
+    assert "every 0.02 tau are stored" in note
+    # frames more than a quarter of the heavy-heavy contact (15.4 tau at V0_bar 1e-4, Johnson's formula) apart
+    contact = heavy_contact_time_tau(scene)
+    def sparse(every):
+        return [n for n in frame_warnings(scene, RunSettings(dt_tau=every / 100, frame_every_tau=every)) if "sparse" in n]
+    assert sparse(contact / 4 * 0.99) == [] and len(sparse(contact / 4 * 1.01)) == 1
+    (note,) = frame_warnings(scene, RunSettings(frame_every_tau=1000.0))   # clamped to the run: 2 frames
+    assert "every 400 tau" in note and "too sparse" in note

@@ -590,3 +590,12 @@ def test_a_schema_1_file_still_reads(tmp_path):
         np.testing.assert_array_equal(getattr(new, name), getattr(old, name), err_msg=name)
     with h5py.File(tmp_path / "new" / "series.h5") as f:
         assert f.attrs["schema_version"] == 2
+
+
+def test_a_chunked_run_says_in_its_log_why_it_has_many_loop_blocks(tmp_path, lammps_module):
+    # 3000 steps in chunks of 1000 (run_deck's least chunk): the run 0 and three Loop time blocks, and a line
+    # before them that says why, where a LAMMPS user expects one block
+    run_lammps(preset("chain-1d"), tmp_path / "run", RunSettings(dt_tau=0.01, tau_end=30.0), progress=False)
+    log = (tmp_path / "run" / "log.lammps").read_text()
+    assert "follow as 3 runs of at most 1000 steps that continue one integration" in log
+    assert log.count("Loop time of ") == 4

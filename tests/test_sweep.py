@@ -495,3 +495,15 @@ base = "hex.toml"
 "layout.beads" = [6, 10]
 """))
     assert sorted(Scene.from_dict(p.state["scene"]).layout.bead_count() for p in s.points) == [18, 30, 30, 50]
+
+
+def test_impact_speeds_a_decade_apart_get_a_log_axis():
+    from granlmp.plots.common import pyplot
+    from granlmp.studies.sweep.plot import _lines
+
+    plt = pyplot()
+    for speeds, scale in (([1e-4, 2e-4, 5e-4], "linear"), ([1e-4, 1e-3, 1e-2], "log")):
+        rows = [{"v0_bar": v, "peak_force_n": 1.0 + n} for n, v in enumerate(speeds)]
+        fig = _lines(plt, rows, "peak_force_n", "v0_bar", [], "t")
+        assert fig.axes[0].get_xscale() == scale
+        plt.close(fig)

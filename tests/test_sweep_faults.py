@@ -81,7 +81,8 @@ def test_a_sweep_whose_workers_are_killed_at_random_runs_every_point_exactly_onc
         rng = random.Random(20261216)
         while not stop.wait(rng.uniform(0.5, 2.0)):   # "every few seconds", seeded: the same kills' rhythm each time
             workers = _workers(proc.pid)
-            if workers and len(_records(out)) < n - 50:
+            # from the twentieth finished point on (the workers have loaded the compiled kernel) to the last fifty
+            if workers and 20 <= len(_records(out)) < n - 50:
                 victim = rng.choice(workers)
                 try:
                     os.kill(victim, signal.SIGKILL)

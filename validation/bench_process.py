@@ -21,7 +21,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import granlmp
 from granlmp.machine import machine_text
 
 HERE = Path(__file__).parent
@@ -87,8 +86,7 @@ def main(argv=None) -> int:
         parts = [json.loads(subprocess.run([sys.executable, "-c", BREAKDOWN, str(tmp / "b.h5")], check=True,
                                            capture_output=True, text=True).stdout) for _ in range(args.repeat)]
     lines = ["# Whole-process `granlmp reference` against its solve", "",
-             f"Written by `python validation/bench_process.py --repeat {args.repeat}`; granlmp "
-             f"{granlmp.__version__}, {machine_text()}.", "",
+             f"Written by `python validation/bench_process.py --repeat {args.repeat}`; {machine_text()}.", "",
              f"`granlmp reference {SCENE} ... --out DIR --force`, each a new process, medians (min-max) over "
              f"{args.repeat} runs; *solve* is the series' `solve_time_s` (on a process's first call it includes "
              "loading the compiled kernel from numba's cache).", "",

@@ -186,8 +186,7 @@ def report(results: list[dict], elapsed: float) -> str:
     worst = max(r["largest"] / r["chosen"] for r in results)
     lines = [
         "# The default timestep against DOP853", "",
-        f"Written by `python validation/default_dt.py` in {elapsed:.0f} s; granlmp {granlmp.__version__}, "
-        f"{machine_text()}.", "",
+        f"Written by `python validation/default_dt.py` in {elapsed:.0f} s; {machine_text()}.", "",
         f"A run given no dt (`granlmp run SCENE`) has its dt chosen for the default tolerance {TOL:g}: max |dv| / V0 "
         "on the chain beads (heavy and light, a striker's), over the whole run, against the reference "
         "(`granlmp/studies/accuracy.py`: velocity Verlet trial runs, which reproduce LAMMPS's trajectory, against "

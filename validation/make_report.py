@@ -5,7 +5,7 @@
 
 Runs the three presets (paper-homogeneous, paper-heterogeneous, chain-1d) to
 tau = 400 with LAMMPS (default dt = 0.01 tau) and with the reference solver
-(DOP853, rtol 1e-12, the ground truth of SPEC), frames every 0.1 tau; draws
+(DOP853, rtol 1e-12, the ground truth), frames every 0.1 tau; draws
 the figures into validation/figures/report/; writes the table of the paper's
 values against both engines. Every number in the report is computed here from
 the runs; the paper's values are the ones it states in its text.
@@ -164,7 +164,9 @@ def table(runs: dict) -> list[str]:
         f"During the primary pulse the transverse velocities near the impact are {hl.vy_near_over_far:.1f} "
         "(hom) and {:.1f} (het) times those at the far end (figure below); after the reflection at the wall, "
         "S waves fill both chains (space-time map of vy).".format(el.vy_near_over_far))
-    row("1D leading solitary wave, peak vx / V0 at bead 10", "0.682 (SPEC's analytic anchor)",
+    row("1D leading solitary wave, peak vx / V0 at bead 10",
+        "0.682 (the leading solitary wave of a chain struck by a bead of its own mass; SOLITARY_WAVE_PEAK in "
+        "granlmp/physics/timestep.py)",
         f"{leading_wave_1d(one['lammps']):.4f}", f"{leading_wave_1d(one['ref']):.4f}",
         f"{leading_wave_1d(one['lammps']) / 0.682 - 1:+.2%}",
         "The value for a chain whose first bead starts at V0; frames every 0.1 tau sample the peak.")
@@ -200,7 +202,7 @@ def report(runs: dict, figs: dict, elapsed: float) -> str:
         "    python validation/make_report.py",
         "",
         f"It took {elapsed:.0f} s on this machine: {machine()}.",
-        "Runs: the presets `paper-homogeneous`, `paper-heterogeneous` and `chain-1d` (SPEC sec. 2) to tau = 400,",
+        "Runs: the presets `paper-homogeneous`, `paper-heterogeneous` and `chain-1d` (granlmp/model/presets.py) to tau = 400,",
         "LAMMPS at the default dt = 0.01 tau and the reference solver (DOP853, rtol 1e-12), frames every 0.1 tau.",
         "V0_bar = 1e-4 (V0 = 0.1735 m/s), steel beads R1 = 12.5 mm. Figures show the LAMMPS runs; the",
         "reference runs are indistinguishable at plot scale (see the last figure and the last rows).",

@@ -98,7 +98,7 @@ def report(data: dict) -> str:
         "",
         "Regenerate with `python validation/stability.py` (it runs `granlmp stress PRESET --out validation/stability`",
         "for the three presets, about 20 minutes on 2 cores); the tables below are read from",
-        "`validation/stability/*.json`, the figures are `validation/stability/*.png`. The error is SPEC's",
+        "`validation/stability/*.json`, the figures are `validation/stability/*.png`. The error is the comparison's",
         "(max |dv| / V0 over heavy beads) against RK4 at 1/2000 of the shortest contact time t_c; t_c is the",
         "Hertz contact time of the scene's shortest contact at the speed it is hit with (granlmp.physics.timestep).",
         "",

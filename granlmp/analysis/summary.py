@@ -28,23 +28,51 @@ class Summary:
     vy_near_over_far: float       # mean max|vy| of beads 2-5 over that of the last 5 beads, primary pulse (nan in 1D)
     energy_drift: float
     dissipated_fraction: float = math.nan   # energy the damping took by the end, of E0 (nan: elastic contacts)
+    # what says whether a quantity applies: the number of chains, whether the pulse reached the right wall (and
+    # whether there is one), whether there are coupling beads, and the run's end (tau)
+    n_chains: int = 2
+    has_right_wall: bool = True
+    pulse_arrived: bool = True
+    has_coupling: bool = True
+    tau_end: float = math.nan
 
     def as_dict(self) -> dict:
         """The fields; quantities that do not apply to the scene (nan) are None, so the dict is valid JSON."""
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
 
     def text(self) -> str:
-        eq = (f"bead {self.equipartition_bead}" if self.equipartition_bead is not None
-              else "none (one chain, or the chains' peaks never agree)")
+        """The table ``granlmp summary`` prints; a quantity that does not apply says so, and why."""
+        one = self.n_chains < 2
+        if not self.has_right_wall:
+            force = "does not apply (no right wall)"
+        elif not self.pulse_arrived:
+            force = f"none yet: the pulse has not reached the right wall by tau = {self.tau_end:.4g}"
+        else:
+            force = f"{self.peak_force_n:.4g} N at tau = {self.peak_force_tau:.4g}"
+        if one:
+            eq = crossing = "does not apply (one chain)"
+        else:
+            eq = (f"bead {self.equipartition_bead}" if self.equipartition_bead is not None
+                  else "none: the chains' primary peaks never agree that closely")
+            crossing = (f"{self.equipartition_crossing:.2f}" if math.isfinite(self.equipartition_crossing)
+                        else "none: the chains' primary peaks never cross")
+        share = f"excited {self.final_share_excited:.3f}"
+        if not one:
+            share += f", absorbing {self.final_share_absorbing:.3f}"
+        if self.has_coupling:
+            share += f", coupling {self.final_share_coupling:.3f}"
+        reach = ("does not apply (one chain: no S waves run between chains)" if one
+                 else f"{self.vy_near_over_far:.3g}" if math.isfinite(self.vy_near_over_far)
+                 else "not measurable (no transverse motion at the far end)")
+        attenuation = (f"{self.attenuation_kinetic:.1%} (kinetic), {self.attenuation_total:.1%} (kinetic + contact)"
+                       + ("" if self.pulse_arrived or not self.has_right_wall else "; the pulse has not arrived"))
         rows = [
-            ("peak transmitted force", f"{self.peak_force_n:.4g} N at tau = {self.peak_force_tau:.4g}"),
+            ("peak transmitted force", force),
             (f"equipartition (peaks within {self.equipartition_rtol:.0%})", eq),
-            ("chains' primary peaks cross at bead", f"{self.equipartition_crossing:.2f}"),
-            ("energy attenuation at the excited chain's end",
-             f"{self.attenuation_kinetic:.1%} (kinetic), {self.attenuation_total:.1%} (kinetic + contact)"),
-            ("final energy share", f"excited {self.final_share_excited:.3f}, absorbing "
-                                   f"{self.final_share_absorbing:.3f}, coupling {self.final_share_coupling:.3f}"),
-            ("S-wave reach: max|vy| beads 2-5 / last 5", f"{self.vy_near_over_far:.3g}"),
+            ("chains' primary peaks cross at bead", crossing),
+            ("energy attenuation at the excited chain's end", attenuation),
+            ("final energy share", share),
+            ("S-wave reach: max|vy| beads 2-5 / last 5", reach),
         ]
         if math.isfinite(self.dissipated_fraction):
             rows += [("dissipated by the end", f"{self.dissipated_fraction:.1%} of E0"),
@@ -83,4 +111,7 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
         vy_near_over_far=ratio(float(reach[1:5].mean()), far),
         energy_drift=q.energy_drift(series),
         dissipated_fraction=(float(series.dissipated_energy[-1] / series.balance_energy[0])
-                             if series.dissipated_energy is not None else math.nan))
+                             if series.dissipated_energy is not None else math.nan),
+        n_chains=len(series.scene.layout.chain_numbers()), has_right_wall="right" in series.scene.walls,
+        pulse_arrived=q.pulse_arrived(series), has_coupling=bool(series.prepared.is_coupling.any()),
+        tau_end=float(series.tau[-1]))

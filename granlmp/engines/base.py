@@ -87,7 +87,7 @@ class Engine:
         """
         from ..io import rundir
         from ..model.settings import RunSettings
-        from ..physics.guards import warn_drift
+        from ..physics.guards import warn_drift, warn_frames
         from ..physics.prepared import as_prepared
 
         settings = settings or RunSettings()
@@ -102,6 +102,7 @@ class Engine:
         series = self._run(p, None if out is None else Path(out), settings, force=force, progress=progress,
                            **options)
         warn_drift(series, self.label, self.remedy)
+        warn_frames(p, settings)   # after the run: a run that fails says only why
         return series
 
     def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, **options):

@@ -49,7 +49,8 @@ def staged_directory(out: str | Path, force: bool = False) -> Iterator[Path]:
     out = check_output_dir(out, force).absolute()
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+        remove_dead_stagings(out)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-{os.getpid()}-", dir=out.parent))
     except OSError as exc:
         raise OutputExistsError(f"cannot create {out}: {exc.strerror}") from None
     # mkdtemp makes the directory private (0700); the result should have the user's usual permissions.
@@ -94,6 +95,21 @@ def completed_run(out: str | Path, scene, settings, matches):
         return None
     series = Series.from_h5(out / SERIES_FILE)
     return series if matches(series) else None
+
+
+def remove_dead_stagings(out: Path) -> None:
+    """Remove the staging directories of runs into ``out`` whose process has ended (a hard kill leaves its
+    ``.<name>.tmp-<pid>-*`` behind); those of live processes are theirs, and stay."""
+    for path in out.parent.glob(f".{out.name}.tmp-*"):
+        pid = path.name[len(f".{out.name}.tmp-"):].split("-", 1)[0]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(path, ignore_errors=True)
+        except PermissionError:   # another user's live process
+            pass
 
 
 def resume(out: str | Path, scene, settings, matches):

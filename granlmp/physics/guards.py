@@ -103,3 +103,33 @@ def warn_drift(series, engine: str, remedy: str) -> None:
     drift = energy_drift(series.balance_energy)
     if not drift <= DRIFT_WARN:
         warnings.warn(drift_message(engine, drift, remedy), RuntimeWarning, stacklevel=3)
+
+
+#: Frames further apart than the shortest contact with a heavy bead over this are too sparse for the pulse:
+#: its peak (a parabola through three frames) and its arrival are then read from one or two frames.
+FRAMES_PER_CONTACT = 4
+
+
+def frame_warnings(scene, settings) -> list[str]:
+    """What a run of ``settings`` stores differently from what its frame interval asks, in words: an interval
+    rounded to whole steps of dt, and frames too sparse to resolve the pulse (FRAMES_PER_CONTACT)."""
+    from .timestep import heavy_contact_time_tau
+
+    notes = []
+    asked = min(settings.frame_every_tau, settings.tau_end)
+    stored = settings.frame_stride * settings.dt_tau
+    if abs(stored - asked) > 1e-9 * asked:
+        notes.append(f"frames every {asked:g} tau were asked for and every {stored:.6g} tau are stored: a frame "
+                     f"falls on a whole number of steps of dt_tau = {settings.dt_tau:g} (give a frame_every_tau "
+                     f"that is a multiple of it, or no dt_tau, which then divides it)")
+    contact = heavy_contact_time_tau(scene)
+    if math.isfinite(contact) and stored > contact / FRAMES_PER_CONTACT:
+        notes.append(f"frames every {stored:.6g} tau are too sparse for the pulse, whose contacts last "
+                     f"{contact:.3g} tau: its peak force and arrival are read from one or two frames (give "
+                     f"frame_every_tau = {contact / 10:.2g} or less)")
+    return notes
+
+
+def warn_frames(scene, settings) -> None:
+    for note in frame_warnings(scene, settings):
+        warnings.warn(note, RuntimeWarning, stacklevel=3)

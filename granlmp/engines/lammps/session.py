@@ -145,6 +145,12 @@ def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower
     chunk = max(1000, n_steps // 100)
     with LammpsSession(deck_dir, variables={contract.STEPS_VARIABLE: "0"}, dump_file=dump_file) as session:
         session.file(contract.INPUT_FILE)
+        n_chunks = -(-n_steps // chunk)
+        if n_chunks > 1:   # said in log.lammps, where a LAMMPS user expects one Loop time block
+            session.command(f'print "granlmp: after the run 0 above (set-up, the frame at t = 0), the {n_steps} '
+                            f'steps of this run follow as {n_chunks} runs of at most {chunk} steps that continue one '
+                            f'integration (run N pre no), so that a progress bar can follow them; each prints its own '
+                            f'Loop time block, and the last one the timing breakdown of its own steps"')
         start = time.perf_counter()
         with stepping(n_steps, progress, follower) as bar:
             done = 0

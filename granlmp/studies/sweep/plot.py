@@ -62,6 +62,10 @@ def plot_sweep(out: str | Path, metric: str, x: str, y: str | None = None, path:
     return save(fig, path)
 
 
+#: A numeric x whose values span this factor or more is drawn on a log axis.
+LOG_AXIS_SPAN = 10.0
+
+
 def _lines(plt, rows: list[dict], metric: str, x: str, others: list[str], title: str):
     """The metric against x, a line per value of the other varied parameters; points without x as levels."""
     fig, ax = plt.subplots(figsize=(7.0, 4.4), constrained_layout=True)
@@ -84,6 +88,8 @@ def _lines(plt, rows: list[dict], metric: str, x: str, others: list[str], title:
                 ax.axhline(r[metric], color=color, ls="--", lw=1.2, label=f"{label or 'baseline'} (no {_short(x)})")
     if not numeric:
         ax.set_xticks(range(len(categories)), [str(c) for c in categories], rotation=20, ha="right")
+    elif xs_all and min(xs_all) > 0 and max(xs_all) >= LOG_AXIS_SPAN * min(xs_all):
+        ax.set_xscale("log")   # values a decade or more apart (impact speeds): on a linear axis they bunch up
     ax.set_xlabel(parameter_label(x))
     ax.set_ylabel(metric_label(metric))
     ax.grid(alpha=0.3)
