@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 from granlmp import RunSettings, preset
 from granlmp.model import load
 
@@ -120,3 +122,21 @@ def test_readme_builders_example_runs(tmp_path):
     assert "['chain', 'striker']" in r.stdout
     assert (tmp_path / "three-chains.png").is_file()
     assert (tmp_path / "runs" / "damped" / "series.h5").is_file()
+
+
+def test_citation_file_names_the_software_and_the_paper():
+    import tomllib
+
+    import yaml
+
+    cff = yaml.safe_load((README.parent / "CITATION.cff").read_text(encoding="utf-8"))
+    project = tomllib.loads((README.parent / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    assert cff["cff-version"] == "1.2.0" and cff["type"] == "software"
+    assert cff["version"] == project["version"] and cff["license"] == project["license"] == "MIT"
+    assert (README.parent / "LICENSE").read_text().startswith("MIT License")
+    (paper,) = cff["references"]
+    seed = README.parent.parent / "shared" / "seed" / "000_6f043378bd3776a7.txt"
+    if not seed.is_file():
+        pytest.skip("the source paper (../shared/seed) is not beside the checkout")
+    assert seed.read_text(encoding="utf-8").startswith(f"doi:{paper['doi']}")   # the paper's own first line
+    assert paper["year"] == 2023 and paper["doi"] in README.read_text()
