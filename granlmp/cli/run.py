@@ -49,10 +49,8 @@ def deck(args) -> int:
 
 def run(args) -> int:
     from .. import engines
-    from ..io.rundir import SERIES_FILE
-    from ..studies import accuracy
-
     from ..io import rundir
+    from ..studies import accuracy
 
     p, settings = scene_and_settings(args)
     if args.tol is not None and args.dt is not None:
@@ -71,7 +69,7 @@ def run(args) -> int:
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
     check = plan.finish(series)
-    series.to_h5(out / SERIES_FILE)   # again, with the choice and the check in its attributes
+    series.to_h5(out / rundir.SERIES_FILE)   # again, with the choice and the check in its attributes
     print(_summary(series, f"LAMMPS dt = {plan.settings.dt_tau:.4g} tau ({plan.how}), "
                            f"loop {series.attrs['loop_time_s']:.3g} s", out, in_flags(plan.check_line, args.vocabulary)))
     if check is not None and not check.passed:

@@ -48,8 +48,8 @@ ACCEPT_BAND = 1.5
 #: Trial dts before choose_dt takes the largest that met tol (or gives up if none did).
 MAX_PROBES = 8
 #: The reference RK4's first dt: the shortest contact time over this many steps (the paper's scenes,
-#: whose shortest contact, coupling-heavy, lasts 7.27 tau, then start at 0.02 tau; their RK4 error there
-#: is about 2e-5 V0 on the chain beads).
+#: whose shortest contact, coupling-heavy, lasts 7.27 tau, then start at 0.0192 tau, where their reference
+#: is 1.2e-6 to 1.7e-6 V0 from the truth on the chain beads: validation/default_dt.md).
 RK4_STEPS_PER_CONTACT = 360
 #: Costs per contact and step, seconds (validation/bench_kernels.md, the paper scene's medians):
 #: RK4 (four right-hand sides), velocity Verlet, and LAMMPS's loop.
@@ -251,7 +251,6 @@ def choose_dt(p, settings, reference: Reference, tol: float = DEFAULT_TOL, *, me
 def check_run(series, reference: Reference, tol: float = DEFAULT_TOL) -> Check:
     """``series`` (any engine's) against ``reference`` on their common frames."""
     from ..analysis.comparison import compare
-
     from ..analysis.quantities import pulse_arrived
 
     c = compare(series, reference.series)

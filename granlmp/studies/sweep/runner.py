@@ -381,7 +381,7 @@ def _after_lost_worker(out: Path, p: Point, exc: BaseException, losses: dict[str
         return {"hash": p.hash, "state": DONE}
     # A point that had started leaves its staged run directory behind (.<hash>.tmp-*); one that was only
     # queued does not, and is not counted against.
-    started = [d for d in points_dir.glob(f".{p.hash}.tmp-*")]
+    started = list(points_dir.glob(f".{p.hash}.tmp-*"))
     for leftover in started:
         shutil.rmtree(leftover, ignore_errors=True)
     if started:
@@ -399,12 +399,7 @@ def _stop_pool(executor: cf.ProcessPoolExecutor) -> None:
     for proc in processes:
         if proc.is_alive():
             proc.terminate()
-    deadline = time.monotonic() + 10.0
-    for proc in processes:
-        proc.join(max(0.0, deadline - time.monotonic()))
-        if proc.is_alive():
-            proc.kill()
-            proc.join(1.0)
+    _wait_for(processes)
 
 
 def _record_lost_worker(out: Path, p: Point, exc: BaseException) -> dict:
