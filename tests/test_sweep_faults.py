@@ -79,14 +79,19 @@ def test_a_sweep_whose_workers_are_killed_at_random_runs_every_point_exactly_onc
 
     def killer():
         rng = random.Random(20261216)
+        finished_at_last_kill = 0
         while not stop.wait(rng.uniform(0.5, 2.0)):   # "every few seconds", seeded: the same kills' rhythm each time
             workers = _workers(proc.pid)
-            # from the twentieth finished point on (the workers have loaded the compiled kernel) to the last fifty
-            if workers and 20 <= len(_records(out)) < n - 50:
+            finished = len(_records(out))
+            # from the twentieth finished point on (the workers have loaded the compiled kernel) to the last fifty,
+            # and only once the new pool has finished points of its own: a sweep whose workers die before any
+            # point finishes, three times in a row, gives up by design (MAX_RESTARTS_WITHOUT_PROGRESS)
+            if workers and 20 <= finished < n - 50 and finished >= finished_at_last_kill + 5:
                 victim = rng.choice(workers)
                 try:
                     os.kill(victim, signal.SIGKILL)
                     kills.append(victim)
+                    finished_at_last_kill = finished
                 except ProcessLookupError:
                     pass
 
