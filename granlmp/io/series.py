@@ -13,7 +13,11 @@ dataset:
              pair_energy, wall_energy, total_energy, transmitted_force}
     /series/dissipated_energy                                  (only where contacts are damped)
     /series/wall_force/<wall>
+    /bead, /pair, /wall_contact                                (0-based numbers: dimension scales)
     root attributes: engine, dt, v0, zeta, scene (TOML), tau_end, frame_stride, ...
+
+Every dataset's axes are attached to HDF5 dimension scales (tau, bead, pair, wall_contact), so that
+``xarray.open_dataset(path, engine="h5netcdf", group="series")`` has named dimensions and a tau coordinate.
 
 Schema 2 added /beads/role, /beads/kind and /series/dissipated_energy; files of schema 1 read as they are
 (the roles and kinds come from the scene, which every file holds).
@@ -186,6 +190,7 @@ class Series:
                 _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name))
             for wall, array in self.wall_force.items():
                 _dataset(f, f"series/wall_force/{wall}", array, "N", DESCRIPTIONS["series/wall_force"])
+            _dimension_scales(f, p.n_beads, network.n_pairs, network.n_wall_contacts)
         return path
 
     @classmethod
@@ -220,6 +225,43 @@ class Series:
                     dissipated_energy=s["dissipated_energy"][()] if "dissipated_energy" in s else None)
             except KeyError as exc:
                 raise GranlmpError(f"{path} is not a granlmp series file (missing {exc})") from None
+
+
+#: The dimensions of series.h5, as HDF5 dimension scales (netCDF's, so that xarray, netCDF tools and h5py
+#: name them): the frames' tau, and the beads', pairs' and wall contacts' numbers (0-based), which sit at the
+#: root so that every group sees them.
+DIMENSIONS = {"tau": "series/tau", "bead": "bead", "pair": "pair", "wall_contact": "wall_contact"}
+
+
+def _dimension_scales(f, n_beads: int, n_pairs: int, n_wall_contacts: int) -> None:
+    """Make tau and the root bead, pair and wall-contact numbers dimension scales, and attach them to every
+    dataset by what its axes count (frames first, then beads, pairs or wall contacts)."""
+    sizes = {"bead": n_beads, "pair": n_pairs, "wall_contact": n_wall_contacts}
+    for name, size in sizes.items():
+        d = f.create_dataset(name, data=np.arange(size, dtype=np.int64))
+        d.attrs["units"] = "1"
+        d.attrs["description"] = f"the {name.replace('_', ' ')} number (0-based), the {name} dimension"
+    for name, path in DIMENSIONS.items():
+        f[path].make_scale(name)
+    n_frames = f["series/tau"].shape[0]
+
+    def attach(name, obj):
+        import h5py
+
+        if not isinstance(obj, h5py.Dataset) or obj.is_scale:
+            return
+        top = name.split("/")[0]
+        if top == "beads":
+            obj.dims[0].attach_scale(f["bead"])
+        elif top == "contacts":
+            obj.dims[0].attach_scale(f["pair" if name.split("/")[-1].startswith("pair_") else "wall_contact"])
+        elif top == "series":
+            if obj.ndim >= 1 and obj.shape[0] == n_frames:
+                obj.dims[0].attach_scale(f["series/tau"])
+            if obj.ndim == 2:
+                axis = {"pair_energy": "pair", "wall_energy": "wall_contact"}.get(name.split("/")[-1], "bead")
+                obj.dims[1].attach_scale(f[axis])
+    f.visititems(attach)
 
 
 def _dataset(f, name: str, array, units: str, description: str | None) -> None:
