@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from .common import check_fraction, debug_option, vocabulary
 
 
@@ -62,6 +64,24 @@ def summary(args) -> int:
     return 0
 
 
+def export(args) -> int:
+    from ..io.export import FORMATS
+    from ..io.export import export as export_series
+    from ..io.series import Series
+
+    series = Series.from_h5(args.series)
+    fmt = args.format or "lammpstrj"
+    if args.out is None:   # beside the series: runs/het/series.h5 -> runs/het/series.lammpstrj
+        source = Path(args.series)
+        out = (source / "series.h5" if source.is_dir() else source).with_suffix(FORMATS[fmt])
+    else:
+        out = Path(args.out)
+    path = export_series(series, out, fmt, every=args.every)
+    print(f"wrote {path}: {len(range(0, series.n_frames, args.every))} frames of {series.prepared.n_beads} beads "
+          f"({fmt}; positions x0 + u in m, velocities in m/s, radii in m)")
+    return 0
+
+
 def add_parsers(sub) -> None:
     from ..analysis import EQUIPARTITION_RTOL
     from ..plots import FORMATS
@@ -83,6 +103,17 @@ def add_parsers(sub) -> None:
     p.add_argument("--si", action="store_true", help="SI axes (us, m/s, mJ) instead of tau, v/V0, E/E0")
     debug_option(p)
     p.set_defaults(func=plot, **vocabulary(p))
+
+    from ..io.export import FORMATS as EXPORT_FORMATS
+
+    p = sub.add_parser("export", help="a series as a trajectory MDAnalysis, OVITO or VMD open (positions x0 + u, "
+                                      "velocities, radii; SI)")
+    p.add_argument("series", metavar="SERIES.h5", help="a series.h5 or its run directory")
+    p.add_argument("--format", choices=list(EXPORT_FORMATS), help="lammpstrj (a LAMMPS dump, the default) or extxyz")
+    p.add_argument("--out", metavar="FILE", help="the file to write (default: beside the series, by the format)")
+    p.add_argument("--every", type=int, default=1, metavar="K", help="every K-th frame (default 1: all)")
+    debug_option(p)
+    p.set_defaults(func=export, **vocabulary(p))
 
     p = sub.add_parser("summary", help="analysis quantities of a series (peak force, equipartition, attenuation)")
     p.add_argument("series", metavar="SERIES.h5")

@@ -1,0 +1,77 @@
+"""A series as a trajectory other tools open: a LAMMPS dump (``lammpstrj``) or extended XYZ (``extxyz``).
+
+The run's own dump holds velocities only (the deck leaves positions out: validation/deck_choices.md), so
+MDAnalysis finds no coordinates in it and OVITO no positions. An export rebuilds the positions as
+x0 + u in float64 from series.h5 (what the deck's dump cannot give to rounding: micrometre displacements
+on 0.5 m positions) and writes, per frame, every bead's position, velocity and radius. The box's lower
+corner is the origin (MDAnalysis reads a dump's coordinates relative to it), or lower where a bead centre
+goes below 0.
+
+Units are SI throughout: positions and radii in m, velocities in m/s; the frame's time in s is the
+``ITEM: TIMESTEP`` step times dt (lammpstrj) or ``Time`` (extxyz). Bead types number the scene's kinds
+from 1 in the order of its ``[kinds]`` tables. The file is written atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import atomic_path
+
+#: The formats and their file suffixes.
+FORMATS = {"lammpstrj": ".lammpstrj", "extxyz": ".extxyz"}
+
+
+def positions(series) -> tuple[np.ndarray, np.ndarray]:
+    """Bead positions (n_frames, n_beads) x and y, m: the positions at t = 0 plus the displacements."""
+    p = series.prepared
+    return p.position[:, 0] + series.ux, p.position[:, 1] + series.uy
+
+
+def export(series, path: str | Path, fmt: str | None = None, every: int = 1) -> Path:
+    """Write ``series`` to ``path`` as ``fmt`` (default: by the suffix), every ``every``-th frame; the path."""
+    from ..errors import GranlmpError
+
+    path = Path(path)
+    fmt = fmt or next((f for f, suffix in FORMATS.items() if path.suffix == suffix), None)
+    if fmt not in FORMATS:
+        raise GranlmpError(f"cannot tell the format of {path}: give one of {', '.join(FORMATS)} "
+                           f"(or a file ending in {', '.join(FORMATS.values())})")
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        raise GranlmpError(f"every must be a whole number >= 1, got {every!r}")
+    x, y = positions(series)
+    frames = range(0, series.n_frames, every)
+    kinds = [k.name for k in series.scene.kinds]
+    types = np.array([kinds.index(b.kind) + 1 for b in series.prepared.beads])
+    radius = series.prepared.radius
+    margin = float(radius.max())
+    # MDAnalysis reads a dump's coordinates relative to the box's lower corner: it sits at the origin, so that
+    # the positions read are granlmp's, unless a bead centre goes below 0 (a striker placed before x = 0)
+    box = (min(0.0, float(x.min())), float(x.max()) + margin, min(0.0, float(y.min())), float(y.max()) + margin)
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        write = _lammpstrj if fmt == "lammpstrj" else _extxyz
+        for n in frames:
+            f.write(write(series, n, x[n], y[n], types, kinds, radius, box))
+    return path
+
+
+def _lammpstrj(series, n, x, y, types, kinds, radius, box) -> str:
+    ids = np.arange(1, len(x) + 1)
+    zeros = np.zeros_like(x)
+    rows = np.column_stack([x, y, zeros, series.vx[n], series.vy[n], zeros, radius])
+    body = "\n".join(f"{i} {t} " + " ".join(f"{v:.17g}" for v in row) for i, t, row in zip(ids, types, rows))
+    return (f"ITEM: TIMESTEP\n{n * series.frame_stride}\nITEM: NUMBER OF ATOMS\n{len(x)}\n"
+            f"ITEM: BOX BOUNDS ff ff ff\n{box[0]:.17g} {box[1]:.17g}\n{box[2]:.17g} {box[3]:.17g}\n"
+            f"0 {radius.max():.17g}\n"
+            f"ITEM: ATOMS id type x y z vx vy vz radius\n{body}\n")
+
+
+def _extxyz(series, n, x, y, types, kinds, radius, box) -> str:
+    lattice = f"{box[1] - box[0]:.17g} 0 0 0 {box[3] - box[2]:.17g} 0 0 0 {radius.max():.17g}"
+    head = (f'Lattice="{lattice}" Origin="{box[0]:.17g} {box[2]:.17g} 0" '
+            f'Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1 Time={series.time_s[n]:.17g} pbc="F F F"')
+    rows = "\n".join(f"{kinds[t - 1]} {xi:.17g} {yi:.17g} 0 {vx:.17g} {vy:.17g} 0 {r:.17g}"
+                     for t, xi, yi, vx, vy, r in zip(types, x, y, series.vx[n], series.vy[n], radius))
+    return f"{len(x)}\n{head}\n{rows}\n"

@@ -1,0 +1,75 @@
+"""granlmp export: a run as a trajectory MDAnalysis opens, with the positions x0 + u (the run's own dump has
+none). MDAnalysis holds coordinates in float32, so it gets them to float32 rounding; the file holds float64."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from granlmp import RunSettings, Series, preset, run_reference
+from granlmp.cli import main
+from granlmp.io.export import export
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("export") / "run"
+    run_reference(preset("paper-heterogeneous"), out, RunSettings(tau_end=30.0, dt_tau=0.05), method="rk4",
+                  progress=False)
+    return out
+
+
+def _universe(path, fmt):
+    import MDAnalysis as mda
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")   # no masses and no dt in a dump: MDAnalysis guesses them, and says so
+        return mda.Universe(str(path), format=fmt)
+
+
+def test_mdanalysis_opens_the_lammps_dump_with_the_positions_and_velocities(run_dir, capsys):
+    series = Series.from_h5(run_dir)
+    assert main(["export", str(run_dir)]) == 0
+    path = run_dir / "series.lammpstrj"
+    assert f"wrote {path}: {series.n_frames} frames of {series.prepared.n_beads} beads" in capsys.readouterr().out
+    u = _universe(path, "LAMMPSDUMP")
+    assert len(u.trajectory) == series.n_frames and len(u.atoms) == series.prepared.n_beads
+    x0, y0 = series.prepared.position.T
+    for frame in (0, 29, series.n_frames - 1):
+        u.trajectory[frame]
+        # float32 rounding of positions near 0.5 m is 3e-8 m; the displacements are micrometres
+        np.testing.assert_allclose(u.atoms.positions[:, 0], x0 + series.ux[frame], rtol=0, atol=6e-8)
+        np.testing.assert_allclose(u.atoms.positions[:, 1], y0 + series.uy[frame], rtol=0, atol=6e-8)
+        np.testing.assert_allclose(u.atoms.velocities[:, 0], series.vx[frame], rtol=1e-6, atol=1e-12)
+    assert series.ux[29].std() > 1e-7   # the frame checked has moved: the test would see u left out
+    # the file itself holds float64: x0 + u to the last bit
+    lines = path.read_text().splitlines()
+    start = lines.index("ITEM: ATOMS id type x y z vx vy vz radius") + 1
+    table = np.array([line.split() for line in lines[start:start + series.prepared.n_beads]], dtype=float)
+    np.testing.assert_array_equal(table[:, 2], x0 + series.ux[0])
+    np.testing.assert_array_equal(table[:, 8], series.prepared.radius)
+
+
+def test_extended_xyz_names_each_bead_by_its_kind(run_dir, tmp_path):
+    series = Series.from_h5(run_dir)
+    path = export(series, tmp_path / "wave.extxyz", every=10)
+    u = _universe(path, "XYZ")
+    assert len(u.trajectory) == len(range(0, series.n_frames, 10))
+    assert list(u.atoms.names) == [b.kind for b in series.prepared.beads]
+    u.trajectory[3]
+    np.testing.assert_allclose(u.atoms.positions[:, 0], series.prepared.position[:, 0] + series.ux[30], atol=6e-8)
+    head = path.read_text().splitlines()[1]
+    assert "Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1" in head and "Time=0 " in head
+
+
+def test_bad_export_requests_are_one_line_errors(run_dir, tmp_path, capsys):
+    with pytest.raises(SystemExit) as stop:   # argparse's own refusal
+        main(["export", str(run_dir), "--out", str(tmp_path / "x.dcd"), "--format", "dcd"])
+    assert stop.value.code == 2 and "invalid choice" in capsys.readouterr().err
+    series = Series.from_h5(run_dir)
+    with pytest.raises(Exception, match="cannot tell the format"):
+        export(series, tmp_path / "x.dat")
+    assert main(["export", str(run_dir), "--every", "0", "--out", str(tmp_path / "y.lammpstrj")]) == 2
+    assert "every must be a whole number >= 1" in capsys.readouterr().err
