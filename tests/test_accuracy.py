@@ -105,19 +105,37 @@ def test_big_scenes_on_many_ranks_skip_the_check_and_say_why():
 
 @pytest.mark.parametrize("method", ["rk4", "verlet"])
 def test_the_reference_fixed_step_methods_choose_their_dt_too(method, tmp_path, capsys):
+    # the light aluminium beads to tau 400: a scene whose dt the tolerance sets (RK4 against DOP853, measured:
+    # 2.9e-4 V0 on the chain beads at dt 0.01, 1.7e-2 at dt 0.05)
+    path = tmp_path / "scene.toml"
+    path.write_text(aluminium_light().to_toml(), encoding="utf-8")
     out = tmp_path / method
-    assert main(["reference", "paper-heterogeneous", "--method", method, "--tau-end", "100", "--out", str(out)]) == 0
+    assert main(["reference", str(path), "--method", method, "--out", str(out)]) == 0
     assert "chosen for --tol 0.001" in capsys.readouterr().out
     series = Series.from_h5(out / "series.h5")
-    assert compare(series, truth(series.scene, RunSettings(tau_end=100.0))).max_dv_chain <= TOL
+    assert compare(series, truth(series.scene, RunSettings())).max_dv_chain <= TOL
     assert main(["reference", "chain-1d", "--method", "dop853", "--tol", "1e-3", "--out", str(tmp_path / "d")]) == 2
     assert "dop853 takes --rtol" in capsys.readouterr().err
 
 
+def one_d_aluminium() -> Scene:
+    """10 steel beads then 10 aluminium beads of R1/2 (mass ratio 1/23), V0_bar 1e-3: the heavy-bead model's
+    first trial dt is 40 times too large there, so the trials, not the first guess, set the choice."""
+    data = preset("chain-1d").to_dict()
+    data["name"] = "one-d-aluminium"
+    data["materials"]["aluminium"] = {"youngs_modulus_pa": 70e9, "poisson_ratio": 0.33, "density_kg_m3": 2700.0}
+    data["kinds"]["light"] = {"radius_m": 0.00625, "material": "aluminium"}
+    data["layout"]["segments"] = [{"kind": "heavy", "count": 10}, {"kind": "light", "count": 10}]
+    data["excitation"]["v0_bar"] = 1e-3
+    return Scene.from_dict(data)
+
+
 @pytest.mark.usefixtures("lammps_module")
-def test_the_chosen_dt_is_near_the_largest_that_meets_the_tolerance():
-    p = prepare(preset("paper-homogeneous"))
-    settings = RunSettings(tau_end=100.0)
+@pytest.mark.parametrize("scene, tau_end", [(preset("paper-homogeneous"), 100.0), (one_d_aluminium(), 200.0)],
+                         ids=["paper-homogeneous", "one-d-aluminium"])
+def test_the_chosen_dt_is_near_the_largest_that_meets_the_tolerance(scene, tau_end):
+    p = prepare(scene)
+    settings = RunSettings(tau_end=tau_end)
     plan = accuracy.plan_run(p, settings, dt_given=False)
     exact = truth(p, settings)
     chosen = plan.settings.dt_tau

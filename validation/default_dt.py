@@ -127,9 +127,13 @@ def study(name: str, what: str, scene: Scene, tau_end: float) -> dict:
     run_s = time.perf_counter() - start
     check = plan.finish(run)
     chosen = plan.settings.dt_tau
+    # LAMMPS against velocity Verlet at the same dt: the same trajectory, up to rounding and what chaos makes of it
+    twin = quiet("verlet", p, plan.settings)
+    spread = (np.hypot(run.vx - twin.vx, run.vy - twin.vy) / run.v0_m_s)[:, ~p.is_coupling].max(axis=1)
+    spread_100 = float(spread[run.tau <= 100.0].max())
 
     # the largest dt on the frame grid that meets TOL: velocity Verlet from 0.7x to 2.5x the chosen dt
-    every, _ = accuracy._frames(plan.settings)
+    every = plan.settings.frame_every_tau   # the frame grid the choice's dts divide
     ks = sorted({max(1, round(every / (chosen * 1.05 ** j))) for j in range(-7, 20)}, reverse=True)
     scan = []
     for k in ks:
@@ -151,7 +155,8 @@ def study(name: str, what: str, scene: Scene, tau_end: float) -> dict:
         "lammps_largest": lammps_largest, "scan": scan, "rk4_dt": rk4.dt_tau, "rk4": chain(rk4.series),
         "rk4_estimate": rk4.error_estimate, "reference_error": chain(plan.reference.series),
         "reference_estimate": plan.reference.error_estimate, "truth": truth_name, "gap": gap,
-        "dop853_moves": dop853_moves, "lammps_vs_dop853": compare(run, dop853).max_dv_chain}
+        "dop853_moves": dop853_moves, "lammps_vs_dop853": compare(run, dop853).max_dv_chain,
+        "twin_100": spread_100, "twin_end": float(spread.max())}
     print(f"{name}: dt {chosen:.4g} -> {result['lammps']:.2e} V0 (check {result['check']:.2e}); largest "
           f"{largest:.4g} ({largest / chosen:.2f}x); rk4 dt {rk4.dt_tau:.4g} -> {result['rk4']:.2e}; "
           f"check {check_s:.2f} s, run {run_s:.2f} s", flush=True)
@@ -219,11 +224,18 @@ def report(results: list[dict], elapsed: float) -> str:
         f"(against twice that dt) is {accuracy.RK4_RESULT_SHARE:g} of the tolerance; `--method verlet` takes the LAMMPS choice "
         "above (its trial runs are velocity Verlet's). The check's RK4 reference is listed with them.", "",
         "Errors against the truth above.", "",
-        "| scene | RK4 dt (tau) | RK4 chain beads | its estimate | check reference: chain beads | its estimate |",
-        "|---|---|---|---|---|---|"]
+        "| scene | RK4 dt (tau) | RK4 chain beads | its estimate | true / estimate | check reference: chain beads "
+        "| its estimate | true / estimate |",
+        "|---|---|---|---|---|---|---|---|"]
     for r in results:
         lines.append(f"| {r['name']} | {r['rk4_dt']:.4g} | {r['rk4']:.2e} | {r['rk4_estimate']:.1e} | "
-                     f"{r['reference_error']:.1e} | {r['reference_estimate']:.1e} |")
+                     f"{r['rk4'] / r['rk4_estimate']:.2g} | {r['reference_error']:.1e} | "
+                     f"{r['reference_estimate']:.1e} | {r['reference_error'] / r['reference_estimate']:.2g} |")
+    lines += ["", "## LAMMPS against velocity Verlet at the same dt", "",
+              "The trial runs stand for LAMMPS: max |dv| / V0 on the chain beads between the two at the chosen dt.",
+              "", "| scene | to tau 100 | to tau_end |", "|---|---|---|"]
+    lines += [f"| {r['name']} | {r['twin_100']:.1e} | {r['twin_end']:.1e} |" for r in results]
+    chaotic = max(results, key=lambda r: r["twin_end"])
     odd = [r for r in results if r["gap"] > 0.1 * TOL]
     if odd:
         lines += ["", "## Where DOP853 is not the truth", ""]
@@ -235,10 +247,11 @@ def report(results: list[dict], elapsed: float) -> str:
     lines += [
         "", "The scenes:", ""] + [f"- **{r['name']}**: {r['what']}" for r in results] + [
         "", f"![error against dt around the default]({FIGURE.relative_to(HERE)})", "",
-        "Where light beads rattle (the aluminium scenes), two solutions that differ by rounding alone part "
-        "after a few hundred tau: velocity Verlet and LAMMPS at the same dt agree to 1e-9 V0 to tau 100 and "
-        "differ by about 6e-4 V0 at tau 400 on 1d-aluminium-half. There the error at a dt is known only to "
-        "that spread, which is why every run is checked after it ran, not only before.", ""]
+        "Where light beads rattle, two solutions that differ by rounding alone part after a few hundred tau: "
+        f"velocity Verlet and LAMMPS at the same dt agree to {chaotic['twin_100']:.1e} V0 to tau 100 and "
+        f"differ by {chaotic['twin_end']:.1e} V0 by tau {chaotic['tau_end']:g} on {chaotic['name']} (table above). "
+        "There the error at a dt is known only to that spread, which is why every run is checked after it "
+        "ran, not only before.", ""]
     return "\n".join(lines)
 
 

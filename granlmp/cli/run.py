@@ -33,6 +33,7 @@ def deck(args) -> int:
     p, settings = scene_and_settings(args)
     how = "given"
     rundir.check_output_dir(args.out, args.force)
+    rundir.remove_dead_stagings(args.out)
     if not _dt_given(args):
         from ..studies import accuracy
         plan = accuracy.plan_run(p, settings, dt_given=False, budget_s=accuracy.DECK_BUDGET_S, log=_note)
@@ -61,15 +62,15 @@ def run(args) -> int:
     lammps.check_run(p, settings, options)   # what can be wrong before the reference is solved
     if not args.resume:
         rundir.check_output_dir(out, args.force)
+        rundir.remove_dead_stagings(out)   # what a hard-killed run into out left
     plan = accuracy.plan_run(p, settings, dt_given=_dt_given(args), tol=args.tol, check=not args.no_check,
                              force_check=args.check, n_ranks=args.np, log=None if args.quiet else _note)
     series = lammps.run(p, out, plan.settings, force=args.force, progress=not args.quiet, resume=args.resume,
-                        **options)
+                        annotate=plan.finish, **options)   # series.h5 holds the choice and the check
     if args.resume and series.attrs.get("resumed"):
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
-    check = plan.finish(series)
-    series.to_h5(out / rundir.SERIES_FILE)   # again, with the choice and the check in its attributes
+    check = plan.check
     print(_summary(series, f"LAMMPS dt = {plan.settings.dt_tau:.4g} tau ({plan.how}), "
                            f"loop {series.attrs['loop_time_s']:.3g} s", out, in_flags(plan.check_line, args.vocabulary)))
     if check is not None and not check.passed:
@@ -98,6 +99,7 @@ def _dt_given(args) -> bool:
 
 def reference(args) -> int:
     from .. import engines
+    from ..io import rundir
 
     p, settings = scene_and_settings(args)
     engine = engines.get(args.method)
@@ -109,6 +111,8 @@ def reference(args) -> int:
     if engine.fixed_step and not _dt_given(args):
         settings, chosen = _reference_dt(p, settings, args)
     out = Path(args.out) if args.out else Path("runs") / f"{p.scene.name}-{args.method}"
+    if not args.resume:
+        rundir.remove_dead_stagings(out)
     series = engine.run(p, out, settings, force=args.force, resume=args.resume, **options)
     if args.resume and series.attrs.get("resumed"):
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")

@@ -65,7 +65,7 @@ class Engine:
         raise NotImplementedError
 
     def run(self, scene, out: str | Path | None = None, settings=None, *, force: bool = False,
-            progress: bool = True, resume: bool = False, **options):
+            progress: bool = True, resume: bool = False, annotate=None, **options):
         """Run ``scene`` (a Scene or a PreparedScene) and return its :class:`~granlmp.io.series.Series`.
 
         Parameters
@@ -82,6 +82,9 @@ class Engine:
         resume : bool
             If ``out`` already holds this finished run, return it without running; if an
             interrupted run left a temporary directory, remove it and run from the start.
+        annotate : callable, optional
+            Called with the finished series before series.h5 is written, to add to its ``attrs`` (a run's
+            check against the reference): the file is written once, with them.
         options
             The engine's own (:attr:`options`).
         """
@@ -100,12 +103,12 @@ class Engine:
         if out is not None:
             rundir.check_output_dir(out, force)
         series = self._run(p, None if out is None else Path(out), settings, force=force, progress=progress,
-                           **options)
+                           annotate=annotate, **options)
         warn_drift(series, self.label, self.remedy)
         warn_frames(p, settings)   # after the run: a run that fails says only why
         return series
 
-    def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, **options):
+    def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, annotate, **options):
         raise NotImplementedError
 
 

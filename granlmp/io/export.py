@@ -15,10 +15,12 @@ from 1 in the order of its ``[kinds]`` tables. The file is written atomically.
 from __future__ import annotations
 
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from .atomic import atomic_path
+
+if TYPE_CHECKING:   # numpy is imported where it is used: the command line's parser loads this module
+    import numpy as np
 
 #: The formats and their file suffixes.
 FORMATS = {"lammpstrj": ".lammpstrj", "extxyz": ".extxyz"}
@@ -32,6 +34,8 @@ def positions(series) -> tuple[np.ndarray, np.ndarray]:
 
 def export(series, path: str | Path, fmt: str | None = None, every: int = 1) -> Path:
     """Write ``series`` to ``path`` as ``fmt`` (default: by the suffix), every ``every``-th frame; the path."""
+    import numpy as np
+
     from ..errors import GranlmpError
 
     path = Path(path)
@@ -58,6 +62,8 @@ def export(series, path: str | Path, fmt: str | None = None, every: int = 1) -> 
 
 
 def _lammpstrj(series, n, x, y, types, kinds, radius, box) -> str:
+    import numpy as np
+
     ids = np.arange(1, len(x) + 1)
     zeros = np.zeros_like(x)
     rows = np.column_stack([x, y, zeros, series.vx[n], series.vy[n], zeros, radius])

@@ -49,7 +49,6 @@ def staged_directory(out: str | Path, force: bool = False) -> Iterator[Path]:
     out = check_output_dir(out, force).absolute()
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        remove_dead_stagings(out)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-{os.getpid()}-", dir=out.parent))
     except OSError as exc:
         raise OutputExistsError(f"cannot create {out}: {exc.strerror}") from None
@@ -97,9 +96,14 @@ def completed_run(out: str | Path, scene, settings, matches):
     return series if matches(series) else None
 
 
-def remove_dead_stagings(out: Path) -> None:
+def remove_dead_stagings(out: str | Path) -> None:
     """Remove the staging directories of runs into ``out`` whose process has ended (a hard kill leaves its
-    ``.<name>.tmp-<pid>-*`` behind); those of live processes are theirs, and stay."""
+    ``.<name>.tmp-<pid>-*`` behind); those of live processes are theirs, and stay.
+
+    The commands call it before a run into ``out`` (not :func:`staged_directory`: it lists ``out``'s parent,
+    4.6 ms for a sweep's 10,000 point directories, where the sweep clears its own leftovers at its start).
+    """
+    out = Path(out).absolute()
     for path in out.parent.glob(f".{out.name}.tmp-*"):
         pid = path.name[len(f".{out.name}.tmp-"):].split("-", 1)[0]
         if not pid.isdigit() or int(pid) == os.getpid():

@@ -236,6 +236,8 @@ DIMENSIONS = {"tau": "series/tau", "bead": "bead", "pair": "pair", "wall_contact
 def _dimension_scales(f, n_beads: int, n_pairs: int, n_wall_contacts: int) -> None:
     """Make tau and the root bead, pair and wall-contact numbers dimension scales, and attach them to every
     dataset by what its axes count (frames first, then beads, pairs or wall contacts)."""
+    import h5py
+
     sizes = {"bead": n_beads, "pair": n_pairs, "wall_contact": n_wall_contacts}
     for name, size in sizes.items():
         d = f.create_dataset(name, data=np.arange(size, dtype=np.int64))
@@ -246,8 +248,6 @@ def _dimension_scales(f, n_beads: int, n_pairs: int, n_wall_contacts: int) -> No
     n_frames = f["series/tau"].shape[0]
 
     def attach(name, obj):
-        import h5py
-
         if not isinstance(obj, h5py.Dataset) or obj.is_scale:
             return
         top = name.split("/")[0]

@@ -360,10 +360,11 @@ def check_reachable(scene, tol: float, tau_end: float) -> None:
         f"far smaller (2e-7 V0 at its default dt on the paper's scenes, 7e-8 at dt_tau 0.005)")
 
 
-def check_tolerance(tol) -> float:
-    """``tol`` as a float if it is a velocity tolerance in (0, 1) (units of V0), else SettingsError."""
+def check_tolerance(tol, bound: str = "max |dv| / V0 on heavy beads") -> float:
+    """``tol`` as a float if it is a velocity tolerance in (0, 1) (units of V0), else SettingsError naming what
+    it bounds (``bound``: the heavy-bead model's heavy beads, or the measured choice's chain beads)."""
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0.0 < tol < 1.0):
-        raise SettingsError(f"run setting tol must be a number in (0, 1) (max |dv| / V0 on heavy beads), got {tol!r}")
+        raise SettingsError(f"run setting tol must be a number in (0, 1) ({bound}), got {tol!r}")
     return float(tol)
 
 

@@ -7,8 +7,9 @@ solution at a trial dt *is* LAMMPS's error at that dt, at about a sixth of a LAM
 (validation/bench_kernels.md: 6.7 against 40 ns per contact and step).
 
     reference_solution   RK4 on the run's frames, at a dt whose own error on the chain beads (Richardson:
-                         RK4's error goes as dt^4, so that of v(dt) is about |v(dt) - v(2 dt)| / 15) is at
-                         most REFERENCE_SHARE of the tolerance; dt is halved until it is
+                         RK4's error goes as dt^p, so that of v(dt) is about |v(dt) - v(2 dt)| / (2^p - 1))
+                         is at most REFERENCE_SHARE of the tolerance; dt is halved until it is. p is RK4's
+                         order on Hertz contacts, 2.5, not 4 (RK4_ORDER)
     choose_dt            velocity Verlet at trial dts against that solution, dt <- dt sqrt(aim / error),
                          until the chain beads' error lies in [tol / ACCEPT_BAND, tol]; where the error
                          goes as dt^2 that dt is within sqrt(ACCEPT_BAND) = 1.22x of the largest that meets tol
@@ -27,21 +28,25 @@ dominate), and the timestep then comes from the heavy-bead error model of granlm
 from __future__ import annotations
 
 import math
-import time
 import warnings
 from dataclasses import dataclass, field
 
 from ..errors import GranlmpError, InstabilityError, SettingsError
 
+#: RK4's order on these equations: 2.5, not 4, because the Hertz force is not smooth where a contact opens
+#: (validation/reference.md: fitted 2.59 on the paper scene). Richardson's estimates use it.
+RK4_ORDER = 2.5
 #: The tolerance a run meets when none is given: max |dv| / V0 on the chain beads, over the whole run.
 DEFAULT_TOL = 1e-3
 #: The reference solution's own error may be at most this share of the tolerance (so that a run measured
 #: at tol against it is within tol (1 +- 0.1) of the exact solution).
 REFERENCE_SHARE = 0.1
 #: An RK4 run that is the result (``granlmp reference --method rk4`` without dt) meets this share of the
-#: tolerance by its Richardson estimate: at dts of tens of steps a contact the estimate is not yet
-#: asymptotic and falls short of the error (3.2x on paper-heterogeneous at dt 0.125 tau, against DOP853).
-RK4_RESULT_SHARE = 0.25
+#: tolerance by its Richardson estimate. At tens of steps a contact the estimate is not yet asymptotic, and
+#: damped contacts lower RK4's order further: validation/default_dt.md lists each scene's true error over
+#: the estimate, up to 2.7 for these runs and 4.1 for the check's finer reference on the damped scene; 0.2
+#: leaves room for 5.
+RK4_RESULT_SHARE = 0.2
 #: choose_dt aims the error at tol / AIM and accepts a dt whose error lies in [tol / ACCEPT_BAND, tol].
 AIM = 1.2
 ACCEPT_BAND = 1.5
@@ -71,7 +76,6 @@ class Reference:
     series: object               # the RK4 series
     series_settings: object      # its RunSettings
     error_estimate: float        # Richardson estimate of its max |dv| / V0 on the chain beads
-    solve_s: float               # the time its solves took (both dts)
 
     @property
     def dt_tau(self) -> float:
@@ -86,11 +90,6 @@ class Choice:
     tol: float
     error: float                                   # the chosen dt's measured chain-bead error, V0
     probes: tuple = field(default=())              # (dt_tau, error) of each trial, in order
-    probe_s: float = 0.0
-
-    def text(self) -> str:
-        return (f"dt = {self.dt_tau:.4g} tau chosen for tol {self.tol:g} (chain beads {self.error:.2g} V0 in "
-                f"velocity Verlet against the reference, {len(self.probes)} trial dt(s))")
 
 
 @dataclass(frozen=True)
@@ -129,17 +128,17 @@ class Check:
 
 
 def check_tol(tol) -> float:
-    """``tol`` as a float if it lies in (0, 1) (units of V0), else SettingsError."""
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0.0 < tol < 1.0):
-        raise SettingsError(f"tol must be a number in (0, 1) (max |dv| / V0 on the chain beads), got {tol!r}")
-    return float(tol)
+    """``tol`` as a float if it lies in (0, 1) (units of V0, on the chain beads), else SettingsError."""
+    from ..physics.timestep import check_tolerance
+
+    return check_tolerance(tol, bound="max |dv| / V0 on the chain beads")
 
 
 def _frames(settings) -> tuple[float, float]:
     """(frame interval, duration) in tau of a run of ``settings``: the grid its frames fall on (to 12 digits,
     so that a grid computed twice is the same)."""
-    every = settings.frame_stride * settings.dt_tau
-    return float(f"{every:.12g}"), float(f"{settings.n_frames - 1:d}") * float(f"{every:.12g}")
+    every = float(f"{settings.frame_stride * settings.dt_tau:.12g}")
+    return every, (settings.n_frames - 1) * every
 
 
 def on_frames(settings, dt_tau: float):
@@ -164,19 +163,27 @@ def _chain_error(a, b) -> float:
     return compare(a, b).max_dv_chain
 
 
+def _first_reference_dt(p, every: float) -> float:
+    """The reference RK4's first dt (tau): the shortest contact over RK4_STEPS_PER_CONTACT, at most the frame
+    interval ``every`` (a scene in which nothing touches: a fiftieth of it)."""
+    from ..physics.timestep import shortest_contact_time_tau
+
+    tc = shortest_contact_time_tau(p)
+    return min(tc / RK4_STEPS_PER_CONTACT, every) if math.isfinite(tc) else every / 50
+
+
 def reference_solution(p, settings, tol: float = DEFAULT_TOL, *, share: float = REFERENCE_SHARE,
                        largest: bool = False) -> Reference:
     """RK4 on the frames of ``settings`` whose estimated chain-bead error is at most ``share`` x tol.
 
     The estimate is Richardson's against RK4 at twice the dt (module docstring). It starts at the shortest
     contact time over RK4_STEPS_PER_CONTACT and halves dt until the estimate is met; with ``largest`` it
-    then tries the larger dt that the dt^4 law predicts for share x tol / AIM (an RK4 run meant to be the
-    result rather than a reference), keeping it if its own estimate is met. Raises the reference's own
+    then tries the larger dt that the dt^RK4_ORDER law predicts for share x tol / AIM (an RK4 run meant to be the
+    result rather than a reference), then the square and fourth roots of that factor, keeping the first whose
+    own estimate is met. Raises the reference's own
     errors (ModelBreakdown where its contact network of t = 0 stops describing the scene) and GranlmpError
     if no dt down to 1e-5 of the frame interval meets the estimate.
     """
-    from ..physics.timestep import shortest_contact_time_tau
-
     tol = check_tol(tol)
     every, _ = _frames(settings)
     solved: dict[int, object] = {}
@@ -193,23 +200,23 @@ def reference_solution(p, settings, tol: float = DEFAULT_TOL, *, share: float = 
     def estimate(steps: int) -> float:   # steps is even: the coarse run takes every other step
         fine = run(steps)
         coarse = run(steps // 2) if fine is not None else None
-        return _chain_error(fine, coarse) / 15.0 if coarse is not None else math.inf
+        return _chain_error(fine, coarse) / (2.0 ** RK4_ORDER - 1.0) if coarse is not None else math.inf
 
-    tc = shortest_contact_time_tau(p)
-    first = min(tc / RK4_STEPS_PER_CONTACT, every) if math.isfinite(tc) else every / 50
-    steps = 2 * max(1, math.ceil(every / (2 * first) * (1 - 1e-12)))
-    t0 = time.perf_counter()
+    steps = 2 * max(1, math.ceil(every / (2 * _first_reference_dt(p, every)) * (1 - 1e-12)))
     while (error := estimate(steps)) > share * tol:
         if steps >= 100_000:
             raise GranlmpError(f"the reference RK4 does not reach {share * tol:.2g} V0 on this scene at any "
                                f"dt down to {every / steps:.3g} tau; give dt_tau and check with granlmp compare")
         steps *= 2
     if largest and error > 0:
-        grow = (share * tol / AIM / error) ** 0.25
-        bigger = 2 * max(1, math.ceil(steps / grow / 2 * (1 - 1e-12)))
-        if bigger < steps and (e := estimate(bigger)) <= share * tol:
-            steps, error = bigger, e
-    return Reference(run(steps), on_frames(settings, every / steps), error, time.perf_counter() - t0)
+        # the larger dt the dt^RK4_ORDER law predicts, then, if it misses, the factor's square and fourth roots
+        grow = (share * tol / AIM / error) ** (1.0 / RK4_ORDER)
+        for root in (1, 2, 4):
+            bigger = 2 * max(1, math.ceil(steps / grow ** (1 / root) / 2 * (1 - 1e-12)))
+            if bigger < steps and (e := estimate(bigger)) <= share * tol:
+                steps, error = bigger, e
+                break
+    return Reference(run(steps), on_frames(settings, every / steps), error)
 
 
 def choose_dt(p, settings, reference: Reference, tol: float = DEFAULT_TOL, *, method: str = "verlet") -> Choice:
@@ -223,7 +230,6 @@ def choose_dt(p, settings, reference: Reference, tol: float = DEFAULT_TOL, *, me
         dt = min(dt_for_tolerance(p, tol, settings.tau_end, check_floor=False), every)
     except SettingsError:
         dt = reference.dt_tau * 4
-    t0 = time.perf_counter()
     probes: list[tuple[float, float]] = []
     for _ in range(MAX_PROBES):
         trial = on_frames(settings, dt)
@@ -245,7 +251,7 @@ def choose_dt(p, settings, reference: Reference, tol: float = DEFAULT_TOL, *, me
         raise SettingsError(f"no timestep found that meets tol {tol:g} on the chain beads (trials: "
                             + ", ".join(f"dt {d:.3g}: {e:.2g}" for d, e in probes) + "); give dt_tau")
     dt, error = max(passing)
-    return Choice(dt, tol, error, tuple(probes), time.perf_counter() - t0)
+    return Choice(dt, tol, error, tuple(probes))
 
 
 def check_run(series, reference: Reference, tol: float = DEFAULT_TOL) -> Check:
@@ -277,11 +283,10 @@ class Estimate:
 def estimate(p, settings, *, choosing: bool, n_ranks: int = 1) -> Estimate:
     """What the check of a run of ``settings`` would cost, and its LAMMPS loop (validation/bench_kernels.md's
     per-contact costs; the reference at its first dt, run at it and at twice it; three trials)."""
-    from ..physics.timestep import dt_for_tolerance, shortest_contact_time_tau
+    from ..physics.timestep import dt_for_tolerance
 
     contacts = max(p.network.n_pairs + p.network.n_wall_contacts, 1)
-    tc = shortest_contact_time_tau(p)
-    dt_ref = min(tc / RK4_STEPS_PER_CONTACT, settings.frame_every_tau) if math.isfinite(tc) else 0.01
+    dt_ref = _first_reference_dt(p, settings.frame_every_tau)
     dt_run = settings.dt_tau
     if choosing:
         try:
@@ -299,7 +304,6 @@ def frame_grid(settings):
     """Settings whose step is the frame interval of ``settings`` and whose duration is its tau_end rounded up
     to whole frames: the grid a run of any dt chosen for it stores its frames on."""
     from ..model import RunSettings
-
     from ..model.settings import MIN_DT_TAU
 
     every = min(settings.frame_every_tau, settings.tau_end)
@@ -322,6 +326,7 @@ class RunPlan:
     choice: Choice | None
     skipped: str = ""
     check_line: str = ""
+    check: Check | None = None       # set by finish
 
     def attrs(self) -> dict:
         """The choice's root attributes of series.h5."""
@@ -333,16 +338,21 @@ class RunPlan:
         return attrs
 
     def finish(self, series) -> Check | None:
-        """Check ``series`` (the run of :attr:`settings`) against the reference; record both in its attrs."""
+        """Check ``series`` (the run of :attr:`settings`) against the reference; record both in its attrs (the
+        engine calls it before it writes series.h5: ``annotate``)."""
         series.attrs.update(self.attrs())
-        if self.reference is None:
+        if self.reference is not None:
+            try:
+                self.check = check_run(series, self.reference, self.tol)
+            except GranlmpError as exc:   # e.g. frame grids that do not meet: the run itself is kept
+                self.reference, self.skipped = None, f"its frames cannot be compared: {exc}"
+        if self.check is None:
             series.attrs["check_skipped"] = self.skipped
             self.check_line = f"not checked against the reference: {self.skipped}"
             return None
-        check = check_run(series, self.reference, self.tol)
-        series.attrs.update(check.attrs())
-        self.check_line = check.line()
-        return check
+        series.attrs.update(self.check.attrs())
+        self.check_line = self.check.line()
+        return self.check
 
 
 def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bool = True,

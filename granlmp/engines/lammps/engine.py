@@ -139,7 +139,8 @@ class LammpsEngine(Engine):
 
         check_step_count(settings)
 
-    def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, n_ranks: int, binary_dump: bool):
+    def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, annotate, n_ranks: int,
+             binary_dump: bool):
         from ...io import rundir
         from .deck import render_deck
         from .library import lammps_version
@@ -171,6 +172,8 @@ class LammpsEngine(Engine):
             series = series_from_dump(raw, p, deck, energies=energies, attrs={
                 "lammps_version": version, "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
                 "mpi_ranks": n_ranks, "tau_end_requested": settings.tau_end})
+            if annotate is not None:
+                annotate(series)
             series.to_h5(run_dir / rundir.SERIES_FILE)
         return series
 

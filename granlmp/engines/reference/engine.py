@@ -95,7 +95,7 @@ class ReferenceEngine(Engine):
                                 f"solver counts ({MAX_STEPS:.3g}, its 64-bit step counter); use a larger dt_tau or a "
                                 f"smaller tau_end")
 
-    def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, **options):
+    def _run(self, p, out: Path | None, settings, *, force: bool, progress: bool, annotate, **options):
         from ...io import rundir
 
         start = time.perf_counter()
@@ -103,6 +103,8 @@ class ReferenceEngine(Engine):
         attrs = {"solve_time_s": time.perf_counter() - start, "dt_tau": settings.dt_tau,
                  "tau_end_requested": settings.tau_end, "method": self.method, **options}
         series = series_from_frames(p, settings, taus, frames, self.method, attrs, dissipated)
+        if annotate is not None:
+            annotate(series)
         if out is not None:
             with rundir.staged_directory(out, force) as run_dir:
                 rundir.write_run_files(run_dir, p.scene, settings)
