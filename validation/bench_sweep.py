@@ -18,6 +18,7 @@ import argparse
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -52,10 +53,36 @@ def measure(n_points: int, jobs: int, tau_end: float, frame_every: float, work: 
         raise SystemExit(f"expected {n_points} finished points, found {len(results)}")
     loop = sum(r["loop_time_s"] for r in results)
     run = sum(r["run_time_s"] for r in results)
+    bare = bare_lmp_wall(out, jobs, work / f"bare-{frame_every:g}")
     return {"frame_every": frame_every, "points": n_points, "jobs": jobs, "wall_s": wall, "sum_loop_s": loop,
             "sum_run_s": run, "ideal_s": loop / jobs, "ratio": wall / (loop / jobs),
             "pipeline_ratio": run / loop, "machinery_ratio": wall / (run / jobs),
-            "frames": results[0]["n_frames"]}
+            "frames": results[0]["n_frames"], "bare_s": bare, "bare_ratio": wall / bare}
+
+
+def bare_lmp_wall(out: Path, jobs: int, work: Path) -> float:
+    """Wall time of bare ``lmp -in`` on every point's deck, ``jobs`` at a time (each in a copy of its deck
+    directory, as the sweep's points wrote them: binary dumps), after the sweep, on the same cores."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from granlmp.engines.lammps.contract import INPUT_FILE
+
+    decks = []
+    for point in sorted((out / "points").iterdir()):
+        if (point / INPUT_FILE).is_file():
+            copy = work / point.name
+            shutil.copytree(point, copy, ignore=shutil.ignore_patterns("series.h5", "*.json", "log.lammps"))
+            decks.append(copy)
+    lmp = str(Path(sys.executable).parent / "lmp") if (Path(sys.executable).parent / "lmp").is_file() else "lmp"
+
+    def run(directory: Path) -> None:
+        subprocess.run([lmp, "-in", INPUT_FILE, "-log", "none", "-screen", "none"], cwd=directory, check=True,
+                       capture_output=True)
+
+    start = time.perf_counter()
+    with ThreadPoolExecutor(jobs) as pool:
+        list(pool.map(run, decks))
+    return time.perf_counter() - start
 
 
 def cpu_model() -> str:
@@ -82,7 +109,8 @@ def main() -> None:
         print(f"frame every {r['frame_every']:g} tau ({r['frames']} frames): wall {r['wall_s']:.1f} s, "
               f"ideal {r['ideal_s']:.1f} s (sum of loops {r['sum_loop_s']:.1f} s / {r['jobs']}): "
               f"ratio {r['ratio']:.2f}x (per-run pipeline {r['pipeline_ratio']:.2f}x, "
-              f"sweep machinery {r['machinery_ratio']:.2f}x)")
+              f"sweep machinery {r['machinery_ratio']:.2f}x); bare lmp on every deck, {r['jobs']} at a time: "
+              f"{r['bare_s']:.1f} s, ratio {r['bare_ratio']:.2f}x")
     write_report(args, rows)
     print(f"wrote {args.out}")
 
@@ -104,12 +132,17 @@ def write_report(args, rows: list[dict]) -> None:
         "times (`run_time_s`: deck, LAMMPS, dump reading, series.h5, analysis) over the sum of their loops. "
         "Sweep machinery: the process's wall time over the sum of the points' wall times / jobs.",
         "",
-        "| frame interval (tau) | frames | wall (s) | ideal (s) | **ratio to ideal** | per-run pipeline | sweep machinery |",
-        "|---|---|---|---|---|---|---|",
+        "Bare lmp: after the sweep, `lmp -in` on every point's deck (in a copy of its directory, binary dump "
+        f"as the sweep wrote it), {args.jobs} at a time on the same cores: the wall time, and the sweep's over it.",
+        "",
+        "| frame interval (tau) | frames | wall (s) | ideal (s) | **ratio to ideal** | per-run pipeline | sweep machinery "
+        "| bare lmp (s) | **ratio to bare lmp** |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(f"| {r['frame_every']:g} | {r['frames']} | {r['wall_s']:.1f} | {r['ideal_s']:.1f} | "
-                     f"**{r['ratio']:.2f}x** | {r['pipeline_ratio']:.2f}x | {r['machinery_ratio']:.2f}x |")
+                     f"**{r['ratio']:.2f}x** | {r['pipeline_ratio']:.2f}x | {r['machinery_ratio']:.2f}x | "
+                     f"{r['bare_s']:.1f} | **{r['bare_ratio']:.2f}x** |")
     lines += ["", ANALYSIS]
     args.out.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
@@ -118,38 +151,36 @@ def write_report(args, rows: list[dict]) -> None:
 #: (validation/overhead.py) and side-by-side measurements of each change.
 ANALYSIS = """## Where the overhead goes, and what was done
 
-The sweep machinery (one process, workers forked once that each load LAMMPS
-once, results as small JSON files, the summary table) costs 2-4 % of the
-wall time. The rest is per run, outside the LAMMPS loop. Before the changes
-below the ratio was 1.47x (frames every 0.5 tau) and 1.30x (every 2 tau), a
-point 1.44 s of which 0.95 s LAMMPS loop. Changes, each measured side by
-side with the code before it (series arrays bit-identical):
+The table above splits the ratio into the per-run pipeline (the points' own
+wall times over their loops) and the sweep machinery (one process, workers
+forked once that each load LAMMPS once, results as small JSON files, the
+summary table). Against bare `lmp -in`, the sweep is faster: every `lmp`
+process starts LAMMPS, reads its data file and sets up, which a worker does
+once. What was done to the pipeline, each change measured side by side with
+the code before it, with series arrays bit-identical (the figures of each
+stage today: validation/overhead.md, `python validation/overhead.py`):
 
-| stage of a point | before | now | change |
-|---|---|---|---|
-| reading the text dump (801 frames) | 0.17 s in a stage run (0.124 s side by side; 0.29 s under cProfile) | 0.13 s (0.104 s side by side) | atom lines of many frames to one `np.loadtxt` call (`granlmp/io/dump/text.py`) |
-| rendering the deck | 22 ms | 4 ms | Jinja2 environment and templates compiled once per process (`granlmp/engines/lammps/deck.py`) |
-| series from the dump | 0.03 s | 0.014 s | contact energies a block of frames at a time, `np.take`, no `np.add.at` (`granlmp/physics/energies.py`) |
-| series.h5 | 0.05 s | 0.05 s | unchanged (compression costs more time than it saves, validation/overhead.md) |
+- reading the text dump: the atom lines of many frames go to one
+  `np.loadtxt` call (`granlmp/io/dump/text.py`);
+- rendering the deck: the Jinja2 environment and templates are compiled
+  once per process (`granlmp/engines/lammps/deck.py`);
+- the series from the dump: contact energies a block of frames at a time,
+  `np.take`, no `np.add.at`, and only the near pairs the beads' moves could
+  close are searched for unmodelled contacts (`granlmp/physics/energies.py`);
+- series.h5: its dimension scales are attached through the handles of the
+  datasets just written, not looked up by name (`granlmp/io/series.py`);
+  compression is not used (it costs more time than it saves, overhead.md);
+- sweep points write their dump in LAMMPS's binary format (the dump is
+  deleted once series.h5 is written, so nobody reads its text): the same
+  doubles, with no `%.17g` formatting inside the LAMMPS loop and no parsing
+  after it (tests/test_lammps.py checks the series are bit-identical); a
+  serial run's binary dump is an array of equal records and is read through
+  one memory map.
 
 Parsing the dump in a thread while LAMMPS runs (`granlmp/io/dump/follower.py`
 `DumpFollower`) is not used for sweep points: their dumps are small (under
 2 million numbers), and with --jobs equal to the cores there is no core for
-the thread; on a busy machine it slowed the LAMMPS loop by more than it hid.
-
-Sweep points now write their dump in LAMMPS's binary format (the dump is
-deleted once series.h5 is written, so nobody reads its text): the same
-doubles, with no `%.17g` formatting inside the LAMMPS loop and no parsing
-after it (tests/test_lammps.py checks the series are bit-identical). Measured
-side by side on paper-homogeneous to tau 100: the loop 0.13 -> 0.079 s; the
-64-point sweep's wall time 26.6 -> 16.7 s at 0.5 tau frames. That alone
-hardly moved the ratio (1.36x -> 1.34x): the loop, the ideal's measure,
-shrank as much as the work around it, and reading the binary frame by frame
-still cost 0.09 s a point (Python per frame). A serial run's binary dump is
-an array of equal records (the same header but the step, one chunk), so it
-is now read through one memory map: 0.8 ms for 801 frames. Left per point:
-about 0.07 s (a LAMMPS instance reading its data file and setting up, the
-deck, series.h5, the summary) against a 0.4 s loop.
+the thread.
 """
 
 

@@ -64,7 +64,8 @@ def sweep(args) -> int:
         return _sweep_plot(args)
     if not args.out:
         raise SweepError("granlmp sweep SWEEP.toml needs --out DIR (the sweep directory)")
-    plan = sw.load_sweep(args.sweep)  # every point is validated before anything runs
+    plan = sw.load_sweep(args.sweep, log=lambda message: print(message, file=sys.stderr, flush=True))  # every
+    # point is validated (and engine fastest measured) before anything runs
     with _executor(args.scheduler) as executor:
         report = sw.run_sweep(plan, args.out, executor=executor, jobs=args.jobs, progress=not args.quiet)
     print(report.text())

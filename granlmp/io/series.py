@@ -27,6 +27,7 @@ Writes are atomic (:mod:`granlmp.io.atomic`).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -108,6 +109,8 @@ class Series:
     wall_energy: np.ndarray
     transmitted_force: np.ndarray
     attrs: dict[str, Any] = field(default_factory=dict)
+    #: Wall times (s) of the stages that made this object ('series_s', 'write_s'): not written to the file.
+    timings: dict[str, float] = field(default_factory=dict, repr=False)
     #: Energy the damping took since t = 0 (J, per frame), for scenes whose contacts dissipate; else None.
     dissipated_energy: np.ndarray | None = None
 
@@ -156,6 +159,7 @@ class Series:
         path = Path(path)
         p = self.prepared
         network = p.network
+        start = time.perf_counter()
         with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
             f.attrs.update({
                 "schema_version": SCHEMA_VERSION, "engine": self.engine, "dt": self.dt_s,
@@ -186,11 +190,13 @@ class Series:
             data["beads/kind"] = np.array([b.kind for b in p.beads], dtype=h5py.string_dtype())
             if self.dissipated_energy is not None:
                 data["series/dissipated_energy"] = self.dissipated_energy
-            for name, array in data.items():
-                _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name))
+            datasets = {name: _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name))
+                        for name, array in data.items()}
             for wall, array in self.wall_force.items():
-                _dataset(f, f"series/wall_force/{wall}", array, "N", DESCRIPTIONS["series/wall_force"])
-            _dimension_scales(f, p.n_beads, network.n_pairs, network.n_wall_contacts)
+                name = f"series/wall_force/{wall}"
+                datasets[name] = _dataset(f, name, array, "N", DESCRIPTIONS["series/wall_force"])
+            _dimension_scales(f, datasets, p.n_beads, network.n_pairs, network.n_wall_contacts)
+        self.timings["write_s"] = time.perf_counter() - start
         return path
 
     @classmethod
@@ -233,39 +239,39 @@ class Series:
 DIMENSIONS = {"tau": "series/tau", "bead": "bead", "pair": "pair", "wall_contact": "wall_contact"}
 
 
-def _dimension_scales(f, n_beads: int, n_pairs: int, n_wall_contacts: int) -> None:
+def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_contacts: int) -> None:
     """Make tau and the root bead, pair and wall-contact numbers dimension scales, and attach them to every
-    dataset by what its axes count (frames first, then beads, pairs or wall contacts)."""
-    import h5py
-
+    dataset of ``datasets`` (name -> h5py Dataset) by what its axes count (frames first, then beads, pairs or
+    wall contacts). The handles are kept, not looked up by name: h5py's lookups cost more than the attaching."""
     sizes = {"bead": n_beads, "pair": n_pairs, "wall_contact": n_wall_contacts}
+    scales = {}
     for name, size in sizes.items():
         d = f.create_dataset(name, data=np.arange(size, dtype=np.int64))
         d.attrs["units"] = "1"
         d.attrs["description"] = f"the {name.replace('_', ' ')} number (0-based), the {name} dimension"
-    for name, path in DIMENSIONS.items():
-        f[path].make_scale(name)
-    n_frames = f["series/tau"].shape[0]
-
-    def attach(name, obj):
-        if not isinstance(obj, h5py.Dataset) or obj.is_scale:
-            return
-        top = name.split("/")[0]
+        scales[name] = d
+    scales["tau"] = datasets[DIMENSIONS["tau"]]
+    for name, d in scales.items():
+        d.make_scale(name)
+    n_frames = scales["tau"].shape[0]
+    for name, obj in datasets.items():
+        if name == DIMENSIONS["tau"]:
+            continue
+        top, leaf = name.split("/")[0], name.split("/")[-1]
         if top == "beads":
-            obj.dims[0].attach_scale(f["bead"])
+            obj.dims[0].attach_scale(scales["bead"])
         elif top == "contacts":
-            obj.dims[0].attach_scale(f["pair" if name.split("/")[-1].startswith("pair_") else "wall_contact"])
+            obj.dims[0].attach_scale(scales["pair" if leaf.startswith("pair_") else "wall_contact"])
         elif top == "series":
             if obj.ndim >= 1 and obj.shape[0] == n_frames:
-                obj.dims[0].attach_scale(f["series/tau"])
+                obj.dims[0].attach_scale(scales["tau"])
             if obj.ndim == 2:
-                axis = {"pair_energy": "pair", "wall_energy": "wall_contact"}.get(name.split("/")[-1], "bead")
-                obj.dims[1].attach_scale(f[axis])
-    f.visititems(attach)
+                obj.dims[1].attach_scale(scales[{"pair_energy": "pair", "wall_energy": "wall_contact"}.get(leaf, "bead")])
 
 
-def _dataset(f, name: str, array, units: str, description: str | None) -> None:
+def _dataset(f, name: str, array, units: str, description: str | None):
     d = f.create_dataset(name, data=np.asarray(array))
     d.attrs["units"] = units
     if description:
         d.attrs["description"] = description
+    return d

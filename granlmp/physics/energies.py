@@ -51,7 +51,9 @@ class MotionEnergies:
         Per bead: half of each of its pairs' energy plus its wall contacts' energy, summed in the
         order ``np.add.at`` over pair_i, then pair_j, then wall_bead would sum them.
     closing : (n_near,) m
-        The largest overlap over frames of each near, non-network pair.
+        The largest overlap over frames of each near, non-network pair that the beads' moves could bring
+        into contact (:meth:`~granlmp.physics.network.ContactNetwork.near_reachable`), -inf for the others
+        (which stay apart).
     """
 
     def __init__(self, prepared, n_frames: int, block_elements: int = 1 << 18):
@@ -97,10 +99,13 @@ class MotionEnergies:
             pe -= pair0
             we -= wall0
         near = np.full(len(net.near_i), -np.inf)
-        if len(net.near_i):
-            dx = near_d0[:, 0] + (take(bx, net.near_j, axis=1) - take(bx, net.near_i, axis=1))
-            dy = near_d0[:, 1] + (take(by, net.near_j, axis=1) - take(by, net.near_i, axis=1))
-            near = (net.near_contact_m - np.sqrt(dx * dx + dy * dy)).max(axis=0)
+        if len(net.near_i) and len(bx):
+            # only the near pairs this block's moves could close: their overlaps are those of all of them
+            pairs = net.near_reachable(near_d0, np.sqrt(bx * bx + by * by).max(axis=0))
+            ni, nj, d0 = net.near_i[pairs], net.near_j[pairs], near_d0[pairs]
+            dx = d0[:, 0] + (take(bx, nj, axis=1) - take(bx, ni, axis=1))
+            dy = d0[:, 1] + (take(by, nj, axis=1) - take(by, ni, axis=1))
+            near[pairs] = (net.near_contact_m[pairs] - np.sqrt(dx * dx + dy * dy)).max(axis=0, initial=-np.inf)
         half = 0.5 * pe
         # Every contribution, then a zero column that pads beads with fewer terms (x + 0.0 is x).
         terms = np.concatenate([half, half, we, np.zeros((half.shape[0], 1))], axis=1)

@@ -88,11 +88,24 @@ class ContactNetwork:
             d = d + (displacement[..., self.pair_j, :] - displacement[..., self.pair_i, :])
         return self.pair_contact_m - np.sqrt(np.sum(d * d, axis=-1))
 
-    def near_overlaps(self, positions: np.ndarray, displacement: np.ndarray) -> np.ndarray:
-        """Overlap (m) of each near, non-network pair; positive means an unmodelled contact."""
-        d = positions[self.near_j] - positions[self.near_i]
-        d = d + (displacement[..., self.near_j, :] - displacement[..., self.near_i, :])
-        return self.near_contact_m - np.sqrt(np.sum(d * d, axis=-1))
+    def near_overlaps(self, positions: np.ndarray, displacement: np.ndarray, pairs: np.ndarray | None = None
+                      ) -> np.ndarray:
+        """Overlap (m) of each near, non-network pair (of the near pairs ``pairs`` if given, positions in the
+        near list); positive means an unmodelled contact."""
+        i, j, contact = ((self.near_i, self.near_j, self.near_contact_m) if pairs is None else
+                         (self.near_i[pairs], self.near_j[pairs], self.near_contact_m[pairs]))
+        d = positions[j] - positions[i]
+        d = d + (displacement[..., j, :] - displacement[..., i, :])
+        return contact - np.sqrt(np.sum(d * d, axis=-1))
+
+    def near_reachable(self, offsets: np.ndarray, moved_m: np.ndarray) -> np.ndarray:
+        """Positions in the near list of the pairs that beads moved by at most ``moved_m`` (m, per bead) could
+        bring into contact: those whose gap at t = 0 (centre offsets ``offsets``, (n_near, 2) m) is at most the
+        sum of the two beads' moves. No other near pair can overlap (|d0 + du| >= |d0| - |du|), so an overlap
+        search over these finds what a search over all finds; the margin of 1e-9 of the contact distance
+        keeps a pair at the edge in against rounding."""
+        gap = np.sqrt(np.sum(offsets * offsets, axis=-1)) - self.near_contact_m
+        return np.flatnonzero(gap <= moved_m[self.near_i] + moved_m[self.near_j] + 1e-9 * self.near_contact_m)
 
     def wall_overlaps(self, displacement: np.ndarray) -> np.ndarray:
         """Overlap delta (m) of each bead-wall contact from displacements (..., n_beads, 2)."""

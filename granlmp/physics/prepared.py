@@ -77,6 +77,15 @@ class PreparedScene:
         """0-based position of bead ``index`` (1-based) of ``chain``."""
         return self.scene.bead_position(chain, index)
 
+    def derived(self, name: str, compute):
+        """``compute(self)``, computed once per prepared scene and kept under ``name``: what other layers derive
+        from the arrangement alone and ask for many times (its contact times: a run plans, checks and warns
+        with them, a sweep measures each point's)."""
+        cache = self.__dict__.setdefault("_derived", {})
+        if name not in cache:
+            cache[name] = compute(self)
+        return cache[name]
+
     @functools.cached_property
     def initial_velocity_v0(self) -> np.ndarray:
         """Velocity of each bead at t = 0 (n_beads, 2), in V0: the struck beads' (or the striker's), else 0."""

@@ -174,7 +174,10 @@ def contact_times(scene) -> list[ContactTime]:
     kinds (and wall) at the same speed are listed once, as the first of
     them in the network's order.
     """
-    p = as_prepared(scene)
+    return list(as_prepared(scene).derived("contact_times", _contact_times))
+
+
+def _contact_times(p) -> tuple[ContactTime, ...]:
     scene, net, law, beads = p.scene, p.network, p.law, p.beads
     mass, radius, e, nu = p.mass, p.radius, p.E, p.nu
     speeds = expected_speeds(p)
@@ -239,7 +242,7 @@ def contact_times(scene) -> list[ContactTime]:
 
     add_first(np.column_stack([code[net.wall_bead], net.wall_index, speed_keys(speeds[net.wall_bead])]
                               + ([_keys(wall0)] if static else [])), wall)
-    return sorted(times, key=lambda c: c.time_tau)
+    return tuple(sorted(times, key=lambda c: c.time_tau))
 
 
 def _keys(values: np.ndarray) -> np.ndarray:

@@ -52,6 +52,11 @@ AIM = 1.2
 ACCEPT_BAND = 1.5
 #: Trial dts before choose_dt takes the largest that met tol (or gives up if none did).
 MAX_PROBES = 8
+#: The order in dt of each fixed-step method's error, from which choose_dt predicts its next trial.
+ORDER = {"verlet": 2.0, "rk4": RK4_ORDER}
+#: choose_dt's first RK4 trial is this many times the heavy-bead model's Verlet dt: at one error RK4 takes
+#: a dt 11-18 times Verlet's on paper-scene variants to tau 400 (validation/bench_fastest.md), and the trials grow by up to 4x.
+RK4_FIRST_TRIAL = 4.0
 #: The reference RK4's first dt: the shortest contact time over this many steps (the paper's scenes,
 #: whose shortest contact, coupling-heavy, lasts 7.27 tau, then start at 0.0192 tau, where their reference
 #: is 1.2e-6 to 1.7e-6 V0 from the truth on the chain beads: validation/default_dt.md).
@@ -220,14 +225,19 @@ def reference_solution(p, settings, tol: float = DEFAULT_TOL, *, share: float = 
 
 
 def choose_dt(p, settings, reference: Reference, tol: float = DEFAULT_TOL, *, method: str = "verlet") -> Choice:
-    """The largest dt (on the frame grid) whose velocity Verlet run meets ``tol`` on the chain beads against
-    ``reference``, found by trial runs (module docstring); SettingsError if none down to 1e-6 tau does."""
+    """The largest dt (on the frame grid) whose run of ``method`` (velocity Verlet, or RK4) meets ``tol`` on the
+    chain beads against ``reference``, found by trial runs (module docstring); SettingsError if none down to
+    1e-6 tau does."""
     from ..physics.timestep import dt_for_tolerance
 
     tol = check_tol(tol)
+    if method not in ORDER:
+        raise SettingsError(f"choose_dt chooses the dt of {', '.join(ORDER)}, not of {method!r}")
+    order = ORDER[method]
     every, _ = _frames(settings)
     try:
-        dt = min(dt_for_tolerance(p, tol, settings.tau_end, check_floor=False), every)
+        dt = dt_for_tolerance(p, tol, settings.tau_end, check_floor=False)
+        dt = min(dt * (RK4_FIRST_TRIAL if method == "rk4" else 1.0), every)
     except SettingsError:
         dt = reference.dt_tau * 4
     probes: list[tuple[float, float]] = []
@@ -242,7 +252,9 @@ def choose_dt(p, settings, reference: Reference, tol: float = DEFAULT_TOL, *, me
         probes.append((trial.dt_tau, error))
         if tol / ACCEPT_BAND <= error <= tol:
             break
-        factor = 0.5 if not math.isfinite(error) else min(max(math.sqrt(tol / AIM / max(error, 1e-300)), 0.25), 4.0)
+        gain = tol / AIM / max(error, 1e-300)
+        gain = math.sqrt(gain) if order == 2.0 else gain ** (1.0 / order)
+        factor = 0.5 if not math.isfinite(error) else min(max(gain, 0.25), 4.0)
         dt = min(trial.dt_tau * factor, every)
         if dt < 1e-6:
             break

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -168,10 +169,12 @@ class LammpsEngine(Engine):
                 follower, energies = _follower(p, deck, run_dir)
                 stack.callback(follower.close)
             loop_s = _execute(how, p, settings, deck, run_dir, worker, follower, progress)
+            read = time.perf_counter()
             raw = _read(how, deck, run_dir, follower, progress)
             series = series_from_dump(raw, p, deck, energies=energies, attrs={
                 "lammps_version": version, "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
                 "mpi_ranks": n_ranks, "tau_end_requested": settings.tau_end})
+            series.timings["series_s"] = time.perf_counter() - read   # the dump read, and the series from it
             if annotate is not None:
                 annotate(series)
             series.to_h5(run_dir / rundir.SERIES_FILE)

@@ -102,7 +102,9 @@ class ReferenceEngine(Engine):
         taus, frames, dissipated = solve_with_dissipation(p, settings, method=self.method, **options)
         attrs = {"solve_time_s": time.perf_counter() - start, "dt_tau": settings.dt_tau,
                  "tau_end_requested": settings.tau_end, "method": self.method, **options}
+        built = time.perf_counter()
         series = series_from_frames(p, settings, taus, frames, self.method, attrs, dissipated)
+        series.timings["series_s"] = time.perf_counter() - built
         if annotate is not None:
             annotate(series)
         if out is not None:

@@ -220,13 +220,17 @@ def check_model(scene, frames: np.ndarray) -> None:
     n = p.n_beads
     u = frames[:, : 2 * n].reshape(len(frames), n, 2) * p.scene.r1_m
     reach = p.radius.max()
-    moved = np.sqrt((u**2).sum(axis=-1)).max()
+    moved_by_bead = np.sqrt((u**2).sum(axis=-1)).max(axis=0) if len(u) else np.zeros(n)
+    moved = moved_by_bead.max(initial=0.0)
     if moved > reach:
         raise ModelBreakdown(f"a bead moved {moved:.3g} m from its place at t = 0, more than the largest radius "
                              f"({reach:.3g} m): the contact network of t = 0 no longer describes the system")
-    closing = network.near_overlaps(p.position, u)
+    # only the near pairs the beads' moves could close (a few, or none, of them)
+    pairs = network.near_reachable(p.position[network.near_j] - p.position[network.near_i], moved_by_bead)
+    closing = network.near_overlaps(p.position, u, pairs)
     if closing.size and closing.max() > 0.0:
         f, c = np.unravel_index(int(np.argmax(closing)), closing.shape)
+        c = pairs[c]
         raise ModelBreakdown(f"{p.label(network.near_i[c])} and {p.label(network.near_j[c])} came into contact "
                              f"(frame {f}) though they were apart at t = 0: the equations of the t = 0 network "
                              f"leave that contact out")

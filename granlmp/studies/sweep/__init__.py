@@ -4,8 +4,10 @@ A sweep file (TOML) names a base scene and the parameters to vary::
 
     name = "mitigation"                 # optional; default: the file's stem
     base = "paper-heterogeneous"        # a preset, or a scene file (relative to this file)
-    engine = "lammps"                   # or "rk4", "dop853" (rtol); "reference" with method = ... also works
+    engine = "lammps"                   # or "rk4", "verlet", "dop853" (rtol); "reference" with method = ... also
+                                        # works; "fastest": the cheapest that meets run.tol (granlmp.studies.fastest)
     keep_dump = false                   # the LAMMPS dump is removed once series.h5 holds the run
+    keep_series = true                  # false: no run files, each point's result.json (its summary) only
 
     [run]                               # dt_tau, tau_end, frame_every_tau; or tol (chooses dt_tau)
     tau_end = 400

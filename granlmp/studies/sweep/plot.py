@@ -103,24 +103,45 @@ def _lines(plt, rows: list[dict], metric: str, x: str, others: list[str], title:
     return fig
 
 
+#: A heat map of at most this many cells has each labelled with its value; above, the colours alone (at 100 x 100
+#: the labels are unreadable and take 16 s to draw).
+LABELLED_CELLS_AT_MOST = 144
+#: A heat-map axis shows at most this many tick labels (every k-th value beyond).
+TICKS_AT_MOST = 10
+
+
+def _ticks(ax_set, values: list, rotation: float = 0) -> None:
+    step = max(1, math.ceil(len(values) / TICKS_AT_MOST))
+    positions = list(range(0, len(values), step))
+    # four digits: a tick names a grid value, and a generated grid's values carry many (1.0101e-4)
+    ax_set(positions, [f"{values[k]:.4g}" if isinstance(values[k], float) else _fmt(values[k]) for k in positions],
+           **({"rotation": rotation, "ha": "right"} if rotation else {}))
+
+
 def _heat_map(plt, rows: list[dict], metric: str, x: str, y: str, title: str):
-    """The metric over the grid of x and y, each cell labelled with its value."""
+    """The metric over the grid of x and y, each cell labelled with its value on grids of up to
+    LABELLED_CELLS_AT_MOST cells."""
     import numpy as np
 
     rows = [r for r in rows if r[x] is not None and r[y] is not None]
     xs = _axis_values([r[x] for r in rows])
     ys = _axis_values([r[y] for r in rows])
     grid = np.full((len(ys), len(xs)), np.nan)
+    column = {_key(v): k for k, v in enumerate(xs)}
+    line = {_key(v): k for k, v in enumerate(ys)}
     for r in rows:
-        grid[ys.index(r[y]), xs.index(r[x])] = r[metric]
+        grid[line[_key(r[y])], column[_key(r[x])]] = r[metric]
     fig, ax = plt.subplots(figsize=(7.0, 4.8), constrained_layout=True)
-    im = ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap="viridis")
-    for (i, j), v in np.ndenumerate(grid):
-        if np.isfinite(v):
-            ax.text(j, i, f"{v:.4g}", ha="center", va="center", fontsize=8,
-                    color="white" if v < np.nanmean(grid) else "black")
-    ax.set_xticks(range(len(xs)), [_fmt(v) for v in xs], rotation=20 if not _all_numbers(xs) else 0)
-    ax.set_yticks(range(len(ys)), [_fmt(v) for v in ys])
+    im = ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap="viridis",
+                   interpolation="nearest")
+    if grid.size <= LABELLED_CELLS_AT_MOST:
+        mean = np.nanmean(grid)
+        for (i, j), v in np.ndenumerate(grid):
+            if np.isfinite(v):
+                ax.text(j, i, f"{v:.4g}", ha="center", va="center", fontsize=8,
+                        color="white" if v < mean else "black")
+    _ticks(ax.set_xticks, xs, rotation=20 if not _all_numbers(xs) or len(xs) > 5 else 0)
+    _ticks(ax.set_yticks, ys)
     ax.set_xlabel(parameter_label(x))
     ax.set_ylabel(parameter_label(y))
     fig.colorbar(im, ax=ax, label=metric_label(metric))

@@ -14,9 +14,23 @@ from ...model import RunSettings, Scene
 from ...physics.prepared import prepare
 from .spec import ENGINE_PARAMETERS, RADIUS_RATIO, RUN_KEYS
 
+#: The engine name that asks the sweep to choose the fastest engine meeting run.tol (granlmp.studies.fastest).
+FASTEST = "fastest"
+
+
 def resolve(base_scene: Mapping[str, Any], base_run: Mapping[str, Any], base_engine: Mapping[str, Any],
-             params: Mapping[str, Any]) -> dict:
+            params: Mapping[str, Any]) -> dict:
     """The state point of one set of parameters, validated (Scene, RunSettings, engine)."""
+    state, _ = resolve_prepared(base_scene, base_run, base_engine, params)
+    if state is None:
+        raise SweepError(f"engine {FASTEST!r} is chosen for a whole sweep (sweep_from_dict), not for one point")
+    return state
+
+
+def resolve_prepared(base_scene: Mapping[str, Any], base_run: Mapping[str, Any], base_engine: Mapping[str, Any],
+                     params: Mapping[str, Any]):
+    """(state point, PreparedScene) of one set of parameters; the state point is None for engine "fastest",
+    whose engine and dt the sweep chooses over its points (:func:`fastest_state`)."""
     scene = copy.deepcopy(dict(base_scene))
     run = dict(base_run)
     engine = dict(base_engine)
@@ -55,13 +69,55 @@ def resolve(base_scene: Mapping[str, Any], base_run: Mapping[str, Any], base_eng
             raise SweepError(f"{path!r}: the reference kind {reference!r} has no radius to scale")
         scene["kinds"][kind]["radius_m"] = float(value) * r1
     built = prepare(Scene.from_dict(scene))   # the geometry too: overlapping beads are found here, not in a run
+    if engine.get("engine") == FASTEST:
+        return None, (built, _fastest_run(run))
     settings, run_data = _resolve_run(built, run)
     chosen, options = _resolve_engine(engine)
+    return _state(built, settings, run_data, chosen, options), built
+
+
+def _state(built, settings, run_data: dict, chosen, options: dict) -> dict:
     try:   # what the engine would refuse at the start of the point's run (its step count, its series' size)
         chosen.check_run(built, settings, options)
     except SettingsError as exc:
         raise SweepError(str(exc)) from None
     return {"scene": _pruned(built.scene), "run": run_data, "engine": chosen.state(options)}
+
+
+def _fastest_run(run: Mapping[str, Any]) -> tuple[RunSettings, float]:
+    """(run settings without dt, tol) of a point of engine "fastest": it needs a tolerance, not a dt."""
+    from ...studies.accuracy import DEFAULT_TOL, check_tol
+
+    run = dict(run)
+    if "dt_tau" in run:
+        raise SweepError(f"engine {FASTEST!r} chooses dt_tau for run.tol; give run.tol (default {DEFAULT_TOL:g}), "
+                         "not run.dt_tau")
+    tol = run.pop("tol", DEFAULT_TOL)
+    unknown = sorted(set(run) - set(RUN_KEYS))
+    if unknown:
+        raise SweepError(f"run setting {unknown[0]!r} is not valid. Please choose from: {', '.join(RUN_KEYS)}")
+    try:
+        return RunSettings(**run), check_tol(tol)
+    except SettingsError as exc:
+        raise SweepError(str(exc)) from None
+
+
+def fastest_state(built, settings: RunSettings, choice) -> dict:
+    """The state point of a point of engine "fastest" once ``choice`` (a FastestChoice) is made: the chosen
+    engine at the chosen dt, and the choice itself (its hash then says what was chosen)."""
+    from dataclasses import replace
+
+    from ...studies.fastest import hardness
+
+    h = hardness(built, settings.tau_end)
+    try:
+        run = replace(settings, dt_tau=choice.dt_tau(built, settings, h=h))
+    except SettingsError as exc:
+        raise SweepError(str(exc)) from None
+    chosen, options = _resolve_engine({"engine": choice.engine})
+    state = _state(built, run, dict(run.to_dict(), tol=choice.tol), chosen, options)
+    state["choice"] = choice.state(built, settings, h)
+    return state
 
 
 def _valid_keys(data: dict, parts: list[str], depth: int, node: dict) -> list[str]:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
+import math
 import os
 import shutil
 import signal
@@ -95,8 +96,9 @@ def _pool_initializer() -> None:
     prepare_worker()
 
 
-def run_state(state: Mapping[str, Any], point_dir: Path, keep_dump: bool):
-    """Run one state point into ``point_dir`` with its engine; return (series, settings, engine)."""
+def run_state(state: Mapping[str, Any], point_dir: Path, keep_dump: bool, keep_series: bool = True):
+    """Run one state point into ``point_dir`` with its engine (or, without ``keep_series``, with nothing written);
+    return (series, settings, engine)."""
     from ...model import RunSettings, Scene
 
     engine, options = engine_from_state(state["engine"])
@@ -104,8 +106,9 @@ def run_state(state: Mapping[str, Any], point_dir: Path, keep_dump: bool):
     if "binary_dump" in engine.options:
         # A dump that is deleted afterwards is written in binary: nothing to format or parse.
         options["binary_dump"] = not keep_dump
-    series = engine.run(Scene.from_dict(state["scene"]), point_dir, settings, force=True, progress=False, **options)
-    if not keep_dump:
+    series = engine.run(Scene.from_dict(state["scene"]), point_dir if keep_series else None, settings, force=True,
+                        progress=False, **options)
+    if keep_series and not keep_dump:
         for name in (DUMP_FILE, BINARY_DUMP_FILE):   # series.h5 holds all of it
             (point_dir / name).unlink(missing_ok=True)
     return series, settings, engine
@@ -126,18 +129,33 @@ def run_point(task: Mapping[str, Any]) -> dict:
     record = {"hash": h, "parameters": task["parameters"], "state_point": state}
     start = time.perf_counter()
     try:
-        series, settings, engine = run_state(state, point_dir, task.get("keep_dump", False))
+        keep_series = task.get("keep_series", True)
+        series, settings, engine = run_state(state, point_dir, task.get("keep_dump", False), keep_series)
+        ran = time.perf_counter()
         summary = summarize(series)
+        summarized = time.perf_counter()
         shutil.rmtree(point_dir.with_name(point_dir.name + ".failed"), ignore_errors=True)
+        if not keep_series:
+            point_dir.mkdir(parents=True, exist_ok=True)
         write_json(point_dir / POINT_FILE, record)
+        loop_s = float(series.attrs[engine.time_attr])
+        # where the point's time went (s): the engine's loop, the series from it, series.h5, the rest of the
+        # engine's run (deck, set-up, checks), the summary, and these records (this one's own write excluded)
+        timings = {"loop_s": loop_s, "series_s": series.timings.get("series_s", math.nan),
+                   "write_s": series.timings.get("write_s", 0.0), "summary_s": summarized - ran}
+        timings["engine_other_s"] = (ran - start) - loop_s - timings["write_s"] - (
+            0.0 if math.isnan(timings["series_s"]) else timings["series_s"])
         result = {
             "hash": h, "parameters": task["parameters"], "engine": series.engine,
             "dt_tau": settings.dt_tau, "dt_s": float(series.dt_s),
             "tau_end": float(series.tau[-1]), "n_frames": int(series.n_frames),
-            "run_time_s": time.perf_counter() - start, "loop_time_s": float(series.attrs[engine.time_attr]),
+            "run_time_s": time.perf_counter() - start, "loop_time_s": loop_s,
+            "timings": {k: json_safe(v) for k, v in timings.items()}, "series_kept": keep_series,
             "summary": {k: json_safe(v) for k, v in summary.as_dict().items()},
             "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "host": os.uname().nodename, "pid": os.getpid(),
         }
+        if "choice" in state:
+            result["engine_choice"] = state["choice"]
         write_json(point_dir / RESULT_FILE, result)   # last: the mark of a finished point
         append_event(out, {"hash": h, "state": DONE, "time": time.time(), "run_time_s": result["run_time_s"]})
         return {"hash": h, "state": DONE, "run_time_s": result["run_time_s"]}
@@ -225,13 +243,13 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, executor: cf.Executor 
     the default pool's running points are stopped (they stay unfinished),
     the summary of what finished is written, and the report says so.
     """
+    log = log or (lambda message: print(message, file=sys.stderr, flush=True))
     if not isinstance(sweep, Sweep):
-        sweep = load_sweep(sweep)
+        sweep = load_sweep(sweep, log=log)
     if jobs is None:
         jobs = os.cpu_count() or 1
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise SweepError(f"jobs must be a whole number >= 1, got {jobs!r}")
-    log = log or (lambda message: print(message, file=sys.stderr, flush=True))
     out = Path(out).absolute()
     points_dir = out / POINTS_DIR
     try:
@@ -250,11 +268,34 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, executor: cf.Executor 
                  else type(executor).__name__)
         log(f"sweep {sweep.name}: {len(sweep.points)} point(s), {report.skipped} already done, "
             + (f"{len(pending)} to run on {where} -> {out}" if pending else f"nothing to run -> {out}"))
+        if pending and sweep.keep_series and (note := _disk_note(pending, out)):
+            log(note)
         if pending:
             _run_pending(sweep, pending, out, executor, jobs, progress, report)
         write_summary(out)
     report.elapsed_s = time.perf_counter() - started
     return report
+
+
+#: A sweep that keeps its series says what they will take on disk above this many bytes (or half the free space).
+DISK_NOTE_BYTES = 10e9
+
+
+def _disk_note(pending: list[Point], out: Path) -> str | None:
+    """A line on the disk space the pending points' series.h5 files will take, if it is large (estimated from
+    the first point's: the points of a sweep are variants of one scene)."""
+    from ...engines.base import series_bytes
+    from ...model import RunSettings, Scene
+    from ...physics.prepared import prepare
+
+    state = pending[0].state
+    total = len(pending) * series_bytes(prepare(Scene.from_dict(state["scene"])),
+                                        RunSettings(**{k: v for k, v in state["run"].items() if k != "tol"}))
+    free = shutil.disk_usage(out).free
+    if total < DISK_NOTE_BYTES and total < 0.5 * free:
+        return None
+    return (f"note: the points' series.h5 files will take about {total / 1e9:.3g} GB ({free / 1e9:.3g} GB free "
+            f"on {out}); keep_series = false in the sweep file keeps only each point's summary")
 
 
 #: A point is recorded as failed once the worker running it has died this many times (a crash of its own,
@@ -369,7 +410,8 @@ def _wait_for(processes, timeout_s: float = 10.0) -> None:
 
 def _task(sweep: Sweep, out: Path, p: Point) -> dict:
     return {"hash": p.hash, "state": p.state_json, "parameters": dict(p.parameters),
-            "dir": str(out / POINTS_DIR / p.hash), "out": str(out), "keep_dump": sweep.keep_dump}
+            "dir": str(out / POINTS_DIR / p.hash), "out": str(out), "keep_dump": sweep.keep_dump,
+            "keep_series": sweep.keep_series}
 
 
 def _after_lost_worker(out: Path, p: Point, exc: BaseException, losses: dict[str, int]) -> dict | None:

@@ -12,13 +12,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from ...errors import SceneError, SettingsError, SweepError
+from ...errors import GranlmpError, SceneError, SettingsError, SweepError
 from ...model import PRESETS, load
 from ...model.scene import read_toml_file
 
 #: Hex digits of the sha256 that name a point's directory (64 bits: no collision in any real sweep).
 HASH_LENGTH = 16
-SWEEP_KEYS = ("name", "base", "engine", "method", "rtol", "keep_dump", "run", "grid", "points")
+SWEEP_KEYS = ("name", "base", "engine", "method", "rtol", "keep_dump", "keep_series", "run", "grid", "points")
 RUN_KEYS = ("dt_tau", "tau_end", "frame_every_tau", "tol")
 ENGINE_PARAMETERS = ("engine", "method", "rtol")
 ALIASES = {"v0_bar": "excitation.v0_bar", "v0_m_s": "excitation.v0_m_s"}
@@ -53,8 +53,11 @@ class Sweep:
     parameters: tuple[str, ...]
     points: tuple[Point, ...]
     keep_dump: bool = False
+    keep_series: bool = True
     source: str = ""
     duplicates: int = 0   # points that resolved to a state point already in the sweep
+    #: engine "fastest": the choices made, (the points' positions in ``points``, FastestChoice) per group
+    choices: tuple = field(default=(), compare=False)
 
 
 def canonical_json(data: Any) -> str:
@@ -67,8 +70,9 @@ def state_hash(state: Mapping[str, Any]) -> str:
     return hashlib.sha256(canonical_json(state).encode("ascii")).hexdigest()[:HASH_LENGTH]
 
 
-def load_sweep(path: str | Path) -> Sweep:
-    """Read, resolve and validate a sweep file; every point's scene and settings are checked here.
+def load_sweep(path: str | Path, log=None) -> Sweep:
+    """Read, resolve and validate a sweep file; every point's scene and settings are checked here (``log``: told
+    what engine "fastest" measures and chooses, if the file asks for it).
 
     Raises
     ------
@@ -78,15 +82,19 @@ def load_sweep(path: str | Path) -> Sweep:
     path = Path(path)
     data = read_toml_file(path, "sweep file", SweepError)
     try:
-        return sweep_from_dict(data, base_dir=path.parent, default_name=path.stem, source=str(path))
+        return sweep_from_dict(data, base_dir=path.parent, default_name=path.stem, source=str(path), log=log)
     except SweepError as exc:
         raise SweepError(f"{path}: {exc}") from None
 
 
 def sweep_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", default_name: str = "sweep",
-                    source: str = "") -> Sweep:
-    """A :class:`Sweep` from parsed TOML (see the module docstring); ``base`` files resolve against ``base_dir``."""
-    from .resolve import resolve   # resolve reads this module's keys and paths
+                    source: str = "", log=None) -> Sweep:
+    """A :class:`Sweep` from parsed TOML (see the module docstring); ``base`` files resolve against ``base_dir``.
+
+    Points of engine "fastest" get the engine and dt that :func:`granlmp.studies.fastest.choose_fastest`
+    measures on a few of them (those of one tolerance, duration and frame interval together), told to ``log``.
+    """
+    from .resolve import resolve_prepared   # resolve reads this module's keys and paths
     unknown = sorted(set(data) - set(SWEEP_KEYS))
     if unknown:
         raise SweepError(f"{', '.join(map(repr, unknown))} is not a valid key of a sweep file. "
@@ -99,6 +107,12 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", default
     keep_dump = data.get("keep_dump", False)
     if not isinstance(keep_dump, bool):
         raise SweepError(f"keep_dump must be true or false, got {keep_dump!r}")
+    keep_series = data.get("keep_series", True)
+    if not isinstance(keep_series, bool):
+        raise SweepError(f"keep_series must be true or false, got {keep_series!r}")
+    if keep_dump and not keep_series:
+        raise SweepError("keep_dump = true keeps each point's run directory, keep_series = false keeps none: "
+                         "give one of them")
     base_scene, base_run = _base(data["base"], Path(base_dir))
     base_scene = dict(base_scene, name=name)
     run = dict(base_run)
@@ -113,6 +127,8 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", default
     if "tol" in sweep_run:
         run.pop("dt_tau", None)   # a tolerance chooses the timestep the base file may have set
     engine = {k: data[k] for k in ENGINE_PARAMETERS if k in data}
+    if engine.get("engine") == "fastest" and "dt_tau" not in sweep_run:
+        run.pop("dt_tau", None)   # the base file's dt: the fastest engine chooses its own
 
     combos = list(_combinations(data))
     names: list[str] = []
@@ -120,25 +136,68 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", default
         for key in combo:
             if key not in names:
                 names.append(key)
-    points: list[Point] = []
-    seen: set[str] = set()
-    duplicates = 0
+    resolved: list[list] = []   # [where, combo, state or None, (prepared, (settings, tol)) if fastest]
     for n, combo in enumerate(combos, start=1):
         where = f"point {n} ({_describe(combo)})" if combo else "the base point"
         try:
-            state = resolve(base_scene, run, engine, {k: v for k, (_, v) in combo.items()})
+            state, built = resolve_prepared(base_scene, run, engine, {k: v for k, (_, v) in combo.items()})
         except (SweepError, SceneError, SettingsError) as exc:
             raise SweepError(f"{where}: {exc}") from None
         except TypeError as exc:  # e.g. a table where Scene expects a number
             raise SweepError(f"{where}: {exc}") from None
+        resolved.append([where, combo, state, built if state is None else None])
+    groups = _choose_fastest(resolved, log)
+    points: list[Point] = []
+    position: dict[int, int] = {}   # resolved entry -> its point's position
+    seen: dict[str, int] = {}
+    duplicates = 0
+    for n, (where, combo, state, _) in enumerate(resolved):
         h = state_hash(state)
         if h in seen:
             duplicates += 1
+            position[n] = seen[h]
             continue
-        seen.add(h)
+        seen[h] = position[n] = len(points)
         points.append(Point(h, canonical_json(state), {k: label for k, (label, _) in combo.items()}))
+    choices = tuple((tuple(position[n] for n in members), choice) for members, choice in groups)
     return Sweep(name=name, parameters=tuple(names), points=tuple(points), keep_dump=keep_dump,
-                 source=source, duplicates=duplicates)
+                 keep_series=keep_series, source=source, duplicates=duplicates, choices=choices)
+
+
+def _choose_fastest(resolved: list[list], log=None) -> list[tuple]:
+    """Fill in the state points of the points of engine "fastest" (state None): a choice per group of one
+    tolerance, duration and frame interval (granlmp.studies.fastest); return (the group's positions in
+    ``resolved``, its FastestChoice) of each group."""
+    from .. import fastest
+    from .resolve import fastest_state
+
+    groups: dict[tuple, list[list]] = {}
+    members: dict[tuple, list[int]] = {}
+    for n, entry in enumerate(resolved):
+        if entry[2] is None:
+            built, (settings, tol) = entry[3]
+            key = (tol, settings.tau_end, settings.frame_every_tau)
+            groups.setdefault(key, []).append(entry)
+            members.setdefault(key, []).append(n)
+    made = []
+    for key, entries in groups.items():
+        tol = key[0]
+        try:
+            choice = fastest.choose_fastest([(e[3][0], e[3][1][0]) for e in entries], tol, log=log)
+        except GranlmpError as exc:   # e.g. a scene the reference cannot solve (ModelBreakdown)
+            raise SweepError(f"engine fastest, measured on points such as {entries[0][0]}: {exc}; give the engine "
+                             "by name") from None
+        if log:
+            log(choice.text())
+        for entry in entries:
+            built, (settings, _) = entry[3]
+            try:
+                entry[2] = fastest_state(built, settings, choice)
+            except SweepError as exc:
+                raise SweepError(f"{entry[0]}: {exc}") from None
+            entry[3] = None   # the prepared scene: not kept for ten thousand points
+        made.append((members[key], choice))
+    return made
 
 
 def safe_name(text: str) -> str:

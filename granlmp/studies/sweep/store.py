@@ -90,10 +90,16 @@ def log_missing_completions(out: Path, done: list[str]) -> int:
     return len(missing)
 
 
-def point_state(point_dir: Path, h: str) -> str:
-    """DONE if the point's result record exists (with its series), FAILED if it has an error record, else PENDING."""
-    result = read_json(point_dir / RESULT_FILE)
-    if result is not None and result.get("hash") == h and (point_dir / SERIES_FILE).exists():
+_UNREAD = object()
+
+
+def point_state(point_dir: Path, h: str, result=_UNREAD) -> str:
+    """DONE if the point's result record exists (with its series, unless the sweep keeps none), FAILED if it has
+    an error record, else PENDING. ``result``: the record, if read already (None if there is none)."""
+    if result is _UNREAD:
+        result = read_json(point_dir / RESULT_FILE)
+    if result is not None and result.get("hash") == h and (
+            (point_dir / SERIES_FILE).exists() or result.get("series_kept") is False):
         return DONE
     if (point_dir / ERROR_FILE).exists():
         return FAILED

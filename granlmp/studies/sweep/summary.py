@@ -47,10 +47,11 @@ def sweep_status(out: str | Path) -> dict[str, list[dict]]:
     states: dict[str, list[dict]] = {DONE: [], FAILED: [], PENDING: []}
     for entry in manifest["points"]:
         point_dir = out / POINTS_DIR / entry["hash"]
-        state = point_state(point_dir, entry["hash"])
+        result = read_json(point_dir / RESULT_FILE)
+        state = point_state(point_dir, entry["hash"], result)
         item = {"hash": entry["hash"], "parameters": entry["parameters"]}
         if state == DONE:
-            item["result"] = read_json(point_dir / RESULT_FILE)
+            item["result"] = result
         elif state == FAILED:
             item["error"] = read_json(point_dir / ERROR_FILE) or {}
         states[state].append(item)
@@ -90,14 +91,14 @@ def summary_rows(out: str | Path) -> tuple[list[str], list[dict]]:
     for entry in manifest["points"]:
         h = entry["hash"]
         point_dir = out / POINTS_DIR / h
-        state = point_state(point_dir, h)
+        r = read_json(point_dir / RESULT_FILE)   # read once: it is both the mark of a finished point and its data
+        state = point_state(point_dir, h, r)
         row: dict[str, Any] = {"hash": h, "state": state}
         row.update({n: entry["parameters"].get(n) for n in names})
         row.update({m: None for m in METRICS})
         # the engine column holds the series' engine (e.g. reference-rk4), the parameter until it ran
         row.update({"engine": entry["parameters"].get("engine"), "error": None})
         if state == DONE:
-            r = read_json(point_dir / RESULT_FILE)
             for m in METRICS:
                 row[m] = r["summary"].get(m, r.get(m))
             row["engine"] = r["engine"]
