@@ -9,11 +9,12 @@
     granlmp summary SERIES.h5 [--json]      peak force, equipartition bead, energy attenuation, ...
     granlmp stress SCENE [--out DIR]        where integration stays right and where it breaks
     granlmp sweep SWEEP.toml --out DIR      run a sweep's points in parallel; --status DIR, --plot DIR
+    granlmp optimize STUDY.toml --out DIR   minimize a summary metric over a parameter space (optuna)
     granlmp bench SCENE [--out DIR]         work-precision benchmark of LAMMPS, RK4 and DOP853
 
     run.py      scenes, deck, run, reference
     series.py   compare, plot, summary
-    studies.py  bench, stress, sweep
+    studies.py  bench, stress, sweep, optimize
     common.py   the one-line parser, SCENE arguments, library terms as flags
 
 SCENE is a preset name or a TOML scene file. Any user error prints one line

@@ -1,4 +1,4 @@
-"""granlmp bench, stress and sweep: many runs of a scene, measured and tabulated."""
+"""granlmp bench, stress, sweep and optimize: many runs of a scene, measured and tabulated."""
 
 from __future__ import annotations
 
@@ -72,6 +72,19 @@ def sweep(args) -> int:
     if report.interrupted:
         return 130
     return 1 if report.failed else 0
+
+
+def optimize(args) -> int:
+    from ..studies.optimize import load_study, run_optimize
+
+    study = load_study(args.study)   # every parameter path checked before anything runs
+    if args.trials is not None and args.trials < 1:
+        raise SweepError(f"--trials must be a whole number >= 1, got {args.trials}")
+    with _executor(args.scheduler) as executor:
+        report = run_optimize(study, args.out, executor=executor, jobs=args.jobs, trials=args.trials,
+                              progress=not args.quiet, log=_log(args.quiet))
+    print(report.text())
+    return 130 if report.interrupted else 0
 
 
 def _sweep_plot(args) -> int:
@@ -174,3 +187,16 @@ def add_parsers(sub) -> None:
                                                     "(default DIR/plots/METRIC-vs-PARAM[-FILTER].png)")
     debug_option(p)
     p.set_defaults(func=sweep, **vocabulary(p, RK4_IN_SWEEP_FILE))
+
+    p = sub.add_parser("optimize", help="minimize (or maximize) a summary metric over a study file's parameter "
+                                        "space with optuna, on the sweep's workers; resumable")
+    p.add_argument("study", metavar="STUDY.toml", help="the study file (see granlmp.studies.optimize)")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="the study directory (optuna.journal, optimize.json, points/<hash>/, summary.csv)")
+    p.add_argument("--trials", type=int, metavar="N",
+                   help="finished trials to reach in all (default: the study file's trials)")
+    p.add_argument("--jobs", type=int, metavar="N", help="worker processes (default: the number of CPUs)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed scheduler, as granlmp sweep")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or lines")
+    debug_option(p)
+    p.set_defaults(func=optimize, **vocabulary(p))
