@@ -7,13 +7,14 @@
     granlmp compare A.h5 B.h5 [--json]      error metrics of A against B (and an overlay plot)
     granlmp plot SERIES.h5 --out DIR        the paper's figures of a series
     granlmp summary SERIES.h5 [--json]      peak force, equipartition bead, energy attenuation, ...
+    granlmp animate RUN [--out wave.gif]    a film of the run, beads coloured by speed
     granlmp stress SCENE [--out DIR]        where integration stays right and where it breaks
     granlmp sweep SWEEP.toml --out DIR      run a sweep's points in parallel; --status DIR, --plot DIR
     granlmp optimize STUDY.toml --out DIR   minimize a summary metric over a parameter space (optuna)
     granlmp bench SCENE [--out DIR]         work-precision benchmark of LAMMPS, RK4 and DOP853
 
     run.py      scenes, deck, run, reference
-    series.py   compare, plot, summary
+    series.py   compare, plot, summary, export, animate
     studies.py  bench, stress, sweep, optimize
     common.py   the one-line parser, SCENE arguments, library terms as flags
 

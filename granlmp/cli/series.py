@@ -82,6 +82,23 @@ def export(args) -> int:
     return 0
 
 
+def animate(args) -> int:
+    from ..io.series import Series
+    from ..plots.animation import animate as animate_series
+
+    series = Series.from_h5(args.series)
+    if args.out is None:   # in the run directory: runs/het -> runs/het/wave.gif
+        source = Path(args.series)
+        out = (source if source.is_dir() else source.parent) / "wave.gif"
+    else:
+        out = Path(args.out)
+    film = animate_series(series, out, quantity=args.quantity, max_frames=args.max_frames, fps=args.fps,
+                          progress=not args.quiet)
+    print(f"wrote {film.path}: {len(film.frames)} frames of {series.n_frames}, beads coloured by {args.quantity} "
+          f"on a log scale from {film.vmin:.3g} to {film.vmax:.3g} ({'m/s' if args.quantity == 'speed' else 'J'})")
+    return 0
+
+
 def add_parsers(sub) -> None:
     from ..analysis import EQUIPARTITION_RTOL
     from ..plots import FORMATS
@@ -114,6 +131,19 @@ def add_parsers(sub) -> None:
     p.add_argument("--every", type=int, default=1, metavar="K", help="every K-th frame (default 1: all)")
     debug_option(p)
     p.set_defaults(func=export, **vocabulary(p))
+
+    p = sub.add_parser("animate", help="a film of a run: beads coloured by speed or kinetic energy, walls, the "
+                                       "time (GIF; MP4 with ffmpeg)")
+    p.add_argument("series", metavar="SERIES.h5", help="a series.h5 or its run directory")
+    p.add_argument("--out", metavar="FILE", help="wave.gif or wave.mp4 (default: RUN/wave.gif)")
+    p.add_argument("--quantity", choices=["speed", "kinetic_energy"], default="speed",
+                   help="what colours the beads (default speed, m/s; kinetic_energy in J)")
+    p.add_argument("--max-frames", type=int, default=200, metavar="N",
+                   help="frames drawn at most, evenly spaced over the run (default 200)")
+    p.add_argument("--fps", type=int, default=20, metavar="N", help="frames per second of the film (default 20)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    debug_option(p)
+    p.set_defaults(func=animate, **vocabulary(p))
 
     p = sub.add_parser("summary", help="analysis quantities of a series (peak force, equipartition, attenuation)")
     p.add_argument("series", metavar="SERIES.h5")
