@@ -107,6 +107,8 @@ def test_samples_are_the_hardness_quantiles_each_once():
     assert fastest.pick_samples([5.0] * 7) == [0]
     assert fastest.pick_samples([3.0, 1.0, 2.0, 5.0, 4.0]) == [1, 2, 0, 4, 3]
     assert fastest.pick_samples([1.0, 1.0, 2.0, 2.0]) == [0, 2]
+    # equal hardness, contact times apart (a light radius varied): the shortest and the longest join
+    assert fastest.pick_samples([1.0, 1.0, 1.0, 1.0], [7.0, 5.0, 9.0, 7.0]) == [0, 1, 2]
 
 
 @pytest.mark.parametrize("data, message", [

@@ -6,7 +6,8 @@ measurement is made on a few of them (samples) and carried to the rest:
 
 1. each point's hardness h: the heavy-bead error model's log C(T) (:mod:`granlmp.physics.timestep`), whose
    error at one dt / t_c grows with it (T = tau_end / t_ref: a larger V0 shortens the contacts in tau and
-   lengthens the run in contact times); the samples are the points at SAMPLE_QUANTILES of h;
+   lengthens the run in contact times); the samples are the points at SAMPLE_QUANTILES of h, and the points
+   of the shortest and longest t_c (a light bead's radius changes t_c, which h does not see);
 2. on each sample, the check's RK4 reference (:func:`~granlmp.studies.accuracy.reference_solution`), and for
    each fixed-step method the largest dt whose trial runs meet tol / MARGIN on the chain beads against it
    (:func:`~granlmp.studies.accuracy.choose_dt`), as dt / t_c, t_c the sample's shortest contact time;
@@ -37,7 +38,8 @@ CANDIDATES = ("rk4", "verlet", "lammps")
 #: The samples meet tol / MARGIN, so that the other points, whose error at the same dt / t_c spreads
 #: around their sample's, meet tol.
 MARGIN = 1.5
-#: The samples: the points at these quantiles of hardness (fewer where points share a hardness).
+#: The samples: the points at these quantiles of hardness (fewer where points share a hardness), and those of
+#: the shortest and longest contact time.
 SAMPLE_QUANTILES = (0.0, 0.25, 0.5, 0.75, 1.0)
 #: The integrator each candidate's dt is measured with (LAMMPS's is velocity Verlet's, to rounding).
 _MEASURED_WITH = {"rk4": "rk4", "verlet": "verlet", "lammps": "verlet"}
@@ -63,14 +65,22 @@ def contact_time(p) -> float:
     return tc
 
 
-def pick_samples(hardnesses: list[float]) -> list[int]:
-    """Positions of the samples among points of these hardnesses: those at SAMPLE_QUANTILES, each once."""
+def pick_samples(hardnesses: list[float], contact_times: list[float] | None = None) -> list[int]:
+    """Positions of the samples among points of these hardnesses: those at SAMPLE_QUANTILES, each once; and,
+    given the points' contact times, the points of the shortest and the longest among those the quantiles
+    left out (a light bead's radius changes t_c, not the model's hardness, which sees heavy beads)."""
     order = sorted(range(len(hardnesses)), key=lambda k: (hardnesses[k], k))
     picks = [order[round(q * (len(order) - 1))] for q in SAMPLE_QUANTILES]
     out: list[int] = []
     for k in picks:
         if all(hardnesses[k] != hardnesses[o] for o in out):
             out.append(k)
+    if contact_times is not None:
+        for k in (min(range(len(contact_times)), key=lambda k: (contact_times[k], k)),
+                  max(range(len(contact_times)), key=lambda k: (contact_times[k], -k))):
+            if all(not math.isclose(contact_times[k], contact_times[o], rel_tol=1e-9) or hardnesses[k] != hardnesses[o]
+                   for o in out):
+                out.append(k)
     return out
 
 
@@ -135,7 +145,7 @@ def choose_fastest(points, tol: float, log=None) -> FastestChoice:
     if not points:
         raise SettingsError("engine fastest needs at least one point")
     hard = [hardness(p, settings.tau_end) for p, settings in points]
-    samples = pick_samples(hard)
+    samples = pick_samples(hard, [contact_time(p) for p, _ in points])
     ratios: dict[str, list] = {m: [] for m in ("rk4", "verlet")}
     for n, k in enumerate(samples, start=1):
         p, settings = points[k]
