@@ -140,3 +140,14 @@ def test_citation_file_names_the_software_and_the_paper():
         pytest.skip("the source paper (../shared/seed) is not beside the checkout")
     assert seed.read_text(encoding="utf-8").startswith(f"doi:{paper['doi']}")   # the paper's own first line
     assert paper["year"] == 2023 and paper["doi"] in README.read_text()
+
+
+def test_the_mitigation_readme_is_what_its_report_writes_from_the_summary():
+    """validation/sweep_mitigation/README.md's numbers come from its summary.csv, by its report.py."""
+    import importlib.util
+
+    root = Path(__file__).parents[1] / "validation" / "sweep_mitigation"
+    spec = importlib.util.spec_from_file_location("mitigation_report", root / "report.py")
+    report = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(report)
+    assert report.report(report.load(root / "summary.csv")) == (root / "README.md").read_text(encoding="utf-8")

@@ -183,21 +183,21 @@ NOTES = """
 - **Neighbour list: `neigh_modify delay 0 every N check yes`** with N (at most 1000) such that no bead covers a
   quarter of the skin in N steps. Displacements are micrometres against a skin of 0.1 R_min, so the list of
   t = 0 is never rebuilt either way ("Neighbor list builds = 0"); checking less often only removes the
-  per-step check from "Other". The skin was measured at 0.01, 0.1 and 0.5 R_min on the 6,000-bead scene:
-  the neighbour count (13,994) and the Pair time do not change, so 0.1 R_min stays.
+  per-step check from "Other". On the 6,000-bead scene a skin of 0.01 or 0.5 R_min changed neither the
+  neighbour count nor the Pair time, so 0.1 R_min stays.
 - **No `fix enforce2d`.** Every bead starts at z = 0 with vz = 0; frictionless Hertz pairs (delz = 0) and
   in-plane walls give no z force and, with zero tangential stiffness and friction, no torque, so nothing ever
   moves a bead out of the plane and the fix only zeroes zeros each step. Without it the dump is the same bit
   for bit (tests/test_lammps.py test_enforce2d_changes_no_bit, on coupled chains with walls and on the 1D
   chain; the table's last difference column), and the Modify row loses the fix's pass over every atom's
-  v, f, omega and torque: about 10 % of the loop of the 40,000-bead chain, where those arrays no longer fit
-  in the 8 MB cache. `render_deck(..., prune=False)` keeps it.
+  v, f, omega and torque, which matters most on the 40,000-bead chain, where those arrays no longer fit
+  in the cache (the table above measures the loop with and without it). `render_deck(..., prune=False)` keeps it.
 - **MPI decks (1,000 beads or more) balance the ranks' work, not their bead counts.** Zero-overlap
   contacts that rounding places a hair inside each other cost a full force evaluation, and there are twice
   as many of them in the right half of a long box as in the left. Each bead's cost (1 + 0.4 per half of
   such a pair, from the data file's own doubles) goes into the data file, and `balance 1.0 shift x 20 1.0
-  weight var cost` moves the cut before the run: 40,001 beads on 2 ranks, loop 6.04 s (5.59-6.73) ->
-  5.63 s (5.52-5.84) (validation/mpi_balance.md). Serial decks have neither.
+  weight var cost` moves the cut before the run (validation/mpi_balance.md measures the loop of 40,001 beads
+  on 2 ranks with LAMMPS's even split and balanced: `python validation/mpi_balance.py`). Serial decks have neither.
 - **Not changed:** `fix nve` (frictionless: no torques, nve/sphere would only add work); thermo every
   n_steps / 10 with one compute (negligible: its removal did not show in the breakdown); no `atom_modify`
   (atom sorting happens at re-neighbouring, which never occurs here); material groups no longer exist

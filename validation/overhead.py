@@ -196,87 +196,66 @@ def main():
 NOTES = """
 ## Where the time went, and what was done
 
-Earlier: dump reading moved from MDAnalysis (a Python loop over atom lines, and 1 s of imports) to numpy's
-C parser (`np.loadtxt`, correctly rounded: the same doubles as MDAnalysis's float64 `additional_columns`,
-checked bit for bit by tests/test_lammps.py), and the dump lost its x y z columns (positions are x0 + u).
+Each change below was measured side by side with the code before it when it was made, on this machine,
+and leaves the series arrays bit-identical (checked on both scenes with `np.array_equal` against the arrays
+of the code before it). Their figures then are not repeated here: today's are the tables above, which this
+script measures.
 
-Then, measured side by side in one script on this machine (2 cores shared with other CPU-heavy jobs, so
-medians of repeats, range in brackets; every change leaves the series arrays bit-identical, checked on
-both scenes with `np.array_equal` against the arrays of the code before it):
-
+- **Dump reading** moved from MDAnalysis (a Python loop over atom lines, and its imports) to numpy's C parser
+  (`np.loadtxt`, correctly rounded: the same doubles as MDAnalysis's float64 `additional_columns`, checked
+  bit for bit by tests/test_lammps.py), and the dump lost its x y z columns (positions are x0 + u). Frames
+  are checked header by header, but their atom lines go to `np.loadtxt` many frames to a call. On big frames
+  the cost is the parsing of `%.17g` numbers itself; `np.fromstring(sep=" ")` and `float()` of
+  `bytes.split()` give the same doubles but were slower than `np.loadtxt`. A frame whose last line lacks its
+  newline is reported as incomplete (its last number may have been cut short) instead of read.
 - **Series building** (granlmp/physics/energies.py `MotionEnergies`, used by granlmp/engines/motion.py
   `series_from_motion`): the pair, wall and near-pair overlaps and energies are computed a block of frames
   at a time (about 2^18 contacts a block) with `np.take` along the bead axis, and the per-bead potential
   energy is summed through a (rank x bead) table of each bead's terms instead of `np.add.at`, in the order
-  `np.add.at` summed them. 6,000-bead scene: 6.6-8.7 s -> 1.1-1.6 s (the whole-array form made (1001 x
-  18,457 x 2) temporaries for the near pairs alone, 300 MB each).
-- **Dump parsing** (granlmp/io/dump/text.py): frames are still checked header by header, but their atom
-  lines go to `np.loadtxt` many frames to a call (a run of frames up to the 8 MB block). paper-homogeneous:
-  0.124 -> 0.104 s for the 801 frames (the per-call cost was a fifth); 6,000-bead frames (294 kB
-  each): no change (0.97 vs 0.94 s per 40 MB), since there the cost is the parsing of `%.17g` numbers
-  itself, about 140 ns each. `np.fromstring(sep=" ")` and `float()` of `bytes.split()` give the same
-  doubles but are 20-40 % slower than `np.loadtxt`, so they were dropped. A frame whose last line lacks
-  its newline is now reported as incomplete (its last number may have been cut short) instead of read.
+  `np.add.at` summed them (the whole-array form made (frames x near pairs x 2) temporaries of hundreds of
+  MB on the 6,000-bead scene). The blocks go to a thread pool (numpy releases the GIL in them; the blocks
+  write disjoint frames, so the numbers are the same), and only the near pairs the beads' moves could
+  close are searched for unmodelled contacts.
 - **Parsing while LAMMPS runs** (`DumpFollower`, granlmp/io/dump/follower.py, started by `run_deck`
   (granlmp/engines/lammps/session.py) and `LammpsWorker.run` (granlmp/engines/lammps/worker.py) for
   `granlmp run` when the dump will hold at least 2 million numbers, so never for the paper's scenes or
-  sweep points): a thread parses the frames that the next frame's `ITEM: TIMESTEP` shows complete;
-  the last frame, or all of them should the thread fail, is read after the run. 6,000-bead scene at
-  tau_end 25 (the same 294 MB dump, in-process `run_lammps`, alternating, 2 pairs):
-  - with a core free: 32.1 s with the thread (4.0 s after the loop) against 44.0 s without
-    (15.8 s after the loop): the parse is hidden.
-  - with both cores busy (other jobs), the first version of the thread made things worse: 54.8 s
-    (49.1-60.6) against 47.1 s (45.0-49.3), the loop itself slowing by 20 s. So the thread now parses
-    only while /proc/stat shows an idle core (counting its own use), and otherwise waits and leaves the
-    frames to after the run: busy machine 48.8 s against 45.7 s (one pair; the loop 31.3 vs 29.7 s).
+  sweep points): a thread parses the frames that the next frame's `ITEM: TIMESTEP` shows complete, and
+  computes their contact energies (a frame's numbers do not depend on when or in which block it is
+  computed; tests/test_lammps.py checks the series bit for bit against the one rebuilt from the finished
+  dump); the last frames, or all of them should the thread fail, are read after the run. With a core free
+  the parse is hidden; with both cores busy a first version slowed the loop by more than it hid, so the
+  thread parses only while /proc/stat shows an idle core (counting its own use), and otherwise leaves the
+  frames to after the run.
 - **LAMMPS in a process free of numpy** (`LammpsWorker`, granlmp/engines/lammps/worker.py). The same deck
-  through the same lammps module spends 1.97 s in LAMMPS's Output row in a process that has imported numpy
-  and 1.53 s in one that has not (2,000 steps of the 6,000-bead scene, a frame every 10 steps;
-  validation/printf_check.md, `python validation/printf_check.py`). Loading numpy's bundled libquadmath
-  alone does it: its constructor registers printf handlers for `%f %e %g`, after which glibc formats every
-  number on its slow path. So a run with a text dump of 4 million numbers or more goes through a worker
-  process that imports only the standard library, granlmp.engines.lammps.session and .worker (granlmp's
-  package imports are lazy) and the lammps module; it starts while the deck renders, reports progress,
-  errors and the energy guard as the in-process run does, dies with its parent (`PR_SET_PDEATHSIG`) and
-  writes the same dump bit for bit (tests/test_lammps.py, tests/test_guards.py). Smaller runs stay
-  in-process, where the lammps module stays loaded from run to run: a worker costs about 0.2 s to start, the
-  printf handlers about 45 ns a dump number. The 6,000-bead run: 33.9 s -> 28.3 s (1.41x -> 1.19x).
-- **The measurement itself.** Until this version the script ran `granlmp` and `lmp` found on PATH; on this
-  machine those were pyenv shims running another environment's, older, copy of granlmp. It now runs the
-  entry points beside the Python that runs it (validation/deck_choices.py too).
-- **Series building on two threads**: `MotionEnergies.extend` (granlmp/physics/energies.py) hands its frame
-  blocks to a thread pool (numpy releases the GIL in them; the blocks write disjoint frames, so the numbers
-  are the same). `granlmp.physics.timestep.contact_times` (which the energy guard's check interval needs)
-  groups the contacts with numpy instead of a Python loop.
-- **Contact energies while LAMMPS runs**: the follower's thread, which is idle two thirds of the loop, also
-  computes the contact energies of the frames it has parsed (`granlmp.physics.energies.MotionEnergies`: a
-  frame's numbers do not depend on when or in which block it is computed; tests/test_lammps.py checks the
-  series bit for bit against the one rebuilt from the finished dump). After the loop only the last frames
-  are left: the 6,000-bead run 28.6 s -> 27.8 s (1.22x -> 1.17x, medians of 5).
-- **Deck rendering** (granlmp/engines/lammps/deck.py): the Jinja2 environment and templates are compiled once per
-  process (`functools.lru_cache`): 22 ms -> 4 ms a deck (paper-homogeneous, median of 20). It matters
-  for sweeps, not here.
-- **series.h5**: left contiguous and uncompressed. On the 6,000-bead arrays (400 MB, mostly exact
-  zeros ahead of the wave) contiguous took 0.69-0.86 s, gzip level 1 0.99 s (9 MB), lzf 2.1 s (17 MB):
-  compression does not save time, though gzip 1 would save disk.
+  through the same lammps module spends longer in LAMMPS's Output row in a process that has imported numpy
+  (validation/printf_check.md, `python validation/printf_check.py`, measures both). Loading numpy's bundled
+  libquadmath alone does it: its constructor registers printf handlers for `%f %e %g`, after which glibc
+  formats every number on its slow path. So a run with a text dump of 4 million numbers or more goes
+  through a worker process that imports only the standard library, granlmp.engines.lammps.session and
+  .worker (granlmp's package imports are lazy) and the lammps module; it starts while the deck renders,
+  reports progress, errors and the energy guard as the in-process run does, dies with its parent
+  (`PR_SET_PDEATHSIG`) and writes the same dump bit for bit (tests/test_lammps.py, tests/test_guards.py).
+  Smaller runs stay in-process, where the lammps module stays loaded from run to run and no worker has to
+  start.
+- **The measurement itself.** The script once ran `granlmp` and `lmp` found on PATH; on this machine those
+  were pyenv shims running another environment's, older, copy of granlmp. It runs the entry points beside
+  the Python that runs it (validation/deck_choices.py too).
+- **Deck rendering** (granlmp/engines/lammps/deck.py): the Jinja2 environment and templates are compiled
+  once per process (`functools.lru_cache`). It matters for sweeps, not here.
+- **series.h5**: left contiguous and uncompressed: on the 6,000-bead arrays (mostly exact zeros ahead of the
+  wave) gzip and lzf took longer to write than the contiguous file, though gzip would save disk.
 
-With `--binary-dump` the 6,000-bead run takes half the time (LAMMPS spends two thirds of its text-dump loop
-formatting `%.17g` numbers, and nothing is left to parse), but its ratio to bare `lmp` is larger, because
-bare `lmp` of the binary deck is as much faster and granlmp's fixed costs (series, series.h5, start-up,
-deck) stay. That is not the default output, and the target is met with the default text dump.
+With `--binary-dump` a big run takes far less time (LAMMPS spends most of its text-dump loop formatting
+`%.17g` numbers, and nothing is left to parse), but its ratio to bare `lmp` is larger, because bare `lmp`
+of the binary deck is as much faster and granlmp's fixed costs (series, series.h5, start-up, deck) stay.
 
 What is left of the text run's time over bare `lmp` is in the stages column: the loop is slower than bare
-`lmp`'s whole run while the follower parses beside it (the two cores share the 8 MB cache and the memory
-bus), then series.h5 (its time varies from run to run with the page cache, not with h5py), the rest of
-the series (kinetic energies, wall forces, the last frames' contact energies), the deck, and Python's
-start-up and imports. Less of it needs less text to parse: a faster exact decimal parser (an
-Eisel-Lemire conversion compiled with numba, with its own bit-exactness tests), or frames taken from the
-running instance with the dump kept only as the contract's record.
-
-Whether a change of granlmp itself moved these numbers is seen only side by side on one machine: the ratios
-above also move with the machine (how fast its LAMMPS steps, how fast its disk takes series.h5).
-validation/overhead_versions.py times `granlmp run` of two installed versions alternating
-(validation/overhead_versions.md).
+`lmp`'s whole run while the follower parses beside it (the two cores share the cache and the memory bus),
+then series.h5 (its time varies from run to run with the page cache, not with h5py), the rest of the series
+(kinetic energies, wall forces, the last frames' contact energies), the deck, and Python's start-up and
+imports. Less of it needs less text to parse: a faster exact decimal parser (an Eisel-Lemire conversion
+compiled with numba, with its own bit-exactness tests), or frames taken from the running instance with the
+dump kept only as the contract's record.
 """
 
 

@@ -149,13 +149,13 @@ NOTES = """What limited the 2-rank speed-up of the coupled chains, and what was 
 
 - Uneven pair work. The beads touch at t = 0 with zero overlap, so whether a pair counts as touching
   (distance below the sum of the radii, and then costs a full force evaluation) is decided by the rounding
-  of its positions: 13,347 of the 46,667 pairs in the left half of the box and 25,710 of the 46,665 in the
-  right half, where the coordinates are larger. With LAMMPS's even split the ranks own 20,000 beads each
-  but their Pair times differ by 1.2 s, the faster one waiting in Comm. MPI decks of 1,000 beads or more
+  of its positions, and about twice as many pairs touch in the right half of the box, where the coordinates
+  are larger, as in the left (mpi_balance.md counts them). With LAMMPS's even split the ranks own as many
+  beads each but their Pair times differ, the faster one waiting in Comm. MPI decks of 1,000 beads or more
   therefore weigh each bead 1 + 0.4 per half of a touching pair (granlmp/engines/lammps/balance.py
   `bead_costs`, LAMMPS's own test repeated on the data file's doubles) and run `balance 1.0 shift x 20 1.0 weight var cost` before
-  the run: there, loop 6.04 s (5.59-6.73) with the even split and 5.63 s (5.52-5.84) balanced, against
-  9.97 s serial. The series stays the serial one to 1e-10 (tests/test_mpi.py).
+  the run (mpi_balance.md: the loop with the even split, balanced, and serial). The series stays the serial
+  one to 1e-10 (tests/test_mpi.py).
 - Shared memory bandwidth. The per-atom fixes (nve, the wall fixes) are streaming loops, and on 2 ranks
   each takes more than half the serial Modify time: both cores share one 8 MB L3 and one memory bus.
 - The wall fixes' `contacts` arrays, which give every bead's wall force for the dump, are rewritten every
