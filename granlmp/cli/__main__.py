@@ -4,4 +4,5 @@ import sys
 
 from . import main
 
-sys.exit(main())
+if __name__ == "__main__":   # imported (by the API reference's builder, say), it runs nothing
+    sys.exit(main())

@@ -1,5 +1,7 @@
 """The model layer: what is simulated, described and validated, with no physics computed and no engine known.
 
+Its modules::
+
     materials   Material, BeadKind (SI units)
     layouts     Layout (where beads sit, what each is): ChannelLayout (N chains, the paper's channel),
                 HexagonalLayout, ListedLayout (a bead list); Bead, Wall, Segment, Intruder

@@ -43,17 +43,17 @@ class MotionEnergies:
     array, operation for operation, but without its (n_frames, n_contacts, 2) temporaries: a block of
     frames holds about ``block_elements`` contacts.
 
-    Results (:meth:`result`)
-    -------
-    pair_energy : (n_frames, n_pairs) J
-    wall_energy : (n_frames, n_wall_contacts) J
-    potential : (n_frames, n_beads) J
-        Per bead: half of each of its pairs' energy plus its wall contacts' energy, summed in the
-        order ``np.add.at`` over pair_i, then pair_j, then wall_bead would sum them.
-    closing : (n_near,) m
-        The largest overlap over frames of each near, non-network pair that the beads' moves could bring
-        into contact (:meth:`~granlmp.physics.network.ContactNetwork.near_reachable`), -inf for the others
-        (which stay apart).
+    What :meth:`result` returns::
+
+        pair_energy : (n_frames, n_pairs) J
+        wall_energy : (n_frames, n_wall_contacts) J
+        potential : (n_frames, n_beads) J
+            Per bead: half of each of its pairs' energy plus its wall contacts' energy, summed in the
+            order ``np.add.at`` over pair_i, then pair_j, then wall_bead would sum them.
+        closing : (n_near,) m
+            The largest overlap over frames of each near, non-network pair that the beads' moves could bring
+            into contact (:meth:`~granlmp.physics.network.ContactNetwork.near_reachable`), -inf for the others
+            (which stay apart).
     """
 
     def __init__(self, prepared, n_frames: int, block_elements: int = 1 << 18):

@@ -21,10 +21,10 @@ TOUCH_RTOL = 1e-9
 
 @dataclass(frozen=True, eq=False)
 class ContactNetwork:
-    """Touching pairs and bead-wall contacts, with their Hertz coefficients.
+    """Touching pairs and bead-wall contacts, with their Hertz coefficients: n_p pairs, n_w wall contacts;
+    bead numbers are 0-based positions in ``scene.beads``.
 
-    Attributes (n_p pairs, n_w wall contacts; bead numbers are 0-based
-    positions in ``scene.beads``)
+    Attributes
     ----------
     pair_i, pair_j : int array (n_p,)
         The two beads of each pair, pair_i < pair_j.

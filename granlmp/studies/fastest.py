@@ -12,8 +12,8 @@ measurement is made on a few of them (samples) and carried to the rest:
    each fixed-step method the largest dt whose trial runs meet tol / MARGIN on the chain beads against it
    (:func:`~granlmp.studies.accuracy.choose_dt`), as dt / t_c, t_c the sample's shortest contact time;
 3. each point's dt / t_c is its sample's, or, between samples, the smaller of the two around it (the model's
-   order of hardness, not its numbers: on the paper scene it predicts an 8x smaller Verlet dt at V0_bar
-   5.75e-4 than at 1e-4, where trials measure 4.5x), times its own t_c;
+   order of hardness, not its numbers: its dt falls faster with V0 than the trials' do, and
+   validation/bench_fastest.md lists the samples' measured dt / t_c), times its own t_c;
 4. each engine's cost over the points, steps x contacts x its cost per contact and step
    (:data:`~granlmp.studies.accuracy.COST_S`, validation/bench_kernels.md), and the cheapest engine.
 

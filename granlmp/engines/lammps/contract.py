@@ -32,7 +32,7 @@ DUMP_VARIABLE = "dump_file"
 KE_RATIO_VARIABLE = "ke_ratio"
 
 # ----- fix and compute ids
-#: The energy guard: ``fix GUARD_FIX all halt ... v_ke_ratio > limit error soft``.
+#: The energy guard: ``fix GUARD_FIX all halt … v_ke_ratio > limit error soft``.
 GUARD_FIX = "guard"
 #: Displacements from t = 0: ``compute DISPLACEMENT all displace/atom``.
 DISPLACEMENT_COMPUTE = "u"
@@ -58,7 +58,7 @@ def wall_fix_id(wall: str, material: str | None = None) -> str:
 
 def wall_force_column(fix_id: str, axis: str) -> str:
     """The dump column of a wall fix's force on each bead along its normal ``axis`` ('x' or 'y'):
-    ``f_ID[2]`` or ``f_ID[3]`` of ``fix wall/gran ... contacts``."""
+    ``f_ID[2]`` or ``f_ID[3]`` of ``fix wall/gran … contacts``."""
     return f"f_{fix_id}[{2 if axis == 'x' else 3}]"
 
 

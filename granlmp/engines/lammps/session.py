@@ -99,7 +99,7 @@ class LammpsSession:
 
 
 class GuardHalt(GranlmpError):
-    """The deck's energy guard (``fix guard ... halt``) stopped the run.
+    """The deck's energy guard (``fix guard … halt``) stopped the run.
 
     Attributes: ``step`` reached, ``time_s`` of that step, ``ke_ratio`` (kinetic energy / E0 there).
     """

@@ -239,6 +239,8 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, executor: cf.Executor 
     progress : bool
         A progress bar on stderr (done / failed / remaining, ETA).
 
+    Notes
+    -----
     A KeyboardInterrupt stops the sweep: points not started are not run,
     the default pool's running points are stopped (they stay unfinished),
     the summary of what finished is written, and the report says so.
