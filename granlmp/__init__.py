@@ -4,11 +4,11 @@ The layers, a folder each (ARCHITECTURE.md draws them)::
 
     model     what is simulated: materials, layouts, scenes, run settings, presets, units
     physics   the contact law, the prepared scene, energies, timesteps, guards
-    engines   one interface and registry: lammps (deck, run), rk4 and dop853 (the reference solver)
-    io        run directories, atomic writes, dumps, series.h5
+    engines   one interface and registry: lammps (deck, run), rk4, verlet and dop853 (the reference solver)
+    io        run directories, atomic writes, dumps, series.h5, export
     analysis  summary quantities, comparison
-    studies   bench, stress, sweep
-    plots     figures
+    studies   accuracy (dt by measurement, checks), fastest, optimize, bench, stress, sweep
+    plots     figures, films
     cli       the granlmp command
 
 Quick start::

@@ -4,7 +4,7 @@ A run's error is measured on its own scene rather than modelled from others. The
 velocity Verlet integrates the same equations with LAMMPS's integrator and reproduces LAMMPS's trajectory
 to rounding (about 1e-9 V0 to tau 100, tests/test_engines_agree.py), so its error against an accurate
 solution at a trial dt *is* LAMMPS's error at that dt, at about a sixth of a LAMMPS loop's cost
-(validation/bench_kernels.md: 6.7 against 40 ns per contact and step).
+(validation/bench_kernels.md: 5.5 against 34 ns per contact and step).
 
     reference_solution   RK4 on the run's frames, at a dt whose own error on the chain beads (Richardson:
                          RK4's error goes as dt^p, so that of v(dt) is about |v(dt) - v(2 dt)| / (2^p - 1))
@@ -63,7 +63,7 @@ RK4_FIRST_TRIAL = 4.0
 RK4_STEPS_PER_CONTACT = 360
 #: Costs per contact and step, seconds (validation/bench_kernels.md, the paper scene's medians):
 #: RK4 (four right-hand sides), velocity Verlet, and LAMMPS's loop.
-COST_S = {"rk4": 4 * 9.3e-9, "verlet": 6.7e-9, "lammps": 40.2e-9}
+COST_S = {"rk4": 4 * 5.0e-9, "verlet": 5.5e-9, "lammps": 34.1e-9}
 #: A check estimated at more than this share of the run's LAMMPS loop, and at more than CHECK_FREE_S,
 #: is skipped unless asked for.
 CHECK_MAX_SHARE = 2.0
