@@ -73,3 +73,26 @@ def test_bad_export_requests_are_one_line_errors(run_dir, tmp_path, capsys):
         export(series, tmp_path / "x.dat")
     assert main(["export", str(run_dir), "--every", "0", "--out", str(tmp_path / "y.lammpstrj")]) == 2
     assert "every must be a whole number >= 1" in capsys.readouterr().err
+
+
+def test_h5md_holds_float64_si(run_dir, tmp_path):
+    import h5py
+    from MDAnalysis.coordinates.H5MD import H5MDReader
+
+    series = Series.from_h5(run_dir)
+    assert main(["export", str(run_dir), "--format", "h5md", "--out", str(tmp_path / "wave.h5md")]) == 0
+    x0, y0 = series.prepared.position.T
+    with h5py.File(tmp_path / "wave.h5md", "r") as f:
+        assert list(f["h5md"].attrs["version"]) == [1, 1]
+        position = f["particles/beads/position/value"]
+        assert position.dtype == np.float64 and position.attrs["unit"] == "m"
+        np.testing.assert_array_equal(position[29, :, 0], x0 + series.ux[29])   # to the last bit
+        np.testing.assert_array_equal(f["particles/beads/velocity/value"][29, :, 1], series.vy[29])
+        np.testing.assert_array_equal(f["particles/beads/radius"][()], series.prepared.radius)
+        np.testing.assert_array_equal(f["particles/beads/position/time"][()], series.time_s)
+        assert f["particles/beads/velocity/value"].attrs["unit"] == "m s-1"
+        assert [b.decode() for b in f["particles/beads/box"].attrs["boundary"]] == ["none"] * 3
+    # MDAnalysis 2.11's H5MD reader knows lengths in Angstrom, nm, pm and fm only, and refuses SI metres even
+    # unconverted: its users take the lammpstrj or extxyz export (the module docstring says so)
+    with pytest.raises(RuntimeError, match="unit 'm' is not recognized"):
+        H5MDReader(str(tmp_path / "wave.h5md"), convert_units=False)

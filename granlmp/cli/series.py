@@ -126,7 +126,8 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("export", help="a series as a trajectory MDAnalysis, OVITO or VMD open (positions x0 + u, "
                                       "velocities, radii; SI)")
     p.add_argument("series", metavar="SERIES.h5", help="a series.h5 or its run directory")
-    p.add_argument("--format", choices=list(EXPORT_FORMATS), help="lammpstrj (a LAMMPS dump, the default) or extxyz")
+    p.add_argument("--format", choices=list(EXPORT_FORMATS),
+                   help="lammpstrj (a LAMMPS dump, the default), extxyz or h5md (float64, SI units)")
     p.add_argument("--out", metavar="FILE", help="the file to write (default: beside the series, by the format)")
     p.add_argument("--every", type=int, default=1, metavar="K", help="every K-th frame (default 1: all)")
     debug_option(p)

@@ -1,4 +1,4 @@
-"""A series as a trajectory other tools open: a LAMMPS dump (``lammpstrj``) or extended XYZ (``extxyz``).
+"""A series as a trajectory other tools open: a LAMMPS dump (``lammpstrj``), extended XYZ (``extxyz``) or H5MD.
 
 The run's own dump holds velocities only (the deck leaves positions out: validation/deck_choices.md), so
 MDAnalysis finds no coordinates in it and OVITO no positions. An export rebuilds the positions as
@@ -10,6 +10,12 @@ goes below 0.
 Units are SI throughout: positions and radii in m, velocities in m/s; the frame's time in s is the
 ``ITEM: TIMESTEP`` step times dt (lammpstrj) or ``Time`` (extxyz). Bead types number the scene's kinds
 from 1 in the order of its ``[kinds]`` tables. The file is written atomically.
+
+H5MD (https://www.nongnu.org/h5md/, version 1.1) is written with h5py, in float64 with the units as
+attributes (m, m s-1, s, kg): ``particles/beads/{position, velocity}/{step, time, value}``, the time-
+independent ``species`` (the bead type), ``mass`` and ``radius``, and a box without periodic boundaries.
+It serves h5py and H5MD readers that take SI units; MDAnalysis's H5MD reader (2.11) knows lengths in
+Angstrom, nm, pm and fm only and refuses metres, so MDAnalysis users take the lammpstrj or extxyz export.
 """
 
 from __future__ import annotations
@@ -23,7 +29,7 @@ if TYPE_CHECKING:   # numpy is imported where it is used: the command line's par
     import numpy as np
 
 #: The formats and their file suffixes.
-FORMATS = {"lammpstrj": ".lammpstrj", "extxyz": ".extxyz"}
+FORMATS = {"lammpstrj": ".lammpstrj", "extxyz": ".extxyz", "h5md": ".h5md"}
 
 
 def positions(series) -> tuple[np.ndarray, np.ndarray]:
@@ -54,6 +60,10 @@ def export(series, path: str | Path, fmt: str | None = None, every: int = 1) -> 
     # MDAnalysis reads a dump's coordinates relative to the box's lower corner: it sits at the origin, so that
     # the positions read are granlmp's, unless a bead centre goes below 0 (a striker placed before x = 0)
     box = (min(0.0, float(x.min())), float(x.max()) + margin, min(0.0, float(y.min())), float(y.max()) + margin)
+    if fmt == "h5md":
+        with atomic_path(path) as tmp:
+            _h5md(series, tmp, list(frames), x, y, types)
+        return path
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
         write = _lammpstrj if fmt == "lammpstrj" else _extxyz
         for n in frames:
@@ -81,3 +91,35 @@ def _extxyz(series, n, x, y, types, kinds, radius, box) -> str:
     rows = "\n".join(f"{kinds[t - 1]} {xi:.17g} {yi:.17g} 0 {vx:.17g} {vy:.17g} 0 {r:.17g}"
                      for t, xi, yi, vx, vy, r in zip(types, x, y, series.vx[n], series.vy[n], radius))
     return f"{len(x)}\n{head}\n{rows}\n"
+
+
+def _h5md(series, path, frames: list, x, y, types) -> None:
+    """The frames as H5MD 1.1 (module docstring)."""
+    import h5py
+    import numpy as np
+
+    from .. import __version__
+
+    p = series.prepared
+    n = np.asarray(frames)
+    steps = n * series.frame_stride
+    zeros = np.zeros((len(n), p.n_beads))
+    with h5py.File(path, "w") as f:
+        h5md = f.create_group("h5md")
+        h5md.attrs["version"] = np.array([1, 1], dtype=np.int32)
+        h5md.create_group("author").attrs["name"] = "granlmp"
+        creator = h5md.create_group("creator")
+        creator.attrs["name"], creator.attrs["version"] = "granlmp", __version__
+        beads = f.create_group("particles/beads")
+        box = beads.create_group("box")
+        box.attrs["dimension"] = np.int32(3)
+        box.attrs["boundary"] = np.array([b"none"] * 3, dtype="S4")
+        for name, columns, unit in (("position", (x[n], y[n]), "m"),
+                                    ("velocity", (series.vx[n], series.vy[n]), "m s-1")):
+            g = beads.create_group(name)
+            g.create_dataset("step", data=steps.astype(np.int64))
+            g.create_dataset("time", data=np.asarray(series.time_s)[n]).attrs["unit"] = "s"
+            g.create_dataset("value", data=np.stack([*columns, zeros], axis=-1)).attrs["unit"] = unit
+        beads.create_dataset("species", data=types.astype(np.int32))
+        beads.create_dataset("mass", data=p.mass).attrs["unit"] = "kg"
+        beads.create_dataset("radius", data=p.radius).attrs["unit"] = "m"
