@@ -63,3 +63,29 @@ def test_the_readme_xarray_example_runs(written):
     exec(code.replace("runs/het/series.h5", str(path)), scope)
     np.testing.assert_array_equal(scope["ds"]["vx"].sel(tau=slice(10, 15)).isel(bead=0).values,
                                   series.vx[(series.tau >= 10) & (series.tau <= 15), 0])
+
+
+def test_a_compressed_series_is_the_same_series_and_a_small_one_stays_plain(tmp_path):
+    """Compression is lossless (every dataset read back equal) and chunked by whole frames; the paper's 4 MB
+    series are far below COMPRESS_ABOVE_BYTES and are written plain by default."""
+    import h5py
+    import numpy as np
+
+    from granlmp import RunSettings, get_engine, preset
+    from granlmp.io.series import COMPRESS_ABOVE_BYTES, Series
+
+    series = get_engine("rk4").run(preset("paper-heterogeneous"), None, RunSettings(tau_end=400.0, dt_tau=0.05),
+                                   progress=False)
+    assert series.nbytes < COMPRESS_ABOVE_BYTES
+    series.to_h5(tmp_path / "plain.h5")
+    series.to_h5(tmp_path / "gzip.h5", compress=True)
+    with h5py.File(tmp_path / "plain.h5") as plain, h5py.File(tmp_path / "gzip.h5") as packed:
+        assert plain["series/vx"].compression is None
+        vx = packed["series/vx"]
+        assert vx.compression == "gzip" and vx.shuffle and vx.chunks[1] == vx.shape[1]
+        names = []
+        plain.visititems(lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset) else None)
+        for name in names:
+            np.testing.assert_array_equal(plain[name][()], packed[name][()])
+    back = Series.from_h5(tmp_path / "gzip.h5")
+    np.testing.assert_array_equal(back.pair_energy, series.pair_energy)

@@ -145,13 +145,25 @@ class Series:
     def n_frames(self) -> int:
         return len(self.time_s)
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the per-frame arrays (what series.h5 holds, but for its few per-bead and contact tables)."""
+        arrays = [self.vx, self.vy, self.ux, self.uy, self.pair_energy, self.wall_energy, self.potential_energy,
+                  self.kinetic_energy, *self.wall_force.values()]
+        return int(sum(np.asarray(a).nbytes for a in arrays))
+
     def bead(self, chain: int, index: int) -> int:
         """Column of bead ``index`` (1-based) of ``chain``."""
         return self.prepared.bead_position(chain, index)
 
     # ----- HDF5
-    def to_h5(self, path: str | Path) -> Path:
-        """Write ``series.h5`` atomically (temporary name, then rename)."""
+    def to_h5(self, path: str | Path, compress: bool | None = None) -> Path:
+        """Write ``series.h5`` atomically (temporary name, then rename).
+
+        ``compress``: the big per-frame datasets chunked by blocks of frames and compressed (gzip level 1 with
+        the shuffle filter, which every HDF5 and netCDF tool reads); default: when the series holds more than
+        COMPRESS_ABOVE_BYTES (:data:`COMPRESS_ABOVE_BYTES`). Lossless: the same numbers either way.
+        """
         import h5py
 
         from .. import __version__
@@ -159,6 +171,8 @@ class Series:
         path = Path(path)
         p = self.prepared
         network = p.network
+        if compress is None:
+            compress = self.nbytes > COMPRESS_ABOVE_BYTES
         start = time.perf_counter()
         with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
             f.attrs.update({
@@ -190,11 +204,11 @@ class Series:
             data["beads/kind"] = np.array([b.kind for b in p.beads], dtype=h5py.string_dtype())
             if self.dissipated_energy is not None:
                 data["series/dissipated_energy"] = self.dissipated_energy
-            datasets = {name: _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name))
+            datasets = {name: _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name), compress)
                         for name, array in data.items()}
             for wall, array in self.wall_force.items():
                 name = f"series/wall_force/{wall}"
-                datasets[name] = _dataset(f, name, array, "N", DESCRIPTIONS["series/wall_force"])
+                datasets[name] = _dataset(f, name, array, "N", DESCRIPTIONS["series/wall_force"], compress)
             _dimension_scales(f, datasets, p.n_beads, network.n_pairs, network.n_wall_contacts)
         self.timings["write_s"] = time.perf_counter() - start
         return path
@@ -269,8 +283,25 @@ def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_cont
                 obj.dims[1].attach_scale(scales[{"pair_energy": "pair", "wall_energy": "wall_contact"}.get(leaf, "bead")])
 
 
-def _dataset(f, name: str, array, units: str, description: str | None):
-    d = f.create_dataset(name, data=np.asarray(array))
+#: A series above this many bytes is written compressed unless told otherwise (Series.to_h5). On a big series
+#: compression takes the file to a few percent of its size, at a longer write and a read several times as
+#: long (validation/series_compression.md, ``python validation/series_compression.py``); the paper's 4 MB
+#: series stay as they are.
+COMPRESS_ABOVE_BYTES = 100e6
+#: Compressed datasets are chunked by blocks of whole frames of about this many bytes; those smaller than
+#: COMPRESS_FROM_BYTES stay plain (a chunk's overhead is worth it only beyond).
+CHUNK_BYTES = 1 << 20
+COMPRESS_FROM_BYTES = 1 << 16
+
+
+def _dataset(f, name: str, array, units: str, description: str | None, compress: bool = False):
+    array = np.asarray(array)
+    options = {}
+    if compress and array.ndim == 2 and array.nbytes >= COMPRESS_FROM_BYTES:
+        frames = max(1, min(array.shape[0], CHUNK_BYTES // max(1, array.shape[1] * array.itemsize)))
+        options = {"chunks": (frames, array.shape[1]), "compression": "gzip", "compression_opts": 1,
+                   "shuffle": True}
+    d = f.create_dataset(name, data=array, **options)
     d.attrs["units"] = units
     if description:
         d.attrs["description"] = description
