@@ -23,8 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import random
 import statistics
 import subprocess
@@ -47,16 +45,6 @@ def sweep_text(side: int, tau_end: float, tol: float, keep_series: bool) -> str:
             f'keep_series = {"true" if keep_series else "false"}\n'
             f'[run]\ntau_end = {tau_end}\ntol = {tol}\nframe_every_tau = 0.5\n'
             f'[[grid]]\nv0_bar = {v0}\n"materials.steel.youngs_modulus_pa" = {e}\n')
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def check_points(sweep, samples: set[int], n: int, tol: float) -> list[dict]:
@@ -153,6 +141,8 @@ def main() -> None:
 
 
 def write_report(args, sweep, lines, load_s, wall, results, disk, summary_s, checked, sample_rows, plot) -> None:
+    from granlmp.machine import machine_text
+
     n = len(results)
     engines = sorted({r["engine"] for r in results})
     run_sum = sum(r["run_time_s"] for r in results)
@@ -164,7 +154,7 @@ def write_report(args, sweep, lines, load_s, wall, results, disk, summary_s, che
     out = [
         "# Ten thousand points: a sweep with engine fastest",
         "",
-        f"Written by `{command}`; {os.cpu_count()} cores, {cpu_model()}; Python {platform.python_version()}. "
+        f"Written by `{command}`; {machine_text()}. "
         "The cores are shared with other work: wall times vary by 10-20 % from run to run.",
         "",
         f"The sweep: {n} variants of `paper-heterogeneous` (V0_bar 1e-4 to 5e-4 by Young's modulus 180 to 230 "
