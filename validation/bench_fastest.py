@@ -117,7 +117,7 @@ def main() -> None:
         summary_s = time.perf_counter() - start
         start = time.perf_counter()
         figure = plot_sweep(out, "peak_force_n", "excitation.v0_bar", "materials.steel.youngs_modulus_pa",
-                            path=HERE / "figures" / "bench_fastest_peak_force.png")
+                            path=args.out.parent / "figures" / f"{args.out.stem}_peak_force.png")
         plot_s = time.perf_counter() - start
         states = [row["state"] for row in summary_rows(out)[1]]
         if states.count("done") != len(sweep.points):
