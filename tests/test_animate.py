@@ -68,6 +68,14 @@ def test_mp4_is_written_with_ffmpeg_or_says_how_to_get_it(run_dir, tmp_path):
     if animation._ffmpeg_ready():
         film = animation.animate(series, tmp_path / "wave.mp4", max_frames=10, progress=False)
         assert film.path.read_bytes()[4:8] == b"ftyp"   # an MP4 container
+        try:
+            import imageio_ffmpeg
+        except ImportError:
+            return
+        frames = imageio_ffmpeg.read_frames(str(film.path))
+        meta = next(frames)
+        assert sum(1 for _ in frames) == len(film.frames)   # every frame, decoded back
+        assert meta["size"][0] >= film.size[0] and meta["size"][1] >= film.size[1]   # (padded to even sizes)
     else:
         with pytest.raises(GranlmpError, match="needs ffmpeg.*imageio-ffmpeg"):
             animation.animate(series, tmp_path / "wave.mp4", progress=False)

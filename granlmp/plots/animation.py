@@ -4,7 +4,8 @@ time stamp (``granlmp animate RUN --out wave.gif``).
 Bead displacements are micrometres on millimetre beads, so the beads hardly move on screen; the colour shows
 the wave. It is on a log scale from 1e-3 of the run's largest value (a pulse that spreads over the channel
 loses speed quickly, and a linear scale would show only its first beads), in m/s or J. A GIF is written with
-Pillow (matplotlib's own dependency); an MP4 needs ffmpeg (on PATH, or ``pip install imageio-ffmpeg``).
+Pillow (matplotlib's own dependency); an MP4 needs ffmpeg (on PATH, or ``pip install ".[animate]"``, which
+brings imageio-ffmpeg's).
 At most ``max_frames`` frames are drawn, evenly spaced over the run.
 """
 
@@ -76,7 +77,8 @@ def animate(series, path: str | Path, *, quantity: str = "speed", max_frames: in
             raise GranlmpError(f"{name} must be a whole number >= {least}, got {value!r}")
     mp4 = path.suffix.lower() == ".mp4"
     if mp4 and not _ffmpeg_ready():
-        raise GranlmpError("an MP4 needs ffmpeg, which is not on PATH: pip install imageio-ffmpeg, or write a .gif")
+        raise GranlmpError('an MP4 needs ffmpeg, which is not on PATH: pip install ".[animate]" (imageio-ffmpeg), '
+                           "or write a .gif")
     label, unit, values_of = QUANTITIES[quantity]
     values = values_of(series)
     step = max(1, math.ceil(series.n_frames / max_frames))
