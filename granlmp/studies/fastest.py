@@ -67,8 +67,9 @@ def contact_time(p) -> float:
 
 def pick_samples(hardnesses: list[float], contact_times: list[float] | None = None) -> list[int]:
     """Positions of the samples among points of these hardnesses: those at SAMPLE_QUANTILES, each once; and,
-    given the points' contact times, the points of the shortest and the longest among those the quantiles
-    left out (a light bead's radius changes t_c, not the model's hardness, which sees heavy beads)."""
+    given the points' contact times, the points of the shortest and of the longest, unless a sample of that
+    contact time and hardness is in already (a light bead's radius changes t_c, not the model's hardness,
+    which sees heavy beads)."""
     order = sorted(range(len(hardnesses)), key=lambda k: (hardnesses[k], k))
     picks = [order[round(q * (len(order) - 1))] for q in SAMPLE_QUANTILES]
     out: list[int] = []
@@ -78,8 +79,8 @@ def pick_samples(hardnesses: list[float], contact_times: list[float] | None = No
     if contact_times is not None:
         for k in (min(range(len(contact_times)), key=lambda k: (contact_times[k], k)),
                   max(range(len(contact_times)), key=lambda k: (contact_times[k], -k))):
-            if all(not math.isclose(contact_times[k], contact_times[o], rel_tol=1e-9) or hardnesses[k] != hardnesses[o]
-                   for o in out):
+            if all(not math.isclose(contact_times[k], contact_times[o], rel_tol=1e-9)
+                   or hardnesses[k] != hardnesses[o] for o in out):
                 out.append(k)
     return out
 
