@@ -83,15 +83,18 @@ def test_points_that_were_not_samples_meet_the_tolerance_against_dop853(fast_swe
         assert error > TOL / 30, (k, state["run"]["dt_tau"], error)
 
 
-def test_to_tau_400_rk4_is_the_fastest_by_far():
+def test_rk4_is_the_fastest_to_tau_400_and_verlet_to_tau_40():
     """To tau 400 the chaotic error growth of the paper scene asks Verlet for a dt 11-18 times smaller than
     RK4's (validation/bench_fastest.md; 11 times at the preset's V0_bar 1e-4), more than RK4's four force
-    evaluations a step make up: RK4 at about half Verlet's cost here (a third over the 10,000 points of
-    bench_fastest.md). To tau 100 the two are within 1.3x of each other, either way."""
+    evaluations a step make up: RK4 at a third of Verlet's cost here by the per-contact costs of
+    validation/bench_kernels.md (a quarter over the 10,000 points of bench_fastest.md). Before the error
+    grows, to tau 40, Verlet's fewer force evaluations a step win."""
     p = prepare(Scene.from_dict(sw.sweep_from_dict({"base": "paper-heterogeneous"}).points[0].state["scene"]))
     choice = fastest.choose_fastest([(p, RunSettings(tau_end=400.0, frame_every_tau=0.5))], TOL)
     cost = {c.engine: c.cost_s for c in choice.candidates}
     assert choice.engine == "rk4" and cost["rk4"] < 0.7 * cost["verlet"], choice.text()
+    short = fastest.choose_fastest([(p, RunSettings(tau_end=40.0, frame_every_tau=0.5))], TOL)
+    assert short.engine == "verlet", short.text()
 
 
 def test_a_point_between_samples_takes_the_smaller_of_their_timesteps():

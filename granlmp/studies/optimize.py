@@ -33,7 +33,6 @@ of every trial and the best so far.
 from __future__ import annotations
 
 import ast
-import json
 import math
 import operator
 import re
@@ -396,8 +395,3 @@ def _plot_history(ost, study: Study, out: Path) -> Path | None:
     ax.legend(fontsize=8)
     ax.set_title(f"{study.name}: {len(trials)} trials", fontsize=10)
     return save(fig, out / "plots" / "optimize-history.png")
-
-
-def best_json(out: str | Path) -> dict | None:
-    path = Path(out) / BEST_FILE
-    return json.loads(path.read_text()) if path.exists() else None

@@ -29,8 +29,8 @@ def resolve(base_scene: Mapping[str, Any], base_run: Mapping[str, Any], base_eng
 
 def resolve_prepared(base_scene: Mapping[str, Any], base_run: Mapping[str, Any], base_engine: Mapping[str, Any],
                      params: Mapping[str, Any]):
-    """(state point, PreparedScene) of one set of parameters; the state point is None for engine "fastest",
-    whose engine and dt the sweep chooses over its points (:func:`fastest_state`)."""
+    """(state point, PreparedScene) of one set of parameters; for engine "fastest", whose engine and dt the
+    sweep chooses over its points (:func:`fastest_state`), (None, (PreparedScene, RunSettings without dt, tol))."""
     scene = copy.deepcopy(dict(base_scene))
     run = dict(base_run)
     engine = dict(base_engine)
@@ -70,7 +70,7 @@ def resolve_prepared(base_scene: Mapping[str, Any], base_run: Mapping[str, Any],
         scene["kinds"][kind]["radius_m"] = float(value) * r1
     built = prepare(Scene.from_dict(scene))   # the geometry too: overlapping beads are found here, not in a run
     if engine.get("engine") == FASTEST:
-        return None, (built, _fastest_run(run))
+        return None, (built, *_fastest_run(run))
     settings, run_data = _resolve_run(built, run)
     chosen, options = _resolve_engine(engine)
     return _state(built, settings, run_data, chosen, options), built

@@ -136,7 +136,7 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", default
         for key in combo:
             if key not in names:
                 names.append(key)
-    resolved: list[list] = []   # [where, combo, state or None, (prepared, (settings, tol)) if fastest]
+    resolved: list[_Resolved] = []
     for n, combo in enumerate(combos, start=1):
         where = f"point {n} ({_describe(combo)})" if combo else "the base point"
         try:
@@ -145,58 +145,66 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", default
             raise SweepError(f"{where}: {exc}") from None
         except TypeError as exc:  # e.g. a table where Scene expects a number
             raise SweepError(f"{where}: {exc}") from None
-        resolved.append([where, combo, state, built if state is None else None])
+        resolved.append(_Resolved(where, combo, state, *(built if state is None else (None, None, None))))
     groups = _choose_fastest(resolved, log)
     points: list[Point] = []
     position: dict[int, int] = {}   # resolved entry -> its point's position
     seen: dict[str, int] = {}
     duplicates = 0
-    for n, (where, combo, state, _) in enumerate(resolved):
-        h = state_hash(state)
+    for n, entry in enumerate(resolved):
+        h = state_hash(entry.state)
         if h in seen:
             duplicates += 1
             position[n] = seen[h]
             continue
         seen[h] = position[n] = len(points)
-        points.append(Point(h, canonical_json(state), {k: label for k, (label, _) in combo.items()}))
+        points.append(Point(h, canonical_json(entry.state), {k: label for k, (label, _) in entry.combo.items()}))
     choices = tuple((tuple(position[n] for n in members), choice) for members, choice in groups)
     return Sweep(name=name, parameters=tuple(names), points=tuple(points), keep_dump=keep_dump,
                  keep_series=keep_series, source=source, duplicates=duplicates, choices=choices)
 
 
-def _choose_fastest(resolved: list[list], log=None) -> list[tuple]:
+@dataclass
+class _Resolved:
+    """One point of a sweep file on its way to a state point: resolved at once, or, for engine "fastest", once
+    the sweep's choice is made (state None until then, with the prepared scene, settings and tol it needs)."""
+
+    where: str
+    combo: dict
+    state: dict | None
+    prepared: Any = None
+    settings: Any = None
+    tol: float | None = None
+
+
+def _choose_fastest(resolved: list[_Resolved], log=None) -> list[tuple]:
     """Fill in the state points of the points of engine "fastest" (state None): a choice per group of one
     tolerance, duration and frame interval (granlmp.studies.fastest); return (the group's positions in
     ``resolved``, its FastestChoice) of each group."""
     from .. import fastest
     from .resolve import fastest_state
 
-    groups: dict[tuple, list[list]] = {}
-    members: dict[tuple, list[int]] = {}
+    groups: dict[tuple, list[int]] = {}
     for n, entry in enumerate(resolved):
-        if entry[2] is None:
-            built, (settings, tol) = entry[3]
-            key = (tol, settings.tau_end, settings.frame_every_tau)
-            groups.setdefault(key, []).append(entry)
-            members.setdefault(key, []).append(n)
+        if entry.state is None:
+            groups.setdefault((entry.tol, entry.settings.tau_end, entry.settings.frame_every_tau), []).append(n)
     made = []
-    for key, entries in groups.items():
-        tol = key[0]
+    for (tol, _, _), members in groups.items():
+        entries = [resolved[n] for n in members]
         try:
-            choice = fastest.choose_fastest([(e[3][0], e[3][1][0]) for e in entries], tol, log=log)
+            choice = fastest.choose_fastest([(e.prepared, e.settings) for e in entries], tol, log=log)
         except GranlmpError as exc:   # e.g. a scene the reference cannot solve (ModelBreakdown)
-            raise SweepError(f"engine fastest, measured on points such as {entries[0][0]}: {exc}; give the engine "
-                             "by name") from None
+            raise SweepError(f"engine fastest, measured on points such as {entries[0].where}: {exc}; give the "
+                             "engine by name") from None
         if log:
             log(choice.text())
         for entry in entries:
-            built, (settings, _) = entry[3]
             try:
-                entry[2] = fastest_state(built, settings, choice)
+                entry.state = fastest_state(entry.prepared, entry.settings, choice)
             except SweepError as exc:
-                raise SweepError(f"{entry[0]}: {exc}") from None
-            entry[3] = None   # the prepared scene: not kept for ten thousand points
-        made.append((members[key], choice))
+                raise SweepError(f"{entry.where}: {exc}") from None
+            entry.prepared = None   # not kept for ten thousand points
+        made.append((members, choice))
     return made
 
 
