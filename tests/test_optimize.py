@@ -59,6 +59,11 @@ def test_trials_follow_the_solitary_wave_law_and_the_best_is_the_smallest_impact
     by_hash = {r["hash"]: r for r in rows}
     for t in trials:
         assert by_hash[t.user_attrs["hash"]]["peak_force_n"] == t.value
+    # in trial order, and the three batches ran on one pool of two workers (not a pool started per batch)
+    assert [r["hash"] for r in rows] == [t.user_attrs["hash"] for t in trials]
+    pids = {json.loads((tmp_path / "o" / sw.POINTS_DIR / t.user_attrs["hash"] / sw.RESULT_FILE).read_text())["pid"]
+            for t in trials}
+    assert len(pids) <= 2
 
 
 def test_a_second_run_goes_on_and_a_stopped_trial_is_finished(tmp_path):

@@ -22,8 +22,8 @@ A study file (TOML) is a sweep file whose grid is a search space::
     "layout.segments.2.count" = "12 - {layout.segments.0.count}"
 
 Each trial is a sweep point (:mod:`granlmp.studies.sweep`): its state point's hash names its directory under
-``DIR/points/``, it runs on the same workers (a process pool, or a Dask cluster's executor), and the summary
-table lists every trial. The optuna study lives in ``DIR/optuna.journal`` (a journal file: no database);
+``DIR/points/``, it runs on the same workers (a process pool, kept from batch to batch, or a Dask cluster's
+executor), and the summary table, written at the end, lists every trial in trial order. The optuna study lives in ``DIR/optuna.journal`` (a journal file: no database);
 each trial records its point's hash. A stopped optimization started again tells the study the trials whose
 points finished meanwhile and runs those that did not; a trial whose parameters repeat an earlier point's
 reuses its result. ``DIR/optimize.json`` holds the best trial; ``DIR/plots/optimize-history.png`` the metric
@@ -265,7 +265,9 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
     import os
 
     from .sweep import run_sweep
-    from .sweep.store import DONE, POINTS_DIR, RESULT_FILE, point_state, read_json
+    from .sweep.runner import Workers
+    from .sweep.store import DONE, POINTS_DIR, RESULT_FILE, locked, point_state, read_json, write_manifest
+    from .sweep.summary import write_summary
 
     optuna = optuna_module()
     if not isinstance(study, Study):
@@ -309,6 +311,8 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
         if "parameters" in t.user_attrs:
             for p in points_of(study, [t.user_attrs["parameters"]]).points:
                 all_points[p.hash] = p
+    # one pool for every batch (unless an executor is given): its workers load LAMMPS and the kernels once
+    workers = Workers(jobs or os.cpu_count() or 1) if executor is None else None
     try:
         while True:
             done = sum(t.state in finished for t in ost.get_trials(deepcopy=False))
@@ -332,8 +336,11 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
                 asked.append((trial.number, point.hash, params))
             if not asked:
                 continue
-            sweep = _sweep_of(study, list(all_points.values()))
-            report = run_sweep(sweep, out, executor=executor, jobs=jobs, progress=progress, log=lambda m: None)
+            # the batch's points only: the points of earlier batches are settled, and the summary of them all is
+            # written once at the end (checking and summing up every point at each batch would grow as N^2)
+            sweep = _sweep_of(study, [all_points[h] for h in dict.fromkeys(h for _, h, _ in asked)])
+            report = run_sweep(sweep, out, executor=executor, jobs=jobs, progress=progress, log=lambda m: None,
+                               workers=workers, summarize=False)
             ran += len(report.done) + len(report.failed)
             if report.interrupted:
                 interrupted = True
@@ -345,6 +352,13 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
                     f"(trial {best['trial']})")
     except KeyboardInterrupt:
         interrupted = True
+    finally:
+        if workers is not None:
+            workers.discard(stop=interrupted)
+    if all_points:   # the trials' points in trial order, and their summary
+        with locked(out):
+            write_manifest(out, _sweep_of(study, list(all_points.values())))
+            write_summary(out)
     best = _best(ost, study)
     if best:
         write_json(out / BEST_FILE, best)

@@ -27,7 +27,7 @@ from .resolve import engine_from_state
 from .spec import Point, Sweep, load_sweep
 from .summary import write_summary
 from .store import (DONE, ERROR_FILE, FAILED, POINT_FILE, POINTS_DIR, RESULT_FILE, SUMMARY_CSV, SUMMARY_H5, append_event,
-                    locked, log_missing_completions, params_text, point_state, remove_leftovers, write_manifest)
+                    close_inherited_locks, locked, log_missing_completions, params_text, point_state, remove_leftovers, write_manifest)
 
 _worker_ready = False
 _in_pool = False   # set in the default pool's workers, which leave at once when stopped
@@ -76,6 +76,7 @@ def _pool_initializer() -> None:
     """
     global _in_pool
     _in_pool = True
+    close_inherited_locks()   # a forked worker outlives the sweep call that started it (see Workers)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop_worker)
     parent = os.getppid()
@@ -222,7 +223,8 @@ class SweepReport:
 
 def run_sweep(sweep: Sweep | str | Path, out: str | Path, executor: cf.Executor | None = None,
               jobs: int | None = None, progress: bool = True,
-              log: Callable[[str], None] | None = None) -> SweepReport:
+              log: Callable[[str], None] | None = None, workers: Workers | None = None,
+              summarize: bool = True) -> SweepReport:
     """Run every unfinished point of ``sweep`` into ``out``; return what happened.
 
     Parameters
@@ -238,6 +240,13 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, executor: cf.Executor 
         Worker processes of the default pool (default ``os.cpu_count()``).
     progress : bool
         A progress bar on stderr (done / failed / remaining, ETA).
+    workers : Workers, optional
+        The default pool to run on and keep (for calls that follow one another,
+        such as an optimizer's batches); without it, the pool is started for this
+        call and stopped at its end.
+    summarize : bool
+        Write the summary of every point of ``out`` at the end (False: the caller
+        will, once after many calls; the summary reads every point's record).
 
     Notes
     -----
@@ -273,8 +282,15 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, executor: cf.Executor 
         if pending and sweep.keep_series and (note := _disk_note(pending, out)):
             log(note)
         if pending:
-            _run_pending(sweep, pending, out, executor, jobs, progress, report)
-        write_summary(out)
+            own = workers is None and executor is None
+            pool = Workers(jobs) if own else workers
+            try:
+                _run_pending(sweep, pending, out, executor, pool, progress, report)
+            finally:
+                if own:
+                    pool.close()
+        if summarize:
+            write_summary(out)
     report.elapsed_s = time.perf_counter() - started
     return report
 
@@ -320,10 +336,43 @@ def _new_pool(jobs: int) -> cf.ProcessPoolExecutor:
     return cf.ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_pool_initializer)
 
 
-def _run_pending(sweep: Sweep, pending: list[Point], out: Path, executor: cf.Executor | None, jobs: int,
-                 progress: bool, report: SweepReport) -> None:
-    """Run ``pending`` on ``executor`` (default: a process pool of ``jobs`` workers, started again when one of
-    its workers dies: the points it had not finished run again, those it had are kept)."""
+class Workers:
+    """The default process pool of sweeps: started on first use, kept between :func:`run_sweep` calls that are
+    given it, started again after one of its workers dies, and stopped by :meth:`close` (or on leaving a
+    ``with`` block). A pool's workers load LAMMPS and the compiled kernels once, about a second that calls in
+    quick succession (an optimizer's batches) would otherwise pay each time."""
+
+    def __init__(self, jobs: int):
+        self.jobs = jobs
+        self._pool: cf.ProcessPoolExecutor | None = None
+
+    def pool(self, n_points: int) -> cf.ProcessPoolExecutor:
+        """The running pool, or a new one of ``min(jobs, n_points)`` workers."""
+        if self._pool is None:
+            self._pool = _new_pool(min(self.jobs, n_points))
+        return self._pool
+
+    def discard(self, stop: bool = False) -> None:
+        """Forget the pool (one of its workers died, or it is being stopped): waited for, or with ``stop``,
+        its running points terminated."""
+        if self._pool is not None:
+            _stop_pool(self._pool) if stop else self._pool.shutdown(wait=True)
+            self._pool = None
+
+    def close(self) -> None:
+        self.discard()
+
+    def __enter__(self) -> Workers:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.discard(stop=exc[0] is not None)
+
+
+def _run_pending(sweep: Sweep, pending: list[Point], out: Path, executor: cf.Executor | None,
+                 workers: Workers | None, progress: bool, report: SweepReport) -> None:
+    """Run ``pending`` on ``executor``, or with none on the pool of ``workers``, which is started again when one
+    of its workers dies: the points it had not finished run again, those it had are kept."""
     from concurrent.futures.process import BrokenProcessPool
 
     from tqdm import tqdm
@@ -339,7 +388,7 @@ def _run_pending(sweep: Sweep, pending: list[Point], out: Path, executor: cf.Exe
     try:
         while queue:
             if own:
-                executor = _new_pool(min(jobs, len(queue)))
+                executor = workers.pool(len(queue))
             futures = {executor.submit(run_point, _task(sweep, out, p)): p for p in queue}
             processes = list(getattr(executor, "_processes", {}).values()) if own else []
             queue = []
@@ -367,8 +416,8 @@ def _run_pending(sweep: Sweep, pending: list[Point], out: Path, executor: cf.Exe
                     result = _record_lost_worker(out, p, exc)
                 progressed = True
                 count(p, result)
-            if own:
-                executor.shutdown(wait=True)
+            if own and lost:   # a broken pool takes no more work
+                workers.discard()
             if lost:
                 # The other workers of a broken pool are stopped, but one may still finish the point it ran:
                 # only once every one of them is gone does a point's record say whether it is done.
@@ -394,7 +443,7 @@ def _run_pending(sweep: Sweep, pending: list[Point], out: Path, executor: cf.Exe
         for future in futures:
             future.cancel()
         if own:
-            _stop_pool(executor)
+            workers.discard(stop=True)
         report.not_run = [p.hash for p in pending if p.hash not in report.done and p.hash not in report.failed]
     finally:
         bar.close()

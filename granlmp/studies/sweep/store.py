@@ -106,6 +106,18 @@ def point_state(point_dir: Path, h: str, result=_UNREAD) -> str:
     return PENDING
 
 
+#: The descriptors of the sweep locks this process holds (a forked worker closes its copies).
+_held_locks: set[int] = set()
+
+
+def close_inherited_locks() -> None:
+    """In a process forked from a sweep's: close the copies of its lock descriptors. The lock (flock) is
+    released once every copy is closed, so a pool worker kept after its sweep would otherwise hold the
+    directory locked against the next sweep into it."""
+    while _held_locks:
+        os.close(_held_locks.pop())
+
+
 class locked:
     """An exclusive lock on the sweep directory: two sweeps never run into one directory at once."""
 
@@ -125,9 +137,11 @@ class locked:
                              f"{f' (pid {holder})' if holder else ''}; wait for it or stop it") from None
         os.ftruncate(self.fd, 0)
         os.pwrite(self.fd, str(os.getpid()).encode(), 0)
+        _held_locks.add(self.fd)
         return self
 
     def __exit__(self, *exc):
+        _held_locks.discard(self.fd)
         os.close(self.fd)  # closing releases the lock
 
 
