@@ -1,19 +1,23 @@
 """Whole-process `granlmp reference` against its solve, on the paper's homogeneous scene; writes bench_process.md.
 
-    python validation/bench_process.py [--repeat 5]      # about a minute on 2 cores
+    python validation/bench_process.py [--repeat 5]      # about two minutes on 2 cores
 
 Each command runs ``--repeat`` times as a new process (the commands alternate, so that a slow moment of a
 shared machine falls on all of them), timed from outside, against the solve time its series records
 (``solve_time_s``, which includes loading the compiled kernel from numba's cache on a process's first
-call). Then, in one process, where the rest goes: importing the command and the reference engine, the
-first solve (the cache load and the kernel) against a second one (the kernel alone), and writing
-series.h5. Run it with a regular (not editable) install: an editable one adds its import finder. No
-number in the report is typed by hand. (A timing is never asserted in a test.)
+call). Then, in one process, where the rest goes: importing numpy and h5py, the command, numba, the
+first solve (numba's set-up, the cache load and the kernel) against a second one (the kernel alone), and
+writing series.h5; processes that only start (a bare Python, one importing numpy and h5py, one importing
+numba); and the run to longer tau_end, against the kernel alone, to show the part of a process that does
+not grow with its run and from which length the whole process is within 1.3x of its kernel. Run it with a
+regular (not editable) install: an editable one adds its import finder. No number in the report is typed
+by hand, the sentences under the tables included. (A timing is never asserted in a test.)
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import subprocess
 import sys
@@ -47,65 +51,147 @@ def whole_process(args: list[str], out: Path) -> tuple[float, float]:
 BREAKDOWN = r"""
 import time, json, sys
 t0 = time.perf_counter()
-import granlmp.cli
+import numpy, h5py
 t1 = time.perf_counter()
+import granlmp.cli
 from granlmp import RunSettings, prepare, preset
 from granlmp.engines.reference.integrators import solve
 from granlmp.engines.reference.engine import series_from_frames
 t2 = time.perf_counter()
-p = prepare(preset("paper-homogeneous")); s = RunSettings(dt_tau=0.01)
+import numba
 t3 = time.perf_counter()
-taus, frames = solve(p, s, "rk4")
+from granlmp.engines.reference import kernels
 t4 = time.perf_counter()
-solve(p, s, "rk4")
+p = prepare(preset("paper-homogeneous")); s = RunSettings(dt_tau=0.01, tau_end=float(sys.argv[2]))
 t5 = time.perf_counter()
-series = series_from_frames(p, s, taus, frames, "rk4")
+taus, frames = solve(p, s, "rk4")
 t6 = time.perf_counter()
-series.to_h5(sys.argv[1])
+solve(p, s, "rk4")
 t7 = time.perf_counter()
-print(json.dumps({"import the command": t1 - t0, "import the reference engine (numba, scipy)": t2 - t1,
-                  "prepare the scene": t3 - t2, "first solve (cache load + kernel)": t4 - t3,
-                  "second solve (kernel alone)": t5 - t4, "series from the frames": t6 - t5,
-                  "write series.h5": t7 - t6}))
+series = series_from_frames(p, s, taus, frames, "rk4")
+t8 = time.perf_counter()
+series.to_h5(sys.argv[1])
+t9 = time.perf_counter()
+print(json.dumps({"import numpy and h5py": t1 - t0, "import the command and the reference engine": t2 - t1,
+                  "import numba": t3 - t2, "import the kernels (numba's decorators)": t4 - t3,
+                  "prepare the scene": t5 - t4,
+                  "first solve: numba's set-up on a first call, the cache load and the kernel": t6 - t5,
+                  "second solve: the kernel alone": t7 - t6, "series from the frames": t8 - t7,
+                  "write series.h5": t9 - t8}))
 """
+
+#: Run lengths (tau_end) of `rk4 --dt 0.01` whose whole process is set against its kernel alone.
+LENGTHS = (400.0, 1600.0, 6400.0)
+#: The issue's bound on the whole process against its solve.
+TARGET = 1.3
+
+
+def process_time(code: str) -> float:
+    """Wall time of ``python -c code`` as a new process, seconds."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
+def breakdown(path: Path, tau_end: float) -> dict:
+    return json.loads(subprocess.run([sys.executable, "-c", BREAKDOWN, str(path), str(tau_end)], check=True,
+                                     capture_output=True, text=True).stdout)
+
+
+def _spread(values) -> str:
+    return f"{statistics.median(values):.3f} ({min(values):.3f}-{max(values):.3f})"
 
 
 def main(argv=None) -> int:
-    import json
-
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args(argv)
     times = {name: [] for name in COMMANDS}
+    floors = {"python -c pass": "pass", "python -c 'import numpy, h5py'": "import numpy, h5py",
+              "python -c 'import numba'": "import numba"}
+    floor_times = {name: [] for name in floors}
+    lengths = {t: [] for t in LENGTHS}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         whole_process(COMMANDS["rk4 --dt 0.01"], tmp / "warm")   # fills numba's cache if it is empty
         for _ in range(args.repeat):
             for name, cmd in COMMANDS.items():
                 times[name].append(whole_process(cmd, tmp / "run"))
-        parts = [json.loads(subprocess.run([sys.executable, "-c", BREAKDOWN, str(tmp / "b.h5")], check=True,
-                                           capture_output=True, text=True).stdout) for _ in range(args.repeat)]
+            for name, code in floors.items():
+                floor_times[name].append(process_time(code))
+            for tau_end in LENGTHS:
+                wall, solve = whole_process(["--method", "rk4", "--dt", "0.01", "--tau-end", f"{tau_end:g}"],
+                                            tmp / "len")
+                kernel = breakdown(tmp / "b.h5", tau_end)["second solve: the kernel alone"]
+                lengths[tau_end].append((wall, solve, kernel))
+        parts = [breakdown(tmp / "b.h5", 400.0) for _ in range(args.repeat)]
+        longest = 4 * LENGTHS[-1]   # can the scene run long enough for the bound? (its network may not hold)
+        probe = subprocess.run([sys.executable, "-m", "granlmp.cli", "reference", SCENE, "--method", "rk4", "--dt",
+                                "0.01", "--tau-end", f"{longest:g}", "--out", str(tmp / "long"), "--force"],
+                               capture_output=True, text=True)
+        refused = probe.stderr.strip().splitlines()[-1] if probe.returncode else ""
     lines = ["# Whole-process `granlmp reference` against its solve", "",
              f"Written by `python validation/bench_process.py --repeat {args.repeat}`; {machine_text()}.", "",
              f"`granlmp reference {SCENE} ... --out DIR --force`, each a new process, medians (min-max) over "
              f"{args.repeat} runs; *solve* is the series' `solve_time_s` (on a process's first call it includes "
-             "loading the compiled kernel from numba's cache).", "",
+             "numba's set-up and loading the compiled kernel from its cache).", "",
              "| command | whole process (s) | solve (s) | whole / solve |", "|---|---|---|---|"]
     for name, runs in times.items():
-        wall = [w for w, _ in runs]
-        solve = [s for _, s in runs]
-        ratio = [w / s for w, s in runs]
-        lines.append(f"| {name} | {statistics.median(wall):.3f} ({min(wall):.3f}-{max(wall):.3f}) | "
-                     f"{statistics.median(solve):.3f} ({min(solve):.3f}-{max(solve):.3f}) | "
-                     f"{statistics.median(ratio):.2f} ({min(ratio):.2f}-{max(ratio):.2f}) |")
+        lines.append(f"| {name} | {_spread([w for w, _ in runs])} | {_spread([s for _, s in runs])} | "
+                     f"{_spread([w / s for w, s in runs])} |")
         print(lines[-1], flush=True)
-    lines += ["", "Where the time of `rk4 --dt 0.01` goes, in one process (medians over "
+
+    median = {key: statistics.median(p[key] for p in parts) for key in parts[0]}
+    lines += ["", f"Where the time of `rk4 --dt 0.01` (to tau 400) goes, in one process (medians over "
               f"{args.repeat} processes):", "", "| step | s |", "|---|---|"]
-    for key in parts[0]:
-        lines.append(f"| {key} | {statistics.median(p[key] for p in parts):.3f} |")
+    lines += [f"| {key} | {value:.3f} |" for key, value in median.items()]
+    lines += ["", "Processes that do nothing but start (medians (min-max) over "
+              f"{args.repeat}):", "", "| process | s |", "|---|---|"]
+    lines += [f"| `{name}` | {_spread(runs)} |" for name, runs in floor_times.items()]
+
+    lines += ["", "`rk4 --dt 0.01 --tau-end T`: the whole process against the kernel alone (a second solve of "
+              "the same run in one process), medians (min-max):", "",
+              "| tau_end | whole process (s) | solve (s) | kernel (s) | whole - kernel (s) | whole / solve "
+              "| whole / kernel |", "|---|---|---|---|---|---|---|"]
+    for tau_end, runs in lengths.items():
+        lines.append(f"| {tau_end:g} | {_spread([w for w, _, _ in runs])} | {_spread([s for _, s, _ in runs])} | "
+                     f"{_spread([k for _, _, k in runs])} | {_spread([w - k for w, _, k in runs])} | "
+                     f"{_spread([w / s for w, s, _ in runs])} | {_spread([w / k for w, _, k in runs])} |")
+        print(lines[-1], flush=True)
+
+    # what the figures say, from the figures: lines through the medians, rest = a + b T and kernel = k T
+    import numpy as np
+
+    taus = np.array(LENGTHS)
+    rest = np.array([statistics.median(w - k for w, _, k in lengths[t]) for t in LENGTHS])
+    kernel = np.array([statistics.median(k for _, _, k in lengths[t]) for t in LENGTHS])
+    slope_b, intercept_a = np.polyfit(taus, rest, 1)
+    per_tau = float(np.sum(kernel * taus) / np.sum(taus * taus))
+    start_up = median["import numba"] + (median["first solve: numba's set-up on a first call, the cache load and "
+                                                "the kernel"] - median["second solve: the kernel alone"])
+    floor = statistics.median(floor_times["python -c 'import numpy, h5py'"])
+    margin = TARGET - 1
+    lines += ["", f"Outside its kernel the process takes {rest[0]:.2f} s at tau_end {LENGTHS[0]:g} and "
+              f"{rest[-1]:.2f} s at {LENGTHS[-1]:g}; a line through them is {intercept_a:.2f} s plus "
+              f"{slope_b * 1e3:.3f} ms per tau (the series of more frames, built and written). Of the fixed part, "
+              f"numba's import and its set-up on a first call (the cache load included) are {start_up:.2f} s, and "
+              f"a Python that imports numpy and h5py and does nothing else takes {floor:.2f} s. The kernel takes "
+              f"{per_tau * 1e3:.3f} ms per tau on this scene at dt 0.01."]
+    if margin * per_tau > slope_b:
+        lines[-1] += (f" So the whole process would be within {TARGET}x of its kernel from tau_end "
+                      f"{intercept_a / (margin * per_tau - slope_b):.0f} on ({intercept_a:.2f} s / "
+                      f"({margin:.1f} x {per_tau * 1e3:.3f} - {slope_b * 1e3:.3f}) ms per tau), an extrapolation"
+                      + (f"; a run of this scene to tau {longest:g} is refused ({refused})." if refused else "."))
+    else:
+        lines[-1] += f" So at frames every 0.5 tau the whole process is never within {TARGET}x of its kernel."
+    lines[-1] += (f" The paper's run to tau {LENGTHS[0]:g} is a {kernel[0]:.2f}-s kernel and its whole process "
+                  f"{statistics.median(w / k for w, _, k in lengths[LENGTHS[0]]):.1f}x that")
+    lines[-1] += (f": a process that only imports numpy and h5py ({floor:.2f} s) is already more than {margin:.1f} "
+                  f"times that kernel, so no process that writes series.h5 can be within {TARGET}x of it."
+                  if floor > margin * kernel[0] else ".")
     lines.append("")
     (HERE / "bench_process.md").write_text("\n".join(lines), encoding="utf-8")
-    print("\n".join(lines[-10:]))
+    print("\n".join(lines[-3:]))
     print(f"wrote {HERE / 'bench_process.md'}")
     return 0
 
