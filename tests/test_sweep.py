@@ -507,3 +507,18 @@ def test_impact_speeds_a_decade_apart_get_a_log_axis():
         fig = _lines(plt, rows, "peak_force_n", "v0_bar", [], "t")
         assert fig.axes[0].get_xscale() == scale
         plt.close(fig)
+
+
+def test_a_kept_pool_is_reused_and_started_again_when_more_points_want_more_workers():
+    """An optimizer's first batch may be one resumed trial: its one-worker pool must not serve the later,
+    wider batches."""
+    from granlmp.studies.sweep.runner import Workers
+
+    workers = Workers(2)
+    one = workers.pool(1)
+    assert workers.pool(1) is one
+    two = workers.pool(4)
+    assert two is not one and workers.pool(3) is two and workers.pool(1) is two
+    workers.close()
+    assert workers.pool(2) is not two
+    workers.close()

@@ -338,18 +338,23 @@ def _new_pool(jobs: int) -> cf.ProcessPoolExecutor:
 
 class Workers:
     """The default process pool of sweeps: started on first use, kept between :func:`run_sweep` calls that are
-    given it, started again after one of its workers dies, and stopped by :meth:`close` (or on leaving a
-    ``with`` block). A pool's workers load LAMMPS and the compiled kernels once, about a second that calls in
-    quick succession (an optimizer's batches) would otherwise pay each time."""
+    given it, started again after one of its workers dies, and stopped by :meth:`close`. A pool's workers
+    load LAMMPS and the compiled kernels once, which calls in quick succession (an optimizer's batches) would
+    otherwise pay each time."""
 
     def __init__(self, jobs: int):
         self.jobs = jobs
         self._pool: cf.ProcessPoolExecutor | None = None
+        self._size = 0
 
     def pool(self, n_points: int) -> cf.ProcessPoolExecutor:
-        """The running pool, or a new one of ``min(jobs, n_points)`` workers."""
+        """A pool for ``n_points`` points: the running one, or a new one of ``min(jobs, n_points)`` workers if
+        there is none or it has fewer (it was started for fewer points)."""
+        wanted = min(self.jobs, n_points)
+        if self._pool is not None and self._size < wanted:
+            self.discard()
         if self._pool is None:
-            self._pool = _new_pool(min(self.jobs, n_points))
+            self._pool, self._size = _new_pool(wanted), wanted
         return self._pool
 
     def discard(self, stop: bool = False) -> None:
@@ -361,12 +366,6 @@ class Workers:
 
     def close(self) -> None:
         self.discard()
-
-    def __enter__(self) -> Workers:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.discard(stop=exc[0] is not None)
 
 
 def _run_pending(sweep: Sweep, pending: list[Point], out: Path, executor: cf.Executor | None,
