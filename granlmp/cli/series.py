@@ -76,7 +76,7 @@ def export(args) -> int:
         out = (source / "series.h5" if source.is_dir() else source).with_suffix(FORMATS[fmt])
     else:
         out = Path(args.out)
-    path = export_series(series, out, fmt, every=args.every)
+    path = export_series(series, out, fmt, every=args.every, progress=True)
     print(f"wrote {path}: {len(range(0, series.n_frames, args.every))} frames of {series.prepared.n_beads} beads "
           f"({fmt}; positions x0 + u in m, velocities in m/s, radii in m)")
     return 0

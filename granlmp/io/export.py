@@ -38,9 +38,12 @@ def positions(series) -> tuple[np.ndarray, np.ndarray]:
     return p.position[:, 0] + series.ux, p.position[:, 1] + series.uy
 
 
-def export(series, path: str | Path, fmt: str | None = None, every: int = 1) -> Path:
-    """Write ``series`` to ``path`` as ``fmt`` (default: by the suffix), every ``every``-th frame; the path."""
+def export(series, path: str | Path, fmt: str | None = None, every: int = 1, progress: bool = False) -> Path:
+    """Write ``series`` to ``path`` as ``fmt`` (default: by the suffix), every ``every``-th frame; the path.
+
+    ``progress``: a progress bar on stderr for an export of more than a couple of seconds."""
     import numpy as np
+    from tqdm import tqdm
 
     from ..errors import GranlmpError
 
@@ -64,33 +67,35 @@ def export(series, path: str | Path, fmt: str | None = None, every: int = 1) -> 
         with atomic_path(path) as tmp:
             _h5md(series, tmp, list(frames), x, y, types)
         return path
+    # what leads each bead's line (its id and type, or its kind's name), as Python objects once
+    head, row, labels = ((_lammpstrj_head, LAMMPSTRJ_ROW, (range(1, len(types) + 1), types.tolist()))
+                         if fmt == "lammpstrj" else (_extxyz_head, EXTXYZ_ROW, ([kinds[t - 1] for t in types],)))
+    radii, frame_format = radius.tolist(), row * len(types)
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
-        write = _lammpstrj if fmt == "lammpstrj" else _extxyz
-        for n in frames:
-            f.write(write(series, n, x[n], y[n], types, kinds, radius, box))
+        for n in tqdm(frames, unit="frame", desc=f"export {path.name}", delay=2.0, disable=not progress):
+            # one format call per frame: the numbers are formatted in C, not one by one in Python
+            beads = zip(*labels, x[n].tolist(), y[n].tolist(), series.vx[n].tolist(), series.vy[n].tolist(), radii)
+            f.write(head(series, n, len(types), margin, box))
+            f.write(frame_format % tuple(v for bead in beads for v in bead))
     return path
 
 
-def _lammpstrj(series, n, x, y, types, kinds, radius, box) -> str:
-    import numpy as np
+#: One bead's line of each text format, in SI units, every float to 17 significant digits (float64 exactly).
+LAMMPSTRJ_ROW = "%d %d %.17g %.17g 0 %.17g %.17g 0 %.17g\n"
+EXTXYZ_ROW = "%s %.17g %.17g 0 %.17g %.17g 0 %.17g\n"
 
-    ids = np.arange(1, len(x) + 1)
-    zeros = np.zeros_like(x)
-    rows = np.column_stack([x, y, zeros, series.vx[n], series.vy[n], zeros, radius])
-    body = "\n".join(f"{i} {t} " + " ".join(f"{v:.17g}" for v in row) for i, t, row in zip(ids, types, rows))
-    return (f"ITEM: TIMESTEP\n{n * series.frame_stride}\nITEM: NUMBER OF ATOMS\n{len(x)}\n"
+
+def _lammpstrj_head(series, n: int, n_beads: int, r_max: float, box) -> str:
+    return (f"ITEM: TIMESTEP\n{n * series.frame_stride}\nITEM: NUMBER OF ATOMS\n{n_beads}\n"
             f"ITEM: BOX BOUNDS ff ff ff\n{box[0]:.17g} {box[1]:.17g}\n{box[2]:.17g} {box[3]:.17g}\n"
-            f"0 {radius.max():.17g}\n"
-            f"ITEM: ATOMS id type x y z vx vy vz radius\n{body}\n")
+            f"0 {r_max:.17g}\n"
+            "ITEM: ATOMS id type x y z vx vy vz radius\n")
 
 
-def _extxyz(series, n, x, y, types, kinds, radius, box) -> str:
-    lattice = f"{box[1] - box[0]:.17g} 0 0 0 {box[3] - box[2]:.17g} 0 0 0 {radius.max():.17g}"
-    head = (f'Lattice="{lattice}" Origin="{box[0]:.17g} {box[2]:.17g} 0" '
-            f'Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1 Time={series.time_s[n]:.17g} pbc="F F F"')
-    rows = "\n".join(f"{kinds[t - 1]} {xi:.17g} {yi:.17g} 0 {vx:.17g} {vy:.17g} 0 {r:.17g}"
-                     for t, xi, yi, vx, vy, r in zip(types, x, y, series.vx[n], series.vy[n], radius))
-    return f"{len(x)}\n{head}\n{rows}\n"
+def _extxyz_head(series, n: int, n_beads: int, r_max: float, box) -> str:
+    lattice = f"{box[1] - box[0]:.17g} 0 0 0 {box[3] - box[2]:.17g} 0 0 0 {r_max:.17g}"
+    return (f'{n_beads}\nLattice="{lattice}" Origin="{box[0]:.17g} {box[2]:.17g} 0" '
+            f'Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1 Time={series.time_s[n]:.17g} pbc="F F F"\n')
 
 
 def _h5md(series, path, frames: list, x, y, types) -> None:
