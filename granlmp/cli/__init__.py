@@ -67,6 +67,21 @@ def _terminated(signum, frame):
     raise KeyboardInterrupt
 
 
+def process_main() -> None:
+    """The ``granlmp`` command as a process: :func:`main`, then its exit code.
+
+    Before exiting, every object left is frozen out of the garbage collector: its last pass at exit would
+    walk them all (after a reference solve numba's typing tables are many) to free memory the operating
+    system takes back anyway. The exit still runs the atexit handlers and closes the files. (:func:`main`
+    itself returns, for callers in a process that goes on.)
+    """
+    import gc
+
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
 def main(argv: list[str] | None = None) -> int:
     import signal
     import threading
