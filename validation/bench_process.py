@@ -8,8 +8,8 @@ shared machine falls on all of them), timed from outside, against the solve time
 call). Then, in one process, where the rest goes: importing numpy and h5py, the command, numba, the
 first solve (numba's set-up, the cache load and the kernel) against a second one (the kernel alone), and
 writing series.h5; processes that only start (a bare Python, one importing numpy and h5py, one importing
-numba); and the run to longer tau_end, against the kernel alone, to show the part of a process that does
-not grow with its run and from which length the whole process is within 1.3x of its kernel. Run it with a
+numba); and the run to longer tau_end, against its solve and the kernel alone, to show the part of a
+process that does not grow with its run and from which length the whole process is within 1.3x. Run it with a
 regular (not editable) install: an editable one adds its import finder. No number in the report is typed
 by hand, the sentences under the tables included. (A timing is never asserted in a test.)
 """
@@ -159,37 +159,33 @@ def main(argv=None) -> int:
                      f"{_spread([w / s for w, s, _ in runs])} | {_spread([w / k for w, _, k in runs])} |")
         print(lines[-1], flush=True)
 
-    # what the figures say, from the figures: lines through the medians, rest = a + b T and kernel = k T
-    import numpy as np
+    # what the figures say, from the figures
+    def ratio(tau_end, of) -> float:   # the median whole / solve (of = 1) or whole / kernel (of = 2)
+        return statistics.median(run[0] / run[of] for run in lengths[tau_end])
 
-    taus = np.array(LENGTHS)
-    rest = np.array([statistics.median(w - k for w, _, k in lengths[t]) for t in LENGTHS])
-    kernel = np.array([statistics.median(k for _, _, k in lengths[t]) for t in LENGTHS])
-    slope_b, intercept_a = np.polyfit(taus, rest, 1)
-    per_tau = float(np.sum(kernel * taus) / np.sum(taus * taus))
+    def first_within(of) -> str:
+        met = [t for t in LENGTHS if ratio(t, of) <= TARGET]
+        return (f"from tau_end {met[0]:g} on" if met else
+                f"at none of the lengths measured ({ratio(LENGTHS[-1], of):.2f} at tau_end {LENGTHS[-1]:g})")
+
+    rest = [statistics.median(w - k for w, _, k in lengths[t]) for t in LENGTHS]
+    kernel_400 = statistics.median(k for _, _, k in lengths[LENGTHS[0]])
     start_up = median["import numba"] + (median["first solve: numba's set-up on a first call, the cache load and "
                                                 "the kernel"] - median["second solve: the kernel alone"])
     floor = statistics.median(floor_times["python -c 'import numpy, h5py'"])
     margin = TARGET - 1
     lines += ["", f"Outside its kernel the process takes {rest[0]:.2f} s at tau_end {LENGTHS[0]:g} and "
-              f"{rest[-1]:.2f} s at {LENGTHS[-1]:g}; a line through them is {intercept_a:.2f} s plus "
-              f"{slope_b * 1e3:.3f} ms per tau (the series of more frames, built and written). Of the fixed part, "
-              f"numba's import and its set-up on a first call (the cache load included) are {start_up:.2f} s, and "
-              f"a Python that imports numpy and h5py and does nothing else takes {floor:.2f} s. The kernel takes "
-              f"{per_tau * 1e3:.3f} ms per tau on this scene at dt 0.01."]
-    if margin * per_tau > slope_b:
-        lines[-1] += (f" So the whole process would be within {TARGET}x of its kernel from tau_end "
-                      f"{intercept_a / (margin * per_tau - slope_b):.0f} on ({intercept_a:.2f} s / "
-                      f"({margin:.1f} x {per_tau * 1e3:.3f} - {slope_b * 1e3:.3f}) ms per tau), an extrapolation"
-                      + (f"; a run of this scene to tau {longest:g} is refused ({refused})." if refused else "."))
-    else:
-        lines[-1] += f" So at frames every 0.5 tau the whole process is never within {TARGET}x of its kernel."
-    lines[-1] += (f" The paper's run to tau {LENGTHS[0]:g} is a {kernel[0]:.2f}-s kernel and its whole process "
-                  f"{statistics.median(w / k for w, _, k in lengths[LENGTHS[0]]):.1f}x that")
-    lines[-1] += (f": a process that only imports numpy and h5py ({floor:.2f} s) is already more than {margin:.1f} "
-                  f"times that kernel, so no process that writes series.h5 can be within {TARGET}x of it."
-                  if floor > margin * kernel[0] else ".")
-    lines.append("")
+              f"{rest[-1]:.2f} s at {LENGTHS[-1]:g} (medians; the spread is in the table): of that, numba's import "
+              f"and its set-up on a first call (the cache load included) are {start_up:.2f} s, and a Python that "
+              f"imports numpy and h5py and does nothing else takes {floor:.2f} s. The whole process is within "
+              f"{TARGET}x of its solve (as the series records it, numba's set-up included) {first_within(1)}, and "
+              f"of its kernel alone {first_within(2)}"
+              + (f"; a run of this scene to tau {longest:g} is refused ({refused})." if refused else ".")
+              + f" The paper's run to tau {LENGTHS[0]:g} is a {kernel_400:.2f}-s kernel and its whole process "
+              f"{ratio(LENGTHS[0], 2):.1f}x that"
+              + (f": a process that only imports numpy and h5py ({floor:.2f} s) is already more than {margin:.1f} "
+                 f"times that kernel, so no process that writes series.h5 can be within {TARGET}x of it."
+                 if floor > margin * kernel_400 else "."), ""]
     (HERE / "bench_process.md").write_text("\n".join(lines), encoding="utf-8")
     print("\n".join(lines[-3:]))
     print(f"wrote {HERE / 'bench_process.md'}")
