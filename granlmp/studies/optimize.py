@@ -264,6 +264,8 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
     module docstring. ``executor`` and ``jobs`` as :func:`granlmp.studies.sweep.run_sweep`'s."""
     import os
 
+    from tqdm import tqdm
+
     from .sweep import run_sweep
     from .sweep.runner import Workers
     from .sweep.store import DONE, POINTS_DIR, RESULT_FILE, locked, point_state, read_json, write_manifest
@@ -313,6 +315,11 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
                 all_points[p.hash] = p
     # one pool for every batch (unless an executor is given): its workers load LAMMPS and the kernels once
     workers = Workers(jobs or os.cpu_count() or 1) if executor is None else None
+    # one bar for the whole optimization (the batches' sweeps run without theirs)
+    bar = tqdm(total=target, initial=min(target, sum(t.state in finished for t in ost.get_trials(deepcopy=False))),
+               unit="trial", desc=f"optimize {study.name}", disable=not progress, dynamic_ncols=True)
+    if progress:
+        log = bar.write
     try:
         while True:
             done = sum(t.state in finished for t in ost.get_trials(deepcopy=False))
@@ -329,6 +336,7 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
                     log(f"trial {trial.number}: {exc}")
                     ost.tell(trial, state=optuna.trial.TrialState.FAIL)
                     done += 1
+                    bar.update(1)
                     continue
                 trial.set_user_attr("hash", point.hash)
                 trial.set_user_attr("parameters", params)
@@ -339,20 +347,24 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
             # the batch's points only: the points of earlier batches are settled, and the summary of them all is
             # written once at the end (checking and summing up every point at each batch would grow as N^2)
             sweep = _sweep_of(study, [all_points[h] for h in dict.fromkeys(h for _, h, _ in asked)])
-            report = run_sweep(sweep, out, executor=executor, jobs=jobs, progress=progress, log=lambda m: None,
+            report = run_sweep(sweep, out, executor=executor, jobs=jobs, progress=False, log=lambda m: None,
                                workers=workers, summarize=False)
             ran += len(report.done) + len(report.failed)
             if report.interrupted:
                 interrupted = True
                 break
             settle([(number, h) for number, h, _ in asked])
+            bar.update(len(asked))
             best = _best(ost, study)
-            if best:
+            if best and progress:
+                bar.set_postfix_str(f"best {study.metric} {best['value']:.6g} (trial {best['trial']})")
+            elif best:
                 log(f"{len(ost.get_trials(deepcopy=False))} trial(s): best {study.metric} {best['value']:.6g} "
                     f"(trial {best['trial']})")
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        bar.close()
         if workers is not None:
             workers.discard(stop=interrupted)
     if all_points:   # the trials' points in trial order, and their summary
