@@ -82,7 +82,7 @@ print(json.dumps({"import numpy and h5py": t1 - t0, "import the command and the 
 
 #: Run lengths (tau_end) of `rk4 --dt 0.01` whose whole process is set against its kernel alone.
 LENGTHS = (400.0, 1600.0, 6400.0)
-#: The issue's bound on the whole process against its solve.
+#: The bound the report holds the whole process to, against its solve and against its kernel.
 TARGET = 1.3
 
 

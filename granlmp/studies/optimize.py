@@ -23,11 +23,12 @@ A study file (TOML) is a sweep file whose grid is a search space::
 
 Each trial is a sweep point (:mod:`granlmp.studies.sweep`): its state point's hash names its directory under
 ``DIR/points/``, it runs on the same workers (a process pool, kept from batch to batch, or a Dask cluster's
-executor), and the summary table, written at the end, lists every trial in trial order. The optuna study lives in ``DIR/optuna.journal`` (a journal file: no database);
-each trial records its point's hash. A stopped optimization started again tells the study the trials whose
-points finished meanwhile and runs those that did not; a trial whose parameters repeat an earlier point's
-reuses its result. ``DIR/optimize.json`` holds the best trial; ``DIR/plots/optimize-history.png`` the metric
-of every trial and the best so far.
+executor), and the summary table, written at the end, lists every trial in trial order. The optuna study
+lives in ``DIR/optuna.journal`` (a journal file: no database); each trial records its point's hash. A
+stopped optimization started again tells the study the trials whose points finished meanwhile and runs
+those that did not; a trial whose parameters repeat an earlier point's reuses its result.
+``DIR/optimize.json`` holds the best trial; ``DIR/plots/optimize-history.png`` the metric of every trial
+and the best so far.
 """
 
 from __future__ import annotations

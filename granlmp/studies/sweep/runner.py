@@ -27,7 +27,8 @@ from .resolve import engine_from_state
 from .spec import Point, Sweep, load_sweep
 from .summary import write_summary
 from .store import (DONE, ERROR_FILE, FAILED, POINT_FILE, POINTS_DIR, RESULT_FILE, SUMMARY_CSV, SUMMARY_H5, append_event,
-                    close_inherited_locks, locked, log_missing_completions, params_text, point_state, remove_leftovers, write_manifest)
+                    close_inherited_locks, locked, log_missing_completions, params_text, point_state, remove_leftovers,
+                    write_manifest)
 
 _worker_ready = False
 _in_pool = False   # set in the default pool's workers, which leave at once when stopped
