@@ -33,7 +33,7 @@ def test_too_large_dt_is_stopped_by_the_lammps_guard(tmp_path, lammps_module):
         run_lammps(scene, tmp_path / "run", RunSettings(dt_tau=4.0, tau_end=400.0), progress=False)
     message = str(info.value)
     assert "kinetic energy reached" in message and "unstable" in message
-    assert f"try dt_tau = {suggested_dt_tau(scene):.3g} or tol = 1e-3" in message   # the library's terms
+    assert f"try dt_tau = {suggested_dt_tau(scene, 0.5):g} or tol = 1e-3" in message   # the library's terms
     assert not (tmp_path / "run").exists()
     assert (tmp_path / "run.failed" / "log.lammps").is_file()       # kept for inspection
     log = (tmp_path / "run.failed" / "log.lammps").read_text()
@@ -47,16 +47,24 @@ def test_the_command_line_says_it_in_its_flags(tmp_path, lammps_module):
     r = subprocess.run([sys.executable, "-m", "granlmp.cli", "run", "paper-homogeneous", "--dt", "4", "--out",
                         str(tmp_path / "run"), "--quiet"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
-    assert f"try --dt {suggested_dt_tau(paper_homogeneous()):.3g} or --tol 1e-3" in r.stderr
+    assert f"try --dt {suggested_dt_tau(paper_homogeneous(), 0.5):g} or --tol 1e-3" in r.stderr
     assert "dt_tau" not in r.stderr
 
 
-def test_the_suggested_dt_runs(tmp_path, lammps_module):
+def test_the_suggested_dt_divides_the_frame_interval_and_runs(tmp_path, lammps_module):
+    """The advice, taken as printed, keeps the frames where they were asked for (every 0.5 tau, the default): a
+    step of the stable fraction of the contact time or less, and more than half of it."""
+    import warnings
+
     scene = paper_homogeneous()
-    series = run_lammps(scene, None, RunSettings(dt_tau=suggested_dt_tau(scene), tau_end=50.0), progress=False)
+    stable = suggested_dt_tau(scene)
+    dt = float(f"{suggested_dt_tau(scene, 0.5):g}")
+    assert stable / 2 < dt <= stable and (0.5 / dt) == round(0.5 / dt)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")   # neither a rounded frame interval nor an energy drift
+        series = run_lammps(scene, None, RunSettings(dt_tau=dt, tau_end=50.0), progress=False)
     e = series.total_energy
-    # the advised dt must finish without a drift warning (DRIFT_WARN, granlmp/physics/guards.py): measured 4.1e-4
-    # at dt 0.364 tau to tau 50
+    # the advised dt must finish without a drift warning (DRIFT_WARN, granlmp/physics/guards.py)
     assert np.abs(e / e[0] - 1).max() < DRIFT_WARN
 
 
@@ -130,8 +138,10 @@ def test_energy_drift_above_one_in_a_thousand_warns(engine, dt_tau, tau_end, war
 def test_beads_leaving_the_initial_arrangement_do_not_crash_a_run(lammps_module):
     """The struck bead of a 1D chain rebounds off the free end: it ends left of where any bead was at t = 0."""
     scene = chain_1d(n=5)
-    series = run_lammps(scene, None, RunSettings(dt_tau=0.05, tau_end=3000.0, frame_every_tau=10.0),
-                        progress=False)
+    # frames every 10 tau keep 3000 tau small, and are said to be too sparse for a pulse of 15-tau contacts
+    with pytest.warns(RuntimeWarning, match="too sparse for the pulse"):
+        series = run_lammps(scene, None, RunSettings(dt_tau=0.05, tau_end=3000.0, frame_every_tau=10.0),
+                            progress=False)
     x = np.array([b.x_m for b in scene.beads]) + series.ux[-1]
     left_edge_t0 = min(b.x_m - b.radius_m for b in scene.beads)
     assert x.min() - scene.beads[0].radius_m < left_edge_t0

@@ -216,8 +216,8 @@ def test_two_bead_collision_against_hertz():
     the contact time's exact factor 2 (2/5) B(2/5, 1/2) (15/16)^(2/5) = 2.86827 (tests/anchors.py: twice the time
     of m* x'' = -k x^1.5 from v to rest; Johnson prints 2.868, 9.3e-5 below it)."""
     scene = chain_1d(n=2, walls=())
-    # frame_every 0.002 is below dt_tau 0.01: a frame every step, 0.01 tau apart
-    s = run_reference(scene, None, RunSettings(tau_end=20.0, dt_tau=0.01, frame_every_tau=0.002),
+    # a frame every step, 0.01 tau apart
+    s = run_reference(scene, None, RunSettings(tau_end=20.0, dt_tau=0.01, frame_every_tau=0.01),
                       method="dop853", rtol=1e-12)
     m_star, r_star = prepare(scene).mass[0] / 2, R1 / 2
     e_star = E / (2 * (1 - NU**2))

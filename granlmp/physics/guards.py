@@ -43,23 +43,36 @@ def check_every(scene, dt_tau: float, n_steps: int) -> int:
     return max(1, int(min(100, per_contact, n_steps)))
 
 
-def suggested_dt_tau(scene) -> float:
-    """A timestep (tau) that the stress maps show stable for ``scene``: a fraction of its shortest contact time."""
+def suggested_dt_tau(scene, frame_every_tau: float | None = None) -> float:
+    """A timestep (tau) that the stress maps show stable for ``scene``: a fraction of its shortest contact time.
+
+    Given the run's frame interval, the largest step up to that one that divides the interval exactly as
+    :func:`dt_advice` prints it (six significant digits), so that a run taking the advice stores its frames
+    where they were asked for; the stable fraction itself if no step up to half of it does."""
     from .timestep import shortest_contact_time_tau
 
-    return STABLE_DT_FRACTION * shortest_contact_time_tau(scene)
+    stable = STABLE_DT_FRACTION * shortest_contact_time_tau(scene)
+    if frame_every_tau is None or not math.isfinite(stable):
+        return stable
+    fewest = math.ceil(frame_every_tau / stable * (1 - 1e-12))
+    for steps in range(fewest, 2 * fewest + 1):
+        dt = float(f"{frame_every_tau / steps:g}")
+        if dt <= stable and abs(round(frame_every_tau / dt) * dt - frame_every_tau) <= 1e-9 * frame_every_tau:
+            return dt
+    return stable
 
 
-def dt_advice(scene, dt_tau: float, tol: bool = True) -> str:
+def dt_advice(scene, dt_tau: float, tol: bool = True, frame_every_tau: float | None = None) -> str:
     """What to do about an unstable fixed step ``dt_tau``: its share of the shortest contact time, and a stable
-    step (and, where the engine takes one, ``tol = 1e-3``: LAMMPS's timestep from a tolerance)."""
+    step that divides ``frame_every_tau`` (and, where the engine takes one, ``tol = 1e-3``: LAMMPS's timestep
+    from a tolerance)."""
     from .timestep import shortest_contact_time_tau
 
     tc = shortest_contact_time_tau(scene)
     if not math.isfinite(tc):
         return "nothing touches at t = 0, so no contact time bounds the timestep: the start state is at fault"
     return (f"dt_tau = {dt_tau:g} is {dt_tau / tc:.2g} of the shortest Hertz contact time ({tc:.3g} tau); "
-            f"try dt_tau = {suggested_dt_tau(scene):.3g}" + (" or tol = 1e-3" if tol else ""))
+            f"try dt_tau = {suggested_dt_tau(scene, frame_every_tau):g}" + (" or tol = 1e-3" if tol else ""))
 
 
 def instability_message(engine: str, tau: float, ke_ratio: float, advice: str) -> str:

@@ -208,11 +208,13 @@ def _execute(how: Plan, p, settings, deck, run_dir: Path, worker, follower, prog
     except GuardHalt as halt:
         tau = units.tau_from_seconds(halt.time_s, p.scene.zeta)
         raise InstabilityError(instability_message(LammpsEngine.label, tau, halt.ke_ratio,
-                                                   dt_advice(p, settings.dt_tau))) from None
+                                                   dt_advice(p, settings.dt_tau,
+                                                             frame_every_tau=settings.frame_every_tau))) from None
     except LammpsError as exc:
         if "lost atoms" in str(exc).lower():
             # Beads cannot leave the box of an energy-conserving run (deck.box_bounds): an unstable one.
-            raise InstabilityError(lost_beads_message(LammpsEngine.label, dt_advice(p, settings.dt_tau))) from None
+            raise InstabilityError(lost_beads_message(LammpsEngine.label, dt_advice(
+                p, settings.dt_tau, frame_every_tau=settings.frame_every_tau))) from None
         raise
 
 

@@ -165,12 +165,12 @@ def solve_with_dissipation(scene, settings: RunSettings | None = None, method: s
     frames, dissipated = METHODS[method](eq, y0, taus, h=h, stride=stride, ke_limit=ke_limit, mbar=mbar,
                                          compiled=compiled, rtol=rtol,
                                          atol=atol if atol is not None else rtol * p.scene.v0_bar)
-    _guard(p, method, h, taus, frames, mbar, ke_limit)
+    _guard(p, method, settings, taus, frames, mbar, ke_limit)
     check_model(p, frames)
     return taus, frames, dissipated
 
 
-def _guard(p, method: str, dt_tau: float, taus: np.ndarray, frames: np.ndarray, mbar: np.ndarray,
+def _guard(p, method: str, settings: RunSettings, taus: np.ndarray, frames: np.ndarray, mbar: np.ndarray,
            ke_limit: float) -> None:
     """InstabilityError if a frame's kinetic energy exceeds the impact energy (granlmp.physics.guards)."""
     ke = kinetic_energy(frames, mbar)
@@ -180,5 +180,6 @@ def _guard(p, method: str, dt_tau: float, taus: np.ndarray, frames: np.ndarray, 
         e0 = ke_limit / (1.0 + KE_GUARD_RTOL)
         ratio = float(ke[k] / e0) if e0 > 0 else math.inf
         # RK4's and Verlet's step is dt_tau; DOP853 chooses its own, to its tolerance
-        advice = "try a smaller rtol" if method == "dop853" else dt_advice(p, dt_tau, tol=False)
+        advice = ("try a smaller rtol" if method == "dop853" else
+                  dt_advice(p, settings.dt_tau, tol=False, frame_every_tau=settings.frame_every_tau))
         raise InstabilityError(instability_message(f"reference {method}", float(taus[k]), ratio, advice))
