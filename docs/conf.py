@@ -32,8 +32,7 @@ html_theme = "alabaster"
 html_title = "granlmp API reference"
 # The package's __all__ re-exports its modules' names: each is documented once, in its own module.
 autodoc_default_options["ignore-module-all"] = True
-# The command line's entry module runs the command when imported.
-autosummary_mock_imports = []
+# The command line's entry module (python -m granlmp.cli) holds nothing to document.
 exclude_patterns += ["api/granlmp.cli.__main__.rst"]
 
 

@@ -119,8 +119,9 @@ def test_the_reference_fixed_step_methods_choose_their_dt_too(method, tmp_path, 
 
 
 def one_d_aluminium() -> Scene:
-    """10 steel beads then 10 aluminium beads of R1/2 (mass ratio 1/23), V0_bar 1e-3: the heavy-bead model's
-    first trial dt is 40 times too large there, so the trials, not the first guess, set the choice."""
+    """10 steel beads then 10 aluminium beads of R1/2 (mass ratio 1/23), V0_bar 1e-3: the heavy-bead model,
+    which does not see the light beads, gives a first trial dt that misses tol there (several times over), so
+    the trials, not the first guess, set the choice."""
     data = preset("chain-1d").to_dict()
     data["name"] = "one-d-aluminium"
     data["materials"]["aluminium"] = {"youngs_modulus_pa": 70e9, "poisson_ratio": 0.33, "density_kg_m3": 2700.0}

@@ -57,29 +57,41 @@ def test_the_brightest_bead_of_each_frame_is_the_fastest(run_dir, tmp_path):
 
 
 def test_the_command_writes_the_run_directorys_film(run_dir):
+    """--quantity and --max-frames reach the film: its scale ends at the run's largest kinetic energy, 1/2 m v^2
+    from the series (not its largest speed), and 121 frames at most 10 are every 13th."""
+    from PIL import Image
+
     done = subprocess.run([sys.executable, "-m", "granlmp.cli", "animate", str(run_dir), "--max-frames", "10",
                            "--quantity", "kinetic_energy", "--quiet"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    assert (run_dir / "wave.gif").stat().st_size > 10_000 and "coloured by kinetic_energy" in done.stdout
+    series = Series.from_h5(run_dir)
+    energy = 0.5 * series.prepared.mass * (series.vx ** 2 + series.vy ** 2)
+    assert f"to {energy.max():.3g} (J)" in done.stdout and "coloured by kinetic_energy" in done.stdout
+    with Image.open(run_dir / "wave.gif") as gif:
+        assert gif.n_frames == len(range(0, series.n_frames, 13)) == 10
 
 
 def test_mp4_is_written_with_ffmpeg_or_says_how_to_get_it(run_dir, tmp_path):
+    """Decoded back, the MP4 has every frame, and its first shows what t = 0 is: the struck bead brightest."""
     series = Series.from_h5(run_dir)
-    if animation._ffmpeg_ready():
-        film = animation.animate(series, tmp_path / "wave.mp4", max_frames=10, progress=False)
-        assert film.path.read_bytes()[4:8] == b"ftyp"   # an MP4 container
-        try:
-            import imageio_ffmpeg
-        except ImportError:
-            return
-        frames = imageio_ffmpeg.read_frames(str(film.path))
-        meta = next(frames)
-        assert sum(1 for _ in frames) == len(film.frames)   # every frame, decoded back
-        assert meta["size"][0] >= film.size[0] and meta["size"][1] >= film.size[1]   # (padded to even sizes)
-    else:
+    if not animation._ffmpeg_ready():
         with pytest.raises(GranlmpError, match="needs ffmpeg.*imageio-ffmpeg"):
             animation.animate(series, tmp_path / "wave.mp4", progress=False)
-    assert not (tmp_path / "wave.mp4").exists() or animation._ffmpeg_ready()
+        assert not (tmp_path / "wave.mp4").exists()
+        return
+    film = animation.animate(series, tmp_path / "wave.mp4", max_frames=10, progress=False)
+    assert film.path.read_bytes()[4:8] == b"ftyp"   # an MP4 container
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")   # the decoder (in the test extra)
+    frames = imageio_ffmpeg.read_frames(str(film.path))
+    meta = next(frames)
+    width, height = meta["size"]
+    assert width >= film.size[0] and height >= film.size[1]   # (padded to even sizes)
+    decoded = [np.frombuffer(f, dtype=np.uint8).reshape(height, width, 3) for f in frames]
+    assert len(decoded) == len(film.frames)   # every frame
+    cols, rows = np.round(film.bead_pixels).astype(int).T
+    lum = _luminance(decoded[0][rows, cols].astype(float))
+    struck = series.prepared.excited_bead
+    assert np.argmax(lum) == struck and lum[struck] > np.delete(lum, struck).max() + 100   # of 255
 
 
 @pytest.mark.parametrize("kwargs, message", [({"quantity": "force"}, "quantity 'force' is not valid"),

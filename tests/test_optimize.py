@@ -117,7 +117,7 @@ dt_tau = 0.05
 def test_expressions_hold_arithmetic_only():
     assert opt.evaluate("12 - {a.b} * 2", {"a.b": 3}) == 6
     assert math.isclose(opt.evaluate("-(1 + {x}) / 4", {"x": 1.0}), -0.5)
-    for bad in ("__import__('os')", "{x}.real", "[1]", "2 ** 10"):
+    for bad in ("__import__('os')", "{x}.real", "[1]", "2 ** 10", "'7' * 3", "True + 1"):
         with pytest.raises(SweepError, match="may hold numbers|not an expression"):
             opt.evaluate(bad, {"x": 1})
 

@@ -38,6 +38,8 @@ def test_xarray_names_the_dimensions_and_holds_the_series_values(written):
         assert beads["role"].dims == ("bead",) and list(beads["role"].values) == [b.role for b in p.beads]
     with xr.open_dataset(path, engine="h5netcdf", group="series/wall_force") as walls:
         assert walls["right"].dims == ("tau", "bead")
+    with xr.open_dataset(path, engine="h5netcdf", group="contacts") as contacts:   # a pair's, a wall contact's
+        assert contacts["pair_k"].dims == ("pair",) and contacts["wall_k"].dims == ("wall_contact",)
 
 
 def test_h5py_sees_the_same_dimensions_and_the_file_still_reads(written):
@@ -47,6 +49,7 @@ def test_h5py_sees_the_same_dimensions_and_the_file_still_reads(written):
         assert [d.label for d in vx.dims] == ["", ""]   # labels are free; the scales carry the names
         assert vx.dims[0][0].name == "/series/tau" and vx.dims[1][0].name == "/bead"
         assert f["contacts/wall_k"].dims[0][0].name == "/wall_contact"
+        assert f["contacts/pair_k"].dims[0][0].name == "/pair"
         np.testing.assert_array_equal(f["bead"][()], np.arange(series.prepared.n_beads))
     again = Series.from_h5(path)
     np.testing.assert_array_equal(again.vx, series.vx)

@@ -8,7 +8,6 @@ samples meet the tolerance against an independent truth (DOP853 at rtol 1e-12), 
 from __future__ import annotations
 
 import json
-import math
 import random
 import warnings
 
@@ -125,13 +124,18 @@ def test_bad_fastest_sweeps_say_what_to_give(data, message):
         sw.sweep_from_dict({"base": "chain-1d", "engine": "fastest", **data})
 
 
-def test_fastest_drops_the_base_files_dt_and_defaults_to_the_default_tolerance():
+def test_fastest_drops_the_base_files_dt_and_defaults_to_the_default_tolerance(tmp_path):
+    """A base scene file whose [run] sets dt_tau: engine fastest chooses its own dt (which that one, far below
+    what chain-1d needs at 1e-3, is not), at the default tolerance."""
+    from granlmp import RunSettings, preset
     from granlmp.studies.accuracy import DEFAULT_TOL
 
-    sweep = sw.sweep_from_dict({"base": "chain-1d", "engine": "fastest", "run": {"tau_end": 20}})
+    (tmp_path / "base.toml").write_text(preset("chain-1d").to_toml(RunSettings(dt_tau=0.001, tau_end=20.0)))
+    sweep = sw.sweep_from_dict({"base": "base.toml", "engine": "fastest", "run": {"tau_end": 20}},
+                               base_dir=tmp_path)
     state = sweep.points[0].state
     assert state["run"]["tol"] == DEFAULT_TOL and state["choice"]["engine"] in fastest.CANDIDATES
-    assert math.isfinite(state["run"]["dt_tau"]) and state["run"]["dt_tau"] > 0
+    assert state["run"]["dt_tau"] > 0.01
 
 
 def test_a_heat_map_of_many_points_is_colours_with_thinned_ticks(fast_sweep, saved_figures):

@@ -11,10 +11,11 @@ chain beads), run by ``granlmp sweep ... --jobs J`` in a fresh process. Steps:
 3. every result.json: the per-point stages (median and sum) and the engine that ran;
 4. the summary table written again here, at the sweep's size;
 5. ``--check`` points drawn at random (seed 0) from those that were not samples, each run again here and
-   compared with its own RK4 reference (accuracy.reference_solution at a tenth of tol): max |dv| / V0 on
-   the chain beads and on the heavy beads.
+   compared with its own RK4 reference (accuracy.reference_solution at REFERENCE_SHARE of tol): max |dv| / V0
+   on the chain beads and on the heavy beads.
 
-Writes validation/bench_fastest.md.
+Writes validation/bench_fastest.md, and beside it figures/bench_fastest_peak_force.png (the peak force over
+the grid).
 
     python validation/bench_fastest.py [--points 10000] [--jobs 2] [--check 12] [--keep-series]
 """
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import random
 import statistics
 import subprocess
@@ -38,22 +40,26 @@ STAGE_TEXT = {"loop_s": "the engine's loop (solve)", "series_s": "the series fro
               "summary_s": "the summary", "records_s": "point.json, result.json, events (the rest)"}
 
 
+#: The grid's ranges: V0_bar and the steel's Young's modulus (Pa), each from low to high in side steps.
+V0_BAR = (1e-4, 5e-4)
+YOUNGS_PA = (180e9, 230e9)
+
+
 def sweep_text(side: int, tau_end: float, tol: float, keep_series: bool) -> str:
-    v0 = [round(1e-4 + 4e-4 * i / max(side - 1, 1), 9) for i in range(side)]
-    e = [float(round(180e9 + 50e9 * i / max(side - 1, 1))) for i in range(side)]
+    v0 = [round(V0_BAR[0] + (V0_BAR[1] - V0_BAR[0]) * i / max(side - 1, 1), 9) for i in range(side)]
+    e = [float(round(YOUNGS_PA[0] + (YOUNGS_PA[1] - YOUNGS_PA[0]) * i / max(side - 1, 1))) for i in range(side)]
     return (f'name = "fastest"\nbase = "paper-heterogeneous"\nengine = "fastest"\n'
             f'keep_series = {"true" if keep_series else "false"}\n'
             f'[run]\ntau_end = {tau_end}\ntol = {tol}\nframe_every_tau = 0.5\n'
             f'[[grid]]\nv0_bar = {v0}\n"materials.steel.youngs_modulus_pa" = {e}\n')
 
 
-def check_points(sweep, samples: set[int], n: int, tol: float) -> list[dict]:
-    """Run ``n`` random non-sample points again and compare each with its own reference."""
+def check_points(sweep, samples: set[int], n: int, tol: float, work: Path) -> list[dict]:
+    """Run ``n`` random non-sample points again (nothing kept in ``work``) and compare each with its own
+    reference."""
     import warnings
 
     from granlmp.analysis.comparison import compare
-    from granlmp.model import RunSettings, Scene
-    from granlmp.physics.prepared import prepare
     from granlmp.studies import accuracy
     from granlmp.studies.sweep.runner import run_state
 
@@ -64,10 +70,8 @@ def check_points(sweep, samples: set[int], n: int, tol: float) -> list[dict]:
         state = sweep.points[k].state
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            series, settings, _ = run_state(state, Path(tempfile.gettempdir()), False, keep_series=False)
-            p = prepare(Scene.from_dict(state["scene"]))
-            ref = accuracy.reference_solution(p, accuracy.frame_grid(RunSettings(**{
-                k2: v for k2, v in state["run"].items() if k2 != "tol"})), tol)
+            series, settings, _ = run_state(state, work, False, keep_series=False)
+            ref = accuracy.reference_solution(series.prepared, accuracy.frame_grid(settings), tol)
         c = compare(series, ref.series)
         rows.append({"point": k + 1, "parameters": sweep.points[k].parameters, "engine": series.engine,
                      "dt_tau": settings.dt_tau, "chain": c.max_dv_chain, "heavy": c.max_dv_heavy,
@@ -126,22 +130,24 @@ def main() -> None:
         (positions, choice), = sweep.choices
         samples = {positions[k] for k in choice.samples}
         print(f"checking {args.check} points against their own reference", flush=True)
-        checked = check_points(sweep, samples, args.check, args.tol)
+        checked = check_points(sweep, samples, args.check, args.tol, Path(tmp))
     for r in results:
         r["timings"]["records_s"] = r["run_time_s"] - sum(r["timings"][k] for k in STAGES
-                                                          if r["timings"][k] == r["timings"][k])
+                                                          if not math.isnan(r["timings"][k]))
     sample_rows = []
     for n, k in enumerate(choice.samples):
         ratio = {c.engine: c.ratios[n][1] for c in choice.candidates}
         sample_rows.append({"point": positions[k] + 1, "parameters": sweep.points[positions[k]].parameters,
                             "hardness": choice.candidates[0].ratios[n][0], **ratio})
-    write_report(args, sweep, lines, load_s, wall, results, disk, summary_s, checked, sample_rows,
+    write_report(args, lines, load_s, wall, results, disk, summary_s, checked, sample_rows,
                  (figure, plot_s))
     print(f"wrote {args.out}")
 
 
-def write_report(args, sweep, lines, load_s, wall, results, disk, summary_s, checked, sample_rows, plot) -> None:
+def write_report(args, lines, load_s, wall, results, disk, summary_s, checked, sample_rows, plot) -> None:
     from granlmp.machine import machine_text
+    from granlmp.studies.accuracy import REFERENCE_SHARE
+    from granlmp.studies.fastest import MARGIN
 
     n = len(results)
     engines = sorted({r["engine"] for r in results})
@@ -150,15 +156,15 @@ def write_report(args, sweep, lines, load_s, wall, results, disk, summary_s, che
     worst = max(checked, key=lambda r: r["chain"]) if checked else None
     passed = sum(r["chain"] <= args.tol for r in checked)
     command = (f"python validation/bench_fastest.py --points {args.points} --jobs {args.jobs} --check {args.check}"
-               + (" --keep-series" if args.keep_series else ""))
+               + (f" --tau-end {args.tau_end:g}" if args.tau_end != 400.0 else "")
+               + (f" --tol {args.tol:g}" if args.tol != 1e-3 else "") + (" --keep-series" if args.keep_series else ""))
     out = [
-        "# Ten thousand points: a sweep with engine fastest",
+        f"# {n:,} points: a sweep with engine fastest",
         "",
-        f"Written by `{command}`; {machine_text()}. "
-        "The cores are shared with other work: wall times vary by 10-20 % from run to run.",
+        f"Written by `{command}`; {machine_text()}.",
         "",
-        f"The sweep: {n} variants of `paper-heterogeneous` (V0_bar 1e-4 to 5e-4 by Young's modulus 180 to 230 "
-        f"GPa), tau_end {args.tau_end:g}, frames every 0.5 tau, `engine = \"fastest\"` at run.tol {args.tol:g} "
+        f"The sweep: {n} variants of `paper-heterogeneous` (V0_bar {V0_BAR[0]:g} to {V0_BAR[1]:g} by Young's "
+        f"modulus {YOUNGS_PA[0] / 1e9:g} to {YOUNGS_PA[1] / 1e9:g} GPa), tau_end {args.tau_end:g}, frames every 0.5 tau, `engine = \"fastest\"` at run.tol {args.tol:g} "
         f"(max |dv| / V0 on the chain beads), keep_series = {'true' if args.keep_series else 'false'}, "
         f"run by `granlmp sweep FILE --out DIR --jobs {args.jobs}` in a fresh process.",
         "",
@@ -166,8 +172,7 @@ def write_report(args, sweep, lines, load_s, wall, results, disk, summary_s, che
         "",
         f"- **Wall time: {wall:.1f} s** for {n} points ({wall / 60:.2f} min), from the command's start to its "
         f"end: loading and validating the {n} points and measuring engine fastest ({load_s:.1f} s when done "
-        "here, in this process), every point, the summary."
-        + ("" if n == 10_000 else " (The issue's figure is for 10,000 points: `--points 10000`.)"),
+        "here, in this process), every point, the summary.",
         f"- **The engine that ran:** {', '.join(engines)}. The choice, as the sweep printed it:",
         "",
         *[f"  > {line}" for line in lines if line.startswith("engine fastest for")],
@@ -190,7 +195,7 @@ def write_report(args, sweep, lines, load_s, wall, results, disk, summary_s, che
         "|---|---|---|---|",
     ]
     for k in STAGES + ("records_s",):
-        values = [r["timings"][k] for r in results if r["timings"][k] == r["timings"][k]]
+        values = [r["timings"][k] for r in results if not math.isnan(r["timings"][k])]
         if not values:
             continue
         out.append(f"| {STAGE_TEXT[k]} | {statistics.median(values) * 1e3:.2f} | {sum(values):.1f} | "
@@ -198,26 +203,29 @@ def write_report(args, sweep, lines, load_s, wall, results, disk, summary_s, che
     out.append(f"| **the point** | {per_point * 1e3:.2f} | {run_sum:.1f} | 100 % |")
     out += ["", f"![peak transmitted force of every point](figures/{plot[0].name})", "", "## The samples", "",
             "The points engine fastest measured (at the quantiles of hardness, the heavy-bead error model's "
-            "log C(T)): the largest dt / t_c that met tol / 1.5 on the chain beads, per method (t_c: the point's "
-            "shortest contact time). Each other point takes its sample's, or the smaller of the two around it.", "",
-            "| point | V0_bar | E (Pa) | hardness | RK4 dt / t_c | Verlet dt / t_c | RK4 / Verlet |",
-            "|---|---|---|---|---|---|---|"]
-    for r in sample_rows:
-        prm = r["parameters"]
-        out.append(f"| {r['point']} | {prm.get('excitation.v0_bar')} | "
-                   f"{prm.get('materials.steel.youngs_modulus_pa'):.4g} | {r['hardness']:.3g} | {r['rk4']:.3g} | "
-                   f"{r['verlet']:.3g} | {r['rk4'] / r['verlet']:.1f} |")
+            f"log C(T)): the largest dt / t_c that met tol / {MARGIN:g} on the chain beads, per method (t_c: the "
+            "point's shortest contact time). Each other point takes its sample's, or the smaller of the two around "
+            "it.", ""]
+    out += _point_table(sample_rows, ("hardness", "RK4 dt / t_c", "Verlet dt / t_c", "RK4 / Verlet"),
+                        lambda r: (f"{r['hardness']:.3g}", f"{r['rk4']:.3g}", f"{r['verlet']:.3g}",
+                                   f"{r['rk4'] / r['verlet']:.1f}"))
     out += ["", "## The checked points", "",
             "Each run again here with its state point, and compared with RK4 on its frames at a dt whose own "
-            "Richardson estimate is a tenth of tol (`accuracy.reference_solution`).", "",
-            "| point | V0_bar | E (Pa) | engine | dt (tau) | chain beads | heavy beads | reference's estimate |",
-            "|---|---|---|---|---|---|---|---|"]
-    for r in checked:
-        prm = r["parameters"]
-        out.append(f"| {r['point']} | {prm.get('excitation.v0_bar')} | {prm.get('materials.steel.youngs_modulus_pa'):.4g} | "
-                   f"{r['engine']} | {r['dt_tau']:.4g} | {r['chain']:.2e} | {r['heavy']:.2e} | "
-                   f"{r['reference_error']:.1e} |")
+            f"Richardson estimate is {REFERENCE_SHARE:g} of tol (`accuracy.reference_solution`).", ""]
+    out += _point_table(checked, ("engine", "dt (tau)", "chain beads", "heavy beads", "reference's estimate"),
+                        lambda r: (r["engine"], f"{r['dt_tau']:.4g}", f"{r['chain']:.2e}", f"{r['heavy']:.2e}",
+                                   f"{r['reference_error']:.1e}"))
     args.out.write_text("\n".join(out) + "\n", encoding="utf-8")
+
+
+def _point_table(rows: list[dict], heads: tuple[str, ...], cells) -> list[str]:
+    """A table of points (their number, V0_bar, E) and ``heads``, each row's own cells from ``cells(row)``."""
+    lines = ["| point | V0_bar | E (Pa) | " + " | ".join(heads) + " |", "|---" * (3 + len(heads)) + "|"]
+    for r in rows:
+        prm = r["parameters"]
+        lines.append(f"| {r['point']} | {prm['excitation.v0_bar']:.4g} | {prm['materials.steel.youngs_modulus_pa']:.4g} | "
+                     + " | ".join(cells(r)) + " |")
+    return lines
 
 
 if __name__ == "__main__":

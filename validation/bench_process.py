@@ -4,8 +4,8 @@
 
 Each command runs ``--repeat`` times as a new process (the commands alternate, so that a slow moment of a
 shared machine falls on all of them), timed from outside, against the solve time its series records
-(``solve_time_s``, which includes loading the compiled kernel from numba's cache on a process's first
-call). Then, in one process, where the rest goes: importing numpy and h5py, the command, numba, the
+(``solve_time_s``, which includes numba's import and set-up and loading the compiled kernel from its cache
+on a process's first call). Then, in one process, where the rest goes: importing numpy and h5py, the command, numba, the
 first solve (numba's set-up, the cache load and the kernel) against a second one (the kernel alone), and
 writing series.h5; processes that only start (a bare Python, one importing numpy and h5py, one importing
 numba); and the run to longer tau_end, against its solve and the kernel alone, to show the part of a
@@ -163,8 +163,8 @@ def main(argv=None) -> int:
     def ratio(tau_end, of) -> float:   # the median whole / solve (of = 1) or whole / kernel (of = 2)
         return statistics.median(run[0] / run[of] for run in lengths[tau_end])
 
-    def first_within(of) -> str:
-        met = [t for t in LENGTHS if ratio(t, of) <= TARGET]
+    def first_within(of) -> str:   # the shortest length from which every longer one is within TARGET too
+        met = [t for k, t in enumerate(LENGTHS) if all(ratio(u, of) <= TARGET for u in LENGTHS[k:])]
         return (f"from tau_end {met[0]:g} on" if met else
                 f"at none of the lengths measured ({ratio(LENGTHS[-1], of):.2f} at tau_end {LENGTHS[-1]:g})")
 

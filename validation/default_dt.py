@@ -1,6 +1,6 @@
 """The default timestep against DOP853 on the presets and eight other scene classes; writes validation/default_dt.md.
 
-    python validation/default_dt.py            # about 4 minutes on 2 cores
+    python validation/default_dt.py            # about a minute on 2 cores
 
 For each scene, with no dt given (the default of ``granlmp run``): the dt that
 granlmp.studies.accuracy.plan_run chooses for the default tolerance (max |dv| / V0 <= 1e-3 on the chain

@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import shutil
 import tempfile
 import time
@@ -74,25 +72,34 @@ def main() -> None:
         best = json.loads((Path(tmp) / "study" / "optimize.json").read_text())
     # the first trial (by number) at or below the grid's best, if any
     reached = next((number + 1 for number, value in report.history if value <= best_grid["peak_force_n"]), None)
-    write_report(args, grid, best_grid, grid_s, report, best, study_s, reached)
+    write_report(args, study, grid, best_grid, grid_s, report, best, study_s, reached)
     print(f"grid best {best_grid['peak_force_n']:.4g} N at {best_grid['layout.segments']}, R3/R1 "
           f"{best_grid['kinds.light.radius_over_r1']}; optimizer best {best['value']:.4g} N at {best['parameters']}")
     print(f"wrote {args.out}")
 
 
-def write_report(args, grid, best_grid, grid_s, report, best, study_s, reached) -> None:
+def write_report(args, study, grid, best_grid, grid_s, report, best, study_s, reached) -> None:
+    from granlmp.machine import machine_text
+    from granlmp.studies.sweep import sweep_from_dict
+    from granlmp.studies.sweep.summary import metric_label
+
     p = best["parameters"]
     a = p["layout.segments.0.count"]
+    run = study.sweep_data["run"]
+    v0_bar = sweep_from_dict(dict(study.sweep_data)).points[0].state["scene"]["excitation"]["v0_bar"]
+    space = {d.path: d for d in study.space}
+    starts, ratios = space["layout.segments.0.count"], space["kinds.light.radius_over_r1"]
     lines = [
         "# The light segment that transmits the least force: granlmp optimize against a grid",
         "",
         f"Written by `python validation/optimize_light_segment.py --trials {args.trials} --jobs {args.jobs}`; "
-        f"{os.cpu_count()} cores, Python {platform.python_version()}.",
+        f"{machine_text()}.",
         "",
         "The paper's heterogeneous channel, per chain from the struck end: a heavy beads with coupling beads, "
         "6 light beads of radius R3, 12 - a heavy beads, 5 heavy beads with coupling beads (23 beads; the "
-        "paper has a = 7, R3 = R1 / 2). V0_bar 1e-4, tau 0 to 400, reference RK4 at dt 0.05 tau. Metric: the "
-        "peak force on the far wall (N), minimized. The study: `validation/optimize_light_segment.toml`; the "
+        f"paper has a = 7, R3 = R1 / 2). V0_bar {v0_bar:g}, tau 0 to {run['tau_end']:g}, reference "
+        f"{study.sweep_data['engine'].upper()} at dt {run['dt_tau']:g} tau. Metric: the "
+        f"{metric_label(study.metric)}, {study.direction}d. The study: `validation/optimize_light_segment.toml`; the "
         "grid: the same base, engine and run settings over the same space (`validation/optimize_light_segment.py`).",
         "",
         "| search | points run | wall (s) | best peak force (N) | a | R3 / R1 |",
@@ -100,7 +107,8 @@ def write_report(args, grid, best_grid, grid_s, report, best, study_s, reached) 
         f"| grid: a in {', '.join(map(str, STARTS))} by R3 / R1 in {', '.join(map(str, RATIOS))} | {len(grid)} | "
         f"{grid_s:.1f} | {best_grid['peak_force_n']:.4g} | {best_grid['layout.segments']} | "
         f"{best_grid['kinds.light.radius_over_r1']} |",
-        f"| `granlmp optimize` (TPE, seed 0, a in 1..11, R3 / R1 in [0.3, 0.8]) | {report.trials} | {study_s:.1f} | "
+        f"| `granlmp optimize` (TPE, seed {study.seed}, a in {starts.low:g}..{starts.high:g}, R3 / R1 in "
+        f"[{ratios.low:g}, {ratios.high:g}]) | {report.trials} | {study_s:.1f} | "
         f"{best['value']:.4g} | a={a} | {p['kinds.light.radius_over_r1']:.3f} |",
         "",
         (f"The optimizer's best is {(1 - best['value'] / best_grid['peak_force_n']) * 100:+.1f} % below the "
@@ -113,7 +121,7 @@ def write_report(args, grid, best_grid, grid_s, report, best, study_s, reached) 
         "",
         "![every trial's peak force and the best so far](figures/optimize_light_segment.png)",
         "",
-        "The grid's 36 points (peak force, N):",
+        f"The grid's {len(grid)} points (peak force, N):",
         "",
         "| a \\ R3 / R1 | " + " | ".join(map(str, RATIOS)) + " |",
         "|---|" + "---|" * len(RATIOS),
@@ -132,15 +140,16 @@ def _where_best(best_grid) -> str:
     """Whether the grid's best is inside the space or on its edge (then a search can at most match it)."""
     a = int(best_grid["layout.segments"].split("=")[1])
     r = best_grid["kinds.light.radius_over_r1"]
-    edges = [f"a = {a}, the {'latest' if a == max(STARTS) else 'earliest'} start" for _ in [0]
-             if a in (min(STARTS), max(STARTS))]
-    edges += [f"R3 / R1 = {r:g}, the {'lightest' if r == min(RATIOS) else 'heaviest'} beads" for _ in [0]
-              if r in (min(RATIOS), max(RATIOS))]
+    edges = []
+    if a in (min(STARTS), max(STARTS)):
+        edges.append(f"a = {a}, the {'latest' if a == max(STARTS) else 'earliest'} start")
+    if r in (min(RATIOS), max(RATIOS)):
+        edges.append(f"R3 / R1 = {r:g}, the {'lightest' if r == min(RATIOS) else 'heaviest'} beads")
     if not edges:
         return "The grid's best lies inside the space."
-    return (f"The grid's best lies on the edge of the space ({'; '.join(edges)} allowed): the force falls "
-            "towards it, so the grid, which holds that corner exactly, is the best a search can match there, "
-            "and the optimizer's continuous R3 / R1 approaches it from inside.")
+    return (f"The grid's best lies on the edge of the space ({'; '.join(edges)} allowed): the grid holds that "
+            "point exactly, so it is the best a search can match there, and the optimizer's continuous R3 / R1 "
+            "can only approach it from inside.")
 
 
 if __name__ == "__main__":

@@ -189,7 +189,10 @@ def main():
         f"text dump, {verdict(large_bin, 1.2)} with "
         "`--binary-dump`.", "",
     ])
-    Path(args.out).write_text(text + NOTES, encoding="utf-8")
+    from granlmp.io.series import COMPRESS_ABOVE_BYTES
+
+    Path(args.out).write_text(text + NOTES.replace("{compress_mb}", f"{COMPRESS_ABOVE_BYTES / 1e6:g}"),
+                              encoding="utf-8")
     print(f"wrote {args.out}")
 
 
@@ -242,8 +245,9 @@ script measures.
   the Python that runs it (validation/deck_choices.py too).
 - **Deck rendering** (granlmp/engines/lammps/deck.py): the Jinja2 environment and templates are compiled
   once per process (`functools.lru_cache`). It matters for sweeps, not here.
-- **series.h5**: left contiguous and uncompressed: on the 6,000-bead arrays (mostly exact zeros ahead of the
-  wave) gzip and lzf took longer to write than the contiguous file, though gzip would save disk.
+- **series.h5**: written plain, or, when its per-frame arrays hold more than {compress_mb} MB
+  (`COMPRESS_ABOVE_BYTES`, granlmp/io/series.py), chunked by frames and gzip-1 compressed: a longer write for
+  a file a few percent of the size (validation/series_compression.md). The write is in the breakdown above.
 
 With `--binary-dump` a big run takes far less time (LAMMPS spends most of its text-dump loop formatting
 `%.17g` numbers, and nothing is left to parse), but its ratio to bare `lmp` is larger, because bare `lmp`

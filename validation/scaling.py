@@ -152,8 +152,8 @@ NOTES = """What limited the 2-rank speed-up of the coupled chains, and what was 
   of its positions, and about twice as many pairs touch in the right half of the box, where the coordinates
   are larger, as in the left (mpi_balance.md counts them). With LAMMPS's even split the ranks own as many
   beads each but their Pair times differ, the faster one waiting in Comm. MPI decks of 1,000 beads or more
-  therefore weigh each bead 1 + 0.4 per half of a touching pair (granlmp/engines/lammps/balance.py
-  `bead_costs`, LAMMPS's own test repeated on the data file's doubles) and run `balance 1.0 shift x 20 1.0 weight var cost` before
+  therefore weigh each bead 1 + 0.4 per half of a touching pair (granlmp/engines/lammps/balance.py `bead_costs`, LAMMPS's own
+  test repeated on the data file's doubles) and run `balance 1.0 shift x 20 1.0 weight var cost` before
   the run (mpi_balance.md: the loop with the even split, balanced, and serial). The series stays the serial
   one to 1e-10 (tests/test_mpi.py).
 - Shared memory bandwidth. The per-atom fixes (nve, the wall fixes) are streaming loops, and on 2 ranks

@@ -11,8 +11,6 @@ a frame every 0.1 tau (1,001 frames), both from the reference's RK4. Writes vali
 
 from __future__ import annotations
 
-import os
-import platform
 import statistics
 import tempfile
 import time
@@ -22,12 +20,16 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).parent
+#: Writes of each series, each way (alternating).
+WRITES = 3
+#: A bead the pulse has reached: its speed has exceeded this share of V0 at some frame.
+REACHED_V0 = 1e-3
 
 
 def measure(series, work: Path) -> dict:
     rows = {}
     times = {False: [], True: []}
-    for _ in range(3):
+    for _ in range(WRITES):
         for compress in (False, True):
             path = work / f"{'gzip' if compress else 'plain'}.h5"
             start = time.perf_counter()
@@ -48,15 +50,15 @@ def measure(series, work: Path) -> dict:
 def main() -> None:
     import granlmp
     from granlmp.io.series import COMPRESS_ABOVE_BYTES
+    from granlmp.machine import machine_text
 
-    scenes = [("paper-homogeneous, tau 400, 801 frames", granlmp.preset("paper-homogeneous"),
+    scenes = [("paper-homogeneous", granlmp.preset("paper-homogeneous"),
                granlmp.RunSettings(dt_tau=0.05, tau_end=400, frame_every_tau=0.5)),
-              ("two chains of 3,000 heavy beads, tau 100, 1,001 frames",
-               granlmp.two_chain([("heavy", 3000, True)], name="two-chain-3000"),
+              ("two chains of 3,000 heavy beads", granlmp.two_chain([("heavy", 3000, True)], name="two-chain-3000"),
                granlmp.RunSettings(dt_tau=0.05, tau_end=100, frame_every_tau=0.1))]
     lines = ["# series.h5 compressed or not", "",
-             f"Written by `python validation/series_compression.py`; {os.cpu_count()} cores, Python "
-             f"{platform.python_version()}. Medians (min-max) of 3 writes each, alternating, and one read.", "",
+             f"Written by `python validation/series_compression.py`; {machine_text()}. Medians (min-max) of "
+             f"{WRITES} writes each, alternating, and one read.", "",
              f"granlmp compresses a series above {COMPRESS_ABOVE_BYTES / 1e6:g} MB of per-frame arrays "
              "(`granlmp.io.series.COMPRESS_ABOVE_BYTES`): gzip level 1 with the shuffle filter, chunks of whole "
              "frames, lossless (every HDF5 and netCDF tool reads it).", "",
@@ -68,6 +70,8 @@ def main() -> None:
                 warnings.simplefilter("ignore")
                 series = granlmp.get_engine("rk4").run(scene, None, settings, progress=False)
             r = measure(series, Path(tmp))
+            reached = int((np.hypot(series.vx, series.vy).max(axis=0) > REACHED_V0 * series.v0_m_s).sum())
+            label = f"{label}, tau {settings.tau_end:g}, {series.n_frames:,} frames"
 
             def t(v):
                 return f"{statistics.median(v):.3f} ({min(v):.3f}-{max(v):.3f})"
@@ -75,9 +79,10 @@ def main() -> None:
                          f"{r[True]['mb']:.1f} | {t(r[False]['write'])} | {t(r[True]['write'])} | "
                          f"{r[False]['read']:.3f} | {r[True]['read']:.3f} |")
             print(lines[-1], flush=True)
-    lines += ["", "The big scene's arrays are mostly exact zeros ahead of the wave (to tau 100 the pulse has crossed "
-              "a few hundred of its 3,000 beads), which is what compresses; a run whose pulse has crossed the "
-              "whole channel compresses less. The plain write's spread is the page cache's."]
+    lines += ["", f"The big scene's arrays are mostly exact zeros ahead of the wave: by tau {settings.tau_end:g} the "
+              f"pulse has reached {reached:,} of its {series.prepared.n_beads:,} beads (speed above "
+              f"{REACHED_V0:g} V0 at some frame), and the rest is what compresses; a run whose pulse has crossed "
+              "the whole channel compresses less."]
     (HERE / "series_compression.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {HERE / 'series_compression.md'}")
 

@@ -1,4 +1,5 @@
-"""granlmp compare, plot and summary: what series.h5 files say, in numbers and figures."""
+"""granlmp compare, plot, summary, export and animate: what series.h5 files say, in numbers, figures, films
+and the files other tools read."""
 
 from __future__ import annotations
 

@@ -100,8 +100,9 @@ def remove_dead_stagings(out: str | Path) -> None:
     """Remove the staging directories of runs into ``out`` whose process has ended (a hard kill leaves its
     ``.<name>.tmp-<pid>-*`` behind); those of live processes are theirs, and stay.
 
-    The commands call it before a run into ``out`` (not :func:`staged_directory`: it lists ``out``'s parent,
-    4.6 ms for a sweep's 10,000 point directories, where the sweep clears its own leftovers at its start).
+    The commands call it before a run into ``out``, not :func:`staged_directory`: it lists ``out``'s parent,
+    which for a sweep's point holds every other point's directory (the sweep clears its own leftovers once,
+    at its start).
     """
     out = Path(out).absolute()
     for path in out.parent.glob(f".{out.name}.tmp-*"):

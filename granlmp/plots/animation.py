@@ -65,7 +65,7 @@ def animate(series, path: str | Path, *, quantity: str = "speed", max_frames: in
     from matplotlib.colors import LogNorm
     from matplotlib.patches import Circle
 
-    from .arrangement import _walls
+    from .arrangement import draw_walls
 
     path = Path(path)
     if path.suffix.lower() not in SUFFIXES:
@@ -103,7 +103,7 @@ def animate(series, path: str | Path, *, quantity: str = "speed", max_frames: in
                               norm=LogNorm(vmin, vmax, clip=True), edgecolors="0.5", linewidths=0.3)
     circles.set_array(np.maximum(values[0], vmin))
     ax.add_collection(circles)
-    _walls(ax, p, lo, hi, mm)
+    draw_walls(ax, p, lo, hi, mm)
     pad = 1.5 * radius.max()
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
@@ -148,23 +148,30 @@ def animate(series, path: str | Path, *, quantity: str = "speed", max_frames: in
     return Film(path, frames, bead_pixels, (canvas_w, canvas_h), vmin, vmax)
 
 
+def _counted(images, bar):
+    """``images``, one at a time (drawn as the writer asks for them, not all held), counted on ``bar``."""
+    for rgb in images:
+        yield rgb
+        bar.update(1)
+
+
 def _gif(path: Path, images, fps: int, bar) -> None:
     """Frames (RGB arrays) as an animated GIF that loops, with Pillow."""
     from PIL import Image
 
-    frames = []
-    for rgb in images:
-        frames.append(Image.fromarray(rgb))
-        bar.update(1)
-    frames[0].save(path, format="GIF", save_all=True, append_images=frames[1:], duration=round(1000 / fps), loop=0)
+    frames = (Image.fromarray(rgb) for rgb in _counted(images, bar))
+    first = next(frames)
+    first.save(path, format="GIF", save_all=True, append_images=frames, duration=round(1000 / fps), loop=0)
 
 
 def _mp4(path: Path, images, fps: int, bar) -> None:
     """Frames (RGB arrays) as an H.264 MP4, piped to ffmpeg as raw video (sizes padded to even numbers)."""
+    import itertools
     import subprocess
 
     import matplotlib
 
+    images = _counted(images, bar)
     first = next(images)
     h, w = first.shape[:2]
     command = [matplotlib.rcParams["animation.ffmpeg_path"], "-y", "-loglevel", "error", "-f", "rawvideo",
@@ -172,9 +179,8 @@ def _mp4(path: Path, images, fps: int, bar) -> None:
                "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", str(path)]
     with subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE) as proc:
         try:
-            for rgb in (first, *images):
+            for rgb in itertools.chain((first,), images):
                 proc.stdin.write(np.ascontiguousarray(rgb).tobytes())
-                bar.update(1)
         finally:
             proc.stdin.close()
         error = proc.stderr.read().decode(errors="replace").strip()

@@ -44,7 +44,7 @@ def layout(scene, path, *, title: str | None = None) -> Path:
                                           edgecolors="black", alpha=0.75, **style))
     for k in kinds:
         ax.scatter([], [], s=60, color=colour[k], label=k)
-    _walls(ax, p, lo, hi, mm)
+    draw_walls(ax, p, lo, hi, mm)
     scale = 2.5 * radius.max()
     velocity = p.initial_velocity_v0
     for n in p.moving_beads:
@@ -70,7 +70,7 @@ def layout(scene, path, *, title: str | None = None) -> Path:
     return save(fig, path)
 
 
-def _walls(ax, p, lo, hi, mm) -> None:
+def draw_walls(ax, p, lo, hi, mm) -> None:
     """Each wall as a thick grey line across the beads' extent, its name beside it."""
     for wall in p.walls:
         at = wall.position_m * mm

@@ -55,7 +55,8 @@ MAX_PROBES = 8
 #: The order in dt of each fixed-step method's error, from which choose_dt predicts its next trial.
 ORDER = {"verlet": 2.0, "rk4": RK4_ORDER}
 #: choose_dt's first RK4 trial is this many times the heavy-bead model's Verlet dt: at one error RK4 takes
-#: a dt 11-18 times Verlet's on paper-scene variants to tau 400 (validation/bench_fastest.md), and the trials grow by up to 4x.
+#: a dt 11-18 times Verlet's on paper-scene variants to tau 400 (validation/bench_fastest.md), and the trials
+#: grow by up to 4x.
 RK4_FIRST_TRIAL = 4.0
 #: The reference RK4's first dt: the shortest contact time over this many steps (the paper's scenes,
 #: whose shortest contact, coupling-heavy, lasts 7.27 tau, then start at 0.0192 tau, where their reference
@@ -253,6 +254,7 @@ def choose_dt(p, settings, reference: Reference, tol: float = DEFAULT_TOL, *, me
         if tol / ACCEPT_BAND <= error <= tol:
             break
         gain = tol / AIM / max(error, 1e-300)
+        # the dt that meets tol / AIM where the error goes as dt^order (sqrt for Verlet: its trials as ever)
         gain = math.sqrt(gain) if order == 2.0 else gain ** (1.0 / order)
         factor = 0.5 if not math.isfinite(error) else min(max(gain, 0.25), 4.0)
         dt = min(trial.dt_tau * factor, every)

@@ -47,11 +47,14 @@ _MEASURED_WITH = {"rk4": "rk4", "verlet": "verlet", "lammps": "verlet"}
 
 def hardness(p, tau_end: float) -> float:
     """The heavy-bead error model's log C(T) of the prepared scene ``p`` run to ``tau_end``: the order in which
-    points need smaller dt / t_c."""
+    points need smaller dt / t_c. Computed once per scene and duration (the choice, then each point's dt)."""
     from ..physics.timestep import error_constant, reference_contact_time_tau, scene_class
 
-    t_ref = reference_contact_time_tau(p)
-    return math.log(error_constant(scene_class(p), tau_end / t_ref)) if math.isfinite(t_ref) else 0.0
+    def compute(p):
+        t_ref = reference_contact_time_tau(p)
+        return math.log(error_constant(scene_class(p), tau_end / t_ref)) if math.isfinite(t_ref) else 0.0
+
+    return p.derived(f"hardness to tau {tau_end!r}", compute)
 
 
 def contact_time(p) -> float:
@@ -115,20 +118,17 @@ class FastestChoice:
         above = min(((hs, r) for hs, r in ratios if hs > h), default=None)
         return min(pair[1] for pair in (below, above) if pair is not None)
 
-    def dt_tau(self, p, settings, engine: str | None = None, h: float | None = None) -> float:
-        """The chosen dt (tau) of the prepared scene ``p`` run with ``settings`` (of hardness ``h``, computed if
-        not given), on its frame grid."""
+    def dt_tau(self, p, settings, engine: str | None = None) -> float:
+        """The chosen dt (tau) of the prepared scene ``p`` run with ``settings``, on its frame grid."""
         from ..physics.timestep import on_frame_grid
 
         every = min(settings.frame_every_tau, settings.tau_end)
-        h = hardness(p, settings.tau_end) if h is None else h
-        return on_frame_grid(self.dt_over_tc(h, engine) * contact_time(p), every)
+        return on_frame_grid(self.dt_over_tc(hardness(p, settings.tau_end), engine) * contact_time(p), every)
 
-    def state(self, p, settings, h: float | None = None) -> dict:
+    def state(self, p, settings) -> dict:
         """The choice's part of a point's state point (plain data)."""
-        h = hardness(p, settings.tau_end) if h is None else h
-        return {"rule": "fastest", "tol": self.tol, "engine": self.engine, "dt_over_tc": self.dt_over_tc(h),
-                "samples": len(self.candidates[0].ratios)}
+        return {"rule": "fastest", "tol": self.tol, "engine": self.engine,
+                "dt_over_tc": self.dt_over_tc(hardness(p, settings.tau_end)), "samples": len(self.candidates[0].ratios)}
 
     def text(self) -> str:
         rows = ", ".join(f"{c.engine} dt {min(r for _, r in c.ratios):.3g}-{max(r for _, r in c.ratios):.3g} t_c, "
@@ -159,8 +159,8 @@ def choose_fastest(points, tol: float, log=None) -> FastestChoice:
             choice = accuracy.choose_dt(p, base, reference, tol / MARGIN, method=method)
             ratios[method].append((hard[k], choice.dt_tau / tc))
     draft = FastestChoice(tol, "rk4", tuple(Candidate(e, tuple(ratios[_MEASURED_WITH[e]]), 0.0) for e in CANDIDATES))
-    candidates = tuple(Candidate(c.engine, c.ratios, sum(_cost(p, s, draft.dt_tau(p, s, c.engine, h), c.engine)
-                                                         for (p, s), h in zip(points, hard)) / len(points))
+    candidates = tuple(Candidate(c.engine, c.ratios, sum(_cost(p, s, draft.dt_tau(p, s, c.engine), c.engine)
+                                                         for p, s in points) / len(points))
                        for c in draft.candidates)
     best = min(candidates, key=lambda c: (c.cost_s, CANDIDATES.index(c.engine)))
     return FastestChoice(tol, best.engine, candidates, tuple(samples))

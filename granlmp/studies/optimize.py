@@ -375,9 +375,9 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
     best = _best(ost, study)
     if best:
         write_json(out / BEST_FILE, best)
-    _plot_history(ost, study, out)
-    n = sum(t.state in finished for t in ost.get_trials(deepcopy=False))
     history = [(t.number, t.value) for t in ost.get_trials(deepcopy=False) if t.value is not None]
+    _plot_history(history, study, out)
+    n = sum(t.state in finished for t in ost.get_trials(deepcopy=False))
     return OptimizeReport(out, n, ran, best, time.perf_counter() - started, interrupted, history)
 
 
@@ -400,25 +400,26 @@ def _best(ost, study: Study) -> dict | None:
             "trials": len(ost.get_trials(deepcopy=False))}
 
 
-def _plot_history(ost, study: Study, out: Path) -> Path | None:
-    """The metric of each finished trial and the best so far, against the trial's number."""
+def _plot_history(history: list, study: Study, out: Path) -> Path | None:
+    """The metric of each finished trial (``history``: (trial number, metric)) and the best so far, against the
+    trial's number."""
+    from itertools import accumulate
+
     from ..plots.common import pyplot, save
     from .sweep.summary import metric_label
 
-    trials = [t for t in ost.get_trials(deepcopy=False) if t.value is not None]
-    if not trials:
+    if not history:
         return None
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.2), constrained_layout=True)
-    numbers = [t.number for t in trials]
-    values = [t.value for t in trials]
-    better = min if study.direction == "minimize" else max
-    best = [better(values[:k + 1]) for k in range(len(values))]
+    numbers = [number for number, _ in history]
+    values = [value for _, value in history]
+    best = list(accumulate(values, min if study.direction == "minimize" else max))
     ax.plot(numbers, values, "o", color="C0", ms=4, label="trial")
     ax.step(numbers, best, where="post", color="C3", label=f"best so far ({study.direction})")
     ax.set_xlabel("trial")
     ax.set_ylabel(metric_label(study.metric))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(f"{study.name}: {len(trials)} trials", fontsize=10)
+    ax.set_title(f"{study.name}: {len(history)} trials", fontsize=10)
     return save(fig, out / "plots" / "optimize-history.png")

@@ -21,16 +21,16 @@ FASTEST = "fastest"
 def resolve(base_scene: Mapping[str, Any], base_run: Mapping[str, Any], base_engine: Mapping[str, Any],
             params: Mapping[str, Any]) -> dict:
     """The state point of one set of parameters, validated (Scene, RunSettings, engine)."""
-    state, _ = resolve_prepared(base_scene, base_run, base_engine, params)
+    state, _ = resolve_point(base_scene, base_run, base_engine, params)
     if state is None:
         raise SweepError(f"engine {FASTEST!r} is chosen for a whole sweep (sweep_from_dict), not for one point")
     return state
 
 
-def resolve_prepared(base_scene: Mapping[str, Any], base_run: Mapping[str, Any], base_engine: Mapping[str, Any],
-                     params: Mapping[str, Any]):
-    """(state point, PreparedScene) of one set of parameters; for engine "fastest", whose engine and dt the
-    sweep chooses over its points (:func:`fastest_state`), (None, (PreparedScene, RunSettings without dt, tol))."""
+def resolve_point(base_scene: Mapping[str, Any], base_run: Mapping[str, Any], base_engine: Mapping[str, Any],
+                  params: Mapping[str, Any]):
+    """(state point, None) of one set of parameters; for engine "fastest", whose engine and dt the sweep
+    chooses over its points (:func:`fastest_state`), (None, (PreparedScene, RunSettings without dt, tol))."""
     scene = copy.deepcopy(dict(base_scene))
     run = dict(base_run)
     engine = dict(base_engine)
@@ -73,7 +73,7 @@ def resolve_prepared(base_scene: Mapping[str, Any], base_run: Mapping[str, Any],
         return None, (built, *_fastest_run(run))
     settings, run_data = _resolve_run(built, run)
     chosen, options = _resolve_engine(engine)
-    return _state(built, settings, run_data, chosen, options), built
+    return _state(built, settings, run_data, chosen, options), None
 
 
 def _state(built, settings, run_data: dict, chosen, options: dict) -> dict:
@@ -107,16 +107,13 @@ def fastest_state(built, settings: RunSettings, choice) -> dict:
     engine at the chosen dt, and the choice itself (its hash then says what was chosen)."""
     from dataclasses import replace
 
-    from ...studies.fastest import hardness
-
-    h = hardness(built, settings.tau_end)
     try:
-        run = replace(settings, dt_tau=choice.dt_tau(built, settings, h=h))
+        run = replace(settings, dt_tau=choice.dt_tau(built, settings))
     except SettingsError as exc:
         raise SweepError(str(exc)) from None
     chosen, options = _resolve_engine({"engine": choice.engine})
     state = _state(built, run, dict(run.to_dict(), tol=choice.tol), chosen, options)
-    state["choice"] = choice.state(built, settings, h)
+    state["choice"] = choice.state(built, settings)
     return state
 
 
@@ -236,6 +233,11 @@ def _resolve_engine(engine: Mapping[str, Any]):
     except SettingsError as exc:
         raise SweepError(str(exc)) from None
     return chosen, options
+
+
+def settings_from_state(run: Mapping[str, Any]) -> RunSettings:
+    """The RunSettings of a state point's run part (its tol, if any, recorded how dt was chosen)."""
+    return RunSettings(**{k: v for k, v in run.items() if k != "tol"})
 
 
 def engine_from_state(state: Mapping[str, Any]):

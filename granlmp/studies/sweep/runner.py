@@ -23,7 +23,7 @@ from typing import Any, Callable, Mapping
 from ...errors import GranlmpError, SweepError
 from ...io.atomic import json_safe, write_json
 from ...engines.lammps.contract import BINARY_DUMP_FILE, DUMP_FILE
-from .resolve import engine_from_state
+from .resolve import engine_from_state, settings_from_state
 from .spec import Point, Sweep, load_sweep
 from .summary import write_summary
 from .store import (DONE, ERROR_FILE, FAILED, POINT_FILE, POINTS_DIR, RESULT_FILE, SUMMARY_CSV, SUMMARY_H5, append_event,
@@ -101,10 +101,10 @@ def _pool_initializer() -> None:
 def run_state(state: Mapping[str, Any], point_dir: Path, keep_dump: bool, keep_series: bool = True):
     """Run one state point into ``point_dir`` with its engine (or, without ``keep_series``, with nothing written);
     return (series, settings, engine)."""
-    from ...model import RunSettings, Scene
+    from ...model import Scene
 
     engine, options = engine_from_state(state["engine"])
-    settings = RunSettings(**{k: v for k, v in state["run"].items() if k != "tol"})
+    settings = settings_from_state(state["run"])
     if "binary_dump" in engine.options:
         # A dump that is deleted afterwards is written in binary: nothing to format or parse.
         options["binary_dump"] = not keep_dump
@@ -121,7 +121,7 @@ def run_point(task: Mapping[str, Any]) -> dict:
 
     ``task`` holds 'hash', 'state' (canonical JSON), 'parameters', 'dir'
     (the point directory, absolute), 'out' (the sweep directory) and
-    'keep_dump'. Errors of the point are recorded, never raised.
+    'keep_dump' and 'keep_series'. Errors of the point are recorded, never raised.
     """
     prepare_worker()
     from ...analysis import summarize
@@ -304,12 +304,11 @@ def _disk_note(pending: list[Point], out: Path) -> str | None:
     """A line on the disk space the pending points' series.h5 files will take, if it is large (estimated from
     the first point's: the points of a sweep are variants of one scene)."""
     from ...engines.base import series_bytes
-    from ...model import RunSettings, Scene
+    from ...model import Scene
     from ...physics.prepared import prepare
 
     state = pending[0].state
-    total = len(pending) * series_bytes(prepare(Scene.from_dict(state["scene"])),
-                                        RunSettings(**{k: v for k, v in state["run"].items() if k != "tol"}))
+    total = len(pending) * series_bytes(prepare(Scene.from_dict(state["scene"])), settings_from_state(state["run"]))
     free = shutil.disk_usage(out).free
     if total < DISK_NOTE_BYTES and total < 0.5 * free:
         return None

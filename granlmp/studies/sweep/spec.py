@@ -94,7 +94,7 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", default
     Points of engine "fastest" get the engine and dt that :func:`granlmp.studies.fastest.choose_fastest`
     measures on a few of them (those of one tolerance, duration and frame interval together), told to ``log``.
     """
-    from .resolve import resolve_prepared   # resolve reads this module's keys and paths
+    from .resolve import resolve_point   # resolve reads this module's keys and paths
     unknown = sorted(set(data) - set(SWEEP_KEYS))
     if unknown:
         raise SweepError(f"{', '.join(map(repr, unknown))} is not a valid key of a sweep file. "
@@ -140,12 +140,12 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", default
     for n, combo in enumerate(combos, start=1):
         where = f"point {n} ({_describe(combo)})" if combo else "the base point"
         try:
-            state, built = resolve_prepared(base_scene, run, engine, {k: v for k, (_, v) in combo.items()})
+            state, deferred = resolve_point(base_scene, run, engine, {k: v for k, (_, v) in combo.items()})
         except (SweepError, SceneError, SettingsError) as exc:
             raise SweepError(f"{where}: {exc}") from None
         except TypeError as exc:  # e.g. a table where Scene expects a number
             raise SweepError(f"{where}: {exc}") from None
-        resolved.append(_Resolved(where, combo, state, *(built if state is None else (None, None, None))))
+        resolved.append(_Resolved(where, combo, state, *(deferred or ())))
     groups = _choose_fastest(resolved, log)
     points: list[Point] = []
     position: dict[int, int] = {}   # resolved entry -> its point's position
