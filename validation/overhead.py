@@ -1,9 +1,11 @@
 """Whole-process wall time of `granlmp run` against bare `lmp -in in.granlmp` of the same deck.
 
-For each scene, `granlmp run SCENE --out DIR --force --quiet` and `lmp -in in.granlmp` (in a copy of the
-deck directory granlmp wrote) run alternately, several times; the table gives median (min-max) wall
-times and their ratio, and where granlmp's time beyond the LAMMPS loop goes (one profiled run in this process, LAMMPS in its worker process where granlmp run uses one:
-dump reading, series building, series.h5 writing). Writes validation/overhead.md.
+For each scene, `granlmp run SCENE --out DIR --force --quiet` as a user runs it (dt chosen, the run
+checked), the same at that dt with `--no-check` (the pipeline alone), and `lmp -in in.granlmp` in a copy of
+the pipeline's deck run alternately, several times; the table gives median (min-max) wall times and their
+ratios, and where the pipeline's time beyond the LAMMPS loop goes (one profiled run in this process, LAMMPS
+in its worker process where granlmp run uses one: dump reading, series building, series.h5 writing).
+Writes validation/overhead.md.
 
     python validation/overhead.py [--repeat 3] [--big-tau-end 100]
 """
@@ -47,8 +49,9 @@ def wall(cmd, cwd=None) -> float:
     return time.perf_counter() - start
 
 
-def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float]:
-    """Seconds of each stage of one run (the same calls as granlmp run [--binary-dump]), timed in this process."""
+def stages(scene_spec: str, work: Path, dt_tau: float, binary: bool = False) -> dict[str, float]:
+    """Seconds of each stage of one run at ``dt_tau`` (the same calls as granlmp run --dt DT --no-check
+    [--binary-dump]), timed in this process."""
     from granlmp.engines.lammps.contract import UX_COLUMN, UY_COLUMN
     from granlmp.engines.lammps.deck import render_deck
     from granlmp.engines.lammps.engine import dump_numbers_at_most, follow_dump, series_from_dump, use_worker
@@ -61,8 +64,10 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
     from granlmp.physics.energies import MotionEnergies
 
     t = {}
+    from dataclasses import replace
+
     scene, settings = load(scene_spec)
-    settings = settings or RunSettings()
+    settings = replace(settings or RunSettings(), dt_tau=dt_tau)
     # as in granlmp.engines.lammps.engine (LammpsEngine.run): the scene is prepared once, before anything else
     start = time.perf_counter()
     p = prepare(scene)
@@ -121,11 +126,21 @@ def stages(scene_spec: str, work: Path, binary: bool = False) -> dict[str, float
 
 
 def measure(label: str, spec: str, repeat: int, work: Path, binary: bool = False) -> list[str]:
-    out = work / label
-    g, lmp = [], []
+    """The default run (dt chosen, checked), the run at that dt without the check (the pipeline), and bare
+    lmp on the pipeline's deck, alternating."""
+    from granlmp import Series
+
+    out, checked_out = work / label, work / f"{label}-checked"
     flags = ["--binary-dump"] if binary else []
+    default = [GRANLMP, "run", spec, "--out", str(checked_out), "--force", "--quiet", *flags]
+    wall(default)   # the dt the default run chooses, which the other two then run at
+    dt_tau = float(Series.from_h5(checked_out / "series.h5").attrs["dt_tau"])
+    pipeline = [GRANLMP, "run", spec, "--out", str(out), "--force", "--quiet", "--dt", repr(dt_tau), "--no-check",
+                *flags]
+    d, g, lmp = [], [], []
     for _ in range(repeat):
-        g.append(wall([GRANLMP, "run", spec, "--out", str(out), "--force", "--quiet", *flags]))
+        d.append(wall(default))
+        g.append(wall(pipeline))
         copy = work / f"{label}-lmp"
         shutil.rmtree(copy, ignore_errors=True)
         copy.mkdir()
@@ -133,13 +148,13 @@ def measure(label: str, spec: str, repeat: int, work: Path, binary: bool = False
             shutil.copy(out / name, copy / name)
         lmp.append(wall([LMP, "-in", "in.granlmp"], cwd=copy))
     ratios = [a / b for a, b in zip(g, lmp)]
-    st = stages(spec, work, binary)
+    st = stages(spec, work, dt_tau, binary)
 
     def cell(v):
         return f"{statistics.median(v):.3g} ({min(v):.3g}-{max(v):.3g})"
 
-    row = f"| {label} | {cell(g)} | {cell(lmp)} | {cell(ratios)} | " + \
-          ", ".join(f"{k} {v:.3g}" for k, v in st.items()) + " |"
+    row = (f"| {label} | {dt_tau:.4g} | {cell(d)} | {cell(g)} | {cell(lmp)} | {cell(ratios)} | "
+           f"{cell([a / b for a, b in zip(d, lmp)])} | " + ", ".join(f"{k} {v:.3g}" for k, v in st.items()) + " |")
     print(row, flush=True)
     return [row], ratios
 
@@ -177,14 +192,18 @@ def main():
         f"Machine: {machine()}. Regenerate with `python validation/overhead.py --repeat {args.repeat} "
         f"--big-tau-end {args.big_tau_end:g}`.",
         "",
-        "Whole-process wall time (s), median (min-max) over runs alternating between",
-        "`granlmp run SCENE --out DIR --force --quiet` and `lmp -in in.granlmp` in a copy of DIR's deck; the",
-        "machine is shared with other jobs, so single runs can be slow. Stages: seconds of one run with the same calls, timed in-process.",
+        "Whole-process wall time (s), median (min-max) over runs alternating between `granlmp run SCENE --out "
+        "DIR --force --quiet` as a user runs it (its dt chosen for the default tolerance and the run checked "
+        "against the reference: granlmp/studies/accuracy.py), the pipeline alone at that dt (`--dt DT "
+        "--no-check`), and `lmp -in in.granlmp` in a copy of the pipeline's deck. *ratio*: the pipeline over "
+        "bare lmp; *with accuracy*: the default run over bare lmp. Stages: seconds of one pipeline run with "
+        "the same calls, timed in-process.",
         "",
-        "| scene | granlmp run | lmp -in | ratio | stages of one run (s) |",
-        "|---|---|---|---|---|",
+        "| scene | dt (tau) | granlmp run | --dt DT --no-check | lmp -in | ratio | with accuracy | stages of "
+        "one run (s) |",
+        "|---|---|---|---|---|---|---|---|",
         *rows, "",
-        f"Targets: ratio <= 2.5 on paper-homogeneous: {verdict(small, 2.5)}. Ratio <= 1.2 on the 6,000-bead "
+        f"Targets, for the pipeline: ratio <= 2.5 on paper-homogeneous: {verdict(small, 2.5)}. Ratio <= 1.2 on the 6,000-bead "
         f"scene (2 chains of 2,000 heavy beads and 1,999 coupling beads): {verdict(large, 1.2)} with the default "
         f"text dump, {verdict(large_bin, 1.2)} with "
         "`--binary-dump`.", "",
@@ -246,8 +265,9 @@ script measures.
 - **Deck rendering** (granlmp/engines/lammps/deck.py): the Jinja2 environment and templates are compiled
   once per process (`functools.lru_cache`). It matters for sweeps, not here.
 - **series.h5**: written plain, or, when its per-frame arrays hold more than {compress_mb} MB
-  (`COMPRESS_ABOVE_BYTES`, granlmp/io/series.py), chunked by frames and gzip-1 compressed: a longer write for
-  a file a few percent of the size (validation/series_compression.md). The write is in the breakdown above.
+  (`COMPRESS_ABOVE_BYTES`, granlmp/io/series.py), chunked by frames and gzip-1 compressed: a file a few
+  percent of the size, for what validation/series_compression.md measures. The write is in the breakdown
+  above.
 
 With `--binary-dump` a big run takes far less time (LAMMPS spends most of its text-dump loop formatting
 `%.17g` numbers, and nothing is left to parse), but its ratio to bare `lmp` is larger, because bare `lmp`

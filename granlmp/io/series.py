@@ -284,9 +284,9 @@ def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_cont
 
 
 #: A series above this many bytes is written compressed unless told otherwise (Series.to_h5). On a big series
-#: compression takes the file to a few percent of its size, at a longer write and a read several times as
-#: long (validation/series_compression.md, ``python validation/series_compression.py``); the paper's 4 MB
-#: series stay as they are.
+#: compression takes the file to a few percent of its size, with a write within the plain one's spread and a
+#: read several times as long (validation/series_compression.md, ``python validation/series_compression.py``);
+#: the paper's 4 MB series stay as they are.
 COMPRESS_ABOVE_BYTES = 100e6
 #: Compressed datasets are chunked by blocks of whole frames of about this many bytes; those smaller than
 #: COMPRESS_FROM_BYTES stay plain (a chunk's overhead is worth it only beyond).
