@@ -1,4 +1,4 @@
-"""The machine a run or a timing happens on: usable cores, CPU model.
+"""The machine a run or a timing happens on: usable cores, CPU model, whether a progress bar can be drawn.
 
 Standard library only.
 """
@@ -15,6 +15,13 @@ def usable_cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         return os.cpu_count() or 1
+
+
+def bar_disabled(progress: bool) -> bool | None:
+    """tqdm's ``disable`` for a bar asked for with ``progress``: True if not asked for; else None, with which tqdm
+    draws it only where its stream is a terminal (a bar redrawn with carriage returns would fill a log file, a
+    batch system's output or a pipe with its every state)."""
+    return None if progress else True
 
 
 def machine_info() -> dict:

@@ -19,6 +19,11 @@ floor of the scene and run) is reported as refused, and the refusal checked:
 no dt tried around the model's dt (half, same, twice, and the bisection
 towards smaller dt) may meet tol / 1.5, the margin `--tol` promises.
 
+``--measure-horizons`` measures each scene class's predictability horizon at the default tolerance
+(granlmp/studies/accuracy/horizon.py: two reference solutions started tol / 1e3 apart, until they part by
+tol) on the same scenes, in units of t_ref, and writes the smallest of each class into the calibration file
+(``horizon_t_ref``), where the error model reads its C: a pointwise bound applies up to the horizon only.
+
 ``--measure`` runs LAMMPS at dt 0.0002 to 0.004 tau on the presets to tau = 800 (and the
 homogeneous scene at V0_bar 1e-3 and 1e-5 over the same number of contact times, or half
 of it) against a tight RK4 solution, keeps the running heavy-bead errors in
@@ -394,14 +399,47 @@ def calibration_data(c_by_kind: dict[str, list], floor_by_kind: dict[str, list],
 
 
 def write_calibration(path: Path, c_by_kind: dict[str, list], floor_by_kind: dict[str, list]) -> Path:
-    """Write the calibration file (granlmp/physics/data/verlet_error.json) atomically; keeps its "what"."""
-    what = CALIBRATION_WHAT
+    """Write the calibration file (granlmp/physics/data/verlet_error.json) atomically; keeps its "what" and its
+    horizons (``--measure-horizons`` writes those)."""
+    what, kept = CALIBRATION_WHAT, {}
     if path.is_file():
         try:
-            what = json.loads(path.read_text(encoding="utf-8")).get("what", what)
+            old = json.loads(path.read_text(encoding="utf-8"))
+            what = old.get("what", what)
+            kept = {k: old[k] for k in ("horizon_t_ref", "horizon_written_by") if k in old}
         except (ValueError, AttributeError):
             pass
-    return write_json(path, calibration_data(c_by_kind, floor_by_kind, what), indent=1)
+    return write_json(path, {**calibration_data(c_by_kind, floor_by_kind, what), **kept}, indent=1)
+
+
+#: --measure-horizons: how far (in t_ref) the two solutions are run at most.
+HORIZON_T_REF_MAX = 100.0
+
+
+def measure_horizons(calibration: Path = CALIBRATION_FILE) -> int:
+    """Write each scene class's horizon (the smallest H / t_ref over its scenes of MEASURE_SCENES; none for a
+    class whose solutions never part) into ``calibration``'s ``horizon_t_ref``."""
+    from granlmp.engines.reference.interrupt import StopFlag
+    from granlmp.studies.accuracy import DEFAULT_TOL, Members, frame_grid
+
+    by_kind: dict[str, list] = {}
+    for name in MEASURE_SCENES:
+        scene = prepare(_measure_scene(name))
+        t_ref = reference_contact_time_tau(scene)
+        grid = frame_grid(RunSettings(tau_end=HORIZON_T_REF_MAX * t_ref, frame_every_tau=FRAME))
+        dt = on_frame_grid(heavy_contact_time_tau(scene) / 500, FRAME)
+        horizon = Members(scene, grid, DEFAULT_TOL, dt, round(FRAME / dt), StopFlag()).find_horizon()
+        kind = scene_class(scene)
+        print(f"{name} ({kind}): horizon tau {horizon.tau:.4g} = {horizon.tau / t_ref:.3g} t_ref "
+              f"(t_ref {t_ref:.3g} tau), e-fold {horizon.efold_tau:.3g} tau")
+        for k in (("coupled", "coupled-light") if kind == "coupled" else (kind,)):
+            by_kind.setdefault(k, []).append(horizon.tau / t_ref)
+    data = json.loads(calibration.read_text(encoding="utf-8"))
+    data["horizon_t_ref"] = {k: _three_digits(min(v)) for k, v in by_kind.items() if math.isfinite(min(v))}
+    data["horizon_written_by"] = "python validation/tolerance_check.py --measure-horizons"
+    write_json(calibration, data, indent=1)
+    print(f"horizon_t_ref {data['horizon_t_ref']}; wrote {calibration}")
+    return 0
 
 
 def calibration_summary(data: dict) -> list[str]:
@@ -462,6 +500,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--measure", action="store_true",
                         help="measure the error model's curves instead and write them into --calibration-file")
+    parser.add_argument("--measure-horizons", action="store_true",
+                        help="measure each scene class's horizon instead and write it into --calibration-file")
     parser.add_argument("--tau-end", type=float, default=TAU_END, help="duration of every run (tau)")
     parser.add_argument("--scenes", default="", help="comma-separated parts of scene labels (default: all)")
     parser.add_argument("--max-steps", type=int, default=MAX_STEPS, help="skip runs of more steps")
@@ -477,6 +517,8 @@ def main() -> int:
     TAU_END = args.tau_end
     if args.measure:
         return measure(2 * TAU_END, args.measure_dir, args.jobs, args.calibration_file)
+    if args.measure_horizons:
+        return measure_horizons(args.calibration_file)
     t0 = time.perf_counter()
     selected = [k.strip() for k in args.scenes.split(",") if k.strip()]
     tol_rows = tolerance_rows(selected, args.max_steps)

@@ -46,6 +46,8 @@ class Comparison:
     arrival_shift_tau: float     # tau_A - tau_B of the peak
     energy_drift_a: float        # max |E / E0 - 1|
     energy_drift_b: float
+    horizon_tau: float = math.nan           # the earlier of the horizons the two series record (nan: neither does)
+    max_dv_chain_to_horizon: float = math.nan   # max_dv_chain over the frames up to it
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -66,6 +68,11 @@ class Comparison:
             ("energy drift max |E/E0 - 1| (E with the dissipated energy where damped)",
              f"A {self.energy_drift_a:.3e}   B {self.energy_drift_b:.3e}"),
         ]
+        if math.isfinite(self.horizon_tau):
+            rows += [("predictability horizon (recorded by the runs' checks)",
+                      f"tau {self.horizon_tau:.4g}: past it, the solutions of a chaotic scene part whatever their "
+                      f"accuracy"),
+                     ("max |dv| / V0, chain beads, up to the horizon", f"{self.max_dv_chain_to_horizon:.3e}")]
         width = max(len(k) for k, v in rows if v)
         return "\n".join(k if not v else f"  {k:<{width}}  {v}" for k, v in rows)
 
@@ -108,6 +115,10 @@ def compare(a, b) -> Comparison:
     worst_chain = a.prepared.beads[int(chain_beads[np.argmax(dv[:, chain_beads].max(axis=0))])] \
         if len(chain_beads) else None
     tau = a.tau[ia]
+    horizon = min(recorded_horizon(a), recorded_horizon(b))
+    to_horizon = math.nan
+    if math.isfinite(horizon) and (~coupling).any():
+        to_horizon = float(dv[tau <= horizon * (1 + 1e-12)][:, ~coupling].max(initial=0.0))
     fa, ta_peak = peak(tau, a.transmitted_force[ia]) if np.isfinite(a.transmitted_force).any() else (math.nan,) * 2
     fb, tb_peak = peak(tau, b.transmitted_force[ib]) if np.isfinite(b.transmitted_force).any() else (math.nan,) * 2
     return Comparison(
@@ -120,7 +131,15 @@ def compare(a, b) -> Comparison:
         worst_bead=f"{worst.chain}:{worst.index}",
         peak_force_a_n=fa, peak_force_b_n=fb, peak_force_rel_error=(fa - fb) / fb if fb > 0 else math.nan,
         peak_tau_a=ta_peak, peak_tau_b=tb_peak, arrival_shift_tau=ta_peak - tb_peak,
-        energy_drift_a=energy_drift(a), energy_drift_b=energy_drift(b))
+        energy_drift_a=energy_drift(a), energy_drift_b=energy_drift(b),
+        horizon_tau=horizon if math.isfinite(horizon) else math.nan, max_dv_chain_to_horizon=to_horizon)
+
+
+def recorded_horizon(series) -> float:
+    """The predictability horizon (tau) a series' check recorded (``horizon_tau``; granlmp/studies/accuracy/
+    horizon.py), inf if it has none or the run did not reach it."""
+    value = series.attrs.get("horizon_tau")
+    return float(value) if value is not None and math.isfinite(float(value)) else math.inf
 
 
 def parse_beads(spec: str, scene) -> list[tuple[int, int]]:

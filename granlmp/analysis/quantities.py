@@ -54,18 +54,39 @@ def peak_transmitted_force(series) -> tuple[float, float]:
     return refined_peak(series.tau, f)
 
 
-def pulse_arrived(series) -> bool:
-    """Whether a pulse reached the right wall: the peak force (above the static load of a precompressed
-    scene) exceeds 1e-6 E0 / R1.
+#: A pulse has reached the right wall once the transmitted force has risen above its start (a precompressed
+#: wall's static load) by this share of the impact's force scale, the largest force of two heavy beads meeting
+#: at V0 (Hertz: 168 N for the paper's beads; the paper's transmitted peaks are 90-116 N): far above the
+#: rounding-size forces of touching contacts (1e-15 N) and the precursor a linear wave sends ahead of its front
+#: in a precompressed chain, far below any pulse that arrives.
+ARRIVAL_SHARE = 1e-4
 
-    E0 / R1 (about 0.08 N for the paper's beads) is the force scale of the
-    impact; the contacts of t = 0 carry forces of rounding size (1e-15 N)
-    before the pulse arrives.
-    """
-    force, _ = peak_transmitted_force(series)
-    if series.prepared.static is not None and math.isfinite(force):
-        force -= float(series.transmitted_force[0])   # a precompressed wall carries the static load from t = 0
-    return math.isfinite(force) and force > 1e-6 * impact_energy(series) / series.scene.r1_m
+
+def impact_force_scale(prepared) -> float:
+    """The largest force (N) of two beads of the reference kind meeting at V0 (:meth:`HertzLaw.collision_peak_force_n`)."""
+    i = int(np.argmax(prepared.is_reference_kind))
+    m, r = float(prepared.mass[i]), float(prepared.radius[i])
+    e_eff = prepared.law.effective_modulus(prepared.E[i], prepared.nu[i], prepared.E[i], prepared.nu[i])
+    return float(prepared.law.collision_peak_force_n(m / 2, r / 2, e_eff, prepared.scene.v0_m_s))
+
+
+def pulse_arrived_within(series, frames: np.ndarray | None = None, *, rising: bool = True) -> bool:
+    """Whether a pulse reached the right wall in ``frames`` (a boolean mask; default all): the force rose above
+    its start by ARRIVAL_SHARE of :func:`impact_force_scale`. With ``rising=False``, a peak at the last of
+    those frames does not count (the pulse is still arriving: its peak lies beyond them)."""
+    f = series.transmitted_force if frames is None else series.transmitted_force[frames]
+    tau = series.tau if frames is None else series.tau[frames]
+    if not np.isfinite(f).any():
+        return False
+    peak_at = int(np.nanargmax(f))
+    if not rising and peak_at == len(f) - 1:
+        return False
+    return float(f[peak_at] - f[0]) > ARRIVAL_SHARE * impact_force_scale(series.prepared) and len(tau) > 0
+
+
+def pulse_arrived(series) -> bool:
+    """Whether a pulse reached the right wall by the run's end (:func:`pulse_arrived_within`, every frame)."""
+    return pulse_arrived_within(series)
 
 
 def primary_window(series) -> np.ndarray:

@@ -35,10 +35,17 @@ class Summary:
     pulse_arrived: bool = True
     has_coupling: bool = True
     tau_end: float = math.nan
+    # the predictability horizon the run's check recorded (granlmp/studies/accuracy/horizon.py): its tau (inf:
+    # beyond the run; nan: not measured) and the tolerance it is of
+    horizon_tau: float = math.nan
+    horizon_tol: float = math.nan
 
     def as_dict(self) -> dict:
-        """The fields; quantities that do not apply to the scene (nan) are None, so the dict is valid JSON."""
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
+        """The fields; quantities that do not apply to the scene (nan) are None, so the dict is valid JSON
+        (``horizon_measured`` tells a horizon beyond the run, None too, from one not measured)."""
+        out = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
+        out["horizon_measured"] = not math.isnan(self.horizon_tau)
+        return out
 
     def text(self) -> str:
         """The table ``granlmp summary`` prints; a quantity that does not apply says so, and why."""
@@ -64,8 +71,11 @@ class Summary:
         reach = ("does not apply (one chain: no S waves run between chains)" if one
                  else f"{self.vy_near_over_far:.3g}" if math.isfinite(self.vy_near_over_far)
                  else "not measurable (no transverse motion at the far end)")
-        attenuation = (f"{self.attenuation_kinetic:.1%} (kinetic), {self.attenuation_total:.1%} (kinetic + contact)"
-                       + ("" if self.pulse_arrived or not self.has_right_wall else "; the pulse has not arrived"))
+        if self.has_right_wall and not self.pulse_arrived:
+            attenuation = f"does not apply: the pulse has not reached the right wall by tau = {self.tau_end:.4g}"
+        else:
+            attenuation = (f"{self.attenuation_kinetic:.1%} (kinetic), {self.attenuation_total:.1%} "
+                           f"(kinetic + contact)")
         rows = [
             ("peak transmitted force", force),
             (f"equipartition (peaks within {self.equipartition_rtol:.0%})", eq),
@@ -74,6 +84,14 @@ class Summary:
             ("final energy share", share),
             ("S-wave reach: max|vy| beads 2-5 / last 5", reach),
         ]
+        if math.isnan(self.horizon_tau):
+            rows.append(("predictability horizon", "not measured (a checked granlmp run records it)"))
+        elif math.isinf(self.horizon_tau):
+            rows.append(("predictability horizon", f"beyond the run at tol {self.horizon_tol:g}: the whole run is "
+                                                   f"predictable bead by bead"))
+        else:
+            rows.append(("predictability horizon", f"tau {self.horizon_tau:.4g} at tol {self.horizon_tol:g}: bead by "
+                                                   f"bead up to it, statistics past it"))
         if math.isfinite(self.dissipated_fraction):
             rows += [("dissipated by the end", f"{self.dissipated_fraction:.1%} of E0"),
                      ("energy balance max |(E + dissipated)/E0 - 1|", f"{self.energy_drift:.2e}")]
@@ -93,7 +111,9 @@ def ratio(a: float, b: float) -> float:
 def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
     """All analysis quantities of ``series``."""
     force, when = q.peak_transmitted_force(series)
-    att = q.energy_attenuation(series)
+    arrived = q.pulse_arrived(series)
+    att = q.energy_attenuation(series) if arrived or "right" not in series.scene.walls else \
+        {"kinetic": math.nan, "total": math.nan}
     share = q.chain_energy_share(series)
     reach = q.transverse_reach(series)
     other = q.other_chain(series)
@@ -113,5 +133,6 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
         dissipated_fraction=(float(series.dissipated_energy[-1] / series.balance_energy[0])
                              if series.dissipated_energy is not None else math.nan),
         n_chains=len(series.scene.layout.chain_numbers()), has_right_wall="right" in series.scene.walls,
-        pulse_arrived=q.pulse_arrived(series), has_coupling=bool(series.prepared.is_coupling.any()),
-        tau_end=float(series.tau[-1]))
+        pulse_arrived=arrived, has_coupling=bool(series.prepared.is_coupling.any()),
+        tau_end=float(series.tau[-1]), horizon_tau=float(series.attrs.get("horizon_tau", math.nan)),
+        horizon_tol=float(series.attrs.get("horizon_tol", math.nan)))

@@ -65,21 +65,64 @@ def run(args) -> int:
         rundir.remove_dead_stagings(out)   # what a hard-killed run into out left
     plan = accuracy.plan_run(p, settings, dt_given=_dt_given(args), tol=args.tol, check=not args.no_check,
                              force_check=args.check, n_ranks=args.np, log=None if args.quiet else _note)
-    series = lammps.run(p, out, plan.settings, force=args.force, progress=not args.quiet, resume=args.resume,
-                        annotate=plan.finish, **options)   # series.h5 holds the choice and the check
-    if args.resume and series.attrs.get("resumed"):
+    if args.resume and not args.force and rundir.completed_run(out, p.scene, plan.settings,
+                                                               lambda s: lammps.matches(s, options)) is not None:
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
-    check = plan.check
+    series, plan = _run_checked(lammps, p, out, plan, args, options)
     print(_summary(series, f"LAMMPS dt = {plan.settings.dt_tau:.4g} tau ({plan.how}), "
-                           f"loop {series.attrs['loop_time_s']:.3g} s", out, in_flags(plan.check_line, args.vocabulary)))
-    if check is not None and not check.passed:
+                           f"loop {series.attrs['loop_time_s']:.3g} s", out,
+                   [in_flags(line, args.vocabulary) for line in plan.check_lines]))
+    if plan.check is not None and not plan.check.passed:
         import warnings
-        warnings.warn(f"the run is off by {check.max_dv_chain:.2g} V0 on its chain beads (bead "
-                      f"{check.worst_bead}), above tol {check.tol:g}: "
-                      + ("run it again without --dt to have dt chosen for it, or give a smaller --dt"
-                         if plan.dt_given else "give a smaller --tol or --dt"), RuntimeWarning, stacklevel=2)
+        warnings.warn(_advice(plan), RuntimeWarning, stacklevel=2)
     return 0
+
+
+def _run_checked(lammps, p, out, plan, args, options):
+    """The LAMMPS run of ``plan`` with its check beside it; again at the measured dt where the error model's
+    missed tol (accuracy.Rerun). Returns (series, the plan that ran)."""
+    from ..studies import accuracy
+
+    while True:
+        plan.start()
+        try:
+            series = lammps.run(p, out, plan.settings, force=args.force, progress=not args.quiet, resume=args.resume,
+                                annotate=plan.finish, **options)   # series.h5 holds the choice and the check
+            return series, plan
+        except accuracy.Rerun as rerun:
+            if not args.quiet:
+                _note(f"the run at the error model's dt {plan.settings.dt_tau:.4g} tau missed tol {plan.tol:g} up to "
+                      f"its horizon; running it again at dt {rerun.settings.dt_tau:.4g} tau")
+            plan = plan.again(rerun)
+        finally:
+            plan.close()
+
+
+def _advice(plan) -> str:
+    """What the check found, and what to do about it, in one line."""
+    import math
+
+    check = plan.check
+    parts = []
+    pw = check.pointwise
+    if pw is not None and pw.max_dv_chain > check.tol:
+        better = plan.settings.dt_tau * math.sqrt(check.tol / 1.2 / pw.max_dv_chain)
+        parts.append(f"the run is off by {pw.max_dv_chain:.2g} V0 on its chain beads (bead {pw.worst_bead}) up to its "
+                     f"horizon, tau {pw.until_tau:.4g}, above tol {check.tol:g}: a dt of about {better:.2g} tau "
+                     f"would meet it" + (" (or run it without --dt to have dt chosen)" if plan.policy == "given" else ""))
+    if check.drift > check.tol:
+        parts.append(f"its energy balance drifted by {check.drift:.2g} of E0, above tol {check.tol:g}: a smaller "
+                     f"timestep conserves it better")
+    if check.ensemble is not None and not check.ensemble.passed:
+        parts.append(f"past its horizon its statistics lie outside the spread of the reference's solutions "
+                     f"({check.ensemble.worst and check.ensemble.worst.name}); a smaller timestep, or the scene "
+                     f"(a contact outside the network of t = 0 is not in the reference), can explain it")
+    return "; ".join(parts)
+
+
+#: ``granlmp reference`` says what it solves when that is expected to take longer than this (s).
+LOG_ABOVE_S = 2.0
 
 
 def _note(message: str) -> None:
@@ -108,40 +151,41 @@ def reference(args) -> int:
     if args.tol is not None and (args.dt is not None or not engine.fixed_step):
         raise SettingsError("--tol chooses the dt of rk4 and verlet; not with --dt" if args.dt is not None
                             else "--tol chooses the dt of rk4 and verlet; dop853 takes --rtol")
+    horizon = None
     if engine.fixed_step and not _dt_given(args):
-        settings, chosen = _reference_dt(p, settings, args)
+        settings, chosen, horizon = _reference_dt(p, settings, args)
     out = Path(args.out) if args.out else Path("runs") / f"{p.scene.name}-{args.method}"
     if not args.resume:
         rundir.remove_dead_stagings(out)
-    series = engine.run(p, out, settings, force=args.force, resume=args.resume, **options)
+    if engine.fixed_step:
+        seconds = engines.estimated_seconds(p, settings.tau_end, settings.dt_tau, args.method)
+        if seconds > LOG_ABOVE_S:
+            _note(f"solving with {'RK4' if args.method == 'rk4' else 'velocity Verlet'} at dt {settings.dt_tau:.4g} tau: "
+                  f"{settings.n_steps:.3g} steps, about {seconds:.2g} s")
+    series = engine.run(p, out, settings, force=args.force, resume=args.resume,
+                        annotate=None if horizon is None else lambda s: s.attrs.update(horizon.attrs()), **options)
     if args.resume and series.attrs.get("resumed"):
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
     how = {"rk4": f"RK4 dt = {settings.dt_tau:.4g} tau", "verlet": f"velocity Verlet dt = {settings.dt_tau:.4g} tau"}.get(
         args.method, f"DOP853 rtol = {args.rtol:g}")
-    print(_summary(series, f"{how}{chosen}, solved in {series.attrs['solve_time_s']:.3g} s", out))
+    print(_summary(series, f"{how}{chosen}, solved in {series.attrs['solve_time_s']:.3g} s", out,
+                   [] if horizon is None else [horizon.line()]))
     return 0
 
 
 def _reference_dt(p, settings, args):
-    """The dt of a fixed-step reference run that meets --tol (default DEFAULT_TOL) on the chain beads, and a
-    note saying how it was chosen: RK4's by its Richardson estimate against twice that dt, velocity Verlet's
-    by trial runs against such an RK4 solution (granlmp.studies.accuracy)."""
+    """The dt of a fixed-step reference run that meets --tol (default DEFAULT_TOL) on the chain beads up to the
+    scene's horizon, a note saying how it was chosen, and the horizon: RK4's by its Richardson estimate against
+    twice that dt, velocity Verlet's by trial runs against such an RK4 solution (granlmp.studies.accuracy)."""
     from ..studies import accuracy
 
     tol = accuracy.check_tol(accuracy.DEFAULT_TOL if args.tol is None else args.tol)
-    base = accuracy.frame_grid(settings)
-    if args.method == "rk4":
-        ref = accuracy.reference_solution(p, base, tol, share=accuracy.RK4_RESULT_SHARE, largest=True)
-        return ref.series_settings, (f" (chosen for --tol {tol:g}: estimated {ref.error_estimate:.2g} V0 on the "
-                                     f"chain beads, against RK4 at twice this dt)")
-    ref = accuracy.reference_solution(p, base, tol)
-    choice = accuracy.choose_dt(p, base, ref, tol, method=args.method)
-    return accuracy.on_frames(base, choice.dt_tau), (f" (chosen for --tol {tol:g}: {choice.error:.2g} V0 on the "
-                                                     f"chain beads against RK4, {len(choice.probes)} trial run(s))")
+    settings, how, horizon = accuracy.fixed_step_settings(p, settings, tol, args.method)
+    return settings, f" ({in_flags(how, args.vocabulary)})", horizon
 
 
-def _summary(series, engine_line: str, out: Path, check_line: str = "") -> str:
+def _summary(series, engine_line: str, out: Path, check_lines=()) -> str:
     from ..analysis import energy_drift, pulse_arrived
     from ..analysis import refined_peak as peak
     from ..io.rundir import SERIES_FILE
@@ -169,8 +213,7 @@ def _summary(series, engine_line: str, out: Path, check_line: str = "") -> str:
         lines.append(f"  peak transmitted force {f:.4g} N at tau = {t:.4g}")
     elif "right" in series.scene.walls:
         lines.append(f"  the pulse has not reached the right wall by tau = {series.tau[-1]:.4g}")
-    if check_line:
-        lines.append(f"  {check_line}")
+    lines += [f"  {line}" for line in check_lines]
     lines.append(f"  wrote {out / SERIES_FILE}")
     return "\n".join(lines)
 

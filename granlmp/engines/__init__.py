@@ -33,7 +33,18 @@ DOP853_RTOL = 1e-12
 #: The reference solver's engines ('granlmp reference --method'), and the one it uses unless told.
 REFERENCE_METHODS = tuple(name for name, (_, _, kwargs) in _REGISTRY.items() if "method" in kwargs)
 DEFAULT_REFERENCE = "dop853"
+#: Costs per contact and step, seconds (validation/bench_kernels.md, the paper scene's medians): RK4 (four
+#: right-hand sides), velocity Verlet, and LAMMPS's loop. What a run or a check is estimated to take before
+#: it starts.
+COST_S = {"rk4": 4 * 5.0e-9, "verlet": 5.5e-9, "lammps": 34.1e-9}
 _made: dict = {}
+
+
+def estimated_seconds(prepared, tau: float, dt_tau: float, method: str) -> float:
+    """What ``method`` ('rk4', 'verlet', 'lammps') is expected to take (s) to step ``prepared`` over ``tau`` at
+    ``dt_tau``: steps x contacts (pairs and bead-wall contacts of its network) x COST_S."""
+    contacts = max(prepared.network.n_pairs + prepared.network.n_wall_contacts, 1)
+    return tau / dt_tau * contacts * COST_S[method]
 
 
 def get(name: str):

@@ -44,6 +44,7 @@ def export(series, path: str | Path, fmt: str | None = None, every: int = 1, pro
     ``progress``: a progress bar on stderr for an export of more than a couple of seconds."""
     import numpy as np
     from tqdm import tqdm
+    from ..machine import bar_disabled
 
     from ..errors import GranlmpError
 
@@ -72,7 +73,7 @@ def export(series, path: str | Path, fmt: str | None = None, every: int = 1, pro
                          if fmt == "lammpstrj" else (_extxyz_head, EXTXYZ_ROW, ([kinds[t - 1] for t in types],)))
     radii, frame_format = radius.tolist(), row * len(types)
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
-        for n in tqdm(frames, unit="frame", desc=f"export {path.name}", delay=2.0, disable=not progress):
+        for n in tqdm(frames, unit="frame", desc=f"export {path.name}", delay=2.0, disable=bar_disabled(progress)):
             # one format call per frame: the numbers are formatted in C, not one by one in Python
             beads = zip(*labels, x[n].tolist(), y[n].tolist(), series.vx[n].tolist(), series.vy[n].tolist(), radii)
             f.write(head(series, n, len(types), margin, box))

@@ -71,7 +71,7 @@ class Scene:
     precompression: Precompression | None = None
 
     def __post_init__(self):
-        v.name("scene name", self.name)
+        v.name("scene name", self.name, dots=True)
         for attr in ("materials", "kinds", "walls"):
             object.__setattr__(self, attr, tuple(getattr(self, attr)))
         if not isinstance(self.layout, Layout):

@@ -53,11 +53,16 @@ def positive_int(where: str, value: Any) -> int:
     return value
 
 
-def name(where: str, value: Any) -> str:
+def name(where: str, value: Any, dots: bool = False) -> str:
+    """``value`` if it is a name: letters, digits, '-' and '_' (kinds and materials become LAMMPS group and fix
+    ids, which allow no more); with ``dots`` also '.', but not first (a scene's name becomes a run directory's:
+    'chain100-0.0001' is one, '.hidden' would hide it)."""
     if not isinstance(value, str) or not value.strip():
         raise SceneError(f"{where} must be a non-empty string, got {value!r}")
-    if not all(c.isalnum() or c in "-_" for c in value):
-        raise SceneError(f"{where} may hold only letters, digits, '-' and '_', got {value!r}")
+    allowed = "-_." if dots else "-_"
+    if not all(c.isalnum() or c in allowed for c in value) or value.startswith("."):
+        extra = ", '.' (not first)" if dots else ""
+        raise SceneError(f"{where} may hold only letters, digits, '-', '_'{extra}, got {value!r}")
     return value
 
 

@@ -8,7 +8,8 @@ Normal force only (paper eqs. 1-3): F = k delta_+^(3/2), delta the overlap (zero
 
 potential energy (2/5) k delta^(5/2), stiffness dF/d delta = (3/2) k delta^(1/2), and the two-sphere
 collision's contact time at approach speed v (Johnson, Contact Mechanics; SPEC sec. 2):
-2.86827 (m*^2 / (R* E*^2 v))^(1/5) (Johnson prints 2.868).
+2.86827 (m*^2 / (R* E*^2 v))^(1/5) (Johnson prints 2.868), and its largest overlap
+(15 m* v^2 / (16 E* sqrt(R*)))^(2/5), at which the force peaks.
 
 Who uses it: the contact network (coefficients), the energies of every series, the reference solver's
 numpy right-hand side (:meth:`HertzLaw.force`) and its compiled kernels (:meth:`HertzLaw.force_of_overlap`,
@@ -94,6 +95,12 @@ class HertzLaw:
         speed (m/s). A bead on a wall: m* = m, R* = R.
         """
         return self.CONTACT_TIME_FACTOR * (m_eff_kg**2 / (r_eff_m * e_eff_pa**2 * speed_m_s)) ** 0.2
+
+    def collision_peak_force_n(self, m_eff_kg, r_eff_m, e_eff_pa, speed_m_s):
+        """The largest force of a two-sphere collision at approach speed v, N: k delta_max^(3/2) with
+        delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5) (Johnson; the arguments as :meth:`contact_time_s`'s)."""
+        delta_max = (15.0 * m_eff_kg * speed_m_s**2 / (16.0 * e_eff_pa * math.sqrt(r_eff_m))) ** 0.4
+        return self.PREFACTOR * e_eff_pa * math.sqrt(r_eff_m) * delta_max**1.5
 
 
 #: The contact law of every scene.

@@ -107,14 +107,17 @@ SOLITARY_WAVE_PEAK = 0.682
 CALIBRATION_FILE = Path(__file__).with_name("data") / "verlet_error.json"
 
 
-def _calibration() -> tuple[dict, dict]:
+def _calibration() -> tuple[dict, dict, dict]:
     data = json.loads(CALIBRATION_FILE.read_text(encoding="utf-8"))
     tables = [{kind: tuple(tuple(point) for point in curve) for kind, curve in data[name].items()}
               for name in ("verlet_error_constant", "rounding_floor")]
-    return tables[0], tables[1]
+    return tables[0], tables[1], {kind: float(t) for kind, t in data.get("horizon_t_ref", {}).items()}
 
 
-VERLET_ERROR_CONSTANT, ROUNDING_FLOOR = _calibration()
+#: HORIZON_T_REF: the predictability horizon of each scene class at the default tolerance, in t_ref (the
+#: smallest over the class's calibration scenes; granlmp/studies/accuracy/horizon.py defines it). A pointwise
+#: bound applies up to the horizon only, so the model reads C there: a run past it gets the dt of a run to it.
+VERLET_ERROR_CONSTANT, ROUNDING_FLOOR, HORIZON_T_REF = _calibration()
 
 #: The V0_bar ROUNDING_FLOOR was measured at, and how the floor scales with V0_bar: rounding relative
 #: to the overlaps (which scale as V0^(4/5)) grows as V0^(-4/5), and rounding b that grows as the number
@@ -371,6 +374,14 @@ def check_tolerance(tol, bound: str = "max |dv| / V0 on heavy beads") -> float:
     return float(tol)
 
 
+def model_horizon_tau(scene) -> float:
+    """The horizon (tau) the model takes for ``scene``: its class's HORIZON_T_REF times t_ref (inf where the
+    calibration has none for the class)."""
+    p = as_prepared(scene)
+    kind = scene_class(p)
+    return HORIZON_T_REF[kind] * reference_contact_time_tau(p) if kind in HORIZON_T_REF else math.inf
+
+
 def predicted_error(scene, dt_tau: float, tau_end: float) -> float:
     """The model's heavy-bead velocity error max |dv| / V0 of LAMMPS at ``dt_tau`` to ``tau_end`` (both tau)."""
     scene = as_prepared(scene)
@@ -385,9 +396,9 @@ def dt_for_tolerance(scene, tol: float, tau_end: float, *, check_floor: bool = T
     ----------
     scene : Scene or PreparedScene
     tol : float
-        Tolerance on max |dv| / V0 over heavy beads and over tau <= tau_end, in (0, 1).
+        Tolerance on max |dv| / V0 over heavy beads and over tau <= min(tau_end, the horizon), in (0, 1).
     tau_end : float
-        Duration of the run, in tau (the error grows with it).
+        Duration of the run, in tau (the error grows with it, up to the horizon: :func:`model_horizon_tau`).
     check_floor : bool
         Refuse (SettingsError, :func:`check_reachable`) a tol below SAFETY_FACTOR times the rounding
         floor; False returns the model's dt regardless (for checking the refusal).
@@ -403,12 +414,13 @@ def dt_for_tolerance(scene, tol: float, tau_end: float, *, check_floor: bool = T
         raise SettingsError(f"run setting tau_end must be a finite number > 0, got {tau_end!r}")
     scene = as_prepared(scene)
     if check_floor:
-        check_reachable(scene, tol, tau_end)
+        check_reachable(scene, tol, min(tau_end, model_horizon_tau(scene)))
     tc = heavy_contact_time_tau(scene)
     if not math.isfinite(tc):
         raise SettingsError("nothing touches at t = 0 in this scene, so no contact time sets a timestep for a "
                             "tolerance; give dt_tau")
-    c = error_constant(scene_class(scene), tau_end / reference_contact_time_tau(scene))
+    span = min(tau_end, model_horizon_tau(scene))
+    c = error_constant(scene_class(scene), span / reference_contact_time_tau(scene))
     return tc * math.sqrt(tol / (SAFETY_FACTOR * c))
 
 
@@ -425,14 +437,14 @@ def on_frame_grid(dt_tau: float, frame_every_tau: float) -> float:
     return frame_every_tau / math.ceil(steps * (1 - 1e-12))
 
 
-def settings_for_tolerance(scene, settings, tol: float, *, check_floor: bool = True):
+def settings_for_tolerance(scene, settings, tol: float, *, check_floor: bool = True, quiet: bool = False):
     """``settings`` with the dt_tau that tolerance ``tol`` asks for (:func:`dt_for_tolerance`, on the frame grid,
     :func:`on_frame_grid`, so that frames fall where a reference run of these settings has them); ``check_floor``
-    as :func:`dt_for_tolerance`'s."""
+    as :func:`dt_for_tolerance`'s. ``quiet``: no warning for a damped scene (its run is checked)."""
     from dataclasses import replace
 
     p = as_prepared(scene)
-    if p.damping is not None:
+    if p.damping is not None and not quiet:
         import warnings
         warnings.warn("the tolerance's error model is measured on elastic contacts; LAMMPS integrates the damping "
                       "force to first order in dt (its forces see half-step velocities), so on a damped scene the "

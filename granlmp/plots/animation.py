@@ -135,7 +135,9 @@ def animate(series, path: str | Path, *, quantity: str = "speed", max_frames: in
 
     from tqdm import tqdm
 
-    bar = tqdm(total=len(frames), unit="frame", desc=f"animate {path.name}", disable=not progress)
+    from ..machine import bar_disabled
+
+    bar = tqdm(total=len(frames), unit="frame", desc=f"animate {path.name}", disable=bar_disabled(progress))
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(path) as tmp:

@@ -319,7 +319,8 @@ def plot_series(series, out_dir, *, fmt: str = "png", si: bool = False, progress
     if not transverse:
         del jobs["equipartition"], jobs["spacetime-vy"], jobs["energy-share"]
     from tqdm import tqdm
+    from ..machine import bar_disabled
 
     return [draw(out_dir / f"{stem}.{fmt}")
-            for stem, draw in tqdm(jobs.items(), desc="figures", unit="fig", disable=not progress, leave=False,
+            for stem, draw in tqdm(jobs.items(), desc="figures", unit="fig", disable=bar_disabled(progress), leave=False,
                                            delay=2)]

@@ -267,6 +267,8 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
 
     from tqdm import tqdm
 
+    from ..machine import bar_disabled
+
     from .sweep import run_sweep
     from .sweep.runner import Workers
     from .sweep.store import DONE, POINTS_DIR, RESULT_FILE, locked, point_state, read_json, write_manifest
@@ -318,7 +320,7 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
     workers = Workers(jobs or os.cpu_count() or 1) if executor is None else None
     # one bar for the whole optimization (the batches' sweeps run without theirs)
     bar = tqdm(total=target, initial=min(target, sum(t.state in finished for t in ost.get_trials(deepcopy=False))),
-               unit="trial", desc=f"optimize {study.name}", disable=not progress, dynamic_ncols=True)
+               unit="trial", desc=f"optimize {study.name}", disable=bar_disabled(progress), dynamic_ncols=True)
     if progress:
         log = bar.write
     try:

@@ -38,6 +38,19 @@ FOLLOW_MIN_NUMBERS = 2_000_000
 WORKER_MIN_NUMBERS = 4_000_000
 
 
+#: A chunk of the run's steps lasts about this long (s) by validation/bench_kernels.md's cost per contact and
+#: step: the progress bar moves and Ctrl-C is answered at every chunk's end (at least MIN_CHUNK_STEPS).
+CHUNK_S = 0.5
+MIN_CHUNK_STEPS = 1000
+
+
+def chunk_steps(p, n_ranks: int = 1) -> int:
+    """Steps of one chunk of an in-process or worker run of ``p``: about CHUNK_S of LAMMPS's loop."""
+    from .. import estimated_seconds
+
+    return max(MIN_CHUNK_STEPS, round(CHUNK_S * n_ranks / estimated_seconds(p, 1.0, 1.0, "lammps")))
+
+
 def dump_numbers_at_most(scene, settings) -> int:
     """How many numbers the text dump of ``scene`` (a Scene or a PreparedScene) under ``settings`` holds at most,
     known before the deck is rendered: frames x beads x (the motion columns and a force column for each wall
@@ -202,9 +215,12 @@ def _execute(how: Plan, p, settings, deck, run_dir: Path, worker, follower, prog
     try:
         if how.mode == "mpi":
             return run_deck_mpi(run_dir, deck.n_steps, how.n_ranks, deck.dt_s, progress=progress)
+        chunk = chunk_steps(p)
         if how.mode == "worker":
-            return worker.run(run_dir, deck.n_steps, progress=progress, follower=follower, dump_file=deck.dump_file)
-        return run_deck(run_dir, deck.n_steps, progress=progress, follower=follower, dump_file=deck.dump_file)
+            return worker.run(run_dir, deck.n_steps, progress=progress, follower=follower, dump_file=deck.dump_file,
+                              chunk_steps=chunk)
+        return run_deck(run_dir, deck.n_steps, progress=progress, follower=follower, dump_file=deck.dump_file,
+                        chunk_steps=chunk)
     except GuardHalt as halt:
         tau = units.tau_from_seconds(halt.time_s, p.scene.zeta)
         raise InstabilityError(instability_message(LammpsEngine.label, tau, halt.ke_ratio,

@@ -114,9 +114,10 @@ def stepping(n_steps: int, progress: bool, follower=None, desc: str = "LAMMPS"):
     """The progress bar of a run's steps (shown for runs over 2 s), with ``follower`` parsing the dump
     meanwhile: started on entry, stopped on exit, however the steps end."""
     from tqdm import tqdm
+    from ...machine import bar_disabled
 
     with contextlib.ExitStack() as following, \
-            tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=not progress,
+            tqdm(total=n_steps, unit="step", unit_scale=True, delay=2.0, disable=bar_disabled(progress),
                  desc=desc, leave=False) as bar:
         if follower is not None:
             following.callback(follower.stop)
@@ -125,7 +126,7 @@ def stepping(n_steps: int, progress: bool, follower=None, desc: str = "LAMMPS"):
 
 
 def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower=None, on_chunk=None,
-             dump_file: str = contract.DUMP_FILE) -> float:
+             dump_file: str = contract.DUMP_FILE, chunk_steps: int | None = None) -> float:
     """Run the deck in ``deck_dir`` for ``n_steps`` steps; return the wall time (s) of the steps.
 
     The deck's own ``run ${nsteps}`` is made a ``run 0`` (setup and the frame
@@ -134,7 +135,9 @@ def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower
     A ``follower`` (:class:`granlmp.io.dump.DumpFollower`) parses the dump in a
     thread during the steps, and is stopped when they end or fail (the
     instance is closed, and the dump with it, only after that).
-    ``on_chunk(steps_done)`` is called after every chunk. ``dump_file`` is the deck's dump.
+    ``on_chunk(steps_done)`` is called after every chunk. ``dump_file`` is the deck's dump. ``chunk_steps``:
+    the steps of a chunk (default the larger of 1000 and a hundredth of the run); Ctrl-C and SIGTERM are
+    answered at the end of a chunk, so the engine sizes them to about a second of LAMMPS's loop.
 
     Raises
     ------
@@ -142,7 +145,7 @@ def run_deck(deck_dir: str | Path, n_steps: int, progress: bool = True, follower
         If the deck's energy guard stopped a chunk early (``error soft`` ends the
         chunk and lets the script go on; a chunk that ends short is the sign).
     """
-    chunk = max(1000, n_steps // 100)
+    chunk = max(1, chunk_steps) if chunk_steps else max(1000, n_steps // 100)
     with LammpsSession(deck_dir, variables={contract.STEPS_VARIABLE: "0"}, dump_file=dump_file) as session:
         session.file(contract.INPUT_FILE)
         n_chunks = -(-n_steps // chunk)

@@ -99,7 +99,7 @@ def main(argv: list[str]) -> int:
 
     try:
         loop_s = run_deck(request["deck_dir"], int(request["n_steps"]), progress=False, on_chunk=chunk_done,
-                          dump_file=request["dump_file"])
+                          dump_file=request["dump_file"], chunk_steps=request.get("chunk_steps"))
     except GuardHalt as halt:
         say("halt", step=halt.step, time_s=halt.time_s, ke_ratio=halt.ke_ratio)
     except LammpsError as exc:
@@ -191,7 +191,7 @@ class LammpsWorker:
         return self._loaded
 
     def run(self, deck_dir: str | Path, n_steps: int, progress: bool = True, follower=None,
-            dump_file: str = contract.DUMP_FILE) -> float:
+            dump_file: str = contract.DUMP_FILE, chunk_steps: int | None = None) -> float:
         """:func:`run_deck` in the worker: the same arguments, result and errors.
 
         Raises
@@ -208,7 +208,7 @@ class LammpsWorker:
         deck_dir = Path(deck_dir).resolve()
         with contextlib.suppress(BrokenPipeError):  # a worker that has died is reported below
             self._proc.stdin.write(json.dumps({"deck_dir": str(deck_dir), "n_steps": int(n_steps),
-                                                     "dump_file": dump_file}) + "\n")
+                                                     "dump_file": dump_file, "chunk_steps": chunk_steps}) + "\n")
             self._proc.stdin.flush()
         with stepping(n_steps, progress, follower) as bar:
             while True:

@@ -18,6 +18,27 @@ from .equations import reference_bead
 from .integrators import DOP853_RTOL, solve, solve_with_dissipation  # noqa: F401  (solve: re-exported)
 
 
+def frames_in_si(p, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(u, v): displacements (m) and velocities (m/s), (n_f, n_beads, 2), of dimensionless frames of :func:`solve`."""
+    n, r1, zeta = p.n_beads, p.scene.r1_m, p.scene.zeta
+    q = frames[:, : 2 * n].reshape(len(frames), n, 2)
+    v = frames[:, 2 * n:].reshape(len(frames), n, 2) * units.velocity_scale(zeta, r1)  # m/s
+    return q * r1, v
+
+
+def wall_contact_forces(p, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(n_f, n_wall_contacts) N: each bead-wall contact's normal force (the contact law on the displacements
+    ``u``, and the damping's share from the velocities ``v``, both (n_f, n_beads, 2) SI), positive in
+    compression."""
+    network = p.network
+    overlaps = network.wall_overlaps(u)
+    f_contact = p.law.force(network.wall_k, overlaps)
+    if p.damping is not None:   # the damping's share of each wall's force, from the velocities
+        rate = -(v[:, network.wall_bead, :] * network.wall_normal).sum(axis=-1)
+        f_contact = f_contact + p.damping.wall_force(overlaps, rate)
+    return f_contact
+
+
 def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, method: str,
                        attrs: dict | None = None, dissipated: np.ndarray | None = None):
     """A :class:`~granlmp.io.series.Series` (SI) of ``scene`` (a Scene or a PreparedScene) from the
@@ -29,15 +50,9 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
     network, scene = p.network, p.scene
     n = p.n_beads
     r1, zeta = scene.r1_m, scene.zeta
-    q = frames[:, : 2 * n].reshape(len(frames), n, 2)
-    v = frames[:, 2 * n:].reshape(len(frames), n, 2) * units.velocity_scale(zeta, r1)  # m/s
-    u = q * r1
+    u, v = frames_in_si(p, frames)
     wall_force = {}
-    overlaps = network.wall_overlaps(u)
-    f_contact = p.law.force(network.wall_k, overlaps)
-    if p.damping is not None:   # the damping's share of each wall's force, from the velocities
-        rate = -(v[:, network.wall_bead, :] * network.wall_normal).sum(axis=-1)
-        f_contact = f_contact + p.damping.wall_force(overlaps, rate)
+    f_contact = wall_contact_forces(p, u, v)
     for w_no, name in enumerate(network.wall_names):
         forces = np.zeros((len(frames), n))
         on_wall = network.wall_index == w_no

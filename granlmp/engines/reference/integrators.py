@@ -4,7 +4,9 @@ Each integrator takes the equations, the start state, the frame times and its op
 frames; :func:`solve` picks one by name (:data:`METHODS`), then applies the energy guard
 (:mod:`granlmp.physics.guards`) and the model checks of :mod:`equations` to whatever it returns.
 RK4 is a pure step function (:func:`rk4_step`) plus a loop, in numpy, or the compiled loop of
-:mod:`kernels` (the default; the same numbers to rounding, tested).
+:mod:`kernels` (the default; the same numbers to rounding, tested). Every solve can be stopped: Ctrl-C and
+SIGTERM stop it within a fraction of a second, compiled loops included, and so does setting the
+:class:`~interrupt.StopFlag` it was given (:mod:`interrupt`).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from ...physics.guards import KE_GUARD_RTOL, dt_advice, instability_message
 from ...physics.prepared import as_prepared
 from .. import DOP853_RTOL  # noqa: F401  (the registry holds the engines' defaults; re-exported)
 from .equations import Equations, check_model, initial_state, kinetic_energy
+from .interrupt import StopFlag, interruptible
 
 
 def rk4_step(f, t: float, y: np.ndarray, h: float) -> np.ndarray:
@@ -30,16 +33,17 @@ def rk4_step(f, t: float, y: np.ndarray, h: float) -> np.ndarray:
     return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
-def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_):
+def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, stop: StopFlag, **_):
     """Frames of RK4 at step h, a frame every ``stride`` steps; stops at the first frame above ``ke_limit``.
     Returns (frames, W): W the dissipated energy of each frame for a damped scene, else None."""
     n = eq.n
     if compiled:
-        return _compiled(eq, "rk4_frames", y0, taus, h, stride, ke_limit)
+        return _compiled(eq, "rk4_frames", y0, taus, h, stride, ke_limit, stop)
     y = np.concatenate([y0, [0.0]]) if eq.damped else y0   # the dissipated energy W rides last
     frames = np.empty((len(taus), y.size))
     frames[0] = y
     for k in range(1, len(taus)):
+        stop.raise_if_set()
         for s in range(stride):
             y = rk4_step(eq.rhs, ((k - 1) * stride + s) * h, y, h)
         frames[k] = y
@@ -49,16 +53,17 @@ def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_
     return _split(eq, frames)
 
 
-def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, **_):
+def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, stop: StopFlag, **_):
     """Frames of velocity Verlet at step h, LAMMPS's integrator step for step (the forces after the drift see
     the half-step velocities); (frames, W) as :func:`_rk4`."""
     if compiled:
-        return _compiled(eq, "verlet_frames", y0, taus, h, stride, ke_limit)
+        return _compiled(eq, "verlet_frames", y0, taus, h, stride, ke_limit, stop)
     n = eq.n
     q, p = y0[:2 * n].reshape(n, 2).copy(), y0[2 * n:].reshape(n, 2).copy()
     a, power = eq.forces(q, p)
     w, frames, ws = 0.0, [np.concatenate([q.ravel(), p.ravel()])], [0.0]
     for _ in range(1, len(taus)):
+        stop.raise_if_set()
         for _ in range(stride):
             p = p + 0.5 * h * a
             q = q + h * p
@@ -72,30 +77,67 @@ def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, 
     return np.array(frames), (np.array(ws) if eq.damped else None)
 
 
-def _compiled(eq: Equations, kernel: str, y0, taus, h, stride, ke_limit):
+def _compiled(eq: Equations, kernel: str, y0, taus, h, stride, ke_limit, stop: StopFlag, w0: float = 0.0):
     """(frames, W) of the fixed-step kernel ``kernel`` of :mod:`kernels` (its ``_general`` form for a damped or
-    loaded scene, which also integrates W)."""
+    loaded scene, which also integrates W from ``w0``), run so that ``stop`` and Ctrl-C stop it."""
+    frames, ws = compiled_frames(eq, kernel, y0, w0, h, len(taus), stride, ke_limit, stop)
+    return frames, (ws if eq.damped else None)
+
+
+def compiled_frames(eq: Equations, kernel: str, y0: np.ndarray, w0: float, h: float, n_frames: int, stride: int,
+                    ke_limit: float, stop: StopFlag, a: np.ndarray | None = None):
+    """(frames (n_done, 4 n), W (n_done,) or None) of ``kernel`` ('rk4_frames' or 'verlet_frames', the
+    ``_general`` form where the scene needs it) from the state ``y0`` (and W = ``w0``), ``n_frames`` frames
+    ``stride`` steps of ``h`` apart, the first being ``y0``; fewer if the energy guard (``ke_limit``) stopped
+    it. Stopped if ``stop`` was set (or Ctrl-C pressed) before it finished.
+
+    Velocity Verlet carries the acceleration of its last step: ``a`` ((n, 2), updated in place) is the one
+    the step to ``y0`` computed, for a run continued from it; None computes it from ``y0`` (a start)."""
     from . import kernels
 
     n = eq.n
     q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
-    ws = None
+    args = eq.kernel_args + (eq.general_args if eq.general else ())
+    head = (q0, p0)
+    if kernel == "verlet_frames":
+        head = (q0, p0, initial_acceleration(eq, y0) if a is None else a)
+    fn = getattr(kernels, f"{kernel}_general" if eq.general else kernel)
+    tail = (h, n_frames, stride, ke_limit, stop.array, *args)
     if eq.general:
-        qs, ps, ws, n_done = getattr(kernels, f"{kernel}_general")(q0, p0, h, len(taus), stride, ke_limit,
-                                                                    *eq.kernel_args, *eq.general_args)
+        qs, ps, ws, n_done = interruptible(lambda: fn(*head, float(w0), *tail), stop)
     else:
-        qs, ps, n_done = getattr(kernels, kernel)(q0, p0, h, len(taus), stride, ke_limit, *eq.kernel_args)
-    frames = np.concatenate([qs.reshape(len(taus), -1), ps.reshape(len(taus), -1)], axis=1)[:n_done]
-    return frames, (ws[:n_done] if eq.damped else None)
+        qs, ps, n_done = interruptible(lambda: fn(*head, *tail), stop)
+        ws = None
+    frames = np.concatenate([qs.reshape(n_frames, -1), ps.reshape(n_frames, -1)], axis=1)[:n_done]
+    return frames, (None if ws is None else ws[:n_done])
 
 
-def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, **_):
+def initial_acceleration(eq: Equations, y: np.ndarray) -> np.ndarray:
+    """q'' (n, 2) at the state ``y`` by the compiled right-hand side: velocity Verlet's first acceleration."""
+    from . import kernels
+
+    n = eq.n
+    a = np.empty((n, 2))
+    q, p = y[:2 * n].reshape(n, 2), y[2 * n:].reshape(n, 2)
+    if eq.general:
+        kernels.general_accelerations(q, p, *eq.kernel_args, *eq.general_args, a)
+    else:
+        kernels.accelerations(q, *eq.kernel_args, a)
+    return a
+
+
+def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, stop: StopFlag, **_):
     """Frames of scipy's DOP853 (order 8, adaptive) at the frame times; (frames, W) as :func:`_rk4`."""
     from scipy.integrate import solve_ivp
 
-    rhs = eq.compiled_rhs() if compiled else eq.rhs
+    inner = eq.compiled_rhs() if compiled else eq.rhs
+
+    def rhs(tau, y):   # scipy's loop calls it at every stage: where a stop is seen
+        stop.raise_if_set()
+        return inner(tau, y)
     y = np.concatenate([y0, [0.0]]) if eq.damped else y0
-    sol = solve_ivp(rhs, (0.0, taus[-1]), y, method="DOP853", t_eval=taus, rtol=rtol, atol=atol)
+    sol = interruptible(lambda: solve_ivp(rhs, (0.0, taus[-1]), y, method="DOP853", t_eval=taus, rtol=rtol,
+                                          atol=atol), stop)
     if not sol.success:
         raise GranlmpError(f"DOP853 failed: {sol.message}")
     return _split(eq, sol.y.T)
@@ -113,18 +155,19 @@ METHODS = {"rk4": _rk4, "verlet": _verlet, "dop853": _dop853}
 
 
 def solve(scene, settings: RunSettings | None = None, method: str = "rk4", rtol: float = DOP853_RTOL,
-          atol: float | None = None, compiled: bool = True, y0: np.ndarray | None = None):
+          atol: float | None = None, compiled: bool = True, y0: np.ndarray | None = None,
+          stop: StopFlag | None = None):
     """Solve the scene's equations; return frames (tau (n_f,), y (n_f, 4 n)) on the settings' frame grid.
 
     :func:`solve_with_dissipation` gives the dissipated energy too.
     """
-    taus, frames, _ = solve_with_dissipation(scene, settings, method, rtol, atol, compiled, y0)
+    taus, frames, _ = solve_with_dissipation(scene, settings, method, rtol, atol, compiled, y0, stop)
     return taus, frames
 
 
 def solve_with_dissipation(scene, settings: RunSettings | None = None, method: str = "rk4",
                            rtol: float = DOP853_RTOL, atol: float | None = None, compiled: bool = True,
-                           y0: np.ndarray | None = None):
+                           y0: np.ndarray | None = None, stop: StopFlag | None = None):
     """Solve the scene's equations; return (tau (n_f,), y (n_f, 4 n), W (n_f,) or None) on the settings' frame
     grid: W the energy the damping took up to each frame, in units of m1 zeta R1^2 (None if no contact
     dissipates).
@@ -142,9 +185,14 @@ def solve_with_dissipation(scene, settings: RunSettings | None = None, method: s
     y0 : array (4 n,), optional
         The state to start from (layout of :func:`~equations.initial_state`); default the scene's impact.
         The energy guard bounds the kinetic energy by the scene's impact energy either way.
+    stop : StopFlag, optional
+        Setting it from another thread stops the solve (:class:`~interrupt.Stopped`); Ctrl-C and SIGTERM stop
+        it either way (KeyboardInterrupt).
 
     Raises
     ------
+    Stopped
+        If ``stop`` was set before the solve finished.
     InstabilityError
         If a frame's kinetic energy exceeds the impact energy by more than KE_GUARD_RTOL.
     ModelBreakdown
@@ -163,7 +211,7 @@ def solve_with_dissipation(scene, settings: RunSettings | None = None, method: s
     mbar = 1.0 / eq.inv_mbar
     ke_limit = (1.0 + KE_GUARD_RTOL) * kinetic_energy(impact, mbar)
     frames, dissipated = METHODS[method](eq, y0, taus, h=h, stride=stride, ke_limit=ke_limit, mbar=mbar,
-                                         compiled=compiled, rtol=rtol,
+                                         compiled=compiled, rtol=rtol, stop=StopFlag() if stop is None else stop,
                                          atol=atol if atol is not None else rtol * p.scene.v0_bar)
     _guard(p, method, settings, taus, frames, mbar, ke_limit)
     check_model(p, frames)

@@ -7,6 +7,11 @@ version. The force of a contact is the law's own scalar function
 (:meth:`granlmp.physics.hertz.HertzLaw.force_of_overlap`), compiled here and inlined.
 Compiled code is cached on disk, so only the first use in an environment pays the
 compilation (a few seconds).
+
+The loops release the GIL (``nogil``), so that they run beside LAMMPS or beside one another on another
+core, and read a stop flag (``stop``, an int64 array of one element) at every step: set from another
+thread, it makes them return at once with the frames done so far
+(:mod:`granlmp.engines.reference.interrupt` runs them so that Ctrl-C and SIGTERM set it).
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ def _kinetic(p, inv_mbar):
     return ke
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, nogil=True)
 def accelerations(q, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar,
                   inv_mbar, out):
     """q'' into ``out`` (n, 2) at displacements q (n, 2); see Equations.accelerations."""
@@ -58,13 +63,14 @@ def accelerations(q, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall
         out[b, 1] *= inv_mbar[b]
 
 
-@njit(cache=True, fastmath=False)
-def rk4_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead,
+@njit(cache=True, fastmath=False, nogil=True)
+def rk4_frames(q0, p0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead,
                wall_normal, wall_gap, wall_kbar, inv_mbar):
     """Classic RK4 of q' = p, p' = a(q) from (q0, p0); frames every ``stride`` steps, the first at t = 0.
 
     Stops early at the first frame whose kinetic energy sum 1/2 mbar p^2 exceeds
-    ``ke_limit`` or is not finite (an unstable integration; see granlmp.physics.guards).
+    ``ke_limit`` or is not finite (an unstable integration; see granlmp.physics.guards), and at the step
+    at which ``stop[0]`` is found set (the frames done so far are returned).
 
     Returns q and p of each frame, arrays (n_frames, n, 2), and the number of
     frames computed (n_frames unless the guard stopped the run; that frame included).
@@ -83,6 +89,8 @@ def rk4_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, p
     hh4, hh2, hh6, h6 = 0.25 * h * h, 0.5 * h * h, h * h / 6.0, h / 6.0
     for frame in range(1, n_frames):
         for _ in range(stride):
+            if stop[0] != 0:   # asked to stop: the frames done so far
+                return qs, ps, frame
             # stages of RK4 for y = (q, p), y' = (p, a(q)), element by element: the same arithmetic, in the
             # same order, as the array expressions q + 0.5 h p ... it replaces, without their temporaries
             accelerations(q, *args, a1)
@@ -114,7 +122,7 @@ def _damping(gbar, p, delta, rate):
     return gbar * delta**p * rate
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, nogil=True)
 def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap,
                           wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p, load, out):
     """q'' into ``out`` at displacements q and velocities v (n, 2) of a damped or loaded scene (damping
@@ -153,12 +161,13 @@ def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall
     return power
 
 
-@njit(cache=True, fastmath=False)
-def rk4_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar,
-                       wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p,
-                       load):
+@njit(cache=True, fastmath=False, nogil=True)
+def rk4_frames_general(q0, p0, w0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c,
+                       pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar,
+                       wall_p, load):
     """:func:`rk4_frames` of a damped or loaded scene: the forces depend on the velocities, so each stage takes its own
-    (p, p + h/2 a1, p + h/2 a2, p + h a3), and the dissipated energy W is integrated by the same stages.
+    (p, p + h/2 a1, p + h/2 a2, p + h a3), and the dissipated energy W, w0 at the first frame, is integrated by
+    the same stages.
 
     Returns q and p of each frame, W of each frame (n_frames,), and the number of frames computed.
     """
@@ -166,9 +175,10 @@ def rk4_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pa
     qs = np.empty((n_frames, n, 2))
     ps = np.empty((n_frames, n, 2))
     ws = np.zeros(n_frames)
+    ws[0] = w0
     q, p = q0.copy(), p0.copy()
     qs[0], ps[0] = q, p
-    w = 0.0
+    w = w0
     a1 = np.empty((n, 2))
     a2 = np.empty((n, 2))
     a3 = np.empty((n, 2))
@@ -180,6 +190,8 @@ def rk4_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pa
     hh4, hh2, hh6, h6 = 0.25 * h * h, 0.5 * h * h, h * h / 6.0, h / 6.0
     for frame in range(1, n_frames):
         for _ in range(stride):
+            if stop[0] != 0:   # asked to stop: the frames done so far
+                return qs, ps, ws, frame
             # the stages element by element, as in rk4_frames
             w1 = general_accelerations(q, p, *args, a1)
             for b in range(n):
@@ -209,22 +221,25 @@ def rk4_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pa
     return qs, ps, ws, n_frames
 
 
-@njit(cache=True, fastmath=False)
-def verlet_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead,
-                  wall_normal, wall_gap, wall_kbar, inv_mbar):
+@njit(cache=True, fastmath=False, nogil=True)
+def verlet_frames(q0, p0, a, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c, pair_kbar,
+                  wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar):
     """Velocity Verlet of q' = p, p' = a(q), LAMMPS's integrator (fix nve): p += h/2 a; q += h p; a = a(q);
-    p += h/2 a. Frames and the energy guard as :func:`rk4_frames`."""
+    p += h/2 a. Frames, the energy guard and ``stop`` as :func:`rk4_frames`.
+
+    ``a`` (n, 2) is the acceleration the step that led to (q0, p0) computed (:func:`accelerations` of q0 for a
+    start); it is updated in place, so that a run continued from its last frame steps as one run would."""
     n = q0.shape[0]
     qs = np.empty((n_frames, n, 2))
     ps = np.empty((n_frames, n, 2))
     q, p = q0.copy(), p0.copy()
     qs[0], ps[0] = q, p
-    a = np.empty((n, 2))
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar)
-    accelerations(q, *args, a)
     half = 0.5 * h
     for frame in range(1, n_frames):
         for _ in range(stride):
+            if stop[0] != 0:   # asked to stop: the frames done so far
+                return qs, ps, frame
             for b in range(n):   # element by element: no temporaries
                 for c in range(2):
                     p[b, c] = p[b, c] + half * a[b, c]
@@ -239,13 +254,15 @@ def verlet_frames(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0
     return qs, ps, n_frames
 
 
-@njit(cache=True, fastmath=False)
-def verlet_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j, pair_d0, pair_c, pair_kbar,
-                          wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p,
-                          load):
+@njit(cache=True, fastmath=False, nogil=True)
+def verlet_frames_general(q0, p0, a, w0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c,
+                          pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar,
+                          wall_p, load):
     """:func:`verlet_frames` of a damped or loaded scene, as LAMMPS steps it: the forces after the drift see
     the half-step velocities (so a velocity-dependent force is first order in h, as in LAMMPS); the
-    dissipated energy W grows by h times the damping power of that evaluation.
+    dissipated energy W, w0 at the first frame, grows by h times the damping power of that evaluation.
+    ``a`` as in :func:`verlet_frames` (for a start: :func:`general_accelerations` of q0 and p0); here it matters
+    that a continued run takes it from the last step, whose forces saw half-step velocities.
 
     Returns q and p of each frame, W of each frame (n_frames,), and the number of frames computed.
     """
@@ -253,16 +270,17 @@ def verlet_frames_general(q0, p0, h, n_frames, stride, ke_limit, pair_i, pair_j,
     qs = np.empty((n_frames, n, 2))
     ps = np.empty((n_frames, n, 2))
     ws = np.zeros(n_frames)
+    ws[0] = w0
     q, p = q0.copy(), p0.copy()
     qs[0], ps[0] = q, p
-    w = 0.0
-    a = np.empty((n, 2))
+    w = w0
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
             pair_gbar, pair_p, wall_gbar, wall_p, load)
-    general_accelerations(q, p, *args, a)
     half = 0.5 * h
     for frame in range(1, n_frames):
         for _ in range(stride):
+            if stop[0] != 0:   # asked to stop: the frames done so far
+                return qs, ps, ws, frame
             for b in range(n):
                 for c in range(2):
                     p[b, c] = p[b, c] + half * a[b, c]

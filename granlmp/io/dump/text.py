@@ -45,8 +45,10 @@ def read_dump(path: str | Path, columns: tuple[str, ...] | list[str], progress: 
     bar = None
     if progress:
         from tqdm import tqdm
+
+        from ...machine import bar_disabled
         bar = tqdm(total=path.stat().st_size, unit="B", unit_scale=True, delay=2.0, desc="reading dump",
-                   leave=False)
+                   leave=False, disable=bar_disabled(progress))
     try:
         with _DumpStream(path, list(columns), expected_frames) as stream:
             stream.advance(final=True, on_read=bar.update if bar is not None else None)

@@ -376,10 +376,12 @@ def _run_pending(sweep: Sweep, pending: list[Point], out: Path, executor: cf.Exe
 
     from tqdm import tqdm
 
+    from ...machine import bar_disabled
+
     own = executor is None
     losses: dict[str, int] = {}
     queue = list(pending)
-    bar = tqdm(total=len(pending), unit="point", desc=f"sweep {sweep.name}", disable=not progress,
+    bar = tqdm(total=len(pending), unit="point", desc=f"sweep {sweep.name}", disable=bar_disabled(progress),
                dynamic_ncols=True, smoothing=0.1)
     bar.set_postfix_str(f"done 0, failed 0, remaining {len(pending)}")
     futures: dict[cf.Future, Point] = {}

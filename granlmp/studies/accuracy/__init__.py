@@ -1,0 +1,36 @@
+"""Accurate by default, over what can be predicted: a run's timestep, its horizon, and its check.
+
+A run's error is measured on its own scene rather than modelled from others, and only where a pointwise error
+means something. The reference solver's velocity Verlet integrates the same equations with LAMMPS's
+integrator and reproduces LAMMPS's trajectory to rounding (tests/test_engines_agree.py), so its error
+against an accurate solution at a dt *is* LAMMPS's error there, at about a sixth of a LAMMPS loop's cost
+(validation/bench_kernels.md). The modules:
+
+    horizon.py    the predictability horizon: the first time two reference solutions started tol / 1e3 apart
+                  differ by tol on a chain bead; the ensemble of such solutions the statistics past it use
+    reference.py  the RK4 reference up to the horizon (Richardson's estimate a tenth of tol), and the dt
+                  velocity Verlet's trial runs against it choose (the error in [tol / 1.5, tol])
+    check.py      a run held to tol: pointwise up to its horizon (chain beads, peak force, arrival), its energy
+                  balance over the whole run, and past the horizon its window statistics (energy shares of
+                  E0, kinetic energy, a late peak force) within the ensemble's spread
+    plan.py       where dt comes from (given; measured first; the error model's, checked beside the run and run
+                  again at the measured dt if it missed), and what the reference side may cost
+    observe.py    the reference's solutions observed a stretch of frames at a time, several at once
+
+The tolerance bounds the chain beads, heavy and light (and a striker's): the beads whose series a user reads.
+Coupling beads rattle chaotically between four neighbours; their error is reported, not bounded.
+"""
+
+from .check import Check, check_run
+from .horizon import ENSEMBLE_MEMBERS, HORIZON_GAIN, Horizon, Members
+from .plan import (CHECK_FREE_S, CHECK_MAX_SHARE, DECK_BUDGET_S, MEASURE_FIRST_SHARE, Estimate, Rerun, RunPlan,
+                   estimate, fixed_step_settings, plan_run)
+from .reference import (ACCEPT_BAND, AIM, COST_S, DEFAULT_TOL, ORDER, REFERENCE_SHARE, RK4_FIRST_TRIAL, RK4_ORDER,
+                        RK4_RESULT_SHARE, RK4_STEPS_PER_CONTACT, Choice, Reference, check_tol, choose_dt, frame_grid,
+                        on_frames, reference_solution)
+
+__all__ = ["ACCEPT_BAND", "AIM", "CHECK_FREE_S", "CHECK_MAX_SHARE", "COST_S", "DECK_BUDGET_S", "DEFAULT_TOL",
+           "ENSEMBLE_MEMBERS", "HORIZON_GAIN", "MEASURE_FIRST_SHARE", "ORDER", "REFERENCE_SHARE", "RK4_FIRST_TRIAL",
+           "RK4_ORDER", "RK4_RESULT_SHARE", "RK4_STEPS_PER_CONTACT", "Check", "Choice", "Estimate", "Horizon",
+           "Members", "Reference", "Rerun", "RunPlan", "check_run", "check_tol", "choose_dt", "estimate",
+           "fixed_step_settings", "frame_grid", "on_frames", "plan_run", "reference_solution"]

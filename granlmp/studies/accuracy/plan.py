@@ -1,0 +1,371 @@
+"""How a LAMMPS run is made accurate and checked at a bounded cost: :func:`plan_run` and :class:`RunPlan`.
+
+The reference side of a checked run is: the horizon (two members of the ensemble, :class:`~.horizon.Members`),
+the RK4 reference up to it (:func:`~.reference.reference_solution`), and past it the ensemble's energies. Where
+it runs depends on where dt comes from, chosen by what is estimated to be cheapest (:func:`estimate`, from
+validation/bench_kernels.md's costs per contact and step):
+
+    dt given              LAMMPS starts at once; the reference side solves beside it, on the other core
+                          (:meth:`RunPlan.start`); nothing the check finds stops the run or fails it
+    dt measured first     where that costs at most MEASURE_FIRST_SHARE of the run's LAMMPS loop (long runs,
+                          big scenes): the horizon, the reference and velocity Verlet's trial runs against it
+                          (granlmp/studies/accuracy/reference.py: choose_dt) on both cores, then LAMMPS at the
+                          chosen dt with the ensemble beside it
+    dt of the model first otherwise (short runs, where the reference's fixed start-up would dominate): LAMMPS
+                          at the heavy-bead error model's dt (granlmp/physics/timestep.py) with the reference side
+                          beside it; a run the check finds above tol is run again at the dt its trials measure
+                          against the same reference (:class:`Rerun`)
+
+A reference side estimated at more than CHECK_MAX_SHARE of the LAMMPS loop (and over CHECK_FREE_S) is not
+started unless asked for (big scenes on many MPI ranks); the ensemble, which only the statistics past the
+horizon need, is left out first. Every piece can be stopped: Ctrl-C and SIGTERM, and the run's end
+(:meth:`RunPlan.close`), stop the compiled loops within a step.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+from ...engines.reference.interrupt import POLL_S, Stopped, StopFlag
+from ...errors import GranlmpError, InstabilityError, SettingsError
+from . import horizon as hz
+from .check import check_run, has_statistics
+from .reference import (AIM, COST_S, DEFAULT_TOL, RK4_STEPS_PER_CONTACT, Choice, check_tol, choose_dt, frame_grid,
+                        on_frames, reference_solution)
+
+#: Measure dt before LAMMPS runs when that is estimated at most this share of the LAMMPS loop at the model's dt.
+MEASURE_FIRST_SHARE = 0.5
+#: The reference side's fixed start in a process that has not run it yet (s): numba's import and the first
+#: load of its cached kernels (validation/overhead.md measures it: "reference start-up").
+REFERENCE_START_S = 1.0
+#: A reference side estimated at more than this share of the run's LAMMPS loop, and at more than CHECK_FREE_S,
+#: is cut (the ensemble first) unless asked for.
+CHECK_MAX_SHARE = 2.0
+CHECK_FREE_S = 10.0
+#: ``granlmp deck`` without dt measures it only if that is estimated to take at most this long.
+DECK_BUDGET_S = 10.0
+#: A wait for the check after LAMMPS finished that lasts longer than this (s) is said.
+SAY_WAIT_S = 2.0
+
+
+class Rerun(GranlmpError):
+    """The run at the error model's dt missed tol up to its horizon: run it again at ``settings``."""
+
+    def __init__(self, settings, how: str):
+        self.settings, self.how = settings, how
+        super().__init__(how)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """Seconds expected: the reference side before LAMMPS (``before_s``), beside it (``beside_s``, of which
+    ``ensemble_s`` the ensemble past the horizon), and the LAMMPS loop (``run_s``)."""
+
+    before_s: float
+    beside_s: float
+    ensemble_s: float
+    run_s: float
+
+    def affordable(self, beside_s: float) -> bool:
+        return beside_s <= max(CHECK_MAX_SHARE * self.run_s, CHECK_FREE_S)
+
+
+def _contacts(p) -> int:
+    return max(p.network.n_pairs + p.network.n_wall_contacts, 1)
+
+
+def _cost_s(p, tau: float, dt_tau: float, method: str) -> float:
+    from ...engines import estimated_seconds
+
+    return estimated_seconds(p, tau, dt_tau, method)
+
+
+def _start_s() -> float:
+    return 0.0 if "numba" in sys.modules else REFERENCE_START_S
+
+
+def estimate(p, grid, dt_run: float, *, measure_first: bool, n_ranks: int = 1) -> Estimate:
+    """The reference side's cost around a LAMMPS run at ``dt_run`` (upper bounds: the horizon is taken at the
+    heavy-bead model's, granlmp.physics.timestep.model_horizon_tau)."""
+    from ...physics.timestep import model_horizon_tau
+    from .reference import _first_reference_dt
+
+    end, every = grid.tau_end, grid.frame_every_tau
+    # the horizon is seen on the frames: the solutions run to the first frame past it
+    horizon = model_horizon_tau(p)
+    span = min(end, math.ceil(horizon / every) * every) if math.isfinite(horizon) else end
+    past = span < end
+    cores = 2 if measure_first else 1
+    dt_ref = _first_reference_dt(p, grid.dt_tau)
+    reference_s = 1.5 * _cost_s(p, span, dt_ref, "rk4")
+    horizon_s = 2 * _cost_s(p, span, dt_run, "verlet")
+    ensemble_s = (hz.ENSEMBLE_MEMBERS * end - 2 * span) / dt_run * _contacts(p) * COST_S["verlet"] if past else 0.0
+    run_s = _cost_s(p, end, dt_run, "lammps") / max(n_ranks, 1)
+    if measure_first:
+        trials_s = 2 * _cost_s(p, span, dt_run, "verlet")
+        return Estimate(_start_s() + (reference_s + horizon_s + trials_s) / cores, ensemble_s, ensemble_s, run_s)
+    return Estimate(0.0, _start_s() + reference_s + horizon_s + ensemble_s, ensemble_s, run_s)
+
+
+class Beside:
+    """A function run in a thread beside LAMMPS, stopped through ``stop``; :meth:`result` waits for it."""
+
+    def __init__(self, work, stop: StopFlag):
+        self.stop, self._outcome, self._thread = stop, {}, threading.Thread(target=self._run, args=(work,),
+                                                                            name="granlmp-check", daemon=True)
+        self._thread.start()
+
+    def _run(self, work) -> None:
+        try:
+            self._outcome["value"] = work()
+        except BaseException as exc:   # given to the main thread by result()
+            self._outcome["error"] = exc
+
+    def result(self, log=None):
+        """Its value (or its exception); Ctrl-C while waiting stops it and is raised."""
+        started = time.perf_counter()
+        said = False
+        try:
+            while self._thread.is_alive():
+                self._thread.join(POLL_S)
+                if log and not said and time.perf_counter() - started > SAY_WAIT_S:
+                    log("waiting for the check's reference solutions to finish beside the run")
+                    said = True
+        except KeyboardInterrupt:
+            self.close()
+            raise
+        if "error" in self._outcome:
+            raise self._outcome["error"]
+        return self._outcome.get("value")
+
+    def close(self) -> None:
+        self.stop.set()
+        self._thread.join()
+
+
+@dataclass
+class RunPlan:
+    """How a run is set up to be accurate and checked (:func:`plan_run`), and, once it ran, its check."""
+
+    p: object
+    grid: object                      # the frame grid of the run (RunSettings whose dt is the frame interval)
+    settings: object                  # the RunSettings to run
+    how: str                          # where its dt came from, for the run's first line
+    policy: str                       # 'given', 'measured', 'model', 'unchecked'
+    tol: float
+    choice: Choice | None = None
+    horizon: object | None = None     # Horizon, once measured
+    reference: object | None = None   # Reference up to the horizon, once solved
+    skipped: str = ""                 # why the run is not checked (empty: it is)
+    ensemble: bool = True             # whether the statistics past the horizon are checked
+    note: str = ""                    # what of the check cannot be made, and why
+    check: object | None = None       # set by finish
+    check_lines: list = field(default_factory=list)
+    _members: object | None = None    # Members of phase 1 at the chosen dt, to be continued
+    _stop: StopFlag = field(default_factory=StopFlag)
+    _beside: Beside | None = None
+    log: object | None = None
+
+    @property
+    def checked(self) -> bool:
+        return not self.skipped
+
+    def attrs(self) -> dict:
+        """The choice's root attributes of series.h5."""
+        attrs = {"dt_choice": self.policy if self.policy != "unchecked" else "heavy-bead model",
+                 "dt_choice_tol": self.tol}
+        if self.choice is not None:
+            attrs["dt_choice_error"] = self.choice.error
+            attrs["dt_choice_trials"] = "; ".join(f"dt {d:.6g}: {e:.3g}" for d, e in self.choice.probes)
+        return attrs
+
+    # ----- the reference side beside LAMMPS
+    def start(self) -> None:
+        """Start the reference side's work beside LAMMPS (call it just before the run)."""
+        if self.checked:
+            self._beside = Beside(self._work_beside, self._stop)
+
+    def _work_beside(self):
+        """The horizon and the reference (unless measured first), then the ensemble past the horizon."""
+        p, grid, dt, stride = self.p, self.grid, self.settings.dt_tau, self.settings.frame_stride
+        notes = []
+        if self.horizon is None:
+            members = hz.Members(p, grid, self.tol, dt, stride, self._stop)
+            self.horizon = members.find_horizon(threads=1)
+            try:
+                self.reference = reference_solution(p, grid, self.tol, until_tau=self.horizon.within(grid.tau_end),
+                                                    stop=self._stop, threads=1)
+            except GranlmpError as exc:   # ModelBreakdown, or no dt meets the estimate: the run keeps its result
+                notes.append(f"no pointwise reference ({exc})")
+        else:
+            members = self._members if self._members is not None and self._members.dt_tau == dt else None
+            if members is None and self.ensemble and has_statistics(p, self.horizon, grid.tau_end):
+                members = hz.Members(p, grid, self.tol, dt, stride, self._stop)
+                members.horizon = self.horizon
+        observed = None
+        if self.ensemble and has_statistics(p, self.horizon, grid.tau_end) and members is not None:
+            try:
+                observed = members.run_to_end(threads=1)
+            except GranlmpError as exc:
+                notes.append(f"no ensemble past the horizon ({exc})")
+        return observed, "; ".join(notes)
+
+    def finish(self, series):
+        """Check ``series`` (the run of :attr:`settings`): record the choice and the check in its attrs (the
+        engine calls it before it writes series.h5: ``annotate``). Raises :class:`Rerun` where the run took the
+        model's dt and missed tol up to its horizon."""
+        series.attrs.update(self.attrs())
+        if not self.checked:
+            series.attrs["check_skipped"] = self.skipped
+            self.check_lines = [f"not checked against the reference: {self.skipped}"]
+            return None
+        try:
+            members, note = self._beside.result(self.log)
+        except InstabilityError as exc:   # the reference blew up where LAMMPS did not: say so, keep the run
+            self.skipped = f"the reference solutions are unstable at this dt: {exc}"
+            series.attrs["check_skipped"] = self.skipped
+            self.check_lines = [f"not checked against the reference: {self.skipped}"]
+            return None
+        note = "; ".join(x for x in (self.note, note) if x)
+        self.check = check_run(series, self.horizon, self.reference, members, note)
+        series.attrs.update(self.check.attrs())
+        self.check_lines = self.check.lines()
+        if self.policy == "model" and not self.check.pointwise_passed and self.reference is not None:
+            raise self._rerun()
+        return self.check
+
+    def _rerun(self) -> Rerun:
+        """The run again at the dt its trials measure against the same reference (a Rerun to raise)."""
+        error = self.check.pointwise.max_dv_chain
+        first = self.settings.dt_tau * math.sqrt(self.tol / AIM / error)
+        choice = choose_dt(self.p, self.grid, self.reference, self.tol, first_dt=first, stop=self._stop)
+        settings = on_frames(self.grid, choice.dt_tau)
+        how = (f"measured after the error model's dt {self.settings.dt_tau:.4g} missed tol {self.tol:g} "
+               f"({error:.2g} V0 up to the horizon): {choice.error:.2g} V0 in {len(choice.probes)} trial run(s)")
+        return Rerun(settings, how)
+
+    def again(self, rerun: Rerun) -> "RunPlan":
+        """The plan of the run again at ``rerun``'s settings: the same horizon and reference; the ensemble at the
+        new dt beside it."""
+        return RunPlan(self.p, self.grid, rerun.settings, rerun.how, "measured", self.tol, horizon=self.horizon,
+                       reference=self.reference, ensemble=self.ensemble, note=self.note, log=self.log)
+
+    def close(self) -> None:
+        """Stop whatever of the reference side still runs (the run failed, or was interrupted)."""
+        if self._beside is not None:
+            self._beside.close()
+
+
+def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bool = True,
+             force_check: bool = False, n_ranks: int = 1, budget_s: float | None = None, log=None) -> RunPlan:
+    """The plan of an accurate, checked LAMMPS run of ``p`` (module docstring).
+
+    ``check=False`` leaves the reference out: without ``dt_given``, dt then comes from the heavy-bead error
+    model (granlmp.physics.timestep), which does not bound light beads. ``budget_s`` (a deck that is only
+    written) measures dt only if that is estimated to take at most that long, and checks nothing. ``log`` is
+    told what takes long.
+    """
+    from ...physics.timestep import check_reachable, model_horizon_tau, settings_for_tolerance
+
+    if not check and force_check:
+        raise SettingsError("check=False and force_check=True ask for opposite things: give one of them")
+    explicit = tol is not None
+    tol = check_tol(DEFAULT_TOL if tol is None else tol)
+    if explicit:   # LAMMPS's own rounding floor, which trials cannot see, up to where the bound applies
+        check_reachable(p, tol, min(settings.tau_end, model_horizon_tau(p)))
+    grid = settings if dt_given else frame_grid(settings)
+    if dt_given:
+        plan = RunPlan(p, grid, settings, "given", "given", tol, log=log)
+        return _afford(plan, estimate(p, frame_grid(settings), settings.dt_tau, measure_first=False, n_ranks=n_ranks),
+                       check, force_check)
+    model = settings_for_tolerance(p, settings, tol, check_floor=False, quiet=True)
+    model_how = f"from the heavy-bead error model for tol {tol:g}; light beads not bounded"
+    if not check:
+        return RunPlan(p, grid, model, model_how, "unchecked", tol, skipped="asked not to (check=False)", log=log)
+    first = estimate(p, grid, model.dt_tau, measure_first=True, n_ranks=n_ranks)
+    if budget_s is not None:   # a deck: measured if that is cheap enough, never checked
+        if first.before_s > budget_s:
+            return RunPlan(p, grid, model, model_how + f" (measuring it would take about {first.before_s:.2g} s)",
+                           "unchecked", tol, skipped="a deck is not run")
+        return _measured(p, grid, settings, tol, model, log, skipped="a deck is not run")
+    if first.before_s <= MEASURE_FIRST_SHARE * first.run_s or force_check and first.run_s > CHECK_FREE_S:
+        plan = _measured(p, grid, settings, tol, model, log)
+        return _afford(plan, estimate(p, grid, plan.settings.dt_tau, measure_first=True, n_ranks=n_ranks),
+                       check, force_check, beside_only=True)
+    plan = RunPlan(p, grid, model, f"the heavy-bead error model's for tol {tol:g}, checked beside the run",
+                   "model", tol, log=log)
+    return _afford(plan, estimate(p, grid, model.dt_tau, measure_first=False, n_ranks=n_ranks), check, force_check)
+
+
+def _afford(plan: RunPlan, cost: Estimate, check: bool, force_check: bool, beside_only: bool = False) -> RunPlan:
+    """``plan`` cut to what its reference side can afford beside the run (CHECK_MAX_SHARE, CHECK_FREE_S)."""
+    if not check:
+        plan.skipped = "asked not to (check=False)"
+    elif force_check or cost.affordable(cost.beside_s):
+        return plan
+    elif cost.affordable(cost.beside_s - cost.ensemble_s):
+        plan.ensemble = False
+        plan.note = (f"the statistics past the horizon: the ensemble would take about {cost.ensemble_s:.3g} s, more "
+                     f"than {CHECK_MAX_SHARE:g}x the run's estimated loop ({cost.run_s:.3g} s); force_check=True runs it")
+    elif not beside_only:
+        plan.skipped = (f"it would take about {cost.beside_s:.3g} s, more than {CHECK_MAX_SHARE:g}x the run's "
+                        f"estimated loop ({cost.run_s:.3g} s); force_check=True runs it")
+        if plan.policy == "model":
+            plan.policy, plan.how = "unchecked", f"from the heavy-bead error model for tol {plan.tol:g}; light beads not bounded"
+    return plan
+
+
+def _measured(p, grid, settings, tol: float, model, log, skipped: str = "") -> RunPlan:
+    """Phase one of a measured dt, before LAMMPS: the horizon at the model's dt, the reference up to it, the
+    trials; the plan of the run at the chosen dt."""
+    stop = StopFlag()
+    if log:
+        log("measuring the horizon and dt against the reference (RK4) before the run")
+    members = hz.Members(p, grid, tol, model.dt_tau, model.frame_stride, stop)
+    horizon = members.find_horizon()
+    reference = reference_solution(p, grid, tol, until_tau=horizon.within(grid.tau_end), stop=stop)
+    choice = choose_dt(p, grid, reference, tol, first_dt=model.dt_tau, stop=stop)
+    chosen = on_frames(grid, choice.dt_tau)
+    how = (f"chosen for tol {tol:g} on the chain beads up to the horizon: {choice.error:.2g} V0 in "
+           f"{len(choice.probes)} trial run(s)" + capped_text(grid, choice))
+    return RunPlan(p, grid, chosen, how, "measured", tol, choice=choice, horizon=horizon, reference=reference,
+                   skipped=skipped, _members=members, _stop=stop, log=log)
+
+
+def capped_text(grid, choice: Choice) -> str:
+    """What to say where the frame interval capped dt (Choice.wanted_dt_tau), else ''."""
+    if not math.isfinite(choice.wanted_dt_tau):
+        return ""
+    every = grid.frame_every_tau
+    better = max(1, round(every / choice.wanted_dt_tau)) * choice.wanted_dt_tau
+    return (f"; the frame interval {every:g} tau allows no dt between {choice.dt_tau:.4g} and the "
+            f"{choice.wanted_dt_tau:.3g} that would do (frames every {better:.3g} tau would allow it)")
+
+
+def fixed_step_settings(p, settings, tol: float, method: str):
+    """(settings, how, horizon) of a reference run of ``method`` ('rk4' or 'verlet') without dt: its dt chosen for
+    ``tol`` on the chain beads up to the scene's horizon (measured at the error model's Verlet dt): RK4's by its
+    Richardson estimate against twice that dt (RK4_RESULT_SHARE of tol), velocity Verlet's by trial runs against
+    an RK4 reference."""
+    from ...physics.timestep import settings_for_tolerance
+    from .reference import RK4_RESULT_SHARE
+
+    grid = frame_grid(settings)
+    stop = StopFlag()
+    model = settings_for_tolerance(p, settings, tol, check_floor=False, quiet=True)
+    horizon = hz.Members(p, grid, tol, model.dt_tau, model.frame_stride, stop).find_horizon()
+    until = horizon.within(grid.tau_end)
+    span = "to its end" if not horizon.reached else f"up to the horizon, tau {until:.4g}"
+    if method == "rk4":
+        ref = reference_solution(p, grid, tol, share=RK4_RESULT_SHARE, largest=True, until_tau=until, stop=stop)
+        return ref.series_settings, (f"chosen for tol {tol:g} {span}: estimated {ref.error_estimate:.2g} V0 on the "
+                                     f"chain beads, against RK4 at twice this dt"), horizon
+    ref = reference_solution(p, grid, tol, until_tau=until, stop=stop)
+    choice = choose_dt(p, grid, ref, tol, method=method, first_dt=model.dt_tau, stop=stop)
+    return on_frames(grid, choice.dt_tau), (f"chosen for tol {tol:g} {span}: {choice.error:.2g} V0 on the chain beads "
+                                            f"against RK4, {len(choice.probes)} trial run(s)"
+                                            + capped_text(grid, choice)), horizon

@@ -1,0 +1,111 @@
+"""Ctrl-C and SIGTERM stop `granlmp run` and `granlmp reference` in every phase, compiled loops included, with
+the usual one-line message and nothing half-written.
+
+Each test starts the command as a user does (a process of its own), waits until the process is in the phase
+(a line it prints, or the LAMMPS log growing in its staging directory), sends the signal, and holds it to
+what it leaves: exit status 130, "interrupted; nothing was written", no run directory and no staging
+directory. The runs are long enough that nothing could finish before the signal; a process that did not
+stop would fail the wait (a generous 60 s: this guards against a hang, it times nothing)."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from granlmp.model import channel
+
+DEADLINE_S = 60.0
+
+
+def start(args: list[str], cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "granlmp.cli", *args], cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def stop_when(proc: subprocess.Popen, ready, sig: int, then_s: float = 0.0) -> tuple[int, str]:
+    """Send ``sig`` ``then_s`` seconds after ``ready(stderr so far)`` holds; (exit status, stderr)."""
+    err: list[str] = []
+    reader = threading.Thread(target=lambda: err.extend(iter(proc.stderr.readline, "")), daemon=True)
+    reader.start()
+    deadline = time.monotonic() + DEADLINE_S
+    while not ready("".join(err)):
+        assert proc.poll() is None, f"the process ended before its phase: {''.join(err)}"
+        assert time.monotonic() < deadline, f"the phase never came: {''.join(err)}"
+        time.sleep(0.05)
+    time.sleep(then_s)
+    assert proc.poll() is None, f"the process ended before the signal: {''.join(err)}"
+    proc.send_signal(sig)
+    try:
+        code = proc.wait(timeout=DEADLINE_S)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail(f"still running {DEADLINE_S:g} s after the signal")
+    reader.join(5)
+    return code, "".join(err)
+
+
+def left_nothing(out: Path) -> None:
+    assert not out.exists() and not list(out.parent.glob(f".{out.name}.tmp-*")), list(out.parent.iterdir())
+
+
+def lammps_running(out: Path):
+    """Whether the LAMMPS log in the staging directory of ``out`` shows the run's steps."""
+    def ready(_err: str) -> bool:
+        for log in out.parent.glob(f".{out.name}.tmp-*/log.lammps"):
+            if "Step" in log.read_text(encoding="utf-8", errors="replace"):
+                return True
+        return False
+    return ready
+
+
+@pytest.mark.usefixtures("lammps_module")
+def test_sigterm_while_dt_is_measured(tmp_path):
+    """A long run of a big scene measures its dt before LAMMPS starts: stopped there."""
+    scene = tmp_path / "big.toml"
+    scene.write_text(channel([("heavy", 300, True)], chains=2, name="big").to_toml(), encoding="utf-8")
+    out = tmp_path / "run"
+    proc = start(["run", str(scene), "--tau-end", "20000", "--out", str(out)], tmp_path)
+    # 3 s after it says so: numba has loaded its kernels, and the solutions run in them
+    code, err = stop_when(proc, lambda e: "measuring the horizon and dt" in e, signal.SIGTERM, then_s=3.0)
+    assert code == 130 and err.rstrip().endswith("interrupted; nothing was written"), err
+    left_nothing(out)
+
+
+def test_sigint_in_a_compiled_reference_solve(tmp_path):
+    out = tmp_path / "ref"
+    proc = start(["reference", "paper-homogeneous", "--method", "rk4", "--dt", "0.0001", "--tau-end", "100000",
+                  "--out", str(out)], tmp_path)
+    # 3 s after it says so: the compiled loop runs (its 1e9 steps would take hours)
+    code, err = stop_when(proc, lambda e: "solving with RK4" in e, signal.SIGINT, then_s=3.0)
+    assert code == 130 and err.rstrip().endswith("interrupted; nothing was written"), err
+    left_nothing(out)
+
+
+@pytest.mark.usefixtures("lammps_module")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_in_the_lammps_run(tmp_path, sig):
+    out = tmp_path / "run"
+    proc = start(["run", "paper-homogeneous", "--dt", "0.0005", "--tau-end", "100000", "--out", str(out)], tmp_path)
+    code, err = stop_when(proc, lammps_running(out), sig)
+    assert code == 130 and err.rstrip().endswith("interrupted; nothing was written"), err
+    left_nothing(out)
+
+
+@pytest.mark.usefixtures("lammps_module")
+def test_sigterm_while_the_check_finishes_beside_the_run(tmp_path):
+    """LAMMPS at a coarse given dt is done long before the reference's RK4 (at its own fine dt) on a scene of
+    6,000 beads: the run waits for its check, and is stopped there."""
+    scene = tmp_path / "wide.toml"
+    scene.write_text(channel([("heavy", 2000, True)], chains=2, name="wide").to_toml(), encoding="utf-8")
+    out = tmp_path / "run"
+    proc = start(["run", str(scene), "--dt", "0.1", "--tau-end", "300", "--frame-every", "5", "--out", str(out)],
+                 tmp_path)
+    code, err = stop_when(proc, lambda e: "waiting for the check's reference solutions" in e, signal.SIGTERM)
+    assert code == 130 and err.rstrip().endswith("interrupted; nothing was written"), err
+    left_nothing(out)
