@@ -29,11 +29,12 @@ def main() -> None:
         scene = granlmp.preset(name)
         p = granlmp.prepare(scene)
         run_dir = args.out / name
-        # as `granlmp run` does without --dt: dt measured for the default tolerance (1e-3 V0 on the chain beads)
-        # against the reference, which then checks the run (its numbers go into series.h5's attributes)
+        # as `granlmp run` does without --dt: dt for the default tolerance (1e-3 V0 on the chain beads up to the
+        # run's horizon), and the run checked against the reference (its numbers go into series.h5's attributes)
         plan = accuracy.plan_run(p, granlmp.RunSettings(tau_end=args.tau_end), dt_given=False)
-        series = granlmp.run_lammps(p, run_dir, plan.settings, force=True, annotate=plan.finish)
-        print(f"{name}: dt {plan.settings.dt_tau:.4g} tau, {plan.how}\n  {plan.check_line}")
+        series, plan = accuracy.run_checked(plan, run_dir, force=True)
+        print(f"{name}: dt {plan.settings.dt_tau:.4g} tau, {plan.how}")
+        print("\n".join(f"  {line}" for line in plan.check_lines))
         figures = plots.plot_series(series, run_dir / "figures")
         plots.layout(scene, run_dir / "figures" / "layout.png")
         print(summarize(series).text())

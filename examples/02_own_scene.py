@@ -46,15 +46,15 @@ def main() -> None:
     from granlmp.studies import accuracy
 
     p = granlmp.prepare(scene)
-    # RK4's dt for 1e-3 V0 on the chain beads, from its own Richardson estimate (what `granlmp reference
-    # --method rk4` does without --dt)
-    reference = accuracy.reference_solution(p, accuracy.frame_grid(settings), 1e-3,
-                                            share=accuracy.RK4_RESULT_SHARE, largest=True)
+    # RK4's dt for 1e-3 V0 on the chain beads up to the scene's horizon, from its own Richardson estimate (what
+    # `granlmp reference --method rk4` does without --dt)
+    rk4, how, horizon = accuracy.fixed_step_settings(p, settings, 1e-3, "rk4")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        series = granlmp.get_engine("rk4").run(p, args.out / "run", reference.series_settings, force=True)
-    print(f"{scene.name}: {p.n_beads} beads, {p.network.n_pairs} contacts; RK4 at dt {reference.dt_tau:.4g} tau "
-          f"(estimated {reference.error_estimate:.1e} V0 on the chain beads)")
+        series = granlmp.get_engine("rk4").run(p, args.out / "run", rk4, force=True,
+                                               annotate=lambda s: s.attrs.update(horizon.attrs()))
+    print(f"{scene.name}: {p.n_beads} beads, {p.network.n_pairs} contacts; RK4 at dt {rk4.dt_tau:.4g} tau ({how})")
+    print(f"  {horizon.line()}")
     print(summarize(series).text())
     plots.plot_series(series, args.out / "run" / "figures")
     print(f"  scene file: {args.out / 'my-scene.toml'}; layout: {args.out / 'layout.png'}")

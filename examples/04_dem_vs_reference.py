@@ -26,15 +26,15 @@ def main() -> None:
     args = parser.parse_args()
     scene = granlmp.paper_heterogeneous(v0_bar=1e-3)
     p = granlmp.prepare(scene)
-    # dt measured for 1e-3 V0 on the chain beads, as `granlmp run` does without --dt
+    # dt for 1e-3 V0 on the chain beads up to the horizon, and the run checked, as `granlmp run` does without --dt
     plan = accuracy.plan_run(p, granlmp.RunSettings(tau_end=args.tau_end), dt_given=False)
-    dem = granlmp.run_lammps(p, args.out / "lammps", plan.settings, force=True, annotate=plan.finish)
+    dem, plan = accuracy.run_checked(plan, args.out / "lammps", force=True)
     # the reference on the LAMMPS run's frames: the same frame interval and duration
     ref_settings = granlmp.RunSettings(dt_tau=0.01, tau_end=float(dem.tau[-1]),
                                        frame_every_tau=float(dem.tau[1] - dem.tau[0]))
     reference = granlmp.get_engine("dop853").run(p, args.out / "dop853", ref_settings, force=True, rtol=1e-10)
     result = compare(dem, reference)
-    print(result.text())
+    print(result.text())   # past the horizon the two part whatever their accuracy: see its line
     figure = plots.overlay(dem, reference, [(1, 1), (1, 10), (2, 20)], args.out / "overlay.png")
     print(f"LAMMPS dt {plan.settings.dt_tau:.4g} tau ({plan.how}); overlay: {figure}")
 

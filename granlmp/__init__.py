@@ -7,7 +7,7 @@ The layers, a folder each (ARCHITECTURE.md draws them)::
     engines   one interface and registry: lammps (deck, run), rk4, verlet and dop853 (the reference solver)
     io        run directories, atomic writes, dumps, series.h5, export
     analysis  summary quantities, comparison
-    studies   accuracy (dt by measurement, checks), fastest, optimize, bench, stress, sweep
+    studies   accuracy (the horizon, dt, every run checked), fastest, optimize, bench, stress, sweep
     plots     figures, films
     cli       the granlmp command
 

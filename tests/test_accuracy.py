@@ -106,7 +106,7 @@ def test_a_run_above_its_tolerance_warns_with_a_dt_that_meets_it(tmp_path, capsy
     series = Series.from_h5(out / "series.h5")
     assert not series.attrs["check_passed"] and series.attrs["check_max_dv_chain"] > TOL
     # the advice can be acted upon: the dt it names meets the tolerance (against DOP853, up to the horizon)
-    advised = float(warning.split("a dt of about ")[1].split()[0])
+    advised = float(warning.split("--dt ")[1].split()[0])
     run = run_lammps(series.prepared, None, RunSettings(dt_tau=advised, tau_end=200.0), progress=False)
     assert error_to(run, truth(series.prepared, RunSettings(tau_end=200.0)), series.attrs["horizon_tau"]) <= TOL
 

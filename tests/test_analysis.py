@@ -172,6 +172,8 @@ def test_a_summary_says_what_does_not_apply_and_why():
     series = run_reference(chain_1d(n=5), None, RunSettings(tau_end=5.0), method="rk4", progress=False)
     text = analysis.summarize(series).text()
     assert "none yet: the pulse has not reached the right wall by tau = 5" in text
+    assert "attenuation at the excited chain's end  does not apply: the pulse has not reached the right wall" in text
+    assert analysis.summarize(series).as_dict()["attenuation_total"] is None   # not 100 %: nothing arrived
     assert text.count("does not apply (one chain") == 3
     assert "excited 1.000" in text and "absorbing" not in text and "coupling" not in text
     assert "nan" not in text and "none (" not in text

@@ -25,6 +25,7 @@ from granlmp import run_lammps, run_reference
 from granlmp.io.rundir import SERIES_FILE
 from granlmp.engines.reference.equations import initial_state
 from granlmp.engines.reference.integrators import solve
+from processes import sigint_as_in_a_terminal
 
 
 def test_too_large_dt_is_stopped_by_the_lammps_guard(tmp_path, lammps_module):
@@ -152,7 +153,7 @@ def _start_run(tmp_path, out):
     env = dict(os.environ)
     return subprocess.Popen([sys.executable, "-m", "granlmp.cli", "run", "paper-homogeneous", "--out", str(out),
                              "--tau-end", "4000", "--frame-every", "0.25", "--dt", "0.01", "--no-check", "--quiet"],
-                            cwd=tmp_path, env=env,
+                            cwd=tmp_path, env=env, preexec_fn=sigint_as_in_a_terminal,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

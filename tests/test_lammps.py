@@ -586,16 +586,22 @@ def test_a_schema_1_file_still_reads(tmp_path):
     assert {b.role for b in old.prepared.beads} == {"chain"} and old.dissipated_energy is None
     new = run_lammps(preset("chain-1d"), tmp_path / "new", RunSettings(tau_end=10.0, frame_every_tau=1.0),
                      progress=False)
-    for name in ("vx", "vy", "ux", "uy", "kinetic_energy", "potential_energy", "transmitted_force", "time_s"):
+    for name in ("vx", "vy", "ux", "uy", "transmitted_force", "time_s"):   # LAMMPS's own numbers
         np.testing.assert_array_equal(getattr(new, name), getattr(old, name), err_msg=name)
+    # energies granlmp derives with numpy's vectorized powers and sums, whose last bit follows the CPU's SIMD
+    # path (the file was written on another machine): to a few units in the last place
+    for name in ("kinetic_energy", "potential_energy"):
+        np.testing.assert_allclose(getattr(new, name), getattr(old, name), rtol=4 * np.finfo(float).eps, atol=0,
+                                   err_msg=name)
     with h5py.File(tmp_path / "new" / "series.h5") as f:
         assert f.attrs["schema_version"] == 2
 
 
 def test_a_chunked_run_says_in_its_log_why_it_has_many_loop_blocks(tmp_path, lammps_module):
-    # 3000 steps in chunks of 1000 (run_deck's least chunk): the run 0 and three Loop time blocks, and a line
-    # before them that says why, where a LAMMPS user expects one block
-    run_lammps(preset("chain-1d"), tmp_path / "run", RunSettings(dt_tau=0.01, tau_end=30.0), progress=False)
+    # 3000 steps in chunks of 1000: the run 0 and three Loop time blocks, and a line before them that says why,
+    # where a LAMMPS user expects one block
+    deck = render_deck(preset("chain-1d"), RunSettings(dt_tau=0.01, tau_end=30.0))
+    run_deck(deck.write(tmp_path / "run"), deck.n_steps, progress=False, chunk_steps=1000)
     log = (tmp_path / "run" / "log.lammps").read_text()
     assert "follow as 3 runs of at most 1000 steps that continue one integration" in log
     assert log.count("Loop time of ") == 4

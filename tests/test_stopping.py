@@ -19,13 +19,14 @@ from pathlib import Path
 import pytest
 
 from granlmp.model import channel
+from processes import sigint_as_in_a_terminal
 
 DEADLINE_S = 60.0
 
 
 def start(args: list[str], cwd: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "granlmp.cli", *args], cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=sigint_as_in_a_terminal)
 
 
 def stop_when(proc: subprocess.Popen, ready, sig: int, then_s: float = 0.0) -> tuple[int, str]:

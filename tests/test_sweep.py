@@ -27,11 +27,12 @@ from granlmp.errors import SweepError
 from granlmp.model import RunSettings, Scene
 
 from figures import assert_drawn
+from processes import sigint_as_in_a_terminal
 
 SMALL = """
 base = "chain-1d"
 [run]
-tau_end = 10
+tau_end = 30
 frame_every_tau = 1.0
 [[grid]]
 "v0_bar" = [1e-4, 2e-4]
@@ -227,7 +228,8 @@ frame_every_tau = 1.0
 def _start_and_signal(sweep_file: Path, out: Path, sig: int, after_done: int) -> tuple[int, str]:
     """Start a sweep process, send ``sig`` once ``after_done`` points are finished; (exit status, stdout)."""
     proc = subprocess.Popen([sys.executable, "-m", "granlmp.cli", "sweep", str(sweep_file), "--out", str(out),
-                             "--jobs", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "--jobs", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=sigint_as_in_a_terminal)
     deadline = time.monotonic() + 120
     while len(_done_records(out)) < after_done and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)

@@ -16,10 +16,10 @@ from granlmp.engines.reference.engine import series_from_frames
 from granlmp.engines.reference.integrators import solve
 from granlmp.model import BeadKind, paper_heterogeneous, paper_homogeneous
 from granlmp.physics import HERTZ
-from granlmp.physics.timestep import (ROUNDING_FLOOR, SAFETY_FACTOR, VERLET_ERROR_CONSTANT, check_reachable,
-                                      contact_times, dt_for_tolerance, error_constant, heavy_contact_time_tau,
-                                      on_frame_grid, predicted_error, rounding_floor, scene_class,
-                                      settings_for_tolerance)
+from granlmp.physics.timestep import (HORIZON_T_REF, ROUNDING_FLOOR, SAFETY_FACTOR, VERLET_ERROR_CONSTANT,
+                                      check_reachable, contact_times, dt_for_tolerance, error_constant,
+                                      heavy_contact_time_tau, model_horizon_tau, on_frame_grid, predicted_error,
+                                      reference_contact_time_tau, rounding_floor, scene_class, settings_for_tolerance)
 
 from anchors import CONTACT_TIME_FACTOR
 
@@ -79,8 +79,24 @@ def test_tighter_tolerance_faster_impact_lighter_beads_give_smaller_dt():
 def test_dt_is_the_model_inverted():
     hom = preset("paper-homogeneous")
     for tol, tau_end in ((1e-3, 400.0), (1e-6, 30.0), (1e-2, 2000.0)):
-        dt = dt_for_tolerance(hom, tol, tau_end, check_floor=False)  # 1e-2 to tau 2000 is below the floor
+        dt = dt_for_tolerance(hom, tol, tau_end, check_floor=False)
         assert predicted_error(hom, dt, tau_end) == pytest.approx(tol / SAFETY_FACTOR)
+
+
+def test_the_model_bounds_a_run_up_to_its_classes_horizon():
+    """Past the horizon no dt bounds a run pointwise (granlmp/studies/accuracy/horizon.py): the model reads its
+    error constant at the calibrated horizon, so every run longer than it gets the dt of a run to it, and a
+    1D chain, whose class has no horizon, the dt of its own length."""
+    hom, one_d = preset("paper-homogeneous"), preset("chain-1d")
+    horizon = model_horizon_tau(hom)
+    assert horizon == pytest.approx(HORIZON_T_REF["coupled"] * reference_contact_time_tau(hom))
+    assert 300 < horizon < 500 and math.isinf(model_horizon_tau(one_d))
+    at = dt_for_tolerance(hom, 1e-3, horizon, check_floor=False)
+    for tau_end in (horizon * 1.01, 2000.0, 4000.0):
+        assert dt_for_tolerance(hom, 1e-3, tau_end, check_floor=False) == at
+    assert dt_for_tolerance(hom, 1e-3, 0.5 * horizon, check_floor=False) > at
+    assert dt_for_tolerance(one_d, 1e-3, 2000.0, check_floor=False) <= dt_for_tolerance(one_d, 1e-3, 400.0,
+                                                                                       check_floor=False)
 
 
 def test_safety_factor_leaves_room_for_the_2x_window():
@@ -109,41 +125,44 @@ def test_rounding_floor_grows_with_the_run_and_with_smaller_v0():
     assert rounding_floor(paper_homogeneous(v0_bar=1e-5), 400 * 10**0.2) > rounding_floor(hom, 400)
 
 
-# Refused where tol < SAFETY_FACTOR (1.5) x the rounding floor (validation/work_precision/tolerance.md):
-# hom and het to tau 400, 8.4e-7 -> 1.26e-6 > 1e-6 (refused); hom to tau 100, 5.3e-9 -> 7.9e-9 (accepted);
-# hom to tau 800, 4.3e-4 -> 6.4e-4 < 1e-3 (accepted); chain-1d to tau 400, 3.6e-7 -> 5.4e-7 < 1e-6 (accepted).
+# Refused where tol < SAFETY_FACTOR (1.5) x the rounding floor (validation/work_precision/tolerance.md) up to the
+# run's end or the horizon (tau 382 on the coupled presets): hom and het to tau 400 and beyond, 6.5e-7 there ->
+# 9.8e-7 > 5e-7 (refused; 1e-6 is now accepted, the bound ending at the horizon); hom to tau 100, 5.3e-9 -> 7.9e-9
+# (accepted); hom to tau 800, 6.5e-7 -> 9.8e-7 < 1e-3 (accepted); chain-1d to tau 400, 3.6e-7 -> 5.4e-7 < 1e-6.
 @pytest.mark.parametrize("name, tol, tau_end, refused", [
-    ("paper-homogeneous", 1e-6, 400, True),    # tolerance.md: best error over dt 8.26e-7 (at dt 0.0003381)
-    ("paper-heterogeneous", 1e-6, 400, True),
+    ("paper-homogeneous", 5e-7, 400, True),
+    ("paper-heterogeneous", 5e-7, 2000, True),
+    ("paper-homogeneous", 1e-6, 400, False),
     ("paper-homogeneous", 1e-6, 100, False),
     ("paper-homogeneous", 1e-3, 800, False),
     ("chain-1d", 1e-6, 400, False),            # tolerance.md: 6.75e-7 measured at the chosen dt
 ])
 def test_a_tolerance_below_the_rounding_floor_is_refused(name, tol, tau_end, refused):
     scene = preset(name)
-    assert (tol < SAFETY_FACTOR * rounding_floor(scene, tau_end)) == refused
+    span = min(tau_end, model_horizon_tau(scene))
+    assert (tol < SAFETY_FACTOR * rounding_floor(scene, span)) == refused
     if not refused:
-        check_reachable(scene, tol, tau_end)
+        check_reachable(scene, tol, span)
         assert dt_for_tolerance(scene, tol, tau_end) == dt_for_tolerance(scene, tol, tau_end, check_floor=False)
         return
     with pytest.raises(SettingsError) as info:
         dt_for_tolerance(scene, tol, tau_end)
     message = str(info.value)
     assert "\n" not in message and "rounding" in message and "tau_end" in message
-    assert "the reference engine rk4" in message and f"{rounding_floor(scene, tau_end):.2g}" in message
+    assert "the reference engine rk4" in message and f"{rounding_floor(scene, span):.2g}" in message
     # the model's dt is still there for whoever checks the refusal
     assert dt_for_tolerance(scene, tol, tau_end, check_floor=False) > 0
     # the remedies it offers are accepted: the tolerance it names, and the run length it names
     need = float(message.split("ask for tol ")[1].split()[0])
     dt_for_tolerance(scene, need * 1.01, tau_end)
     shorter = float(message.split("a tau_end of at most ")[1].split(",")[0])
-    assert 0 < shorter < tau_end
+    assert 0 < shorter < span
     dt_for_tolerance(scene, tol, shorter)
 
 
 def test_refused_tolerance_is_one_line_exit_2_before_running(capsys, tmp_path):
     out = tmp_path / "run"
-    assert main(["run", "paper-homogeneous", "--tol", "1e-6", "--out", str(out), "--quiet"]) == 2
+    assert main(["run", "paper-homogeneous", "--tol", "5e-7", "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "rounding" in err
     # in the command's terms: its flags, and the command that reaches such tolerances

@@ -148,15 +148,27 @@ def measure(label: str, spec: str, repeat: int, work: Path, binary: bool = False
             shutil.copy(out / name, copy / name)
         lmp.append(wall([LMP, "-in", "in.granlmp"], cwd=copy))
     ratios = [a / b for a, b in zip(g, lmp)]
+    checked = [a / b for a, b in zip(d, g)]
     st = stages(spec, work, dt_tau, binary)
 
     def cell(v):
         return f"{statistics.median(v):.3g} ({min(v):.3g}-{max(v):.3g})"
 
     row = (f"| {label} | {dt_tau:.4g} | {cell(d)} | {cell(g)} | {cell(lmp)} | {cell(ratios)} | "
-           f"{cell([a / b for a, b in zip(d, lmp)])} | " + ", ".join(f"{k} {v:.3g}" for k, v in st.items()) + " |")
+           f"{cell(checked)} | {cell([a / b for a, b in zip(d, lmp)])} | "
+           + ", ".join(f"{k} {v:.3g}" for k, v in st.items()) + " |")
     print(row, flush=True)
-    return [row], ratios
+    return [row], ratios, checked
+
+
+def reference_start(repeat: int) -> list[float]:
+    """Seconds a process that has imported granlmp and numpy takes to import numba and load its first cached
+    kernel: the reference side's fixed start (granlmp.studies.accuracy.plan.REFERENCE_START_S cites it)."""
+    code = ("import time, numpy, granlmp.physics; t = time.perf_counter(); "
+            "from granlmp.engines.reference.integrators import solve; from granlmp import preset, RunSettings; "
+            "solve(preset('chain-1d'), RunSettings(tau_end=1.0), 'verlet'); print(time.perf_counter() - t)")
+    return [float(subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                                 text=True).stdout.split()[-1]) for _ in range(repeat)]
 
 
 def machine() -> str:
@@ -174,14 +186,16 @@ def main():
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="overhead-") as work:
         work = Path(work)
-        rows, small = measure("paper-homogeneous (tau_end 400, 801 frames)", "paper-homogeneous", args.repeat, work)
+        rows, small, small_checked = measure("paper-homogeneous (tau_end 400, 801 frames)", "paper-homogeneous",
+                                             args.repeat, work)
         big = big_scene_toml(work / "two-chain-2000.toml", args.big_tau_end)
-        big_rows, large = measure(f"two-chain 2 x 2000 heavy + 1999 coupling (tau_end {args.big_tau_end:g}, "
-                                  "1001 frames)", str(big), args.repeat, work)
+        big_rows, large, large_checked = measure(f"two-chain 2 x 2000 heavy + 1999 coupling (tau_end "
+                                                 f"{args.big_tau_end:g}, 1001 frames)", str(big), args.repeat, work)
         rows += big_rows
-        bin_rows, large_bin = measure(f"the same with `--binary-dump` (tau_end {args.big_tau_end:g}, 1001 frames)",
-                                      str(big), args.repeat, work, binary=True)
+        bin_rows, large_bin, _ = measure(f"the same with `--binary-dump` (tau_end {args.big_tau_end:g}, 1001 frames)",
+                                         str(big), args.repeat, work, binary=True)
         rows += bin_rows
+        start = reference_start(args.repeat)
 
     def verdict(ratios, target):
         med = statistics.median(ratios)
@@ -194,19 +208,28 @@ def main():
         "",
         "Whole-process wall time (s), median (min-max) over runs alternating between `granlmp run SCENE --out "
         "DIR --force --quiet` as a user runs it (its dt chosen for the default tolerance and the run checked "
-        "against the reference: granlmp/studies/accuracy.py), the pipeline alone at that dt (`--dt DT "
+        "against the reference: granlmp/studies/accuracy/), the pipeline alone at that dt (`--dt DT "
         "--no-check`), and `lmp -in in.granlmp` in a copy of the pipeline's deck. *ratio*: the pipeline over "
-        "bare lmp; *with accuracy*: the default run over bare lmp. Stages: seconds of one pipeline run with "
-        "the same calls, timed in-process.",
+        "bare lmp; *checked / pipeline*: the default run over the pipeline at its dt, side by side (the cost of "
+        "choosing dt and checking); *with accuracy*: the default run over bare lmp. Stages: seconds of one "
+        "pipeline run with the same calls, timed in-process.",
         "",
-        "| scene | dt (tau) | granlmp run | --dt DT --no-check | lmp -in | ratio | with accuracy | stages of "
-        "one run (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| scene | dt (tau) | granlmp run | --dt DT --no-check | lmp -in | ratio | checked / pipeline | with accuracy | "
+        "stages of one run (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
         *rows, "",
+        f"Targets for choosing dt and checking, the default run over the pipeline at its dt: <= 1.6 on "
+        f"paper-homogeneous: {verdict(small_checked, 1.6)}; <= 1.3 on the 6,000-bead scene: "
+        f"{verdict(large_checked, 1.3)}.", "",
         f"Targets, for the pipeline: ratio <= 2.5 on paper-homogeneous: {verdict(small, 2.5)}. Ratio <= 1.2 on the 6,000-bead "
         f"scene (2 chains of 2,000 heavy beads and 1,999 coupling beads): {verdict(large, 1.2)} with the default "
         f"text dump, {verdict(large_bin, 1.2)} with "
         "`--binary-dump`.", "",
+        f"**Reference start-up**: a process that has imported granlmp and numpy takes {statistics.median(start):.2g} s "
+        f"({min(start):.2g}-{max(start):.2g}) to import numba and load the reference's first compiled kernel from "
+        "its cache, a fixed cost of every checked run (granlmp.studies.accuracy.plan.REFERENCE_START_S takes it "
+        "from here). Short runs pay it beside LAMMPS: their dt comes from the error model, and the reference "
+        "solves beside the run, on the other core.", "",
     ])
     from granlmp.io.series import COMPRESS_ABOVE_BYTES
 

@@ -3,6 +3,8 @@
     quantities  peak transmitted force, equipartition, attenuation, energy shares, S-wave reach
     summary     Summary: all of them in one record (granlmp summary)
     comparison  Comparison: one series against another (DEM against reference, two timesteps)
+    observed    what a run's check compares, frame by frame: pointwise up to a time, over windows past it,
+                one run's statistics against an ensemble's spread
 
 It reads series; it draws nothing and writes nothing.
 """
@@ -19,9 +21,12 @@ _LAZY = {
     **dict.fromkeys(["bead_contact_energy", "chain_columns", "chain_energy_share",
                      "coupling_groups", "end_beads", "end_energies", "energy_attenuation", "energy_drift",
                      "equipartition_bead", "equipartition_crossing", "impact_energy", "other_chain", "other_chains",
-                     "peak_transmitted_force", "primary_peaks", "primary_window", "pulse_arrived", "refined_peak",
+                     "peak_transmitted_force", "primary_peaks", "primary_window", "pulse_arrived",
+                     "pulse_arrived_within", "impact_force_scale", "refined_peak",
                      "struck_chain", "transverse_reach"], "quantities"),
     **dict.fromkeys(["Summary", "summarize"], "summary"),
+    **dict.fromkeys(["Observed", "observed_from_series", "pointwise", "window_statistics", "against_ensemble"],
+                    "observed"),
 }
 __getattr__, __dir__ = exports(__name__, _LAZY)
 __all__ = ["EQUIPARTITION_RTOL", *_LAZY]

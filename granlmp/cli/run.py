@@ -69,7 +69,8 @@ def run(args) -> int:
                                                                lambda s: lammps.matches(s, options)) is not None:
         print(f"{out} already holds this run; nothing to do (use --force to run it again)")
         return 0
-    series, plan = _run_checked(lammps, p, out, plan, args, options)
+    series, plan = accuracy.run_checked(plan, out, force=args.force, progress=not args.quiet, resume=args.resume,
+                                        log=None if args.quiet else _note, **options)
     print(_summary(series, f"LAMMPS dt = {plan.settings.dt_tau:.4g} tau ({plan.how}), "
                            f"loop {series.attrs['loop_time_s']:.3g} s", out,
                    [in_flags(line, args.vocabulary) for line in plan.check_lines]))
@@ -79,38 +80,17 @@ def run(args) -> int:
     return 0
 
 
-def _run_checked(lammps, p, out, plan, args, options):
-    """The LAMMPS run of ``plan`` with its check beside it; again at the measured dt where the error model's
-    missed tol (accuracy.Rerun). Returns (series, the plan that ran)."""
-    from ..studies import accuracy
-
-    while True:
-        plan.start()
-        try:
-            series = lammps.run(p, out, plan.settings, force=args.force, progress=not args.quiet, resume=args.resume,
-                                annotate=plan.finish, **options)   # series.h5 holds the choice and the check
-            return series, plan
-        except accuracy.Rerun as rerun:
-            if not args.quiet:
-                _note(f"the run at the error model's dt {plan.settings.dt_tau:.4g} tau missed tol {plan.tol:g} up to "
-                      f"its horizon; running it again at dt {rerun.settings.dt_tau:.4g} tau")
-            plan = plan.again(rerun)
-        finally:
-            plan.close()
-
-
 def _advice(plan) -> str:
     """What the check found, and what to do about it, in one line."""
-    import math
-
     check = plan.check
     parts = []
     pw = check.pointwise
     if pw is not None and pw.max_dv_chain > check.tol:
-        better = plan.settings.dt_tau * math.sqrt(check.tol / 1.2 / pw.max_dv_chain)
+        choice = plan.measured_choice()   # trial runs against the run's reference: a dt that meets it, measured
         parts.append(f"the run is off by {pw.max_dv_chain:.2g} V0 on its chain beads (bead {pw.worst_bead}) up to its "
-                     f"horizon, tau {pw.until_tau:.4g}, above tol {check.tol:g}: a dt of about {better:.2g} tau "
-                     f"would meet it" + (" (or run it without --dt to have dt chosen)" if plan.policy == "given" else ""))
+                     f"horizon, tau {pw.until_tau:.4g}, above tol {check.tol:g}: dt_tau = {choice.dt_tau:.4g} meets "
+                     f"it ({choice.error:.2g} V0, measured against the same reference)"
+                     + (", or no dt_tau to have it chosen" if plan.policy == "given" else ""))
     if check.drift > check.tol:
         parts.append(f"its energy balance drifted by {check.drift:.2g} of E0, above tol {check.tol:g}: a smaller "
                      f"timestep conserves it better")

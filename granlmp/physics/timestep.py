@@ -383,10 +383,12 @@ def model_horizon_tau(scene) -> float:
 
 
 def predicted_error(scene, dt_tau: float, tau_end: float) -> float:
-    """The model's heavy-bead velocity error max |dv| / V0 of LAMMPS at ``dt_tau`` to ``tau_end`` (both tau)."""
+    """The model's heavy-bead velocity error max |dv| / V0 of LAMMPS at ``dt_tau`` up to ``tau_end`` or the
+    horizon, whichever comes first (both tau; :func:`model_horizon_tau`)."""
     scene = as_prepared(scene)
     tc = heavy_contact_time_tau(scene)
-    return error_constant(scene_class(scene), tau_end / reference_contact_time_tau(scene)) * (dt_tau / tc) ** 2
+    span = min(tau_end, model_horizon_tau(scene))
+    return error_constant(scene_class(scene), span / reference_contact_time_tau(scene)) * (dt_tau / tc) ** 2
 
 
 def dt_for_tolerance(scene, tol: float, tau_end: float, *, check_floor: bool = True) -> float:

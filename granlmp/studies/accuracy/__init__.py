@@ -24,7 +24,7 @@ Coupling beads rattle chaotically between four neighbours; their error is report
 from .check import Check, check_run
 from .horizon import ENSEMBLE_MEMBERS, HORIZON_GAIN, Horizon, Members
 from .plan import (CHECK_FREE_S, CHECK_MAX_SHARE, DECK_BUDGET_S, MEASURE_FIRST_SHARE, Estimate, Rerun, RunPlan,
-                   estimate, fixed_step_settings, plan_run)
+                   estimate, fixed_step_settings, plan_run, run_checked)
 from .reference import (ACCEPT_BAND, AIM, COST_S, DEFAULT_TOL, ORDER, REFERENCE_SHARE, RK4_FIRST_TRIAL, RK4_ORDER,
                         RK4_RESULT_SHARE, RK4_STEPS_PER_CONTACT, Choice, Reference, check_tol, choose_dt, frame_grid,
                         on_frames, reference_solution)
@@ -33,4 +33,4 @@ __all__ = ["ACCEPT_BAND", "AIM", "CHECK_FREE_S", "CHECK_MAX_SHARE", "COST_S", "D
            "ENSEMBLE_MEMBERS", "HORIZON_GAIN", "MEASURE_FIRST_SHARE", "ORDER", "REFERENCE_SHARE", "RK4_FIRST_TRIAL",
            "RK4_ORDER", "RK4_RESULT_SHARE", "RK4_STEPS_PER_CONTACT", "Check", "Choice", "Estimate", "Horizon",
            "Members", "Reference", "Rerun", "RunPlan", "check_run", "check_tol", "choose_dt", "estimate",
-           "fixed_step_settings", "frame_grid", "on_frames", "plan_run", "reference_solution"]
+           "fixed_step_settings", "frame_grid", "on_frames", "plan_run", "reference_solution", "run_checked"]

@@ -30,7 +30,8 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-from ...engines.reference.interrupt import POLL_S, Stopped, StopFlag
+from ...engines.reference.equations import ModelBreakdown
+from ...engines.reference.interrupt import POLL_S, StopFlag
 from ...errors import GranlmpError, InstabilityError, SettingsError
 from . import horizon as hz
 from .check import check_run, has_statistics
@@ -48,8 +49,10 @@ CHECK_MAX_SHARE = 2.0
 CHECK_FREE_S = 10.0
 #: ``granlmp deck`` without dt measures it only if that is estimated to take at most this long.
 DECK_BUDGET_S = 10.0
-#: A wait for the check after LAMMPS finished that lasts longer than this (s) is said.
+#: A wait for the check after LAMMPS finished that lasts longer than this (s) is said, and so is a measurement
+#: of dt before the run estimated to take longer than LOG_ABOVE_S.
 SAY_WAIT_S = 2.0
+LOG_ABOVE_S = 2.0
 
 
 class Rerun(GranlmpError):
@@ -193,7 +196,7 @@ class RunPlan:
         """The horizon and the reference (unless measured first), then the ensemble past the horizon."""
         p, grid, dt, stride = self.p, self.grid, self.settings.dt_tau, self.settings.frame_stride
         notes = []
-        if self.horizon is None:
+        if self.horizon is None:   # (a ModelBreakdown or InstabilityError here ends the check: finish says so)
             members = hz.Members(p, grid, self.tol, dt, stride, self._stop)
             self.horizon = members.find_horizon(threads=1)
             try:
@@ -223,10 +226,13 @@ class RunPlan:
             series.attrs["check_skipped"] = self.skipped
             self.check_lines = [f"not checked against the reference: {self.skipped}"]
             return None
+        if self._beside is None:   # not started beside the run (a caller of the engine's run alone): now
+            self.start()
         try:
             members, note = self._beside.result(self.log)
-        except InstabilityError as exc:   # the reference blew up where LAMMPS did not: say so, keep the run
-            self.skipped = f"the reference solutions are unstable at this dt: {exc}"
+        except (InstabilityError, ModelBreakdown) as exc:   # the reference cannot follow the run: it keeps its result
+            why = "unstable at this dt" if isinstance(exc, InstabilityError) else "cannot solve this scene"
+            self.skipped = f"the reference {why}: {exc}"
             series.attrs["check_skipped"] = self.skipped
             self.check_lines = [f"not checked against the reference: {self.skipped}"]
             return None
@@ -238,11 +244,18 @@ class RunPlan:
             raise self._rerun()
         return self.check
 
+    def measured_choice(self) -> Choice:
+        """The dt that meets tol against this run's reference up to its horizon, by trial runs that start where
+        the run's own error (its check) puts it; for a run above tol."""
+        error = self.check.pointwise.max_dv_chain
+        first = self.settings.dt_tau * math.sqrt(self.tol / AIM / error)
+        grid = self.grid if self.policy != "given" else frame_grid(self.settings)
+        return choose_dt(self.p, grid, self.reference, self.tol, first_dt=first)   # the run's own flag is spent
+
     def _rerun(self) -> Rerun:
         """The run again at the dt its trials measure against the same reference (a Rerun to raise)."""
         error = self.check.pointwise.max_dv_chain
-        first = self.settings.dt_tau * math.sqrt(self.tol / AIM / error)
-        choice = choose_dt(self.p, self.grid, self.reference, self.tol, first_dt=first, stop=self._stop)
+        choice = self.measured_choice()
         settings = on_frames(self.grid, choice.dt_tau)
         how = (f"measured after the error model's dt {self.settings.dt_tau:.4g} missed tol {self.tol:g} "
                f"({error:.2g} V0 up to the horizon): {choice.error:.2g} V0 in {len(choice.probes)} trial run(s)")
@@ -258,6 +271,29 @@ class RunPlan:
         """Stop whatever of the reference side still runs (the run failed, or was interrupted)."""
         if self._beside is not None:
             self._beside.close()
+
+
+def run_checked(plan: RunPlan, out=None, *, force: bool = False, progress: bool = True, resume: bool = False,
+                log=None, **options):
+    """Run ``plan`` with LAMMPS, its check beside it; again at the measured dt where the error model's missed tol
+    (:class:`Rerun`; ``log`` is told). ``options`` are the LAMMPS engine's. Returns (series, the plan that ran:
+    its ``check``, ``check_lines``, ``how``)."""
+    from ... import engines
+
+    lammps = engines.get("lammps")
+    while True:
+        plan.start()
+        try:
+            series = lammps.run(plan.p, out, plan.settings, force=force, progress=progress, resume=resume,
+                                annotate=plan.finish, **options)   # series.h5 holds the choice and the check
+            return series, plan
+        except Rerun as rerun:
+            if log:
+                log(f"the run at the error model's dt {plan.settings.dt_tau:.4g} tau missed tol {plan.tol:g} up to its "
+                    f"horizon; running it again at dt {rerun.settings.dt_tau:.4g} tau")
+            plan = plan.again(rerun)
+        finally:
+            plan.close()
 
 
 def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bool = True,
@@ -288,12 +324,20 @@ def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bo
         return RunPlan(p, grid, model, model_how, "unchecked", tol, skipped="asked not to (check=False)", log=log)
     first = estimate(p, grid, model.dt_tau, measure_first=True, n_ranks=n_ranks)
     if budget_s is not None:   # a deck: measured if that is cheap enough, never checked
-        if first.before_s > budget_s:
-            return RunPlan(p, grid, model, model_how + f" (measuring it would take about {first.before_s:.2g} s)",
-                           "unchecked", tol, skipped="a deck is not run")
-        return _measured(p, grid, settings, tol, model, log, skipped="a deck is not run")
+        if first.before_s <= budget_s:
+            try:
+                return _measured(p, grid, settings, tol, model, log, skipped="a deck is not run")
+            except ModelBreakdown:
+                pass
+        return RunPlan(p, grid, model, model_how + (f" (measuring it would take about {first.before_s:.2g} s)"
+                                                    if first.before_s > budget_s else ""),
+                       "unchecked", tol, skipped="a deck is not run")
     if first.before_s <= MEASURE_FIRST_SHARE * first.run_s or force_check and first.run_s > CHECK_FREE_S:
-        plan = _measured(p, grid, settings, tol, model, log)
+        try:
+            plan = _measured(p, grid, settings, tol, model, log)
+        except ModelBreakdown as exc:   # the reference cannot solve it: the model's dt, unchecked, and why
+            return RunPlan(p, grid, model, model_how, "unchecked", tol, log=log,
+                           skipped=f"the reference cannot solve this scene: {exc}")
         return _afford(plan, estimate(p, grid, plan.settings.dt_tau, measure_first=True, n_ranks=n_ranks),
                        check, force_check, beside_only=True)
     plan = RunPlan(p, grid, model, f"the heavy-bead error model's for tol {tol:g}, checked beside the run",
@@ -323,7 +367,7 @@ def _measured(p, grid, settings, tol: float, model, log, skipped: str = "") -> R
     """Phase one of a measured dt, before LAMMPS: the horizon at the model's dt, the reference up to it, the
     trials; the plan of the run at the chosen dt."""
     stop = StopFlag()
-    if log:
+    if log and estimate(p, grid, model.dt_tau, measure_first=True).before_s > LOG_ABOVE_S:
         log("measuring the horizon and dt against the reference (RK4) before the run")
     members = hz.Members(p, grid, tol, model.dt_tau, model.frame_stride, stop)
     horizon = members.find_horizon()
