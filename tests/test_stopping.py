@@ -99,14 +99,26 @@ def test_a_signal_in_the_lammps_run(tmp_path, sig):
 
 
 @pytest.mark.usefixtures("lammps_module")
-def test_sigterm_while_the_check_finishes_beside_the_run(tmp_path):
-    """LAMMPS at a coarse given dt is done long before the reference's RK4 (at its own fine dt) on a scene of
-    6,000 beads: the run waits for its check, and is stopped there."""
-    scene = tmp_path / "wide.toml"
-    scene.write_text(channel([("heavy", 2000, True)], chains=2, name="wide").to_toml(), encoding="utf-8")
-    out = tmp_path / "run"
-    proc = start(["run", str(scene), "--dt", "0.1", "--tau-end", "300", "--frame-every", "5", "--out", str(out)],
-                 tmp_path)
-    code, err = stop_when(proc, lambda e: "waiting for the check's reference solutions" in e, signal.SIGTERM)
-    assert code == 130 and err.rstrip().endswith("interrupted; nothing was written"), err
-    left_nothing(out)
+def test_ctrl_c_while_the_check_waits_for_the_reference_side():
+    """The check's last phase: LAMMPS has finished and the run waits for its reference side (a process of its
+    own, here with an ensemble of four solutions of 4,000 beads to tau 3000 to go). Ctrl-C there ends the wait
+    and the reference side's process. Driven in this process (the moment is the run's own, which a signal from
+    outside could not pick), through the calls granlmp run makes."""
+    import os
+    import threading
+
+    import granlmp
+    from granlmp import RunSettings
+    from granlmp.studies import accuracy
+
+    p = granlmp.prepare(channel([("heavy", 1000, True)], chains=2, name="wide"))
+    settings = RunSettings(dt_tau=0.1, tau_end=3000.0, frame_every_tau=5.0)
+    plan = accuracy.plan_run(p, settings, dt_given=True, force_check=True)
+    series = granlmp.run_lammps(p, None, RunSettings(dt_tau=0.1, tau_end=1.0), progress=False)   # its attrs only
+    plan.start()
+    side = plan.side
+    threading.Timer(3.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+    with pytest.raises(KeyboardInterrupt):
+        plan.finish(series)
+    plan.close()
+    assert not side.alive, "the reference side's process outlived the interrupted check"

@@ -3,8 +3,7 @@
     quantities  peak transmitted force, equipartition, attenuation, energy shares, S-wave reach
     summary     Summary: all of them in one record (granlmp summary)
     comparison  Comparison: one series against another (DEM against reference, two timesteps)
-    observed    what a run's check compares, frame by frame: pointwise up to a time, over windows past it,
-                one run's statistics against an ensemble's spread
+    observed    what a run's check compares: pointwise up to a time, over windows past it, against an ensemble
 
 It reads series; it draws nothing and writes nothing.
 """

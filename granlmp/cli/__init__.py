@@ -77,6 +77,11 @@ def process_main() -> None:
     """
     import gc
 
+    if len(sys.argv) > 1 and sys.argv[1] == "run" and "--no-check" not in sys.argv and "--help" not in sys.argv:
+        # the reference side's process starts first and warms up (numba, the kernels) while this one imports
+        # and reads the scene: most runs are checked (granlmp/studies/accuracy/side_process.py)
+        from ..studies.accuracy import side_process
+        side_process.warm()
     code = main()
     gc.freeze()
     sys.exit(code)

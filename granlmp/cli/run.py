@@ -53,6 +53,9 @@ def run(args) -> int:
     from ..io import rundir
     from ..studies import accuracy
 
+    if not args.no_check:   # the reference side's process warms up (numba, its kernels) while the scene is read
+        from ..studies.accuracy import side_process
+        side_process.warm()
     p, settings = scene_and_settings(args)
     if args.tol is not None and args.dt is not None:
         raise SettingsError("give --dt or --tol, not both (--tol chooses the timestep)")
@@ -87,8 +90,9 @@ def _advice(plan) -> str:
     pw = check.pointwise
     if pw is not None and pw.max_dv_chain > check.tol:
         choice = plan.measured_choice()   # trial runs against the run's reference: a dt that meets it, measured
-        parts.append(f"the run is off by {pw.max_dv_chain:.2g} V0 on its chain beads (bead {pw.worst_bead}) up to its "
-                     f"horizon, tau {pw.until_tau:.4g}, above tol {check.tol:g}: dt_tau = {choice.dt_tau:.4g} meets "
+        span = f"up to its horizon, tau {pw.until_tau:.4g}" if check.horizon.reached else "over the whole run"
+        parts.append(f"the run is off by {pw.max_dv_chain:.2g} V0 on its chain beads (bead {pw.worst_bead}) {span}, "
+                     f"above tol {check.tol:g}: dt_tau = {choice.dt_tau:.4g} meets "
                      f"it ({choice.error:.2g} V0, measured against the same reference)"
                      + (", or no dt_tau to have it chosen" if plan.policy == "given" else ""))
     if check.drift > check.tol:

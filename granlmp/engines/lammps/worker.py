@@ -46,7 +46,7 @@ from .library import lammps_version, load_lammps
 from .session import GuardHalt, log_tail, run_deck, stepping
 
 
-def _die_with_parent(parent_pid: int) -> None:
+def die_with_parent(parent_pid: int) -> None:
     """Ask Linux to SIGKILL this process when its parent dies; exit now if it already has."""
     if sys.platform.startswith("linux"):
         import ctypes
@@ -70,7 +70,7 @@ def has_printf_hooks() -> bool:
 
 
 def main(argv: list[str]) -> int:
-    _die_with_parent(int(argv[0]))
+    die_with_parent(int(argv[0]))
     # The parent handles Ctrl-C and SIGTERM and ends this process itself.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     messages = os.fdopen(os.dup(1), "w", encoding="utf-8", buffering=1)

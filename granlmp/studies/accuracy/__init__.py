@@ -16,21 +16,25 @@ against an accurate solution at a dt *is* LAMMPS's error there, at about a sixth
     plan.py       where dt comes from (given; measured first; the error model's, checked beside the run and run
                   again at the measured dt if it missed), and what the reference side may cost
     observe.py    the reference's solutions observed a stretch of frames at a time, several at once
+    side.py       the reference side of one run (the horizon, the reference, the ensemble), between its calls
+    side_process.py  that side in a process of its own, beside LAMMPS on the other core
 
 The tolerance bounds the chain beads, heavy and light (and a striker's): the beads whose series a user reads.
 Coupling beads rattle chaotically between four neighbours; their error is reported, not bounded.
 """
 
-from .check import Check, check_run
-from .horizon import ENSEMBLE_MEMBERS, HORIZON_GAIN, Horizon, Members
-from .plan import (CHECK_FREE_S, CHECK_MAX_SHARE, DECK_BUDGET_S, MEASURE_FIRST_SHARE, Estimate, Rerun, RunPlan,
-                   estimate, fixed_step_settings, plan_run, run_checked)
-from .reference import (ACCEPT_BAND, AIM, COST_S, DEFAULT_TOL, ORDER, REFERENCE_SHARE, RK4_FIRST_TRIAL, RK4_ORDER,
-                        RK4_RESULT_SHARE, RK4_STEPS_PER_CONTACT, Choice, Reference, check_tol, choose_dt, frame_grid,
-                        on_frames, reference_solution)
+from ...lazy import exports
 
-__all__ = ["ACCEPT_BAND", "AIM", "CHECK_FREE_S", "CHECK_MAX_SHARE", "COST_S", "DECK_BUDGET_S", "DEFAULT_TOL",
-           "ENSEMBLE_MEMBERS", "HORIZON_GAIN", "MEASURE_FIRST_SHARE", "ORDER", "REFERENCE_SHARE", "RK4_FIRST_TRIAL",
-           "RK4_ORDER", "RK4_RESULT_SHARE", "RK4_STEPS_PER_CONTACT", "Check", "Choice", "Estimate", "Horizon",
-           "Members", "Reference", "Rerun", "RunPlan", "check_run", "check_tol", "choose_dt", "estimate",
-           "fixed_step_settings", "frame_grid", "on_frames", "plan_run", "reference_solution", "run_checked"]
+#: Public names and their modules, loaded on first use: the command starts the reference side's process
+#: (side_process) before it imports numpy.
+_LAZY = {
+    **dict.fromkeys(["Check", "check_run"], "check"),
+    **dict.fromkeys(["ENSEMBLE_MEMBERS", "HORIZON_GAIN", "Horizon", "Members"], "horizon"),
+    **dict.fromkeys(["CHECK_FREE_S", "CHECK_MAX_SHARE", "DECK_BUDGET_S", "MEASURE_FIRST_SHARE", "Estimate", "Rerun",
+                     "RunPlan", "estimate", "fixed_step_settings", "plan_run", "run_checked"], "plan"),
+    **dict.fromkeys(["ACCEPT_BAND", "AIM", "COST_S", "DEFAULT_TOL", "ORDER", "REFERENCE_SHARE", "RK4_FIRST_TRIAL",
+                     "RK4_ORDER", "RK4_RESULT_SHARE", "RK4_STEPS_PER_CONTACT", "Choice", "Reference", "check_tol",
+                     "choose_dt", "frame_grid", "on_frames", "reference_solution"], "reference"),
+}
+__getattr__, __dir__ = exports(__name__, _LAZY)
+__all__ = list(_LAZY)

@@ -25,18 +25,16 @@ horizon need, is left out first. Every piece can be stopped: Ctrl-C and SIGTERM,
 from __future__ import annotations
 
 import math
-import sys
-import threading
-import time
 from dataclasses import dataclass, field
 
 from ...engines.reference.equations import ModelBreakdown
-from ...engines.reference.interrupt import POLL_S, StopFlag
+from ...engines.reference.interrupt import StopFlag
 from ...errors import GranlmpError, InstabilityError, SettingsError
 from . import horizon as hz
-from .check import check_run, has_statistics
-from .reference import (AIM, COST_S, DEFAULT_TOL, RK4_STEPS_PER_CONTACT, Choice, check_tol, choose_dt, frame_grid,
-                        on_frames, reference_solution)
+from . import side_process
+from .check import check_run
+from .reference import (AIM, COST_S, DEFAULT_TOL, Choice, check_tol, choose_dt, frame_grid, on_frames,
+                        reference_solution)
 
 #: Measure dt before LAMMPS runs when that is estimated at most this share of the LAMMPS loop at the model's dt.
 MEASURE_FIRST_SHARE = 0.5
@@ -88,7 +86,8 @@ def _cost_s(p, tau: float, dt_tau: float, method: str) -> float:
 
 
 def _start_s() -> float:
-    return 0.0 if "numba" in sys.modules else REFERENCE_START_S
+    """The reference side's start still to pay: none where a warm child waits (side_process.has_warm)."""
+    return 0.0 if side_process.has_warm() else REFERENCE_START_S
 
 
 def estimate(p, grid, dt_run: float, *, measure_first: bool, n_ranks: int = 1) -> Estimate:
@@ -114,42 +113,6 @@ def estimate(p, grid, dt_run: float, *, measure_first: bool, n_ranks: int = 1) -
     return Estimate(0.0, _start_s() + reference_s + horizon_s + ensemble_s, ensemble_s, run_s)
 
 
-class Beside:
-    """A function run in a thread beside LAMMPS, stopped through ``stop``; :meth:`result` waits for it."""
-
-    def __init__(self, work, stop: StopFlag):
-        self.stop, self._outcome, self._thread = stop, {}, threading.Thread(target=self._run, args=(work,),
-                                                                            name="granlmp-check", daemon=True)
-        self._thread.start()
-
-    def _run(self, work) -> None:
-        try:
-            self._outcome["value"] = work()
-        except BaseException as exc:   # given to the main thread by result()
-            self._outcome["error"] = exc
-
-    def result(self, log=None):
-        """Its value (or its exception); Ctrl-C while waiting stops it and is raised."""
-        started = time.perf_counter()
-        said = False
-        try:
-            while self._thread.is_alive():
-                self._thread.join(POLL_S)
-                if log and not said and time.perf_counter() - started > SAY_WAIT_S:
-                    log("waiting for the check's reference solutions to finish beside the run")
-                    said = True
-        except KeyboardInterrupt:
-            self.close()
-            raise
-        if "error" in self._outcome:
-            raise self._outcome["error"]
-        return self._outcome.get("value")
-
-    def close(self) -> None:
-        self.stop.set()
-        self._thread.join()
-
-
 @dataclass
 class RunPlan:
     """How a run is set up to be accurate and checked (:func:`plan_run`), and, once it ran, its check."""
@@ -168,9 +131,7 @@ class RunPlan:
     note: str = ""                    # what of the check cannot be made, and why
     check: object | None = None       # set by finish
     check_lines: list = field(default_factory=list)
-    _members: object | None = None    # Members of phase 1 at the chosen dt, to be continued
-    _stop: StopFlag = field(default_factory=StopFlag)
-    _beside: Beside | None = None
+    side: object | None = None        # the SideProcess running the reference side (side_process.py)
     log: object | None = None
 
     @property
@@ -188,34 +149,13 @@ class RunPlan:
 
     # ----- the reference side beside LAMMPS
     def start(self) -> None:
-        """Start the reference side's work beside LAMMPS (call it just before the run)."""
-        if self.checked:
-            self._beside = Beside(self._work_beside, self._stop)
-
-    def _work_beside(self):
-        """The horizon and the reference (unless measured first), then the ensemble past the horizon."""
-        p, grid, dt, stride = self.p, self.grid, self.settings.dt_tau, self.settings.frame_stride
-        notes = []
-        if self.horizon is None:   # (a ModelBreakdown or InstabilityError here ends the check: finish says so)
-            members = hz.Members(p, grid, self.tol, dt, stride, self._stop)
-            self.horizon = members.find_horizon(threads=1)
-            try:
-                self.reference = reference_solution(p, grid, self.tol, until_tau=self.horizon.within(grid.tau_end),
-                                                    stop=self._stop, threads=1)
-            except GranlmpError as exc:   # ModelBreakdown, or no dt meets the estimate: the run keeps its result
-                notes.append(f"no pointwise reference ({exc})")
-        else:
-            members = self._members if self._members is not None and self._members.dt_tau == dt else None
-            if members is None and self.ensemble and has_statistics(p, self.horizon, grid.tau_end):
-                members = hz.Members(p, grid, self.tol, dt, stride, self._stop)
-                members.horizon = self.horizon
-        observed = None
-        if self.ensemble and has_statistics(p, self.horizon, grid.tau_end) and members is not None:
-            try:
-                observed = members.run_to_end(threads=1)
-            except GranlmpError as exc:
-                notes.append(f"no ensemble past the horizon ({exc})")
-        return observed, "; ".join(notes)
+        """Start the reference side's work beside LAMMPS, in its own process (call it just before the run)."""
+        if not self.checked:
+            return
+        if self.side is None:
+            self.side = side_process.acquire()
+            self.side.begin(self.p, self.grid, self.tol)
+        self.side.submit("beside", self.settings.dt_tau, self.settings.frame_stride, self.ensemble)
 
     def finish(self, series):
         """Check ``series`` (the run of :attr:`settings`): record the choice and the check in its attrs (the
@@ -226,10 +166,12 @@ class RunPlan:
             series.attrs["check_skipped"] = self.skipped
             self.check_lines = [f"not checked against the reference: {self.skipped}"]
             return None
-        if self._beside is None:   # not started beside the run (a caller of the engine's run alone): now
-            self.start()
+        if self.side is None or not self.side.pending:   # not started beside the run (a caller of the engine's
+            self.start()                                    # run alone): now
         try:
-            members, note = self._beside.result(self.log)
+            if self.log and not self.side.ready(SAY_WAIT_S):
+                self.log("waiting for the check's reference solutions to finish beside the run")
+            self.horizon, self.reference, members, note = self.side.result()
         except (InstabilityError, ModelBreakdown) as exc:   # the reference cannot follow the run: it keeps its result
             why = "unstable at this dt" if isinstance(exc, InstabilityError) else "cannot solve this scene"
             self.skipped = f"the reference {why}: {exc}"
@@ -249,8 +191,10 @@ class RunPlan:
         the run's own error (its check) puts it; for a run above tol."""
         error = self.check.pointwise.max_dv_chain
         first = self.settings.dt_tau * math.sqrt(self.tol / AIM / error)
-        grid = self.grid if self.policy != "given" else frame_grid(self.settings)
-        return choose_dt(self.p, grid, self.reference, self.tol, first_dt=first)   # the run's own flag is spent
+        if self.policy == "given":   # the reference side's grid is the run's own: trials need the frame grid
+            return choose_dt(self.p, frame_grid(self.settings), self.reference, self.tol, first_dt=first)
+        self.side.submit("choose", first)
+        return self.side.result()
 
     def _rerun(self) -> Rerun:
         """The run again at the dt its trials measure against the same reference (a Rerun to raise)."""
@@ -262,15 +206,18 @@ class RunPlan:
         return Rerun(settings, how)
 
     def again(self, rerun: Rerun) -> "RunPlan":
-        """The plan of the run again at ``rerun``'s settings: the same horizon and reference; the ensemble at the
-        new dt beside it."""
+        """The plan of the run again at ``rerun``'s settings: the same horizon and reference (its reference side,
+        handed over); the ensemble at the new dt beside it."""
+        side, self.side = self.side, None
         return RunPlan(self.p, self.grid, rerun.settings, rerun.how, "measured", self.tol, horizon=self.horizon,
-                       reference=self.reference, ensemble=self.ensemble, note=self.note, log=self.log)
+                       reference=self.reference, ensemble=self.ensemble, note=self.note, side=side, log=self.log)
 
     def close(self) -> None:
-        """Stop whatever of the reference side still runs (the run failed, or was interrupted)."""
-        if self._beside is not None:
-            self._beside.close()
+        """Done with the reference side: its process is kept warm for the next run, or ended where a call is
+        still running (the run failed, or was interrupted)."""
+        if self.side is not None:
+            side_process.release(self.side)
+            self.side = None
 
 
 def run_checked(plan: RunPlan, out=None, *, force: bool = False, progress: bool = True, resume: bool = False,
@@ -286,14 +233,17 @@ def run_checked(plan: RunPlan, out=None, *, force: bool = False, progress: bool 
         try:
             series = lammps.run(plan.p, out, plan.settings, force=force, progress=progress, resume=resume,
                                 annotate=plan.finish, **options)   # series.h5 holds the choice and the check
-            return series, plan
         except Rerun as rerun:
             if log:
                 log(f"the run at the error model's dt {plan.settings.dt_tau:.4g} tau missed tol {plan.tol:g} up to its "
                     f"horizon; running it again at dt {rerun.settings.dt_tau:.4g} tau")
             plan = plan.again(rerun)
-        finally:
+            continue
+        except BaseException:
             plan.close()
+            raise
+        plan.close()
+        return series, plan
 
 
 def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bool = True,
@@ -321,12 +271,15 @@ def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bo
     model = settings_for_tolerance(p, settings, tol, check_floor=False, quiet=True)
     model_how = f"from the heavy-bead error model for tol {tol:g}; light beads not bounded"
     if not check:
-        return RunPlan(p, grid, model, model_how, "unchecked", tol, skipped="asked not to (check=False)", log=log)
+        return _countable(RunPlan(p, grid, model, model_how, "unchecked", tol, skipped="asked not to (check=False)",
+                                  log=log))
     first = estimate(p, grid, model.dt_tau, measure_first=True, n_ranks=n_ranks)
     if budget_s is not None:   # a deck: measured if that is cheap enough, never checked
         if first.before_s <= budget_s:
             try:
-                return _measured(p, grid, settings, tol, model, log, skipped="a deck is not run")
+                plan = _measured(p, grid, settings, tol, model, log, skipped="a deck is not run")
+                plan.close()
+                return plan
             except ModelBreakdown:
                 pass
         return RunPlan(p, grid, model, model_how + (f" (measuring it would take about {first.before_s:.2g} s)"
@@ -334,7 +287,7 @@ def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bo
                        "unchecked", tol, skipped="a deck is not run")
     if first.before_s <= MEASURE_FIRST_SHARE * first.run_s or force_check and first.run_s > CHECK_FREE_S:
         try:
-            plan = _measured(p, grid, settings, tol, model, log)
+            plan = _countable(_measured(p, grid, settings, tol, model, log))
         except ModelBreakdown as exc:   # the reference cannot solve it: the model's dt, unchecked, and why
             return RunPlan(p, grid, model, model_how, "unchecked", tol, log=log,
                            skipped=f"the reference cannot solve this scene: {exc}")
@@ -342,7 +295,22 @@ def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bo
                        check, force_check, beside_only=True)
     plan = RunPlan(p, grid, model, f"the heavy-bead error model's for tol {tol:g}, checked beside the run",
                    "model", tol, log=log)
-    return _afford(plan, estimate(p, grid, model.dt_tau, measure_first=False, n_ranks=n_ranks), check, force_check)
+    return _afford(_countable(plan), estimate(p, grid, model.dt_tau, measure_first=False, n_ranks=n_ranks), check,
+                   force_check)
+
+
+def _countable(plan: RunPlan) -> RunPlan:
+    """``plan`` if LAMMPS can count its chosen dt's steps; else SettingsError in the terms of what chose it (the
+    user gave no dt_tau to make larger)."""
+    from ... import engines
+
+    try:
+        engines.get("lammps").check_steps(plan.settings)
+    except SettingsError:
+        raise SettingsError(f"the dt chosen for tol {plan.tol:g} ({plan.settings.dt_tau:.3g} tau) makes the run "
+                            f"{plan.settings.n_steps:.3g} steps, more than LAMMPS runs at once: tol {4 * plan.tol:.2g} (a dt twice "
+                            f"as long), a shorter tau_end, or a dt_tau of your own") from None
+    return plan
 
 
 def _afford(plan: RunPlan, cost: Estimate, check: bool, force_check: bool, beside_only: bool = False) -> RunPlan:
@@ -364,20 +332,23 @@ def _afford(plan: RunPlan, cost: Estimate, check: bool, force_check: bool, besid
 
 
 def _measured(p, grid, settings, tol: float, model, log, skipped: str = "") -> RunPlan:
-    """Phase one of a measured dt, before LAMMPS: the horizon at the model's dt, the reference up to it, the
-    trials; the plan of the run at the chosen dt."""
-    stop = StopFlag()
+    """Phase one of a measured dt, before LAMMPS, in the reference side's process on every core: the horizon at
+    the model's dt, the reference up to it, the trials; the plan of the run at the chosen dt."""
     if log and estimate(p, grid, model.dt_tau, measure_first=True).before_s > LOG_ABOVE_S:
         log("measuring the horizon and dt against the reference (RK4) before the run")
-    members = hz.Members(p, grid, tol, model.dt_tau, model.frame_stride, stop)
-    horizon = members.find_horizon()
-    reference = reference_solution(p, grid, tol, until_tau=horizon.within(grid.tau_end), stop=stop)
-    choice = choose_dt(p, grid, reference, tol, first_dt=model.dt_tau, stop=stop)
+    side = side_process.acquire()
+    try:
+        side.begin(p, grid, tol)
+        side.submit("measure", model.dt_tau, model.frame_stride)
+        horizon, reference, choice = side.result()
+    except BaseException:
+        side_process.release(side)
+        raise
     chosen = on_frames(grid, choice.dt_tau)
     how = (f"chosen for tol {tol:g} on the chain beads up to the horizon: {choice.error:.2g} V0 in "
            f"{len(choice.probes)} trial run(s)" + capped_text(grid, choice))
     return RunPlan(p, grid, chosen, how, "measured", tol, choice=choice, horizon=horizon, reference=reference,
-                   skipped=skipped, _members=members, _stop=stop, log=log)
+                   skipped=skipped, side=side, log=log)
 
 
 def capped_text(grid, choice: Choice) -> str:
