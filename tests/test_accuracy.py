@@ -169,6 +169,26 @@ def test_the_measured_dt_is_near_the_largest_that_meets_the_tolerance(scene, tau
     assert compare(run_lammps(p, None, above, progress=False), exact).max_dv_chain > TOL
 
 
+@pytest.mark.usefixtures("lammps_module")
+def test_a_run_at_the_models_dt_that_misses_is_run_again_at_the_measured_dt(tmp_path, capsys):
+    """On 10 steel beads then 10 aluminium ones the heavy-bead model, which does not see the light beads, gives a
+    dt that misses tol several times over: the default run is made again at the dt the trials measure, and
+    that one meets tol against DOP853."""
+    scene = one_d_aluminium()
+    path = tmp_path / "scene.toml"
+    path.write_text(scene.to_toml(), encoding="utf-8")
+    out = tmp_path / "run"
+    assert main(["run", str(path), "--tau-end", "200", "--out", str(out)]) == 0
+    assert "running it again at dt" in capsys.readouterr().err
+    series = Series.from_h5(out / "series.h5")
+    assert series.attrs["dt_choice"] == "measured" and series.attrs["check_passed"]
+    model = accuracy.plan_run(prepare(scene), RunSettings(tau_end=200.0), dt_given=False, check=False)
+    assert series.attrs["dt_tau"] < model.settings.dt_tau
+    assert error_to(series, truth(scene, RunSettings(tau_end=200.0)), 200.0) <= TOL
+    assert error_to(run_lammps(scene, None, model.settings, progress=False),
+                    truth(scene, RunSettings(tau_end=200.0)), 200.0) > 2 * TOL   # the model's dt did miss
+
+
 def test_trials_that_start_far_below_the_tolerance_grow_dt_into_the_accept_band():
     """choose_dt accepts an error in [tol / 1.5, tol], not any error below tol: started at a dt whose error is
     a hundredth of tol, its trials grow dt until the error is at least tol / 1.5 (or the frame grid stops it)."""
@@ -228,6 +248,23 @@ def test_the_horizon_is_the_dynamics_not_the_integrators():
     one_d = prepare(preset("chain-1d"))
     assert not accuracy.Members(one_d, accuracy.frame_grid(RunSettings(tau_end=1000.0)), TOL, 0.1, 5,
                                 StopFlag()).find_horizon().reached
+
+
+def test_the_members_start_a_thousandth_of_tol_apart():
+    """The horizon's definition: every bead's velocity perturbed, the largest perturbation tol / HORIZON_GAIN V0
+    (HORIZON_GAIN = 1e3), positions untouched; two members differ."""
+    from granlmp.engines.reference.equations import initial_state
+    from granlmp.studies.accuracy.horizon import perturbed_start
+
+    p = prepare(preset("paper-homogeneous"))
+    start, n = initial_state(p), p.n_beads
+    size = TOL / accuracy.HORIZON_GAIN
+    assert accuracy.HORIZON_GAIN == 1e3
+    for seed in (1, 2):
+        dv = (perturbed_start(p, size, seed) - start)[2 * n:].reshape(n, 2) / p.scene.v0_bar
+        assert np.hypot(dv[:, 0], dv[:, 1]).max() == pytest.approx(size, rel=1e-12)
+        assert (np.hypot(dv[:, 0], dv[:, 1]) > 0).all() and not (perturbed_start(p, size, seed) - start)[:2 * n].any()
+    assert not np.array_equal(perturbed_start(p, size, 1), perturbed_start(p, size, 2))
 
 
 @pytest.mark.usefixtures("lammps_module")

@@ -54,3 +54,27 @@ def test_compiled_general_kernels_equal_the_numpy_definition(make):
         assert np.abs(fast - slow).max() / scene.v0_bar < 1e-11, method
         if w_fast is not None:
             assert np.abs(w_fast - w_slow).max() <= 1e-11 * np.abs(w_slow).max(), method
+
+
+@pytest.mark.parametrize("make", [lambda: preset("paper-homogeneous"),
+                                  lambda: preset("chain-1d").with_changes(
+                                      damping=(Damping(("steel", "steel"), "coeff_restitution", 0.8),),
+                                      precompression=Precompression(10.0))],
+                         ids=["elastic", "damped-precompressed"])
+@pytest.mark.parametrize("method", ["verlet", "rk4"])
+def test_a_trajectory_in_stretches_is_one_run_bit_for_bit(make, method):
+    """A check continues its solutions a stretch at a time (granlmp/engines/reference/trajectory.py): RK4 from
+    its state, velocity Verlet from its state and its last step's acceleration (on damped contacts the forces
+    of that step saw half-step velocities, so recomputing it from the frame would be another integrator)."""
+    from granlmp.engines.reference.integrators import solve_with_dissipation
+    from granlmp.engines.reference.trajectory import Trajectory
+
+    scene = make()
+    settings = RunSettings(dt_tau=0.01, tau_end=50.0, frame_every_tau=0.5)
+    taus, frames, w = solve_with_dissipation(scene, settings, method)
+    trajectory = Trajectory(scene, method, 0.01, settings.frame_stride)
+    parts = [trajectory.advance(k) for k in (3, 17, 40, 40)]
+    np.testing.assert_array_equal(np.concatenate([frames[:1]] + [part[1] for part in parts]), frames)
+    np.testing.assert_array_equal(np.concatenate([[0.0]] + [part[0] for part in parts]), taus)
+    if w is not None:
+        np.testing.assert_array_equal(np.concatenate([part[2] for part in parts]), w[1:])

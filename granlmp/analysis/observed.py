@@ -69,16 +69,19 @@ def group_energies(prepared, kinetic_j: np.ndarray, potential_j: np.ndarray) -> 
     return np.stack([total[:, members].sum(axis=1) for members in prepared.groups().values()], axis=1)
 
 
-def observed_from_series(series, velocity_until: float | None = None) -> Observed:
-    """The :class:`Observed` of a series; velocities kept up to ``velocity_until`` (tau; None: all)."""
+def observed_from_series(series, velocity_until: float | None = None, energies: bool = True) -> Observed:
+    """The :class:`Observed` of a series; velocities kept up to ``velocity_until`` (tau; None: all), energies
+    unless ``energies`` is False (a check with no statistics to compare needs none)."""
     p = series.prepared
     e0 = float(series.balance_energy[0])
     keep = len(series.tau) if velocity_until is None else int(np.searchsorted(series.tau, velocity_until * (1 + 1e-12),
                                                                              side="right"))
-    velocity = np.stack([series.vx[:keep], series.vy[:keep]], axis=-1) / series.v0_m_s
+    velocity = np.empty((keep, p.n_beads, 2))
+    np.divide(series.vx[:keep], series.v0_m_s, out=velocity[..., 0])
+    np.divide(series.vy[:keep], series.v0_m_s, out=velocity[..., 1])
     return Observed(tau=series.tau, velocity=velocity, force=series.transmitted_force,
-                    energy=group_energies(p, series.kinetic_energy, series.potential_energy) / e0,
-                    kinetic=series.kinetic_energy.sum(axis=1) / e0,
+                    energy=group_energies(p, series.kinetic_energy, series.potential_energy) / e0 if energies else None,
+                    kinetic=series.kinetic_energy.sum(axis=1) / e0 if energies else None,
                     dissipated=None if series.dissipated_energy is None else series.dissipated_energy / e0,
                     groups=tuple(p.groups()))
 
@@ -110,20 +113,35 @@ def pointwise(prepared, a: Observed, b: Observed, until_tau: float, *, arrived: 
     ia, ib = ia[upto], ib[upto]
     n_a, n_b = len(a.velocity), len(b.velocity)
     within = (ia < n_a) & (ib < n_b)
-    dv = np.linalg.norm(a.velocity[ia[within]] - b.velocity[ib[within]], axis=-1)
+    worst_dv = _largest_difference(a.velocity, b.velocity, ia[within], ib[within])   # per bead, over frames
     coupling = prepared.is_coupling
     chain = np.flatnonzero(~coupling)
-    worst = prepared.beads[int(chain[np.argmax(dv[:, chain].max(axis=0))])] if len(chain) and len(dv) else None
+    found = len(chain) and within.any()
+    worst = prepared.beads[int(chain[np.argmax(worst_dv[chain])])] if found else None
     force_error = shift = math.nan
     if arrived and np.isfinite(b.force[ib]).any():
         fa, ta = refined_peak(a.tau[ia], a.force[ia])
         fb, tb = refined_peak(b.tau[ib], b.force[ib])
         force_error, shift = (fa - fb) / fb, ta - tb
     return Pointwise(until_tau=float(until_tau),
-                     max_dv_chain=float(dv[:, chain].max()) if len(chain) and len(dv) else math.nan,
-                     max_dv_coupling=float(dv[:, coupling].max()) if coupling.any() and len(dv) else math.nan,
+                     max_dv_chain=float(worst_dv[chain].max()) if found else math.nan,
+                     max_dv_coupling=float(worst_dv[coupling].max()) if coupling.any() and within.any() else math.nan,
                      worst_bead="" if worst is None else f"{worst.chain}:{worst.index}",
                      peak_force_rel_error=float(force_error), arrival_shift_tau=float(shift))
+
+
+def _largest_difference(va: np.ndarray, vb: np.ndarray, ia: np.ndarray, ib: np.ndarray,
+                        block_elements: int = 1 << 18) -> np.ndarray:
+    """max over the frame pairs (ia, ib) of |va - vb| (the 2D norm), per bead: a block of frames at a time, so
+    that thousands of beads over a thousand frames need no (frames, beads, 2) temporaries."""
+    n = va.shape[1]
+    out = np.zeros(n)
+    step = max(1, block_elements // max(1, 2 * n))
+    for lo in range(0, len(ia), step):
+        d = va[ia[lo:lo + step]] - vb[ib[lo:lo + step]]
+        np.multiply(d, d, out=d)
+        np.maximum(out, np.sqrt(d[..., 0] + d[..., 1]).max(axis=0), out=out)
+    return out
 
 
 def windows(start_tau: float, end_tau: float, width_tau: float) -> list[tuple[float, float]]:

@@ -144,14 +144,15 @@ def check_run(series, horizon, reference, members=None, note: str = "") -> Check
 
     p = series.prepared
     until = horizon.within(float(series.tau[-1]))
-    run = observed_from_series(series, velocity_until=until)
+    statistics = bool(members) and has_statistics(p, horizon, float(series.tau[-1]))
+    run = observed_from_series(series, velocity_until=until, energies=statistics)
     pw = None
     if reference is not None:
         until = min(until, reference.until_tau)
         arrived = _arrived_by(series, until)
         pw = pointwise(p, run, reference.observed, until, arrived=arrived)
     ensemble = None
-    if members and has_statistics(p, horizon, float(series.tau[-1])):
+    if statistics:
         ensemble = against_ensemble(run, members, horizon.tau, window_tau(p), ENERGY_FLOOR_TOL * horizon.tol,
                                     time_floor_tau=float(series.tau[1] - series.tau[0]))
     return Check(tol=horizon.tol, horizon=horizon, pointwise=pw,
