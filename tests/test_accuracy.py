@@ -170,23 +170,26 @@ def test_the_measured_dt_is_near_the_largest_that_meets_the_tolerance(scene, tau
 
 
 @pytest.mark.usefixtures("lammps_module")
-def test_a_run_at_the_models_dt_that_misses_is_run_again_at_the_measured_dt(tmp_path, capsys):
-    """On 10 steel beads then 10 aluminium ones the heavy-bead model, which does not see the light beads, gives a
-    dt that misses tol several times over: the default run is made again at the dt the trials measure, and
-    that one meets tol against DOP853."""
-    scene = one_d_aluminium()
-    path = tmp_path / "scene.toml"
-    path.write_text(scene.to_toml(), encoding="utf-8")
-    out = tmp_path / "run"
-    assert main(["run", str(path), "--tau-end", "200", "--out", str(out)]) == 0
-    assert "running it again at dt" in capsys.readouterr().err
-    series = Series.from_h5(out / "series.h5")
-    assert series.attrs["dt_choice"] == "measured" and series.attrs["check_passed"]
-    model = accuracy.plan_run(prepare(scene), RunSettings(tau_end=200.0), dt_given=False, check=False)
-    assert series.attrs["dt_tau"] < model.settings.dt_tau
-    assert error_to(series, truth(scene, RunSettings(tau_end=200.0)), 200.0) <= TOL
-    assert error_to(run_lammps(scene, None, model.settings, progress=False),
-                    truth(scene, RunSettings(tau_end=200.0)), 200.0) > 2 * TOL   # the model's dt did miss
+def test_a_run_at_the_models_dt_that_misses_is_run_again_at_the_measured_dt():
+    """A run the check finds above tol at the error model's dt is made again at the dt the trials measure, and
+    that one meets tol against DOP853. The model's dt is rarely so far off on the scenes it bounds (validation/
+    default_dt.md), so it is set here four times the model's, as if the model had said so; the rest is the run
+    granlmp run makes."""
+    from dataclasses import replace
+
+    p = prepare(preset("paper-homogeneous"))
+    settings = RunSettings(tau_end=200.0)
+    model = accuracy.plan_run(p, settings, dt_given=False)
+    assert model.policy == "model"
+    coarse = accuracy.on_frames(model.grid, 4 * model.settings.dt_tau)
+    plan = replace(model, settings=coarse, side=None)
+    told = []
+    series, final = accuracy.run_checked(plan, None, progress=False, log=told.append)
+    assert told and "running it again" in told[0] and final.policy == "measured"
+    assert series.attrs["dt_tau"] < coarse.dt_tau and series.attrs["check_passed"]
+    exact = truth(p, settings)
+    assert error_to(series, exact, series.attrs["horizon_tau"]) <= TOL
+    assert error_to(run_lammps(p, None, coarse, progress=False), exact, series.attrs["horizon_tau"]) > TOL
 
 
 def test_trials_that_start_far_below_the_tolerance_grow_dt_into_the_accept_band():

@@ -14,7 +14,9 @@ validation/bench_kernels.md's costs per contact and step):
     dt of the model first otherwise (short runs, where the reference's fixed start-up would dominate): LAMMPS
                           at the heavy-bead error model's dt (granlmp/physics/timestep.py) with the reference side
                           beside it; a run the check finds above tol is run again at the dt its trials measure
-                          against the same reference (:class:`Rerun`)
+                          against the same reference (:class:`Rerun`). Scenes the model does not bound
+                          (beads of another kind than the heavy one on the chains: a light segment, a striker;
+                          damped contacts) are measured first whatever their length
 
 A reference side estimated at more than CHECK_MAX_SHARE of the LAMMPS loop (and over CHECK_FREE_S) is not
 started unless asked for (big scenes on many MPI ranks); the ensemble, which only the statistics past the
@@ -86,8 +88,9 @@ def _cost_s(p, tau: float, dt_tau: float, method: str) -> float:
 
 
 def _start_s() -> float:
-    """The reference side's start still to pay: none where a warm child waits (side_process.has_warm)."""
-    return 0.0 if side_process.has_warm() else REFERENCE_START_S
+    """The reference side's start, counted whether or not a warm child waits: a run's dt must not depend on
+    what ran before it in the same process."""
+    return REFERENCE_START_S
 
 
 def estimate(p, grid, dt_run: float, *, measure_first: bool, n_ranks: int = 1) -> Estimate:
@@ -285,7 +288,11 @@ def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bo
         return RunPlan(p, grid, model, model_how + (f" (measuring it would take about {first.before_s:.2g} s)"
                                                     if first.before_s > budget_s else ""),
                        "unchecked", tol, skipped="a deck is not run")
-    if first.before_s <= MEASURE_FIRST_SHARE * first.run_s or force_check and first.run_s > CHECK_FREE_S:
+    # the model bounds heavy beads on elastic contacts: where the chains hold beads of another kind (a light
+    # segment, a striker) or contacts are damped (LAMMPS integrates damping to first order), its dt is a guess
+    # that misses often, and measuring first costs less than running twice
+    blind = bool((~p.is_coupling & ~p.is_reference_kind).any()) or p.damping is not None
+    if blind or first.before_s <= MEASURE_FIRST_SHARE * first.run_s or force_check and first.run_s > CHECK_FREE_S:
         try:
             plan = _countable(_measured(p, grid, settings, tol, model, log))
         except ModelBreakdown as exc:   # the reference cannot solve it: the model's dt, unchecked, and why

@@ -47,7 +47,6 @@ class SideProcess:
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, start_new_session=True)
         _live.add(self)
         self.pending = False
-        self.warm = False   # True once it answered a call: its numba and kernels are loaded
         self._unread = 0    # answers of calls not waited for (begin), read before the next one
 
     def _send(self, message) -> None:
@@ -82,7 +81,6 @@ class SideProcess:
                 self.close()
                 raise RuntimeError(f"the check's reference process ended before it answered (exit status "
                                    f"{code})") from None
-            self.warm = True
             if self._unread == 0 or status != "ok":
                 break
             self._unread -= 1   # a begin's answer: the call's follows
@@ -127,11 +125,6 @@ def warm() -> None:
     """Start a child now, to warm up while this process prepares its run (:func:`acquire` then takes it)."""
     if not _idle:
         _idle.append(SideProcess())
-
-
-def has_warm() -> bool:
-    """Whether a warm child waits for a run (kept from an earlier run of this process: its start is paid)."""
-    return any(side.alive and side.warm for side in _idle)
 
 
 def acquire() -> SideProcess:
