@@ -50,6 +50,9 @@ FIGURES = HERE / "figures"
 GRANLMP = str(Path(sys.executable).with_name("granlmp"))
 TAU_ENDS = (200.0, 400.0, 1000.0, 2000.0, 4000.0)
 TOL = 1e-3
+#: Members count as apart (independent samples of the dynamics) once two of them differ by this much on a chain
+#: bead (V0): differences of the size of the motion itself. Part two's windows start there.
+APART_V0 = 0.1
 
 
 def scene_classes() -> dict[str, tuple[str, granlmp.model.Scene]]:
@@ -262,19 +265,30 @@ def part_two(work: Path, dts: dict, tau_end: float, members: int, quick: bool) -
         p = lammps[0].prepared
         after = float(lammps[0].attrs["horizon_tau"])
         width = check_rules.window_tau(p)
-        rows, spans = compare_ensembles(lammps, reference, after, width)
         tau_l, apart_l = parting(lammps)
         tau_r, apart_r = parting(reference)
         part_l = tau_l[np.argmax(apart_l > TOL)] if (apart_l > TOL).any() else math.inf
         part_r = tau_r[np.argmax(apart_r > TOL)] if (apart_r > TOL).any() else math.inf
+        # the statistics of members that have not parted are one sample: compare from where both ensembles'
+        # members differ by APART_V0, the size of the motion itself
+        apart = max(float(tau_l[np.argmax(apart_l > APART_V0)]) if (apart_l > APART_V0).any() else math.inf,
+                    float(tau_r[np.argmax(apart_r > APART_V0)]) if (apart_r > APART_V0).any() else math.inf)
+        start = max(after, apart)
+        rows, spans = compare_ensembles(lammps, reference, start, width) if math.isfinite(start) else ([], [])
         passed = sum(bool(s.attrs["check_passed"]) for s in lammps)
         stem = f"long_runs_{name}{'-quick' if quick else ''}.png"
-        figure(name, lammps, reference, after, spans, tau_l, apart_l, tau_r, apart_r, FIGURES / stem)
+        if spans:
+            figure(name, lammps, reference, after, spans, tau_l, apart_l, tau_r, apart_r, FIGURES / stem)
         out += [f"### {name}, {members} members to tau {tau_end:g} at dt {dts[name]:.4g}", "",
                 f"The members part by tol on a chain bead at tau {part_l:.4g} (LAMMPS) and {part_r:.4g} "
-                f"(reference); the run's horizon, from its own two solutions started tol / 1e3 apart, is tau "
-                f"{after:.4g}. Windows of {width:.3g} tau from the horizon on: {len(spans)}. The run's own check "
-                f"passed on {passed} of the {members} LAMMPS members.", "",
+                f"(reference), and by {APART_V0:g} V0 (independent samples) at tau {apart:.4g}; the run's horizon, "
+                f"from its own two solutions started tol / 1e3 apart, is tau {after:.4g}. Windows of {width:.3g} tau "
+                f"from tau {start:.4g} on: {len(spans)}. The run's own check passed on {passed} of the {members} "
+                f"LAMMPS members.", ""]
+        if not spans:
+            out += ["No window: the members have not parted by the run's end.", ""]
+            continue
+        out += [
                 "| statistic | checked | LAMMPS mean | reference mean | LAMMPS spread (sd, pooled) | reference spread | "
                 "spread / mean | largest two-sample difference (standard errors) | windows above 3 |",
                 "|---|---|---|---|---|---|---|---|---|"]
