@@ -149,18 +149,23 @@ def table_one(rows) -> list[str]:
     return out
 
 
-def perturbed(scene, k: int):
-    """The scene with its impact speed times 1 + k 1e-15 (a few units in its last place)."""
+#: The ensembles' perturbations of the impact speed, relative: a few units in its last place, and a
+#: thousandth of the tolerance (the size the check's own members start apart by).
+LEVELS = {"rounding": 1e-15, "tol / 1e3": 1e-6}
+
+
+def perturbed(scene, k: int, size: float):
+    """The scene with its impact speed times 1 + k size."""
     excitation = scene.excitation
-    return scene.with_changes(excitation=replace(excitation, v0_bar=excitation.v0_bar * (1 + k * 1e-15)),
+    return scene.with_changes(excitation=replace(excitation, v0_bar=excitation.v0_bar * (1 + k * size)),
                               name=f"{scene.name}-k{k}")
 
 
-def ensemble(work: Path, name: str, scene, tau_end: float, dt: float, members: int):
+def ensemble(work: Path, name: str, scene, tau_end: float, dt: float, members: int, size: float):
     """(LAMMPS members' series as granlmp run made them, the reference's RK4 members' series)."""
     lammps, reference = [], []
     for k in range(1, members + 1):
-        member = perturbed(scene, k)
+        member = perturbed(scene, k, size)
         path = work / f"{name}-k{k}.toml"
         path.write_text(member.to_toml(), encoding="utf-8")
         out = work / f"{name}-k{k}"
@@ -259,9 +264,10 @@ def figure(name, lammps, reference, after, spans, tau_p, apart_l, tau_r, apart_r
 
 def part_two(work: Path, dts: dict, tau_end: float, members: int, quick: bool) -> list[str]:
     out = []
-    for name in ("paper-homogeneous", "paper-heterogeneous", "hexagonal-5x20"):
+    for (level, size), name in ((lv, n) for lv in LEVELS.items()
+                                for n in ("paper-homogeneous", "paper-heterogeneous", "hexagonal-5x20")):
         scene = scene_classes()[name][1]
-        lammps, reference = ensemble(work, name, scene, tau_end, dts[name], members)
+        lammps, reference = ensemble(work, name, scene, tau_end, dts[name], members, size)
         p = lammps[0].prepared
         after = float(lammps[0].attrs["horizon_tau"])
         width = check_rules.window_tau(p)
@@ -276,10 +282,11 @@ def part_two(work: Path, dts: dict, tau_end: float, members: int, quick: bool) -
         start = max(after, apart)
         rows, spans = compare_ensembles(lammps, reference, start, width) if math.isfinite(start) else ([], [])
         passed = sum(bool(s.attrs["check_passed"]) for s in lammps)
-        stem = f"long_runs_{name}{'-quick' if quick else ''}.png"
+        stem = f"long_runs_{name}-{'rounding' if size < 1e-10 else 'tol'}{'-quick' if quick else ''}.png"
         if spans:
             figure(name, lammps, reference, after, spans, tau_l, apart_l, tau_r, apart_r, FIGURES / stem)
-        out += [f"### {name}, {members} members to tau {tau_end:g} at dt {dts[name]:.4g}", "",
+        out += [f"### {name}: {members} members {size:g} apart (relative impact speed: {level}), to tau {tau_end:g} "
+                f"at dt {dts[name]:.4g}", "",
                 f"The members part by tol on a chain bead at tau {part_l:.4g} (LAMMPS) and {part_r:.4g} "
                 f"(reference), and by {APART_V0:g} V0 (independent samples) at tau {apart:.4g}; the run's horizon, "
                 f"from its own two solutions started tol / 1e3 apart, is tau {after:.4g}. Windows of {width:.3g} tau "
@@ -343,7 +350,8 @@ def main() -> int:
             "and each group's energy as shares of E0, and a late peak force, against the run's ensemble of four "
             "solutions: the worst ratio of a difference to its bound (1: the bound).", "",
             "## Part 2: past the horizon, ensembles", "",
-            "Members: the scene with its impact speed times 1 + k 1e-15, k = 1 ..., in LAMMPS (each a default "
+            "Members: the scene with its impact speed times 1 + k d, k = 1 ..., d = 1e-15 (the rounding level) and "
+            "1e-6 (a thousandth of tol, as the check's own members), in LAMMPS (each a default "
             "`granlmp run`, with its check) and in the reference (RK4 at the same dt). *spread / mean*: the pooled "
             "spread over the mean's size: the statistics the check uses have a spread of a few percent; a window's "
             "peak transmitted force and its impulse spread by tens of percent once the chains have left the wall, "

@@ -179,11 +179,14 @@ def late_peak(obs: Observed, after_tau: float) -> tuple[float, float]:
 
 
 #: A window statistic is within the ensemble when it is within SPREAD_FACTOR standard deviations of the
-#: ensemble's mean: the members' spread of that statistic pooled over the windows (so that four members give a
-#: spread to rely on), widened by sqrt(1 + 1/k) for the mean's own uncertainty over k members. 4.5 standard
-#: deviations leave a correct run a chance below 1e-3 of one false alarm over a hundred windows (normal
-#: tails); validation/long_runs.md counts the false alarms over an ensemble of LAMMPS runs.
-SPREAD_FACTOR = 4.5
+#: ensemble's mean, widened by sqrt(1 + 1/k) for the mean's own uncertainty over k members. The standard
+#: deviation of a window is the members' variance pooled over the POOL_WINDOWS windows around it: the spread
+#: grows as the members part and then levels off, so it is pooled where it is alike, and four members give a
+#: spread to rely on (9 windows x 3 degrees of freedom). 5 standard deviations leave a correct run a chance of
+#: about 1e-4 per window of a false alarm (Student's t with 27 degrees of freedom); validation/long_runs.md counts
+#: the false alarms over ensembles of LAMMPS runs.
+SPREAD_FACTOR = 5.0
+POOL_WINDOWS = 9
 #: The late peak force and its time are one value each: their spread is that of k members alone (k - 1
 #: degrees of freedom), whose tails are wider: PEAK_SPREAD_FACTOR standard deviations.
 PEAK_SPREAD_FACTOR = 8.0
@@ -203,7 +206,9 @@ class Agreement:
     @property
     def ratio(self) -> float:
         """|run - mean| / bound: within the ensemble at most 1."""
-        return abs(self.run - self.mean) / self.bound if self.bound > 0 else (0.0 if self.run == self.mean else math.inf)
+        if self.bound > 0:
+            return abs(self.run - self.mean) / self.bound
+        return 0.0 if self.run == self.mean else math.inf
 
 
 @dataclass(frozen=True)
@@ -234,9 +239,9 @@ def against_ensemble(run: Observed, members: list[Observed], after_tau: float, w
                      energy_floor: float, time_floor_tau: float) -> EnsembleCheck:
     """The statistics of ``run`` past ``after_tau`` against those of ``members``, on the same windows.
 
-    Each window's mean energy shares: within SPREAD_FACTOR of the members' spread pooled over the windows, or
-    within ``energy_floor`` (of E0): just past the horizon the solutions have barely parted, and their spread
-    is smaller than what separates any two correct runs. The run's peak transmitted force and its time, where
+    Each window's mean energy shares: within SPREAD_FACTOR of the members' spread pooled over the POOL_WINDOWS
+    windows around it, or within ``energy_floor`` (of E0): just past the horizon the solutions have barely
+    parted, and their spread is smaller than what separates any two correct runs. The run's peak transmitted force and its time, where
     it comes past ``after_tau``: within PEAK_SPREAD_FACTOR of the members' spread, or within the same relative
     floor of the force and ``time_floor_tau`` of its time.
     """
@@ -248,8 +253,10 @@ def against_ensemble(run: Observed, members: list[Observed], after_tau: float, w
         theirs = [window_statistics(m, spans) for m in members]
         for name, values in ours.items():
             table = np.array([t[name] for t in theirs])          # (members, windows)
-            pooled = float(np.sqrt(table.var(axis=0, ddof=1).mean())) if len(members) > 1 else 0.0
+            variance = table.var(axis=0, ddof=1) if len(members) > 1 else np.zeros(len(spans))
+            half = POOL_WINDOWS // 2
             for w, span in enumerate(spans):
+                pooled = float(np.sqrt(variance[max(0, w - half):w + half + 1].mean()))
                 agreements.append(_agreement(name, span, values[w], table[:, w], energy_floor, pooled,
                                              SPREAD_FACTOR))
     force, when = late_peak(run, after_tau)

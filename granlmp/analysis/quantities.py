@@ -63,7 +63,8 @@ ARRIVAL_SHARE = 1e-4
 
 
 def impact_force_scale(prepared) -> float:
-    """The largest force (N) of two beads of the reference kind meeting at V0 (:meth:`HertzLaw.collision_peak_force_n`)."""
+    """The largest force (N) of two beads of the reference kind meeting at V0
+    (:meth:`~granlmp.physics.hertz.HertzLaw.collision_peak_force_n`)."""
     i = int(np.argmax(prepared.is_reference_kind))
     m, r = float(prepared.mass[i]), float(prepared.radius[i])
     e_eff = prepared.law.effective_modulus(prepared.E[i], prepared.nu[i], prepared.E[i], prepared.nu[i])

@@ -144,8 +144,9 @@ def reference(args) -> int:
     if engine.fixed_step:
         seconds = engines.estimated_seconds(p, settings.tau_end, settings.dt_tau, args.method)
         if seconds > LOG_ABOVE_S:
-            _note(f"solving with {'RK4' if args.method == 'rk4' else 'velocity Verlet'} at dt {settings.dt_tau:.4g} tau: "
-                  f"{settings.n_steps:.3g} steps, about {seconds:.2g} s")
+            method = "RK4" if args.method == "rk4" else "velocity Verlet"
+            _note(f"solving with {method} at dt {settings.dt_tau:.4g} tau: {settings.n_steps:.3g} steps, about "
+                  f"{seconds:.2g} s")
     series = engine.run(p, out, settings, force=args.force, resume=args.resume,
                         annotate=None if horizon is None else lambda s: s.attrs.update(horizon.attrs()), **options)
     if args.resume and series.attrs.get("resumed"):

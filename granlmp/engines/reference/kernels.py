@@ -256,8 +256,8 @@ def verlet_frames(q0, p0, a, h, n_frames, stride, ke_limit, stop, pair_i, pair_j
 
 @njit(cache=True, fastmath=False, nogil=True)
 def verlet_frames_general(q0, p0, a, w0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c,
-                          pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar,
-                          wall_p, load):
+                          pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p,
+                          wall_gbar, wall_p, load):
     """:func:`verlet_frames` of a damped or loaded scene, as LAMMPS steps it: the forces after the drift see
     the half-step velocities (so a velocity-dependent force is first order in h, as in LAMMPS); the
     dissipated energy W, w0 at the first frame, grows by h times the damping power of that evaluation.
