@@ -223,6 +223,11 @@ def test_the_reference_estimate_is_its_true_error():
                                       largest=True)
     assert ref.error_estimate <= accuracy.RK4_RESULT_SHARE * TOL
     assert accuracy.reference.chain_error(p, ref.observed, exact) <= TOL
+    # it is the estimate just validated: the same two runs (its dt and twice it), over 2^2.5 - 1
+    twice = accuracy.reference.observed_solution(p, "rk4", RunSettings(dt_tau=2 * ref.dt_tau, tau_end=end,
+                                                                       frame_every_tau=every))
+    assert ref.error_estimate == pytest.approx(accuracy.reference.chain_error(p, ref.observed, twice)
+                                               / (2 ** 2.5 - 1), rel=1e-9)
 
 
 def test_the_horizon_is_the_dynamics_not_the_integrators():

@@ -95,6 +95,8 @@ def test_the_model_bounds_a_run_up_to_its_classes_horizon():
     for tau_end in (horizon * 1.01, 2000.0, 4000.0):
         assert dt_for_tolerance(hom, 1e-3, tau_end, check_floor=False) == at
     assert dt_for_tolerance(hom, 1e-3, 0.5 * horizon, check_floor=False) > at
+    # and the error it predicts at a dt is that of the horizon for any longer run
+    assert predicted_error(hom, 0.01, 4000.0) == predicted_error(hom, 0.01, horizon) > predicted_error(hom, 0.01, 0.5 * horizon)
     assert dt_for_tolerance(one_d, 1e-3, 2000.0, check_floor=False) <= dt_for_tolerance(one_d, 1e-3, 400.0,
                                                                                        check_floor=False)
 

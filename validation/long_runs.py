@@ -11,15 +11,16 @@ both wall times, the horizon and the e-fold time of the solutions' difference, w
 (pointwise up to its horizon, the energy balance over the run, the statistics past the horizon against its
 ensemble), and the run's pointwise error against DOP853 (rtol 1e-12) up to the horizon: an independent truth.
 
-Part 2, past the horizon. Ensembles of runs from initial states perturbed at the rounding level: the impact
-speed times 1 + k 1e-15 (k = 1 .. K, a few units in the last place), the same scene file for both engines.
-LAMMPS runs them as `granlmp run` does by default (each with its own check); the reference runs them with RK4
-at the same dt (its error far below velocity Verlet's). Their trajectories part (the largest difference on a
-chain bead between any two members, by tau), while their statistics over windows agree within their spread:
-per statistic, the two ensembles' means and spreads and the largest two-sample difference over the windows in
-its standard errors; beside the statistics the check uses, two it does not (a window's largest transmitted
-force, and the transmitted impulse), to show why; and how many of the LAMMPS members the run's own check
-passed (its false alarms).
+Part 2, past the horizon. Ensembles of runs from initial states perturbed at the rounding level (the impact
+speed times 1 + k 1e-15, k = 1 .. K, a few units in the last place) and at tol / 1e3 (1 + k 1e-6), the same
+scene file for both engines. LAMMPS runs them as `granlmp run` does by default (each with its own check); the
+reference runs them with RK4 at the same dt (its error far below velocity Verlet's). Their trajectories part
+(the largest difference on a chain bead between any two members, by tau); whether their statistics over
+windows agree within their spread is measured: per statistic, the two ensembles' means and spreads and the
+largest two-sample difference over the windows in its standard errors; beside the statistics the run's
+check reports, two it does not (a window's largest transmitted force, and the transmitted impulse); how many
+of the LAMMPS members the run's own check passed; and the share of E0 that beads which have left the contact
+network (no contact at the run's end, moved by more than their radius) carry away by the end.
 
 Every number in the report is computed here.
 """
@@ -205,6 +206,15 @@ def extra_statistics(obs, spans) -> dict[str, np.ndarray]:
     return {k: np.array(v) for k, v in out.items()}
 
 
+def ejected_share(series) -> float:
+    """The share of E0 that beads which have left the contact network carry at the run's end: no contact (zero
+    contact energy) and moved by more than their radius."""
+    p = series.prepared
+    moved = np.hypot(series.ux[-1], series.uy[-1]) > p.radius
+    free = series.potential_energy[-1] == 0.0
+    return float(series.kinetic_energy[-1][moved & free].sum() / series.balance_energy[0])
+
+
 def compare_ensembles(lammps, reference, after: float, width: float):
     """Rows (statistic, means, spreads, largest |z| over windows) and the windows."""
     end = min(s.tau[-1] for s in lammps + reference)
@@ -255,15 +265,17 @@ def figure(name, lammps, reference, after, spans, tau_p, apart_l, tau_r, apart_r
                             values.mean(axis=0) + values.std(axis=0, ddof=1), color=color, alpha=0.12)
     ax.set_xlabel("tau (window centres)")
     ax.set_ylabel("energy of the group / E0 (window mean; band: +- 1 sd)")
-    ax.set_title("their statistics agree within their spread")
+    ax.set_title("their window statistics: mean and spread of each ensemble")
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def part_two(work: Path, dts: dict, tau_end: float, members: int, quick: bool) -> list[str]:
-    out = []
+def part_two(work: Path, dts: dict, tau_end: float, members: int, quick: bool) -> tuple[list[str], list]:
+    """The report's part two, and (scene, level, the largest two-sample difference of the statistics the check
+    reports, in standard errors) per ensemble compared."""
+    out, summary = [], []
     for (level, size), name in ((lv, n) for lv in LEVELS.items()
                                 for n in ("paper-homogeneous", "paper-heterogeneous", "hexagonal-5x20")):
         scene = scene_classes()[name][1]
@@ -285,8 +297,12 @@ def part_two(work: Path, dts: dict, tau_end: float, members: int, quick: bool) -
         stem = f"long_runs_{name}-{'rounding' if size < 1e-10 else 'tol'}{'-quick' if quick else ''}.png"
         if spans:
             figure(name, lammps, reference, after, spans, tau_l, apart_l, tau_r, apart_r, FIGURES / stem)
+        eject_l, eject_r = [ejected_share(s) for s in lammps], [ejected_share(s) for s in reference]
         out += [f"### {name}: {members} members {size:g} apart (relative impact speed: {level}), to tau {tau_end:g} "
                 f"at dt {dts[name]:.4g}", "",
+                f"At the run's end, beads that have left the contact network carry {np.mean(eject_l):.3f} +- "
+                f"{np.std(eject_l, ddof=1):.2g} of E0 (LAMMPS members) and {np.mean(eject_r):.3f} +- "
+                f"{np.std(eject_r, ddof=1):.2g} (reference members).", "",
                 f"The members part by tol on a chain bead at tau {part_l:.4g} (LAMMPS) and {part_r:.4g} "
                 f"(reference), and by {APART_V0:g} V0 (independent samples) at tau {apart:.4g}; the run's horizon, "
                 f"from its own two solutions started tol / 1e3 apart, is tau {after:.4g}. Windows of {width:.3g} tau "
@@ -299,11 +315,12 @@ def part_two(work: Path, dts: dict, tau_end: float, members: int, quick: bool) -
                 "| statistic | checked | LAMMPS mean | reference mean | LAMMPS spread (sd, pooled) | reference spread | "
                 "spread / mean | largest two-sample difference (standard errors) | windows above 3 |",
                 "|---|---|---|---|---|---|---|---|---|"]
+        summary.append((name, level, max((r[7] for r in rows if r[1]), default=math.nan)))
         for name_, used, ma, mb, sa, sb, scale, z, above, n in rows:
             out.append(f"| {name_} | {'yes' if used else 'no'} | {ma:.4g} | {mb:.4g} | {sa:.2g} | {sb:.2g} | "
                        f"{sa / scale if scale > 0 else math.nan:.2g} | {z:.2f} | {above} of {n} |")
         out += ["", f"![{name}](figures/{stem})", ""]
-    return out
+    return out, summary
 
 
 def main() -> int:
@@ -319,7 +336,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="long-runs-") as tmp:
         work = Path(tmp)
         rows, dts = part_one(work, tau_ends, 1 if args.quick else args.repeat)
-        ensembles = part_two(work, dts, max(tau_ends), members, args.quick)
+        ensembles, differences = part_two(work, dts, max(tau_ends), members, args.quick)
     presets = [r for r in rows if math.isfinite(r["plain_s"]) and r["tau_end"] >= 2000]
     ratios = [r["default_s"] / r["plain_s"] for r in presets]
     inside = [r for r in rows if math.isfinite(r["truth_dv"])]
@@ -330,9 +347,9 @@ def main() -> int:
             "that shrinks exponentially with the run, and past the time where differences of rounding size reach "
             "tol no integrator meets it. A run is therefore bounded pointwise up to its *horizon* (granlmp/studies/"
             "accuracy/horizon.py: two reference solutions started tol / 1e3 apart part by tol there) and held past "
-            "it to its energy balance and to its statistics against an ensemble of such solutions (granlmp/studies/"
-            "accuracy/check.py). Part 1 is the default `granlmp run` on each scene class; part 2 the ensembles that "
-            "show which statistics are predictable.", "",
+            "it to its energy balance; its statistics there are set beside an ensemble of such solutions and "
+            "reported (granlmp/studies/accuracy/check.py). Part 1 is the default `granlmp run` on each scene class; "
+            "part 2 the ensembles that show whether those statistics are predictable.", "",
             "## Part 1: the default run", "",
             *table_one(rows), "",
             f"**Cost.** On the presets to tau 2000 and longer the default run took {min(ratios):.2f}x to "
@@ -353,10 +370,18 @@ def main() -> int:
             "Members: the scene with its impact speed times 1 + k d, k = 1 ..., d = 1e-15 (the rounding level) and "
             "1e-6 (a thousandth of tol, as the check's own members), in LAMMPS (each a default "
             "`granlmp run`, with its check) and in the reference (RK4 at the same dt). *spread / mean*: the pooled "
-            "spread over the mean's size: the statistics the check uses have a spread of a few percent; a window's "
-            "peak transmitted force and its impulse spread by tens of percent once the chains have left the wall, "
-            "and are not checked. *largest two-sample difference*: over the windows, |mean_LAMMPS - mean_reference| "
-            "over the standard error of that difference.", "",
+            "spread over the mean's size. *largest two-sample difference*: over the windows, |mean_LAMMPS - "
+            "mean_reference| over the standard error of that difference.", "",
+            *([f"**What it shows.** The statistics the run's check reports differ between the LAMMPS and the "
+               f"reference ensembles by up to {max(d for _, _, d in differences):.3g} standard errors ("
+               + ", ".join(f"{n} at {lv}: {d:.3g}" for n, lv, d in differences) + "): the ensembles do not "
+               f"agree within their spreads, though every member is accurate up to its horizon. The channels are "
+               f"open on the struck side, and the beads they eject carry most of E0 away (the first line of each "
+               f"section), so a late energy share is the sum of a few ejections; members started close together, "
+               f"in one way, share them, and their spread is not the spread of the statistic. The run's check "
+               f"therefore reports these statistics beside its ensemble and does not judge them (granlmp/studies/"
+               f"accuracy/check.py); what it judges past the horizon is the energy balance.", ""]
+              if differences else []),
             *ensembles]
     path = HERE / f"long_runs{'-quick' if args.quick else ''}.md"
     path.write_text("\n".join(text) + "\n", encoding="utf-8")

@@ -98,10 +98,6 @@ def _advice(plan) -> str:
     if check.drift > check.tol:
         parts.append(f"its energy balance drifted by {check.drift:.2g} of E0, above tol {check.tol:g}: a smaller "
                      f"timestep conserves it better")
-    if check.ensemble is not None and not check.ensemble.passed:
-        parts.append(f"past its horizon its statistics lie outside the spread of the reference's solutions "
-                     f"({check.ensemble.worst and check.ensemble.worst.name}); a smaller timestep, or the scene "
-                     f"(a contact outside the network of t = 0 is not in the reference), can explain it")
     return "; ".join(parts)
 
 

@@ -382,12 +382,18 @@ def model_horizon_tau(scene) -> float:
     return HORIZON_T_REF[kind] * reference_contact_time_tau(p) if kind in HORIZON_T_REF else math.inf
 
 
+def model_span_tau(scene, tau_end: float) -> float:
+    """The stretch (tau) the model bounds: the run's ``tau_end`` or its class's horizon, whichever comes first
+    (past the horizon no dt bounds a run pointwise: :func:`model_horizon_tau`)."""
+    return min(tau_end, model_horizon_tau(scene))
+
+
 def predicted_error(scene, dt_tau: float, tau_end: float) -> float:
     """The model's heavy-bead velocity error max |dv| / V0 of LAMMPS at ``dt_tau`` up to ``tau_end`` or the
-    horizon, whichever comes first (both tau; :func:`model_horizon_tau`)."""
+    horizon, whichever comes first (both tau; :func:`model_span_tau`)."""
     scene = as_prepared(scene)
     tc = heavy_contact_time_tau(scene)
-    span = min(tau_end, model_horizon_tau(scene))
+    span = model_span_tau(scene, tau_end)
     return error_constant(scene_class(scene), span / reference_contact_time_tau(scene)) * (dt_tau / tc) ** 2
 
 
@@ -416,12 +422,12 @@ def dt_for_tolerance(scene, tol: float, tau_end: float, *, check_floor: bool = T
         raise SettingsError(f"run setting tau_end must be a finite number > 0, got {tau_end!r}")
     scene = as_prepared(scene)
     if check_floor:
-        check_reachable(scene, tol, min(tau_end, model_horizon_tau(scene)))
+        check_reachable(scene, tol, model_span_tau(scene, tau_end))
     tc = heavy_contact_time_tau(scene)
     if not math.isfinite(tc):
         raise SettingsError("nothing touches at t = 0 in this scene, so no contact time sets a timestep for a "
                             "tolerance; give dt_tau")
-    span = min(tau_end, model_horizon_tau(scene))
+    span = model_span_tau(scene, tau_end)
     c = error_constant(scene_class(scene), span / reference_contact_time_tau(scene))
     return tc * math.sqrt(tol / (SAFETY_FACTOR * c))
 

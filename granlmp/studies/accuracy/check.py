@@ -6,16 +6,19 @@
     over the whole run                    the energy balance, max |(E + dissipated) / E0 - 1| at most tol
                                           (not for LAMMPS's damped runs, whose dissipated energy is summed
                                           over the frames afterwards)
-    past the horizon                      over windows of WINDOW_T_REF contact times: the kinetic energy and
+    past the horizon, reported            over windows of WINDOW_T_REF contact times: the kinetic energy and
                                           each chain's, each coupling row's and a striker's energy as shares
                                           of E0 (and the dissipated share), and the peak transmitted force and
                                           its time where they come there, against ENSEMBLE_MEMBERS reference
-                                          solutions: within 4 of their standard deviations (the ensemble's
-                                          spread), or within 2 tol of E0 where they have barely parted
-                                          (granlmp/analysis/observed.py)
+                                          solutions: how far the run lies from them, in their spread
+                                          (granlmp/analysis/observed.py); not part of whether it passed
 
-Why these past the horizon: validation/long_runs.md measures each one's spread over ensembles of perturbed
-runs, in LAMMPS and in the reference, and keeps those that agree between the two within that spread.
+Why the statistics past the horizon are reported and not judged: validation/long_runs.md measures them over
+ensembles of perturbed runs, in LAMMPS and in the reference, and finds that on the open channels (no left
+wall) they are not predictable at these times. By tau 2000 beads ejected from the struck end carry more than
+90 % of E0 away, so a late energy share sums a few ejections, whose outcome the perturbation decides and which
+members started close together share: ensembles started in different ways differ by many of their own
+spreads, and the run's own check would warn on runs as accurate as any.
 """
 
 from __future__ import annotations
@@ -50,8 +53,9 @@ class Check:
 
     @property
     def passed(self) -> bool:
-        return (self.pointwise_passed and not self.drift > self.tol
-                and (self.ensemble is None or self.ensemble.passed))
+        """Pointwise within tol up to the horizon, and the energy balance within tol (the statistics past the
+        horizon are reported, not judged: module docstring)."""
+        return self.pointwise_passed and not self.drift > self.tol
 
     def attrs(self) -> dict:
         """The root attributes of series.h5 (names begin with ``check_``, and the horizon's ``horizon_``)."""
@@ -94,8 +98,9 @@ class Check:
             if worst is None:
                 out.append(f"past the horizon: no whole window before the run's end to compare")
             else:
-                verdict = "within their spread" if e.passed else "OUTSIDE their spread"
-                out.append(f"past the horizon, against {e.members} reference solutions started apart: "
+                verdict = "within their spread" if e.passed else "not all within their spread"
+                out.append(f"past the horizon, reported, not judged (late statistics depend on ejected beads: "
+                           f"validation/long_runs.md): against {e.members} reference solutions started apart, "
                            f"{len(e.agreements)} window statistics (energy shares of E0, kinetic energy"
                            f"{', the late peak force' if any(a.name == 'peak force' for a in e.agreements) else ''})"
                            f" {verdict} (the farthest: {_agreement_text(worst)})")

@@ -258,14 +258,14 @@ def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bo
     written) measures dt only if that is estimated to take at most that long, and checks nothing. ``log`` is
     told what takes long.
     """
-    from ...physics.timestep import check_reachable, model_horizon_tau, settings_for_tolerance
+    from ...physics.timestep import check_reachable, model_span_tau, settings_for_tolerance
 
     if not check and force_check:
         raise SettingsError("check=False and force_check=True ask for opposite things: give one of them")
     explicit = tol is not None
     tol = check_tol(DEFAULT_TOL if tol is None else tol)
     if explicit:   # LAMMPS's own rounding floor, which trials cannot see, up to where the bound applies
-        check_reachable(p, tol, min(settings.tau_end, model_horizon_tau(p)))
+        check_reachable(p, tol, model_span_tau(p, settings.tau_end))
     grid = settings if dt_given else frame_grid(settings)
     if dt_given:
         plan = RunPlan(p, grid, settings, "given", "given", tol, log=log)
