@@ -20,7 +20,7 @@ windows agree within their spread is measured: per statistic, the two ensembles'
 largest two-sample difference over the windows in its standard errors; beside the statistics the run's
 check reports, two it does not (a window's largest transmitted force, and the transmitted impulse); how many
 of the LAMMPS members the run's own check passed; and the share of E0 that beads which have left the contact
-network (no contact at the run's end, moved by more than their radius) carry away by the end.
+network (moved by more than a hundredth of their radius, alone or in a cluster) hold at the end.
 
 Every number in the report is computed here.
 """
@@ -206,13 +206,19 @@ def extra_statistics(obs, spans) -> dict[str, np.ndarray]:
     return {k: np.array(v) for k, v in out.items()}
 
 
+#: A bead that has moved by more than this share of its radius from where it sat at t = 0 has left the contact
+#: network, alone or in a cluster of ejected beads (the network's overlaps are micrometres; a hundredth of the
+#: paper's radius is 125 micrometres).
+EJECTED_RADIUS_SHARE = 0.01
+
+
 def ejected_share(series) -> float:
-    """The share of E0 that beads which have left the contact network carry at the run's end: no contact (zero
-    contact energy) and moved by more than their radius."""
+    """The share of E0 that the beads which have left the contact network (EJECTED_RADIUS_SHARE) hold at the
+    run's end, kinetic and contact energy."""
     p = series.prepared
-    moved = np.hypot(series.ux[-1], series.uy[-1]) > p.radius
-    free = series.potential_energy[-1] == 0.0
-    return float(series.kinetic_energy[-1][moved & free].sum() / series.balance_energy[0])
+    moved = np.hypot(series.ux[-1], series.uy[-1]) > EJECTED_RADIUS_SHARE * p.radius
+    energy = series.kinetic_energy[-1] + series.potential_energy[-1]
+    return float(energy[moved].sum() / series.balance_energy[0])
 
 
 def compare_ensembles(lammps, reference, after: float, width: float):
@@ -236,7 +242,7 @@ def compare_ensembles(lammps, reference, after: float, width: float):
     return rows, spans
 
 
-def figure(name, lammps, reference, after, spans, tau_p, apart_l, tau_r, apart_r, path: Path) -> None:
+def figure(name, size, lammps, reference, after, spans, tau_p, apart_l, tau_r, apart_r, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -251,7 +257,7 @@ def figure(name, lammps, reference, after, spans, tau_p, apart_l, tau_r, apart_r
     ax.axvline(after, color="k", lw=0.8, ls="--", label=f"the run's horizon, tau {after:.4g}")
     ax.set_xlabel("tau")
     ax.set_ylabel("max |dv| / V0 between members, chain beads")
-    ax.set_title(f"{name}: members started a few ulps apart part")
+    ax.set_title(f"{name}: members started {size:g} apart part")
     ax.legend(fontsize=8)
     ax = axes[1]
     mid = [0.5 * (lo + hi) for lo, hi in spans]
@@ -296,7 +302,7 @@ def part_two(work: Path, dts: dict, tau_end: float, members: int, quick: bool) -
         passed = sum(bool(s.attrs["check_passed"]) for s in lammps)
         stem = f"long_runs_{name}-{'rounding' if size < 1e-10 else 'tol'}{'-quick' if quick else ''}.png"
         if spans:
-            figure(name, lammps, reference, after, spans, tau_l, apart_l, tau_r, apart_r, FIGURES / stem)
+            figure(name, size, lammps, reference, after, spans, tau_l, apart_l, tau_r, apart_r, FIGURES / stem)
         eject_l, eject_r = [ejected_share(s) for s in lammps], [ejected_share(s) for s in reference]
         out += [f"### {name}: {members} members {size:g} apart (relative impact speed: {level}), to tau {tau_end:g} "
                 f"at dt {dts[name]:.4g}", "",

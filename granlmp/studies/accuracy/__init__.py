@@ -7,12 +7,12 @@ against an accurate solution at a dt *is* LAMMPS's error there, at about a sixth
 (validation/bench_kernels.md). The modules:
 
     horizon.py    the predictability horizon: the first time two reference solutions started tol / 1e3 apart
-                  differ by tol on a chain bead; the ensemble of such solutions the statistics past it use
+                  differ by tol on a chain bead; the ensemble of such solutions the statistics past it are set beside
     reference.py  the RK4 reference up to the horizon (Richardson's estimate a tenth of tol), and the dt
                   velocity Verlet's trial runs against it choose (the error in [tol / 1.5, tol])
     check.py      a run held to tol: pointwise up to its horizon (chain beads, peak force, arrival), its energy
-                  balance over the whole run, and past the horizon its window statistics (energy shares of
-                  E0, kinetic energy, a late peak force) within the ensemble's spread
+                  balance over the whole run; past the horizon its window statistics (energy shares of E0,
+                  kinetic energy, a late peak force) reported beside the ensemble's, not judged
     plan.py       where dt comes from (given; measured first; the error model's, checked beside the run and run
                   again at the measured dt if it missed), and what the reference side may cost
     observe.py    the reference's solutions observed a stretch of frames at a time, several at once

@@ -15,10 +15,11 @@
 
 Why the statistics past the horizon are reported and not judged: validation/long_runs.md measures them over
 ensembles of perturbed runs, in LAMMPS and in the reference, and finds that on the open channels (no left
-wall) they are not predictable at these times. By tau 2000 beads ejected from the struck end carry more than
-90 % of E0 away, so a late energy share sums a few ejections, whose outcome the perturbation decides and which
-members started close together share: ensembles started in different ways differ by many of their own
-spreads, and the run's own check would warn on runs as accurate as any.
+wall) they are not predictable at these times. The beads ejected from the struck end hold nearly all of E0 by
+the end of a long run (that report gives the share), so a late energy share sums a few ejections, whose
+outcome the perturbation decides and which members started close together share: ensembles started in
+different ways differ by many of their own spreads, and the run's own check would warn on runs as accurate
+as any.
 """
 
 from __future__ import annotations

@@ -14,9 +14,10 @@ HORIZON_GAIN = 1e3 is the amplification the horizon allows: a bound of tol up to
 right to a thousandth of tol in the dynamics' most sensitive directions, which a timestep of the order of a
 short run's still buys (each further e-fold of the horizon would cost a factor sqrt(e) = 1.65 in dt:
 validation/long_runs.md measures the cost); LAMMPS's own rounding (about 1e-10 V0 at t = 0 on the paper's
-scenes, validation/default_dt.md) is far below tol / 1e3 for every tolerance LAMMPS can reach. Past the horizon a run is held to what stays predictable: its energy balance, and the energy shares,
-kinetic energy and late peak force of an ensemble of such solutions (validation/long_runs.md justifies the
-choice).
+scenes, validation/default_dt.md) is far below tol / 1e3 for every tolerance LAMMPS can reach. Past the horizon a run is held to what stays
+predictable, its energy balance; its energy shares, kinetic energy and late peak force are reported beside
+an ensemble of such solutions (granlmp/studies/accuracy/check.py says why they are not judged, from
+validation/long_runs.md).
 
 The two solutions are velocity Verlet at the run's dt (LAMMPS's integrator): the growth of differences is the
 dynamics', whichever accurate integrator follows it. They are also the first two members of the ensemble the
@@ -34,7 +35,7 @@ from .observe import Solution, stretch_frames, together
 
 #: The amplification of differences that the horizon allows (module docstring).
 HORIZON_GAIN = 1e3
-#: Members of the ensemble a run's statistics past its horizon are checked against (the first two measure
+#: Members of the ensemble a run's statistics past its horizon are reported beside (the first two measure
 #: the horizon).
 ENSEMBLE_MEMBERS = 4
 
