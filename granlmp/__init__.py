@@ -36,7 +36,7 @@ from .lazy import exports
 # LAMMPS worker process (granlmp/engines/lammps/worker.py) stays free of it too.
 _LAZY = {
     **dict.fromkeys(["PRESETS", "BeadKind", "ChannelLayout", "Damping", "Excitation", "HexagonalLayout", "Intruder",
-                     "ListedLayout", "Material", "Precompression", "RunSettings", "Scene", "Segment", "Striker", "Struck", "bead_list",
+                     "ListedLayout", "Material", "Precompression", "RunSettings", "Scene", "Segment", "Sensor", "Striker", "Struck", "bead_list",
                      "chain_1d", "channel", "hexagonal_strip", "load", "paper_heterogeneous", "paper_homogeneous",
                      "preset", "two_chain", "with_striker"], "model"),
     **dict.fromkeys(["PreparedScene", "prepare", "HERTZ"], "physics"),

@@ -56,7 +56,7 @@ def assert_image(saved, path, fmt="png"):
 @pytest.mark.parametrize("si", [False, True])
 def test_every_standard_figure(runs, tmp_path, key, si, saved_figures):
     paths = plots.plot_series(runs[key], tmp_path, si=si)
-    expected = set(plots.STANDARD_FIGURES)
+    expected = set(plots.STANDARD_FIGURES) - {"sensors"}   # the presets have no sensors (test_contact_forces.py)
     if key == "one":
         expected -= {"equipartition", "spacetime-vy", "energy-share"}
     assert {p.stem for p in paths} == expected

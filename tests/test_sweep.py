@@ -524,3 +524,36 @@ def test_a_kept_pool_is_reused_and_started_again_when_more_points_want_more_work
     workers.close()
     assert workers.pool(2) is not two
     workers.close()
+
+
+def test_a_sweep_tables_each_sensor_and_its_peak_scales_as_hertz_says(tmp_path, lammps_module):
+    # A free 12-bead chain with a sensor on bead 6, struck at V0 and 2 V0: Hertz chains are self-similar in the
+    # impact speed (forces go as V0^(6/5), times as V0^(-1/5); Nesterenko, Dynamics of Heterogeneous
+    # Materials, ch. 1), so the sensor's peak doubles V0 into 2^(6/5) of itself. Measured: 2.2974, the
+    # sensor's peak 0.70 of its contacts' (the wave passes bead 6 at tau 42 and 37: tau_end 60 sees both)
+    import h5py
+
+    from granlmp import Sensor, chain_1d
+
+    base = chain_1d(12, walls=()).with_changes(sensors=(Sensor(1, 6, "mid"),))   # no wall: no reflection
+    (tmp_path / "base.toml").write_text(base.to_toml(), encoding="utf-8")
+    sweep = sw.load_sweep(_write(tmp_path, """
+base = "base.toml"
+[run]
+tau_end = 60
+dt_tau = 0.005
+frame_every_tau = 0.05
+[[grid]]
+"v0_bar" = [1e-4, 2e-4]
+"""))
+    out = tmp_path / "out"
+    report = sw.run_sweep(sweep, out, jobs=1, progress=False, log=lambda m: None)
+    assert len(report.done) == 2 and not report.failed
+    rows = sorted(csv.DictReader(open(out / sw.SUMMARY_CSV)), key=lambda r: float(r["excitation.v0_bar"]))
+    slow, fast = (float(r["sensor.mid.peak_force_n"]) for r in rows)
+    assert fast / slow == pytest.approx(2 ** 1.2, rel=2e-3)   # frames at fixed tau sample the two peaks differently
+    with h5py.File(out / sw.SUMMARY_H5) as f:
+        d = f["points"]["sensor.mid.peak_force_n"]
+        assert d.attrs["units"] == "N" and "sensor mid" in d.attrs["description"]
+    path = sw.plot_sweep(out, "sensor.mid.peak_force_n", "v0_bar")
+    assert path.is_file()

@@ -4,6 +4,7 @@
     summary     Summary: all of them in one record (granlmp summary)
     comparison  Comparison: one series against another (DEM against reference, two timesteps)
     observed    what a run's check compares: pointwise up to a time, over windows past it, against an ensemble
+    sensors     what the scene's sensor beads read: the mean of a bead's two contact forces along its chain
 
 It reads series; it draws nothing and writes nothing.
 """
@@ -24,6 +25,7 @@ _LAZY = {
                      "pulse_arrived_within", "impact_force_scale", "refined_peak",
                      "struck_chain", "transverse_reach"], "quantities"),
     **dict.fromkeys(["Summary", "summarize"], "summary"),
+    **dict.fromkeys(["sensor_forces", "sensor_peaks"], "sensors"),
     **dict.fromkeys(["Observed", "observed_from_series", "pointwise", "window_statistics", "against_ensemble"],
                     "observed"),
 }

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass
 
 from . import EQUIPARTITION_RTOL
 from . import quantities as q
+from .sensors import sensor_peaks
 
 
 @dataclass(frozen=True)
@@ -39,12 +40,21 @@ class Summary:
     # beyond the run; nan: not measured) and the tolerance it is of
     horizon_tau: float = math.nan
     horizon_tol: float = math.nan
+    # the scene's sensors (granlmp/model/sensors.py): (name, chain, index, peak force N, its tau) each
+    sensors: tuple = ()
 
     def as_dict(self) -> dict:
         """The fields; quantities that do not apply to the scene (nan) are None, so the dict is valid JSON
-        (``horizon_measured`` tells a horizon beyond the run, None too, from one not measured)."""
-        out = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
+        (``horizon_measured`` tells a horizon beyond the run, None too, from one not measured); ``sensors`` as
+        {name: {chain, index, peak_force_n, peak_force_tau}}."""
+        def finite(v):
+            return None if isinstance(v, float) and not math.isfinite(v) else v
+
+        out = {k: finite(v) for k, v in asdict(self).items() if k != "sensors"}
         out["horizon_measured"] = not math.isnan(self.horizon_tau)
+        out["sensors"] = {name: {"chain": chain, "index": index, "peak_force_n": finite(force),
+                                 "peak_force_tau": finite(when)}
+                          for name, chain, index, force, when in self.sensors}
         return out
 
     def text(self) -> str:
@@ -92,6 +102,8 @@ class Summary:
         else:
             rows.append(("predictability horizon", f"tau {self.horizon_tau:.4g} at tol {self.horizon_tol:g}: bead by "
                                                    f"bead up to it, statistics past it"))
+        for name, chain, index, force, when in self.sensors:
+            rows.append((f"sensor {name} (chain {chain} bead {index})", f"peak {force:.4g} N at tau = {when:.4g}"))
         if math.isfinite(self.dissipated_fraction):
             rows += [("dissipated by the end", f"{self.dissipated_fraction:.1%} of E0"),
                      ("energy balance max |(E + dissipated)/E0 - 1|", f"{self.energy_drift:.2e}")]
@@ -120,6 +132,8 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
     # S waves run between chains: a single chain has none, and no ratio
     far = reach[-5:].mean() if other is not None else math.nan
     coupling = q.coupling_groups(series)
+    peaks = sensor_peaks(series)
+    sensors = tuple((s.name, s.chain, s.index, *peaks[s.name]) for s in series.scene.sensors)
     return Summary(
         scene=series.scene.name, engine=series.engine, peak_force_n=force, peak_force_tau=when,
         equipartition_bead=q.equipartition_bead(series, rtol), equipartition_rtol=rtol,
@@ -135,4 +149,4 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
         n_chains=len(series.scene.layout.chain_numbers()), has_right_wall="right" in series.scene.walls,
         pulse_arrived=arrived, has_coupling=bool(series.prepared.is_coupling.any()),
         tau_end=float(series.tau[-1]), horizon_tau=float(series.attrs.get("horizon_tau", math.nan)),
-        horizon_tol=float(series.attrs.get("horizon_tol", math.nan)))
+        horizon_tol=float(series.attrs.get("horizon_tol", math.nan)), sensors=sensors)

@@ -1,4 +1,4 @@
-"""From the motion of every bead to a series: energies, wall forces in compression, the transmitted force.
+"""From the motion of every bead to a series: energies, pair and wall forces in compression, the transmitted force.
 
 What every engine ends in (so it sits above io's Series and physics' energies). Whatever engine moved the beads, :func:`series_from_motion` derives the rest the same way: kinetic
 energies from the velocities, contact energies from the float64 displacements and the network of t = 0
@@ -16,6 +16,7 @@ import numpy as np
 from ..machine import usable_cores
 from ..physics.damping import dissipated_energy_from_frames, dissipated_power
 from ..physics.energies import MotionEnergies
+from ..physics.forces import pair_forces
 from ..physics.guards import INTEGRATED_WITH_MOTION
 
 
@@ -53,6 +54,8 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
         energies = MotionEnergies(prepared, len(time_s))
     energies.extend(ux, uy, len(time_s), threads=usable_cores())
     pair_energy, wall_energy, potential, closing_max = energies.result()
+    elastic = energies.pair_force[:len(time_s)] if energies.pair_force is not None else None
+    pair_force = pair_forces(prepared, ux, uy, vx, vy, elastic)
     kinetic = 0.5 * prepared.mass * (vx**2 + vy**2)
     # Energies cover the network of t = 0; say so if a pair outside it came into contact.
     attrs = dict(attrs or {})
@@ -81,4 +84,5 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
                   time_s=np.asarray(time_s, dtype=float), vx=vx, vy=vy, ux=ux, uy=uy,
                   wall_force=dict(wall_force), kinetic_energy=kinetic, potential_energy=potential,
                   pair_energy=pair_energy, wall_energy=wall_energy, transmitted_force=transmitted, attrs=attrs,
-                  dissipated_energy=None if dissipated_energy is None else np.asarray(dissipated_energy, dtype=float))
+                  dissipated_energy=None if dissipated_energy is None else np.asarray(dissipated_energy, dtype=float),
+                  pair_force=pair_force)

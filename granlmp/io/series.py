@@ -1,7 +1,8 @@
 """The series of a run (LAMMPS or reference solver) and its HDF5 file, ``series.h5``.
 
-A :class:`Series` holds, on one time grid, the velocities and displacements of every bead, each wall's
-normal force on every bead, the transmitted force, and the kinetic and contact potential energies, with
+A :class:`Series` holds, on one time grid, the velocities and displacements of every bead, the normal force
+of every network pair and each wall's on every bead, the transmitted force, and the kinetic and contact
+potential energies, with
 the prepared scene they belong to. Engines build one with
 :func:`granlmp.engines.motion.series_from_motion`; :meth:`Series.from_h5` reads one back. Whatever engine
 produced the motion, the file has one schema (SPEC sec. 4), SI units, a ``units`` attribute on every
@@ -10,17 +11,19 @@ dataset:
     /beads/{chain, index, role, kind, radius, mass, x0, y0}
     /contacts/{pair_i, pair_j, pair_k, wall_bead, wall_index, wall_k}   (0-based bead numbers)
     /series/{time, tau, vx, vy, ux, uy, kinetic_energy, potential_energy,
-             pair_energy, wall_energy, total_energy, transmitted_force}
+             pair_energy, wall_energy, total_energy, transmitted_force, pair_force}
     /series/dissipated_energy                                  (only where contacts are damped)
     /series/wall_force/<wall>
-    /bead, /pair, /wall_contact                                (0-based numbers: dimension scales)
+    /sensors/{name, chain, index, bead}, /series/sensor_force       (only where the scene has sensors)
+    /bead, /pair, /wall_contact, /sensor                       (0-based numbers: dimension scales)
     root attributes: engine, dt, v0, zeta, scene (TOML), tau_end, frame_stride, ...
 
 Every dataset's axes are attached to HDF5 dimension scales (tau, bead, pair, wall_contact), so that
 ``xarray.open_dataset(path, engine="h5netcdf", group="series")`` has named dimensions and a tau coordinate.
 
-Schema 2 added /beads/role, /beads/kind and /series/dissipated_energy; files of schema 1 read as they are
-(the roles and kinds come from the scene, which every file holds).
+Schema 2 added /beads/role, /beads/kind and /series/dissipated_energy, schema 3 /series/pair_force; older
+files read as they are (the roles and kinds come from the scene, which every file holds, and the pair forces
+are computed from the motion as a run computes them).
 
 Writes are atomic (:mod:`granlmp.io.atomic`).
 """
@@ -38,7 +41,7 @@ from ..errors import GranlmpError
 from ..model import units
 from .atomic import atomic_path
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 #: Units of every dataset, by its path in series.h5.
 UNITS = {
@@ -51,6 +54,8 @@ UNITS = {
     "series/ux": "m", "series/uy": "m", "series/kinetic_energy": "J", "series/potential_energy": "J",
     "series/pair_energy": "J", "series/wall_energy": "J", "series/total_energy": "J",
     "series/transmitted_force": "N", "series/wall_force": "N", "series/dissipated_energy": "J",
+    "series/pair_force": "N", "series/sensor_force": "N", "sensors/name": "1", "sensors/chain": "1",
+    "sensors/index": "1", "sensors/bead": "1",
 }
 
 DESCRIPTIONS = {
@@ -78,6 +83,13 @@ DESCRIPTIONS = {
     "series/dissipated_energy": "energy the contacts' damping took since t = 0 (total_energy + dissipated_energy "
                                 "is the impact's energy, to the integration's accuracy)",
     "series/wall_force": "normal force of that wall on each bead, positive in compression",
+    "series/pair_force": "normal force of each network pair (contacts/pair_i, pair_j), positive in compression: "
+                         "Hertz k delta^1.5 of its overlap plus, where the contact is damped, the damping force "
+                         "gamma d(delta)/dt; precompressed: the whole force, the static one included",
+    "series/sensor_force": "force each sensor bead reads (/sensors): the mean of the normal forces of its two "
+                           "contacts along its chain (series/pair_force), positive in compression",
+    "sensors/bead": "0-based position in /beads of the sensor bead",
+    "sensors/index": "1-based position of the sensor bead along its chain",
 }
 #: Root attributes that the file's own fields hold; the others come back in ``Series.attrs``.
 _RESERVED = {"schema_version", "engine", "dt", "v0", "v0_bar", "zeta", "r1", "scene", "scene_name",
@@ -113,6 +125,8 @@ class Series:
     timings: dict[str, float] = field(default_factory=dict, repr=False)
     #: Energy the damping took since t = 0 (J, per frame), for scenes whose contacts dissipate; else None.
     dissipated_energy: np.ndarray | None = None
+    #: (n_frames, n_pairs) N: the normal force of each network pair (DESCRIPTIONS["series/pair_force"]).
+    pair_force: np.ndarray | None = None
 
     # ----- derived views
     @property
@@ -142,6 +156,13 @@ class Series:
         return self.total_energy + self.dissipated_energy
 
     @property
+    def sensor_force(self) -> np.ndarray:
+        """(n_frames, n_sensors) N: what each of the scene's sensors reads (granlmp/physics/forces.py)."""
+        from ..physics.forces import sensor_forces
+
+        return sensor_forces(self.pair_force, self.prepared.sensor_pairs)
+
+    @property
     def n_frames(self) -> int:
         return len(self.time_s)
 
@@ -150,6 +171,8 @@ class Series:
         """Bytes of the per-frame arrays (what series.h5 holds, but for its few per-bead and contact tables)."""
         arrays = [self.vx, self.vy, self.ux, self.uy, self.pair_energy, self.wall_energy, self.potential_energy,
                   self.kinetic_energy, *self.wall_force.values()]
+        if self.pair_force is not None:
+            arrays.append(self.pair_force)
         return int(sum(np.asarray(a).nbytes for a in arrays))
 
     def bead(self, chain: int, index: int) -> int:
@@ -204,12 +227,21 @@ class Series:
             data["beads/kind"] = np.array([b.kind for b in p.beads], dtype=h5py.string_dtype())
             if self.dissipated_energy is not None:
                 data["series/dissipated_energy"] = self.dissipated_energy
+            if self.pair_force is not None:
+                data["series/pair_force"] = self.pair_force
+            sensors = self.scene.sensors
+            if sensors:
+                data["sensors/name"] = np.array([s.name for s in sensors], dtype=h5py.string_dtype())
+                data["sensors/chain"] = np.array([s.chain for s in sensors], dtype=np.int64)
+                data["sensors/index"] = np.array([s.index for s in sensors], dtype=np.int64)
+                data["sensors/bead"] = np.array([self.bead(s.chain, s.index) for s in sensors], dtype=np.int64)
+                data["series/sensor_force"] = self.sensor_force
             datasets = {name: _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name), compress)
                         for name, array in data.items()}
             for wall, array in self.wall_force.items():
                 name = f"series/wall_force/{wall}"
                 datasets[name] = _dataset(f, name, array, "N", DESCRIPTIONS["series/wall_force"], compress)
-            _dimension_scales(f, datasets, p.n_beads, network.n_pairs, network.n_wall_contacts)
+            _dimension_scales(f, datasets, p.n_beads, network.n_pairs, network.n_wall_contacts, len(sensors))
         self.timings["write_s"] = time.perf_counter() - start
         return path
 
@@ -233,7 +265,7 @@ class Series:
             try:
                 scene = Scene.from_toml(f.attrs["scene"], source=f"{path}:/scene")
                 s = f["series"]
-                return cls(
+                series = cls(
                     prepared=prepare(scene), engine=str(f.attrs["engine"]), dt_s=float(f.attrs["dt"]),
                     frame_stride=int(f.attrs["frame_stride"]), time_s=s["time"][()],
                     vx=s["vx"][()], vy=s["vy"][()], ux=s["ux"][()], uy=s["uy"][()],
@@ -242,22 +274,33 @@ class Series:
                     pair_energy=s["pair_energy"][()], wall_energy=s["wall_energy"][()],
                     transmitted_force=s["transmitted_force"][()],
                     attrs={k: v for k, v in f.attrs.items() if k not in _RESERVED},
-                    dissipated_energy=s["dissipated_energy"][()] if "dissipated_energy" in s else None)
+                    dissipated_energy=s["dissipated_energy"][()] if "dissipated_energy" in s else None,
+                    pair_force=s["pair_force"][()] if "pair_force" in s else None)
             except KeyError as exc:
                 raise GranlmpError(f"{path} is not a granlmp series file (missing {exc})") from None
+        if series.pair_force is None:   # a file of schema 1 or 2: the forces as a run computes them
+            from ..physics.forces import pair_forces
+
+            series.pair_force = pair_forces(series.prepared, series.ux, series.uy, series.vx, series.vy)
+        return series
 
 
 #: The dimensions of series.h5, as HDF5 dimension scales (netCDF's, so that xarray, netCDF tools and h5py
 #: name them): the frames' tau, and the beads', pairs' and wall contacts' numbers (0-based), which sit at the
 #: root so that every group sees them.
-DIMENSIONS = {"tau": "series/tau", "bead": "bead", "pair": "pair", "wall_contact": "wall_contact"}
+DIMENSIONS = {"tau": "series/tau", "bead": "bead", "pair": "pair", "wall_contact": "wall_contact", "sensor": "sensor"}
+#: The (tau, contact) datasets of /series, by the contacts their second axis counts (the others count beads).
+PER_CONTACT = {"pair_energy": "pair", "pair_force": "pair", "wall_energy": "wall_contact", "sensor_force": "sensor"}
 
 
-def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_contacts: int) -> None:
+def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_contacts: int,
+                      n_sensors: int = 0) -> None:
     """Make tau and the root bead, pair and wall-contact numbers dimension scales, and attach them to every
     dataset of ``datasets`` (name -> h5py Dataset) by what its axes count (frames first, then beads, pairs or
     wall contacts). The handles are kept, not looked up by name: h5py's lookups cost more than the attaching."""
     sizes = {"bead": n_beads, "pair": n_pairs, "wall_contact": n_wall_contacts}
+    if n_sensors:
+        sizes["sensor"] = n_sensors
     scales = {}
     for name, size in sizes.items():
         d = f.create_dataset(name, data=np.arange(size, dtype=np.int64))
@@ -276,11 +319,13 @@ def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_cont
             obj.dims[0].attach_scale(scales["bead"])
         elif top == "contacts":
             obj.dims[0].attach_scale(scales["pair" if leaf.startswith("pair_") else "wall_contact"])
+        elif top == "sensors":
+            obj.dims[0].attach_scale(scales["sensor"])
         elif top == "series":
             if obj.ndim >= 1 and obj.shape[0] == n_frames:
                 obj.dims[0].attach_scale(scales["tau"])
             if obj.ndim == 2:
-                obj.dims[1].attach_scale(scales[{"pair_energy": "pair", "wall_energy": "wall_contact"}.get(leaf, "bead")])
+                obj.dims[1].attach_scale(scales[PER_CONTACT.get(leaf, "bead")])
 
 
 #: A series above this many bytes is written compressed unless told otherwise (Series.to_h5). On a big series

@@ -8,6 +8,7 @@ Its modules::
     impact      Excitation (struck beads, velocity vectors), Striker, Struck
     dissipation Damping: the normal damping of a pair of materials (LAMMPS's granular models)
     loading     Precompression: a held force on the chains' first beads
+    sensors     Sensor: a bead read as an embedded force sensor (the mean of its two contact forces)
     scene       Scene (materials, kinds, layout, walls, excitation) and its TOML form
     settings    RunSettings (dt, duration, frame interval in tau)
     presets     the paper's scenes, builders, and SCENE arguments (a preset name or a .toml file)
@@ -23,10 +24,11 @@ from .materials import STEEL, BeadKind, Material
 from .presets import PAPER_R1_M, PAPER_V0_BAR, PRESETS, bead_list, chain_1d, channel, hexagonal_strip, load, \
     paper_heterogeneous, paper_homogeneous, preset, two_chain, with_striker
 from .scene import Excitation, Scene
+from .sensors import Sensor
 from .settings import RunSettings
 from .validate import UnitsWarning
 
-__all__ = ["DAMPING_MODELS", "Damping", "Precompression", "Striker", "Struck", "LAYOUTS", "ROLE_CHAIN", "ROLE_COUPLING", "ROLE_STRIKER", "WALL_NAMES", "Bead",
+__all__ = ["DAMPING_MODELS", "Damping", "Precompression", "Sensor", "Striker", "Struck", "LAYOUTS", "ROLE_CHAIN", "ROLE_COUPLING", "ROLE_STRIKER", "WALL_NAMES", "Bead",
            "ChannelLayout", "HexagonalLayout", "Intruder", "Layout", "ListedBead", "ListedLayout", "Segment", "Wall",
            "coupling_radius", "STEEL", "BeadKind", "Material", "PAPER_R1_M", "PAPER_V0_BAR", "PRESETS", "bead_list",
            "chain_1d", "channel", "hexagonal_strip", "load", "paper_heterogeneous", "paper_homogeneous", "preset",

@@ -26,6 +26,7 @@ from . import validate as v
 from .dissipation import check_materials, damping_from_list
 from .impact import Excitation
 from .loading import Precompression, check_walls
+from .sensors import sensors_from_list
 from .layouts import WALL_NAMES, Bead, Layout, Wall, layout_from_dict
 from .materials import BeadKind, Material
 
@@ -58,6 +59,9 @@ class Scene:
         none: elastic contacts, as in the paper.
     precompression : Precompression or None
         A static force on the chains' first beads, held during the run (:mod:`granlmp.model.loading`).
+    sensors : tuple of Sensor
+        Beads whose force is read as an embedded sensor reads it (:mod:`granlmp.model.sensors`); they change
+        nothing of the run, only what its series reports.
     """
 
     name: str
@@ -69,6 +73,7 @@ class Scene:
     wall_material: str | None = None
     damping: tuple = ()
     precompression: Precompression | None = None
+    sensors: tuple = ()
 
     def __post_init__(self):
         v.name("scene name", self.name, dots=True)
@@ -130,6 +135,9 @@ class Scene:
                                  f"beads)")
         if exc.striker is not None:
             self.kind(exc.striker.kind)
+        # whether each sensor's bead and its neighbours exist and touch is known once the beads are placed
+        # (granlmp/physics/prepared.py): coupling beads and a striker's are sites too
+        object.__setattr__(self, "sensors", sensors_from_list(self.sensors))
 
     # ----- look-ups
     def material(self, name: str) -> Material:
@@ -225,6 +233,11 @@ class Scene:
         except KeyError:
             raise SceneError(f"this scene has no bead {index} in chain {chain}") from None
 
+    @property
+    def sites(self) -> dict[tuple[int, int], int]:
+        """(chain, 1-based index) -> 0-based position in ``beads``, of every bead (read it, do not change it)."""
+        return self._positions
+
     @functools.cached_property
     def _positions(self) -> dict[tuple[int, int], int]:
         return {(b.chain, b.index): n for n, b in enumerate(self.beads)}
@@ -250,6 +263,7 @@ class Scene:
             "kinds": {k.name: {"radius_m": k.radius_m, "material": k.material} for k in self.kinds},
             **({"damping": [d.to_dict() for d in self.damping]} if self.damping else {}),
             **({"precompression": self.precompression.to_dict()} if self.precompression else {}),
+            **({"sensors": [s.to_dict() for s in self.sensors]} if self.sensors else {}),
         }
 
     def to_toml(self, settings=None) -> str:
@@ -265,7 +279,7 @@ class Scene:
     def from_dict(cls, data: Mapping[str, Any]) -> "Scene":
         """Build a scene from plain data (parsed TOML); unknown or missing keys are errors."""
         v.keys("scene file", data, required={"name", "layout", "excitation", "materials", "kinds"},
-               optional={"walls", "run", "damping", "precompression"})
+               optional={"walls", "run", "damping", "precompression", "sensors"})
         layout = layout_from_dict(data["layout"])
         walls = v.table("walls", data.get("walls", {}))
         v.keys("[walls]", walls, required=set(), optional={"names", "material"})
@@ -287,7 +301,7 @@ class Scene:
                    excitation=Excitation.from_dict(exc), walls=tuple(wall_names), wall_material=walls.get("material"),
                    damping=damping_from_list(data.get("damping", [])),
                    precompression=Precompression.from_dict(data["precompression"]) if "precompression" in data
-                   else None)
+                   else None, sensors=sensors_from_list(data.get("sensors", [])))
 
     @classmethod
     def from_toml(cls, text: str, source: str = "scene") -> "Scene":

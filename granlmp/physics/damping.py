@@ -130,6 +130,18 @@ def dissipated_power(prepared, ux, uy, vx, vy) -> np.ndarray:
     if damping is None:
         return np.zeros(n_frames)
     net = prepared.network
+    delta, rate = pair_overlap_rates(prepared, ux, uy, vx, vy)
+    power = (damping.pair_force(delta, rate) * rate).sum(axis=1)
+    b, normal = net.wall_bead, net.wall_normal
+    wall_delta = -net.wall_gap_m - (ux[:, b] * normal[:, 0] + uy[:, b] * normal[:, 1])
+    wall_rate = -(vx[:, b] * normal[:, 0] + vy[:, b] * normal[:, 1])
+    return power + (damping.wall_force(wall_delta, wall_rate) * wall_rate).sum(axis=1)
+
+
+def pair_overlap_rates(prepared, ux, uy, vx, vy):
+    """(delta, d delta / dt) of every network pair in each frame of displacements u (m) and velocities v (m/s),
+    arrays (n_frames, n_beads): the overlaps (m, positive in compression) and their rates (m/s)."""
+    net = prepared.network
     i, j = net.pair_i, net.pair_j
     d0 = prepared.offsets(i, j)
     dx = d0[:, 0] + (ux[:, j] - ux[:, i])
@@ -137,11 +149,16 @@ def dissipated_power(prepared, ux, uy, vx, vy) -> np.ndarray:
     dist = np.sqrt(dx * dx + dy * dy)
     delta = net.pair_contact_m - dist
     rate = -((vx[:, j] - vx[:, i]) * dx + (vy[:, j] - vy[:, i]) * dy) / dist
-    power = (damping.pair_force(delta, rate) * rate).sum(axis=1)
-    b, normal = net.wall_bead, net.wall_normal
-    wall_delta = -net.wall_gap_m - (ux[:, b] * normal[:, 0] + uy[:, b] * normal[:, 1])
-    wall_rate = -(vx[:, b] * normal[:, 0] + vy[:, b] * normal[:, 1])
-    return power + (damping.wall_force(wall_delta, wall_rate) * wall_rate).sum(axis=1)
+    return delta, rate
+
+
+def pair_damping_forces(prepared, ux, uy, vx, vy) -> np.ndarray | None:
+    """The damping force gamma d(delta)/dt of every network pair (N, positive while the beads close in), in each
+    frame (arrays as :func:`pair_overlap_rates`'s); None if no contact dissipates."""
+    if prepared.damping is None:
+        return None
+    delta, rate = pair_overlap_rates(prepared, ux, uy, vx, vy)
+    return prepared.damping.pair_force(delta, rate)
 
 
 def dissipated_energy_from_frames(time_s: np.ndarray, power_w: np.ndarray) -> np.ndarray:

@@ -54,9 +54,13 @@ class MotionEnergies:
             The largest overlap over frames of each near, non-network pair that the beads' moves could bring
             into contact (:meth:`~granlmp.physics.network.ContactNetwork.near_reachable`), -inf for the others
             (which stay apart).
+
+    With ``forces``, :attr:`pair_force` (n_frames, n_pairs) N holds each pair's elastic normal force, the
+    law's k delta_+^(3/2) of the same overlaps (the whole force: a precompressed scene's static force included),
+    computed in the same blocks while the overlaps are in cache.
     """
 
-    def __init__(self, prepared, n_frames: int, block_elements: int = 1 << 18):
+    def __init__(self, prepared, n_frames: int, block_elements: int = 1 << 18, forces: bool = True):
         network = prepared.network
         self.network, self.law, self.n_frames, self.done = network, prepared.law, n_frames, 0
         n_beads = prepared.n_beads
@@ -64,6 +68,7 @@ class MotionEnergies:
         self.pair_energy = np.empty((n_frames, n_p))
         self.wall_energy = np.empty((n_frames, n_w))
         self.potential = np.empty((n_frames, n_beads))
+        self.pair_force = np.empty((n_frames, n_p)) if forces else None
         self.closing = np.full(n_near, -np.inf)
         self._pair_d0 = prepared.offsets(network.pair_i, network.pair_j)
         self._near_d0 = prepared.offsets(network.near_i, network.near_j)
@@ -90,6 +95,8 @@ class MotionEnergies:
         delta = net.pair_contact_m - np.sqrt(dx * dx + dy * dy)
         pe = self.pair_energy[f]
         self.law.energy(net.pair_k, delta, out=pe)
+        if self.pair_force is not None:
+            self.pair_force[f] = self.law.force(net.pair_k, delta)
         wd = -net.wall_gap_m - (take(bx, net.wall_bead, axis=1) * net.wall_normal[:, 0]
                                 + take(by, net.wall_bead, axis=1) * net.wall_normal[:, 1])
         we = self.wall_energy[f]
@@ -143,6 +150,6 @@ def motion_energies(prepared, ux: np.ndarray, uy: np.ndarray, block_elements: in
                     threads: int | None = None):
     """:class:`MotionEnergies` of a whole motion ux, uy ((n_frames, n_beads) m) on ``threads`` threads (default:
     the cores this process may use; the numbers do not depend on it); returns its :meth:`~MotionEnergies.result`."""
-    energies = MotionEnergies(prepared, ux.shape[0], block_elements)
+    energies = MotionEnergies(prepared, ux.shape[0], block_elements, forces=False)
     energies.extend(ux, uy, ux.shape[0], threads=usable_cores() if threads is None else threads)
     return energies.result()

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -47,6 +47,9 @@ class PreparedScene:
     static : StaticState or None
         A precompressed scene's static equilibrium (:mod:`granlmp.physics.statics`): ``position`` is then
         the static positions, and every displacement is from them.
+    sensor_pairs : (n_sensors, 2) int
+        For each of ``scene.sensors`` (granlmp/model/sensors.py), the network pairs (positions in
+        ``network.pair_i``) of its contacts with the beads before and after it along its chain.
     """
 
     scene: Scene
@@ -63,6 +66,7 @@ class PreparedScene:
     law: HertzLaw
     network: ContactNetwork
     static: StaticState | None = None
+    sensor_pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
     @property
     def n_beads(self) -> int:
@@ -261,6 +265,28 @@ def _refuse_floating(beads, network: ContactNetwork) -> None:
                              f"touches no bead and no wall at t = 0: it would float free")
 
 
+def _sensor_pairs(scene: Scene, beads, network: ContactNetwork) -> np.ndarray:
+    """(n_sensors, 2) network pairs of each sensor's contacts along its chain; SceneError, naming the sensor,
+    where a sensor bead lacks one (a chain's end, a bead apart from its neighbour at t = 0)."""
+    pairs = {(min(i, j), max(i, j)): n for n, (i, j) in enumerate(zip(network.pair_i.tolist(), network.pair_j.tolist()))}
+    out = np.zeros((len(scene.sensors), 2), dtype=np.int64)
+    for row, sensor in enumerate(scene.sensors):
+        if (sensor.chain, sensor.index) not in scene.sites:
+            raise SceneError(f"sensor {sensor.name!r} names chain {sensor.chain}, bead {sensor.index}, which this "
+                             f"scene does not have")
+        bead = scene.bead_position(sensor.chain, sensor.index)
+        for col, index in enumerate((sensor.index - 1, sensor.index + 1)):
+            other = scene.sites.get((sensor.chain, index))
+            n = None if other is None else pairs.get((min(bead, other), max(bead, other)))
+            if n is None:
+                why = (f"chain {sensor.chain} has no bead {index}" if other is None
+                       else f"it does not touch bead {index} of chain {sensor.chain} at t = 0")
+                raise SceneError(f"sensor {sensor.name!r} on {bead_name(beads[bead])} needs a contact on each side "
+                                 f"along its chain (its force is the mean of the two), but {why}")
+            out[row, col] = n
+    return _read_only(out)
+
+
 def _read_only(a: np.ndarray) -> np.ndarray:
     a.flags.writeable = False
     return a
@@ -299,7 +325,8 @@ def prepare(scene: Scene, law: HertzLaw = HERTZ) -> PreparedScene:
         gap = network.wall_gap_m + (static.displacement_m[network.wall_bead] * network.wall_normal).sum(axis=1)
         gap.flags.writeable = False
         arrays["position"], network = moved, replace(network, wall_gap_m=gap)
-    return PreparedScene(scene=scene, beads=beads, walls=walls, law=law, network=network, static=static, **arrays)
+    return PreparedScene(scene=scene, beads=beads, walls=walls, law=law, network=network, static=static,
+                         sensor_pairs=_sensor_pairs(scene, beads, network), **arrays)
 
 
 def as_prepared(scene_or_prepared) -> PreparedScene:

@@ -3,6 +3,7 @@
     common    units of the axes (the paper's or SI), atomic saving, chain names
     arrangement  the layout figure: a scene to scale (beads, walls, impact, load)
     series    the paper's figures of one series (velocities, space-time maps, end energies, shares)
+    forces    contact forces: what the scene's sensor beads read
     compare   two series of one scene overlaid (DEM against reference)
     studies   work-precision (granlmp bench) and stability maps (granlmp stress)
 
@@ -18,6 +19,7 @@ FORMATS = ("png", "pdf", "svg")
 _LAZY = {
     "overlay": "compare",
     "layout": "arrangement",
+    "sensor_forces": "forces",
     **dict.fromkeys(["SPACE_TIME_QUANTITIES", "STANDARD_FIGURES", "end_energies", "energy_share", "equipartition",
                      "plot_series", "space_time", "transmitted_forces", "transverse_reach", "velocities"], "series"),
 }

@@ -11,7 +11,8 @@
 - :func:`transmitted_forces`: the transmitted force of several series on one
   axes (e.g. homogeneous, heterogeneous and 1D);
 - :func:`transverse_reach`: how far along the chain the S waves get during the primary pulse;
-- :func:`plot_series`: all of the first five for one series.
+- :func:`plot_series`: all of the first five for one series, and where the scene has sensors their forces
+  (granlmp/plots/forces.py).
 
 Units and saving: :mod:`common`. This module draws; the numbers it marks come from :mod:`granlmp.analysis`.
 """
@@ -294,6 +295,7 @@ STANDARD_FIGURES = {
     "spacetime-ke": "bead x time map of kinetic energy (Fig. 4)",
     "end-energies": "first/last bead energy and transmitted force (Figs. 10, 11)",
     "energy-share": "share of the energy in each chain",
+    "sensors": "each sensor bead's force and its two contact forces (scenes with [[sensors]])",
 }
 
 
@@ -318,6 +320,10 @@ def plot_series(series, out_dir, *, fmt: str = "png", si: bool = False, progress
     }
     if not transverse:
         del jobs["equipartition"], jobs["spacetime-vy"], jobs["energy-share"]
+    if series.scene.sensors:
+        from .forces import sensor_forces
+
+        jobs["sensors"] = lambda p: sensor_forces(series, p, si=si)
     from tqdm import tqdm
     from ..machine import bar_disabled
 

@@ -14,7 +14,7 @@ from ...errors import SweepError
 from ...plots.common import pyplot, save
 from .spec import RADIUS_RATIO, canonical, canonical_json, safe_name
 from .store import DONE
-from .summary import METRICS, metric_label, parameter_label, summary_rows
+from .summary import METRICS, metric_info, metric_label, parameter_label, summary_rows
 
 def plot_sweep(out: str | Path, metric: str, x: str, y: str | None = None, path: str | Path | None = None,
                where: Mapping[str, str] | None = None) -> Path:
@@ -25,9 +25,10 @@ def plot_sweep(out: str | Path, metric: str, x: str, y: str | None = None, path:
     Returns the figure's path (default ``out/plots/<metric>-vs-<x>[-<y>][-<param>=<value>...].png``).
     """
     out = Path(out)
-    if metric not in METRICS:
-        raise SweepError(f"{metric!r} is not a metric. Please choose one of: {', '.join(METRICS)}")
     names, rows = summary_rows(out)
+    known = list(METRICS) + [c for c in (rows[0] if rows else {}) if c.startswith("sensor.")]
+    if metric not in known or metric_info(metric) is None:
+        raise SweepError(f"{metric!r} is not a metric. Please choose one of: {', '.join(known)}")
     x, y = canonical(x), (canonical(y) if y else None)
     for p in [x] + ([y] if y else []):
         if p not in names:

@@ -33,6 +33,26 @@ METRICS = {
 }
 #: Summary columns that hold text.
 TEXT_COLUMNS = ("hash", "state", "engine", "error")
+#: Each of a scene's sensors (granlmp/model/sensors.py) adds the columns sensor.<name>.<field>: field -> (what, unit).
+SENSOR_METRICS = {"peak_force_n": ("peak force of sensor {}", "N"),
+                  "peak_force_tau": ("time of the peak force of sensor {}", "tau")}
+
+
+def metric_info(column: str) -> tuple[str, str] | None:
+    """(description, unit) of a metric column (METRICS' or a sensor's), None for another column."""
+    if column in METRICS:
+        return METRICS[column]
+    parts = column.split(".")
+    if len(parts) == 3 and parts[0] == "sensor" and parts[2] in SENSOR_METRICS:
+        what, unit = SENSOR_METRICS[parts[2]]
+        return what.format(parts[1]), unit
+    return None
+
+
+def sensor_columns(result: dict) -> dict[str, Any]:
+    """{sensor.<name>.<field>: value} of a point's result (its summary's sensors)."""
+    sensors = (result.get("summary") or {}).get("sensors") or {}
+    return {f"sensor.{name}.{field}": values.get(field) for name, values in sensors.items() for field in SENSOR_METRICS}
 
 
 def sweep_status(out: str | Path) -> dict[str, list[dict]]:
@@ -81,7 +101,8 @@ def status_text(out: str | Path) -> str:
 
 
 def summary_rows(out: str | Path) -> tuple[list[str], list[dict]]:
-    """(parameter names, one row per point) of the sweep directory; metrics of unfinished points are None."""
+    """(parameter names, one row per point) of the sweep directory; metrics of unfinished points are None, and
+    so are the sensor columns (sensor.<name>.<field>) of the points whose scene lacks that sensor."""
     out = Path(out)
     manifest = read_json(out / MANIFEST_FILE)
     if manifest is None:
@@ -101,10 +122,15 @@ def summary_rows(out: str | Path) -> tuple[list[str], list[dict]]:
         if state == DONE:
             for m in METRICS:
                 row[m] = r["summary"].get(m, r.get(m))
+            row.update(sensor_columns(r))
             row["engine"] = r["engine"]
         elif state == FAILED:
             row["error"] = (read_json(point_dir / ERROR_FILE) or {}).get("message")
         rows.append(row)
+    sensors = sorted({c for row in rows for c in row if c.startswith("sensor.")})
+    for row in rows:
+        for c in sensors:
+            row.setdefault(c, None)
     return names, rows
 
 
@@ -115,7 +141,8 @@ def write_summary(out: str | Path) -> tuple[Path, Path]:
 
     out = Path(out)
     names, rows = summary_rows(out)
-    fixed = list(METRICS) + ["engine", "error"]
+    sensors = [c for c in (rows[0] if rows else {}) if c.startswith("sensor.")]
+    fixed = list(METRICS) + sensors + ["engine", "error"]
     columns = ["hash", "state"] + [n for n in names if n not in fixed] + fixed
     csv_path, h5_path = out / SUMMARY_CSV, out / SUMMARY_H5
     with atomic_path(csv_path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
@@ -138,9 +165,9 @@ def write_summary(out: str | Path) -> tuple[Path, Path]:
             else:
                 d = group.create_dataset(c, data=["" if v is None else str(v) for v in values],
                                          dtype=h5py.string_dtype())
-            d.attrs["units"] = METRICS[c][1] if c in METRICS else parameter_unit(c)
-            d.attrs["description"] = METRICS[c][0] if c in METRICS else (
-                f"sweep parameter {c}" if c in names else c)
+            info = metric_info(c)
+            d.attrs["units"] = info[1] if info else parameter_unit(c)
+            d.attrs["description"] = info[0] if info else (f"sweep parameter {c}" if c in names else c)
     return csv_path, h5_path
 
 
@@ -181,7 +208,7 @@ def parameter_label(path: str) -> str:
 
 
 def metric_label(metric: str) -> str:
-    what, unit = METRICS[metric]
+    what, unit = metric_info(metric)
     return what if unit == "1" else f"{what} ({unit.replace('tau', 'τ')})"
 
 
