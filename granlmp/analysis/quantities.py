@@ -35,7 +35,12 @@ from . import EQUIPARTITION_RTOL  # defined with the package: the command line's
 
 def refined_peak(tau: np.ndarray, f: np.ndarray) -> tuple[float, float]:
     """Value and time of the maximum of f, refined by a parabola through the highest frame and its neighbours."""
-    k = int(np.nanargmax(f))
+    return refined_at(tau, f, int(np.nanargmax(f)))
+
+
+def refined_at(tau: np.ndarray, f: np.ndarray, k: int) -> tuple[float, float]:
+    """Value and time of the local maximum of f at frame ``k``, refined by a parabola through it and its
+    neighbours (frame k itself where it is an end, or the frames are not uniform)."""
     if 0 < k < len(f) - 1:
         y0, y1, y2 = f[k - 1], f[k], f[k + 1]
         h = tau[k + 1] - tau[k]

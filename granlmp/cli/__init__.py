@@ -7,6 +7,7 @@
     granlmp compare A.h5 B.h5 [--json]      error metrics of A against B (and an overlay plot)
     granlmp plot SERIES.h5 --out DIR        the paper's figures of a series
     granlmp summary SERIES.h5 [--json]      peak force, equipartition bead, energy attenuation, ...
+    granlmp waves SERIES.h5 [--plot F]      the leading pulse: arrival, peak, speed, width, decay, interfaces
     granlmp animate RUN [--out wave.gif]    a film of the run, beads coloured by speed
     granlmp stress SCENE [--out DIR]        where integration stays right and where it breaks
     granlmp sweep SWEEP.toml --out DIR      run a sweep's points in parallel; --status DIR, --plot DIR
@@ -14,7 +15,7 @@
     granlmp bench SCENE [--out DIR]         work-precision benchmark of LAMMPS, RK4 and DOP853
 
     run.py      scenes, deck, run, reference
-    series.py   compare, plot, summary, export, animate
+    series.py   compare, plot, summary, waves, export, animate
     studies.py  bench, stress, sweep, optimize
     common.py   the one-line parser, SCENE arguments, library terms as flags
 

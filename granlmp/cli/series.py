@@ -1,4 +1,4 @@
-"""granlmp compare, plot, summary, export and animate: what series.h5 files say, in numbers, figures, films
+"""granlmp compare, plot, summary, waves, export and animate: what series.h5 files say, in numbers, figures, films
 and the files other tools read."""
 
 from __future__ import annotations
@@ -65,6 +65,32 @@ def summary(args) -> int:
     return 0
 
 
+def waves(args) -> int:
+    import json
+
+    from ..analysis import analyse_waves, waves_dict, waves_text
+    from ..io.series import Series
+
+    series = Series.from_h5(args.series)
+    chains = None
+    if args.chain is not None:
+        if args.chain not in series.prepared.chain_numbers:
+            from ..errors import GranlmpError
+
+            raise GranlmpError(f"--chain {args.chain}: scene {series.scene.name!r} has chains "
+                               f"{', '.join(map(str, series.prepared.chain_numbers))}")
+        chains = [args.chain]
+    result = analyse_waves(series, chains)
+    print(json.dumps(waves_dict(result), indent=2) if args.json else waves_text(result, beads=args.beads))
+    if args.plot:
+        from ..plots import waves_figure
+
+        waves_figure(result, args.plot)
+        if not args.json:
+            print(f"  figure: {args.plot}")
+    return 0
+
+
 def export(args) -> int:
     from ..io.export import FORMATS
     from ..io.export import export as export_series
@@ -121,6 +147,16 @@ def add_parsers(sub) -> None:
     p.add_argument("--si", action="store_true", help="SI axes (us, m/s, mJ) instead of tau, v/V0, E/E0")
     debug_option(p)
     p.set_defaults(func=plot, **vocabulary(p))
+
+    p = sub.add_parser("waves", help="the leading pulse bead by bead: arrival, peak velocity and force, speed, "
+                                     "width, decay with distance, interfaces")
+    p.add_argument("series", metavar="SERIES.h5", help="a series.h5 or its run directory")
+    p.add_argument("--chain", type=int, metavar="C", help="one chain only (default: every chain)")
+    p.add_argument("--beads", action="store_true", help="a line per bead")
+    p.add_argument("--json", action="store_true", help="print the analysis as JSON (per-bead arrays included)")
+    p.add_argument("--plot", metavar="FILE", help="write its figure (PNG, PDF or SVG by the file's suffix)")
+    debug_option(p)
+    p.set_defaults(func=waves, **vocabulary(p))
 
     from ..io.export import FORMATS as EXPORT_FORMATS
 

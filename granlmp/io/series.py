@@ -265,11 +265,13 @@ class Series:
             try:
                 scene = Scene.from_toml(f.attrs["scene"], source=f"{path}:/scene")
                 s = f["series"]
+                # a scene without walls has no wall_force group (the default must not be looked up first)
+                walls = list(f.attrs["wall_names"]) if "wall_names" in f.attrs else list(s["wall_force"])
                 series = cls(
                     prepared=prepare(scene), engine=str(f.attrs["engine"]), dt_s=float(f.attrs["dt"]),
                     frame_stride=int(f.attrs["frame_stride"]), time_s=s["time"][()],
                     vx=s["vx"][()], vy=s["vy"][()], ux=s["ux"][()], uy=s["uy"][()],
-                    wall_force={w: s["wall_force"][w][()] for w in f.attrs.get("wall_names", list(s["wall_force"]))},
+                    wall_force={w: s["wall_force"][w][()] for w in walls},
                     kinetic_energy=s["kinetic_energy"][()], potential_energy=s["potential_energy"][()],
                     pair_energy=s["pair_energy"][()], wall_energy=s["wall_energy"][()],
                     transmitted_force=s["transmitted_force"][()],

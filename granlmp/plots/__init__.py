@@ -4,6 +4,7 @@
     arrangement  the layout figure: a scene to scale (beads, walls, impact, load)
     series    the paper's figures of one series (velocities, space-time maps, end energies, shares)
     forces    contact forces: what the scene's sensor beads read
+    waves     the leading pulse: its peaks' times, its decay, its width (granlmp waves --plot)
     compare   two series of one scene overlaid (DEM against reference)
     studies   work-precision (granlmp bench) and stability maps (granlmp stress)
 
@@ -20,6 +21,7 @@ _LAZY = {
     "overlay": "compare",
     "layout": "arrangement",
     "sensor_forces": "forces",
+    "waves_figure": "waves",
     **dict.fromkeys(["SPACE_TIME_QUANTITIES", "STANDARD_FIGURES", "end_energies", "energy_share", "equipartition",
                      "plot_series", "space_time", "transmitted_forces", "transverse_reach", "velocities"], "series"),
 }
