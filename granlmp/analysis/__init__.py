@@ -6,6 +6,7 @@
     observed    what a run's check compares: pointwise up to a time, over windows past it, against an ensemble
     sensors     what the scene's sensor beads read: the mean of a bead's two contact forces along its chain
     waves       the leading pulse bead by bead: arrival, peak, speed, width, decay, interfaces (granlmp waves)
+    spectra     the spectrum of a force or a velocity of a series (granlmp spectrum)
 
 It reads series; it draws nothing and writes nothing.
 """
@@ -28,6 +29,7 @@ _LAZY = {
     **dict.fromkeys(["Summary", "summarize"], "summary"),
     **dict.fromkeys(["sensor_forces", "sensor_peaks"], "sensors"),
     **dict.fromkeys(["Waves", "analyse_waves", "waves_dict", "waves_text"], "waves"),
+    **dict.fromkeys(["Spectrum", "spectrum"], "spectra"),
     **dict.fromkeys(["Observed", "observed_from_series", "pointwise", "window_statistics", "against_ensemble"],
                     "observed"),
 }

@@ -8,6 +8,8 @@
     granlmp plot SERIES.h5 --out DIR        the paper's figures of a series
     granlmp summary SERIES.h5 [--json]      peak force, equipartition bead, energy attenuation, ...
     granlmp waves SERIES.h5 [--plot F]      the leading pulse: arrival, peak, speed, width, decay, interfaces
+    granlmp spectrum SERIES.h5 [--of S]     the spectrum of a force or a velocity of the series
+    granlmp modes SCENE [--dispersion]      a precompressed scene's linear modes, a periodic chain's band gaps
     granlmp animate RUN [--out wave.gif]    a film of the run, beads coloured by speed
     granlmp stress SCENE [--out DIR]        where integration stays right and where it breaks
     granlmp sweep SWEEP.toml --out DIR      run a sweep's points in parallel; --status DIR, --plot DIR
@@ -17,6 +19,7 @@
     run.py      scenes, deck, run, reference
     series.py   compare, plot, summary, waves, export, animate
     studies.py  bench, stress, sweep, optimize
+    spectra.py  modes, spectrum
     common.py   the one-line parser, SCENE arguments, library terms as flags
 
 SCENE is a preset name or a TOML scene file. Any user error prints one line
@@ -35,7 +38,7 @@ from .common import Parser, Vocabulary, flags, warning_text
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import run, series, studies
+    from . import run, series, spectra, studies
 
     from .. import __version__
 
@@ -46,6 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_parsers(sub)
     series.add_parsers(sub)
     studies.add_parsers(sub)
+    spectra.add_parsers(sub)
     parser.commands = sub.choices   # name -> its parser: an unknown flag is the command's to refuse
     return parser
 

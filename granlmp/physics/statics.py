@@ -182,3 +182,17 @@ def static_state(scene, beads, position: np.ndarray, network, law) -> StaticStat
     raise SceneError(f"the precompression of {f0:g} N has no static equilibrium on this arrangement: after "
                      f"{iteration} Newton steps {bead_name(b)} still feels {size:.3g} N, more than "
                      f"{accept:.2g} N (a bead the load pushes that no contact holds back?)")
+
+
+def stiffness_matrix(prepared):
+    """K = -dF/du (2n x 2n sparse, N/m; rows and columns x0, y0, x1, y1, ...) of a precompressed scene at its
+    static state: each pair's normal stiffness (3/2) k delta0^(1/2) along its normal and its geometric term
+    -F0/r across it, each wall contact's normal stiffness. The linearized dynamics is M u'' = -K u (the load is
+    a constant force, which adds no stiffness). SceneError without a precompression: every contact then sits at
+    zero overlap, where Hertz's stiffness vanishes, and the linearization is singular."""
+    if prepared.static is None:
+        raise SceneError(f"scene {prepared.scene.name!r} has no precompression: its contacts touch at zero overlap, "
+                         f"where Hertz's stiffness (3/2) k delta^(1/2) vanishes, so its linearization is singular "
+                         f"(no modes); add [precompression] force_n")
+    net = prepared.network
+    return _stiffness(net, prepared.law, prepared.offsets(net.pair_i, net.pair_j), np.zeros((prepared.n_beads, 2)))

@@ -5,6 +5,7 @@
     series    the paper's figures of one series (velocities, space-time maps, end energies, shares)
     forces    contact forces: what the scene's sensor beads read
     waves     the leading pulse: its peaks' times, its decay, its width (granlmp waves --plot)
+    spectra   a series' spectrum; a scene's density of states and Bloch bands (granlmp spectrum, modes)
     compare   two series of one scene overlaid (DEM against reference)
     studies   work-precision (granlmp bench) and stability maps (granlmp stress)
 
@@ -22,6 +23,7 @@ _LAZY = {
     "layout": "arrangement",
     "sensor_forces": "forces",
     "waves_figure": "waves",
+    **dict.fromkeys(["spectrum_figure", "modes_figure"], "spectra"),
     **dict.fromkeys(["SPACE_TIME_QUANTITIES", "STANDARD_FIGURES", "end_energies", "energy_share", "equipartition",
                      "plot_series", "space_time", "transmitted_forces", "transverse_reach", "velocities"], "series"),
 }

@@ -1,0 +1,115 @@
+"""The spectrum of a series: what frequencies a force or a velocity holds (``granlmp spectrum``).
+
+A signal is one of a series' time series, named as on the command line:
+
+    transmitted      the force on the right wall from the transmitting beads (N)
+    sensor:NAME      a sensor bead's force (granlmp/model/sensors.py; N)
+    bead:C:I         bead I of chain C: its velocity along the impact's direction (m/s)
+    contact:C:I      the normal force between beads I and I + 1 of chain C (N)
+
+Forces are taken less their value at t = 0 (a precompressed scene's static force), velocities as they are.
+The spectrum is the magnitude of the discrete Fourier transform of the signal times a Hann window, scaled by
+the frame interval and by 1 / (the window's mean) so that a sinusoid of amplitude A over the run reads A T / 2
+at its frequency (units: the signal's times s); frequencies in Hz (also rad/s and per tau). The frames must
+resolve what is asked: the highest frequency is the Nyquist frequency 1 / (2 frame interval).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import GranlmpError
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """|X(f)| of ``what`` (module docstring), f in Hz from 0 to the Nyquist frequency."""
+
+    what: str
+    unit: str
+    frequency_hz: np.ndarray
+    magnitude: np.ndarray
+    zeta: float
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Angular frequencies, rad/s."""
+        return 2.0 * math.pi * self.frequency_hz
+
+    @property
+    def omega_tau(self) -> np.ndarray:
+        """Angular frequencies in the paper's units, rad per tau (omega / sqrt(zeta))."""
+        return self.omega / math.sqrt(self.zeta)
+
+    def peak(self) -> tuple[float, float]:
+        """(frequency Hz, magnitude) of the largest component past f = 0."""
+        k = 1 + int(np.argmax(self.magnitude[1:]))
+        return float(self.frequency_hz[k]), float(self.magnitude[k])
+
+    def share_above(self, frequency_hz: float) -> float:
+        """The share of the spectrum's power (|X|^2 summed) at frequencies above ``frequency_hz``."""
+        power = self.magnitude ** 2
+        total = power.sum()
+        return float(power[self.frequency_hz > frequency_hz].sum() / total) if total > 0 else math.nan
+
+
+def signal(series, what: str) -> tuple[np.ndarray, str]:
+    """(the signal per frame, its unit) named ``what`` (module docstring); GranlmpError, in one line, naming what
+    is wrong."""
+    p = series.prepared
+    parts = what.split(":")
+    try:
+        if what == "transmitted":
+            f = series.transmitted_force
+            if not np.isfinite(f).all():
+                raise GranlmpError(f"scene {series.scene.name!r} has no right wall: no transmitted force")
+            return f - f[0], "N"
+        if parts[0] == "sensor" and len(parts) == 2:
+            names = [s.name for s in series.scene.sensors]
+            if parts[1] not in names:
+                raise GranlmpError(f"no sensor {parts[1]!r} in scene {series.scene.name!r} (sensors: "
+                                   f"{', '.join(names) or 'none'})")
+            f = series.sensor_force[:, names.index(parts[1])]
+            return f - f[0], "N"
+        if parts[0] in ("bead", "contact") and len(parts) == 3:
+            chain, index = int(parts[1]), int(parts[2])
+            column = p.bead_position(chain, index)
+            if parts[0] == "bead":
+                d = np.asarray(series.scene.excitation.direction, dtype=float)
+                d = d / np.linalg.norm(d)
+                return series.vx[:, column] * d[0] + series.vy[:, column] * d[1], "m/s"
+            other = p.bead_position(chain, index + 1)
+            n = _pair(p, column, other)
+            f = series.pair_force[:, n]
+            return f - f[0], "N"
+    except ValueError:
+        pass
+    except GranlmpError:
+        raise
+    except Exception as exc:   # a bead the scene lacks: its own one-line SceneError
+        raise GranlmpError(str(exc)) from None
+    raise GranlmpError(f"{what!r} is not a signal: give transmitted, sensor:NAME, bead:CHAIN:INDEX or "
+                       f"contact:CHAIN:INDEX")
+
+
+def _pair(p, a: int, b: int) -> int:
+    net = p.network
+    hit = np.flatnonzero(((net.pair_i == a) & (net.pair_j == b)) | ((net.pair_i == b) & (net.pair_j == a)))
+    if not len(hit):
+        raise GranlmpError(f"{p.label(a)} and {p.label(b)} are not in contact at t = 0: no contact force")
+    return int(hit[0])
+
+
+def spectrum(series, what: str = "transmitted") -> Spectrum:
+    """The spectrum of the signal ``what`` of ``series`` (module docstring)."""
+    x, unit = signal(series, what)
+    if len(x) < 8:
+        raise GranlmpError(f"the series has {len(x)} frames: too few for a spectrum (at least 8)")
+    dt = float(series.time_s[1] - series.time_s[0])
+    window = np.hanning(len(x))
+    # the window's mean undone: a sinusoid of amplitude A over the run's T reads A T / 2
+    magnitude = np.abs(np.fft.rfft(x * window)) * dt / window.mean()
+    return Spectrum(what, f"{unit} s", np.fft.rfftfreq(len(x), dt), magnitude, series.scene.zeta)
