@@ -154,8 +154,8 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
                     assert f[f"{name}/{wall}"].attrs["units"] == "N"
                     assert f[f"{name}/{wall}"].shape == (n_frames, n_beads)
                 continue
-            if name == "series/dissipated_energy":   # only where contacts are damped
-                assert name not in f
+            if name == "series/dissipated_energy" or name == "series/sensor_force" or name.startswith("sensors/"):
+                assert name not in f   # only where contacts are damped, where the scene has sensors
                 continue
             assert f[name].attrs["units"] == unit, name
         assert f["beads/chain"][()].tolist() == [1] * 20 + [2] * 20 + [3] * 19
@@ -594,7 +594,7 @@ def test_a_schema_1_file_still_reads(tmp_path):
         np.testing.assert_allclose(getattr(new, name), getattr(old, name), rtol=4 * np.finfo(float).eps, atol=0,
                                    err_msg=name)
     with h5py.File(tmp_path / "new" / "series.h5") as f:
-        assert f.attrs["schema_version"] == 2
+        assert f.attrs["schema_version"] == 3
 
 
 def test_a_chunked_run_says_in_its_log_why_it_has_many_loop_blocks(tmp_path, lammps_module):
