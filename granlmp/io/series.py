@@ -18,7 +18,7 @@ dataset:
     /bead, /pair, /wall_contact, /sensor                       (0-based numbers: dimension scales)
     root attributes: engine, dt, v0, zeta, scene (TOML), tau_end, frame_stride, ...
 
-Every dataset's axes are attached to HDF5 dimension scales (tau, bead, pair, wall_contact), so that
+Every dataset's axes are attached to HDF5 dimension scales (tau, bead, pair, wall_contact, sensor), so that
 ``xarray.open_dataset(path, engine="h5netcdf", group="series")`` has named dimensions and a tau coordinate.
 
 Schema 2 added /beads/role, /beads/kind and /series/dissipated_energy, schema 3 /series/pair_force; older

@@ -152,15 +152,6 @@ def pair_overlap_rates(prepared, ux, uy, vx, vy):
     return delta, rate
 
 
-def pair_damping_forces(prepared, ux, uy, vx, vy) -> np.ndarray | None:
-    """The damping force gamma d(delta)/dt of every network pair (N, positive while the beads close in), in each
-    frame (arrays as :func:`pair_overlap_rates`'s); None if no contact dissipates."""
-    if prepared.damping is None:
-        return None
-    delta, rate = pair_overlap_rates(prepared, ux, uy, vx, vy)
-    return prepared.damping.pair_force(delta, rate)
-
-
 def dissipated_energy_from_frames(time_s: np.ndarray, power_w: np.ndarray) -> np.ndarray:
     """The energy dissipated up to each frame (J): the power integrated over the frames by Simpson's rule
     (cumulative; uniform frames), accurate while the frames resolve the contacts' durations."""
