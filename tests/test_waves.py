@@ -145,3 +145,16 @@ def test_the_text_and_the_dict_say_the_same(solitary):
     speed = data["chains"]["1"]["stretches"][0]["speed_m_s"]
     assert f"speed {speed:.5g} m/s" in text
     assert len([line for line in text.splitlines() if line.startswith("      ") and line.split()[0].isdigit()]) == 30
+
+
+def test_the_summary_and_the_sweep_table_name_the_pulse(solitary):
+    from granlmp.analysis import summarize
+    from granlmp.studies.sweep.summary import METRICS
+
+    series = solitary[1]
+    (stretch,) = analyse_waves(series).chains[1].fitted
+    summary = summarize(series)
+    assert summary.pulse_speed_m_s == stretch.speed_m_s and summary.pulse_beads == "6-25"
+    assert f"{stretch.speed_m_s:.5g} m/s over beads 6-25" in summary.text()
+    assert summary.as_dict()["pulse_width_diameters"] == stretch.width_diameters
+    assert {"pulse_speed_m_s", "pulse_width_diameters"} <= set(METRICS)

@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass
 from . import EQUIPARTITION_RTOL
 from . import quantities as q
 from .sensors import sensor_peaks
+from .waves import analyse_waves
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,11 @@ class Summary:
     horizon_tol: float = math.nan
     # the scene's sensors (granlmp/model/sensors.py): (name, chain, index, peak force N, its tau) each
     sensors: tuple = ()
+    # the leading pulse on the struck chain's first stretch of one bead kind (granlmp/analysis/waves.py): its
+    # speed (m/s), its width at half height (bead diameters), the beads it is fitted over (nan, "": not measured)
+    pulse_speed_m_s: float = math.nan
+    pulse_width_diameters: float = math.nan
+    pulse_beads: str = ""
 
     def as_dict(self) -> dict:
         """The fields; quantities that do not apply to the scene (nan) are None, so the dict is valid JSON
@@ -102,6 +108,14 @@ class Summary:
         else:
             rows.append(("predictability horizon", f"tau {self.horizon_tau:.4g} at tol {self.horizon_tol:g}: bead by "
                                                    f"bead up to it, statistics past it"))
+        if math.isfinite(self.pulse_speed_m_s):
+            width = (f", {self.pulse_width_diameters:.3g} bead diameters at half height"
+                     if math.isfinite(self.pulse_width_diameters) else "")
+            rows.append(("leading pulse on the struck chain", f"{self.pulse_speed_m_s:.5g} m/s over beads "
+                                                               f"{self.pulse_beads}{width} (granlmp waves: more)"))
+        else:
+            rows.append(("leading pulse on the struck chain", "not measured: no stretch of one bead kind holds 3 "
+                                                               "beads the pulse passed, 5 beads from its ends"))
         for name, chain, index, force, when in self.sensors:
             rows.append((f"sensor {name} (chain {chain} bead {index})", f"peak {force:.4g} N at tau = {when:.4g}"))
         if math.isfinite(self.dissipated_fraction):
@@ -133,6 +147,8 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
     far = reach[-5:].mean() if other is not None else math.nan
     coupling = q.coupling_groups(series)
     peaks = sensor_peaks(series)
+    fitted = analyse_waves(series, [q.struck_chain(series)]).chains[q.struck_chain(series)].fitted
+    pulse = fitted[0] if fitted else None
     sensors = tuple((s.name, s.chain, s.index, *peaks[s.name]) for s in series.scene.sensors)
     return Summary(
         scene=series.scene.name, engine=series.engine, peak_force_n=force, peak_force_tau=when,
@@ -149,4 +165,7 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
         n_chains=len(series.scene.layout.chain_numbers()), has_right_wall="right" in series.scene.walls,
         pulse_arrived=arrived, has_coupling=bool(series.prepared.is_coupling.any()),
         tau_end=float(series.tau[-1]), horizon_tau=float(series.attrs.get("horizon_tau", math.nan)),
-        horizon_tol=float(series.attrs.get("horizon_tol", math.nan)), sensors=sensors)
+        horizon_tol=float(series.attrs.get("horizon_tol", math.nan)), sensors=sensors,
+        pulse_speed_m_s=pulse.speed_m_s if pulse else math.nan,
+        pulse_width_diameters=pulse.width_diameters if pulse else math.nan,
+        pulse_beads=f"{pulse.speed_fit.beads[0]}-{pulse.speed_fit.beads[-1]}" if pulse else "")

@@ -26,6 +26,8 @@ METRICS = {
     "final_share_absorbing": ("final energy share of the absorbing chain", "1"),
     "energy_drift": ("energy drift max |E/E0 - 1| (with the dissipated energy where contacts are damped)", "1"),
     "dissipated_fraction": ("energy the damping took by the end, of E0 (empty: elastic contacts)", "1"),
+    "pulse_speed_m_s": ("speed of the leading pulse on the struck chain (granlmp/analysis/waves.py)", "m/s"),
+    "pulse_width_diameters": ("width at half height of the leading pulse on the struck chain", "bead diameters"),
     "run_time_s": ("wall time of the point", "s"),
     "loop_time_s": ("LAMMPS loop time (or solver time)", "s"),
     "dt_tau": ("timestep", "tau"),
