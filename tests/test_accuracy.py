@@ -284,7 +284,8 @@ def test_a_long_default_run_keeps_a_short_runs_dt_and_is_checked_past_its_horizo
     short = accuracy.plan_run(prepare(preset("paper-homogeneous")), RunSettings(tau_end=400.0), dt_given=False)
     assert series.attrs["dt_tau"] >= 0.8 * short.settings.dt_tau     # not the 0.000256 the old bound needed
     assert series.attrs["horizon_tau"] < 1000 and series.attrs["check_ensemble_passed"]
-    assert "past the horizon, against 4 reference solutions" in text and "within their spread" in text
+    assert "past the horizon, reported, not judged" in text and "against 4 reference solutions" in text
+    assert "within their spread" in text
     # summary and compare say where the horizon is
     assert main(["summary", str(out)]) == 0 and "predictability horizon" in capsys.readouterr().out
     assert main(["compare", str(out / "series.h5"), str(out / "series.h5")]) == 0
