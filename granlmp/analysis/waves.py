@@ -194,9 +194,6 @@ class Waves:
     interfaces: list[Interface] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
-    def seconds(self, tau: float) -> float:
-        return tau / math.sqrt(self.zeta)
-
 
 def analyse_waves(series, chains=None) -> Waves:
     """The leading pulse along ``chains`` (default every chain of the layout) of ``series``."""
