@@ -33,8 +33,11 @@ def modes(args) -> int:
         root = math.sqrt(p.scene.zeta)
         print(f"{p.scene.name}: {len(result.omega)} modes about the static state under {p.scene.precompression.force_n:g} N"
               f" ({'x only: every contact along x' if result.longitudinal_only else 'x and y'})")
-        print(f"  frequencies {_khz(stable.min())} to {_khz(stable.max())} ({stable.min() / root:.4g} to "
-              f"{stable.max() / root:.4g} rad per tau)")
+        if stable.size:
+            print(f"  frequencies {_khz(stable.min())} to {_khz(stable.max())} ({stable.min() / root:.4g} to "
+                  f"{stable.max() / root:.4g} rad per tau)")
+        else:
+            print("  no stable mode")
         if (result.omega < 0).any():
             print(f"  {int((result.omega < 0).sum())} unstable direction(s): compressed contacts no wall holds across")
         if bands is not None:
