@@ -552,6 +552,9 @@ frame_every_tau = 0.05
     rows = sorted(csv.DictReader(open(out / sw.SUMMARY_CSV)), key=lambda r: float(r["excitation.v0_bar"]))
     slow, fast = (float(r["sensor.mid.peak_force_n"]) for r in rows)
     assert fast / slow == pytest.approx(2 ** 1.2, rel=2e-3)   # frames at fixed tau sample the two peaks differently
+    # and its time as V0^(-1/5) (the wave reaches bead 6 sooner; from t = 0, so the ratio is the time scale's)
+    t_slow, t_fast = (float(r["sensor.mid.peak_force_tau"]) for r in rows)
+    assert t_fast / t_slow == pytest.approx(2 ** -0.2, rel=2e-3)
     with h5py.File(out / sw.SUMMARY_H5) as f:
         d = f["points"]["sensor.mid.peak_force_n"]
         assert d.attrs["units"] == "N" and "sensor mid" in d.attrs["description"]

@@ -27,7 +27,7 @@ _LAZY = {
                      "pulse_arrived_within", "impact_force_scale", "refined_peak",
                      "struck_chain", "transverse_reach"], "quantities"),
     **dict.fromkeys(["Summary", "summarize"], "summary"),
-    **dict.fromkeys(["sensor_forces", "sensor_peaks"], "sensors"),
+    "sensor_peaks": "sensors",
     **dict.fromkeys(["Waves", "analyse_waves", "waves_dict", "waves_text"], "waves"),
     **dict.fromkeys(["Spectrum", "spectrum"], "spectra"),
     **dict.fromkeys(["Observed", "observed_from_series", "pointwise", "window_statistics", "against_ensemble"],

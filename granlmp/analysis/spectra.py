@@ -82,7 +82,10 @@ def signal(series, what: str) -> tuple[np.ndarray, str]:
                 d = d / np.linalg.norm(d)
                 return series.vx[:, column] * d[0] + series.vy[:, column] * d[1], "m/s"
             other = p.bead_position(chain, index + 1)
-            n = _pair(p, column, other)
+            n = p.network.pair_between(column, other)
+            if n is None:
+                raise GranlmpError(f"{p.label(column)} and {p.label(other)} are not in contact at t = 0: no "
+                                   f"contact force")
             f = series.pair_force[:, n]
             return f - f[0], "N"
     except ValueError:
@@ -93,14 +96,6 @@ def signal(series, what: str) -> tuple[np.ndarray, str]:
         raise GranlmpError(str(exc)) from None
     raise GranlmpError(f"{what!r} is not a signal: give transmitted, sensor:NAME, bead:CHAIN:INDEX or "
                        f"contact:CHAIN:INDEX")
-
-
-def _pair(p, a: int, b: int) -> int:
-    net = p.network
-    hit = np.flatnonzero(((net.pair_i == a) & (net.pair_j == b)) | ((net.pair_i == b) & (net.pair_j == a)))
-    if not len(hit):
-        raise GranlmpError(f"{p.label(a)} and {p.label(b)} are not in contact at t = 0: no contact force")
-    return int(hit[0])
 
 
 def spectrum(series, what: str = "transmitted") -> Spectrum:

@@ -233,9 +233,8 @@ def _chain_wave(series, chain: int, direction, origin) -> ChainWave:
 
 def _chain_pairs(p, columns) -> list[int]:
     """The network pair of each bead of a chain with the next one (-1 for the last, or where they do not touch)."""
-    net = p.network
-    lookup = {(min(i, j), max(i, j)): n for n, (i, j) in enumerate(zip(net.pair_i.tolist(), net.pair_j.tolist()))}
-    return [lookup.get((min(a, b), max(a, b)), -1) for a, b in zip(columns[:-1].tolist(), columns[1:].tolist())] + [-1]
+    pairs = [p.network.pair_between(a, b) for a, b in zip(columns[:-1].tolist(), columns[1:].tolist())]
+    return [-1 if n is None else n for n in pairs] + [-1]
 
 
 def stretches(p, chain: int) -> list[tuple[str, int, int]]:

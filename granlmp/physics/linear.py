@@ -143,13 +143,12 @@ def _chain_stiffness(prepared, columns) -> np.ndarray:
     if prepared.static is None:
         raise SceneError(f"scene {prepared.scene.name!r} has no precompression: its contacts' linear stiffness is "
                          f"zero (Hertz at zero overlap), so it has no dispersion relation; add [precompression]")
-    lookup = {(min(i, j), max(i, j)): n for n, (i, j) in enumerate(zip(net.pair_i.tolist(), net.pair_j.tolist()))}
     d0 = prepared.offsets(net.pair_i, net.pair_j)
     delta = net.pair_contact_m - np.sqrt((d0 ** 2).sum(axis=1))
     k_lin = prepared.law.stiffness(net.pair_k, delta)
     out = []
     for a, b in zip(columns[:-1].tolist(), columns[1:].tolist()):
-        n = lookup.get((min(a, b), max(a, b)))
+        n = net.pair_between(a, b)
         if n is None:
             raise SceneError(f"{prepared.label(a)} and {prepared.label(b)} do not touch: the chain is not one "
                              f"chain of contacts")

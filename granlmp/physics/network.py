@@ -112,6 +112,16 @@ class ContactNetwork:
         u = displacement[..., self.wall_bead, :]
         return -self.wall_gap_m - np.sum(u * self.wall_normal, axis=-1)
 
+    def pair_between(self, a: int, b: int) -> int | None:
+        """The position in pair_i, pair_j of the network pair of beads ``a`` and ``b`` (either order), None if
+        they do not touch at t = 0."""
+        lookup = self.__dict__.get("_pair_lookup")
+        if lookup is None:   # built once per network (frozen: kept beside the fields)
+            lookup = {(min(i, j), max(i, j)): n for n, (i, j) in enumerate(zip(self.pair_i.tolist(),
+                                                                                self.pair_j.tolist()))}
+            object.__setattr__(self, "_pair_lookup", lookup)
+        return lookup.get((min(a, b), max(a, b)))
+
     def bead_contacts(self, bead: int) -> tuple[np.ndarray, np.ndarray]:
         """(pair mask, wall-contact mask) of the contacts bead ``bead`` takes part in."""
         return (self.pair_i == bead) | (self.pair_j == bead), self.wall_bead == bead

@@ -268,7 +268,6 @@ def _refuse_floating(beads, network: ContactNetwork) -> None:
 def _sensor_pairs(scene: Scene, beads, network: ContactNetwork) -> np.ndarray:
     """(n_sensors, 2) network pairs of each sensor's contacts along its chain; SceneError, naming the sensor,
     where a sensor bead lacks one (a chain's end, a bead apart from its neighbour at t = 0)."""
-    pairs = {(min(i, j), max(i, j)): n for n, (i, j) in enumerate(zip(network.pair_i.tolist(), network.pair_j.tolist()))}
     out = np.zeros((len(scene.sensors), 2), dtype=np.int64)
     for row, sensor in enumerate(scene.sensors):
         if (sensor.chain, sensor.index) not in scene.sites:
@@ -277,7 +276,7 @@ def _sensor_pairs(scene: Scene, beads, network: ContactNetwork) -> np.ndarray:
         bead = scene.bead_position(sensor.chain, sensor.index)
         for col, index in enumerate((sensor.index - 1, sensor.index + 1)):
             other = scene.sites.get((sensor.chain, index))
-            n = None if other is None else pairs.get((min(bead, other), max(bead, other)))
+            n = None if other is None else network.pair_between(bead, other)
             if n is None:
                 why = (f"chain {sensor.chain} has no bead {index}" if other is None
                        else f"it does not touch bead {index} of chain {sensor.chain} at t = 0")

@@ -23,7 +23,7 @@ def sensor_forces(series, path, *, si: bool = False) -> Path:
                            f"to its scene file")
     plt = pyplot()
     sc = scales(series, si)
-    forces = analysis.sensor_forces(series)
+    forces = series.sensor_force
     peaks = analysis.sensor_peaks(series)
     pairs = series.prepared.sensor_pairs
     fig, axes = plt.subplots(len(sensors), 1, figsize=(8.5, 1.2 + 2.4 * len(sensors)), sharex=True,

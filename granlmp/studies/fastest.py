@@ -168,7 +168,6 @@ def choose_fastest(points, tol: float, log=None) -> FastestChoice:
 
 def _cost(p, settings, dt_tau: float, engine: str) -> float:
     """Estimated loop time (s) of a run of ``engine`` at ``dt_tau``: steps x contacts x its per-contact cost."""
-    from .accuracy import COST_S
+    from ..engines import estimated_seconds
 
-    contacts = max(p.network.n_pairs + p.network.n_wall_contacts, 1)
-    return settings.tau_end / dt_tau * contacts * COST_S[engine]
+    return estimated_seconds(p, settings.tau_end, dt_tau, engine)

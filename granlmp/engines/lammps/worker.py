@@ -46,6 +46,17 @@ from .library import lammps_version, load_lammps
 from .session import GuardHalt, log_tail, run_deck, stepping
 
 
+def end_child(proc) -> None:
+    """End a child process talking over pipes (a subprocess.Popen): killed at once if it still runs, waited for,
+    its pipes closed (the LAMMPS worker, the accuracy check's side process)."""
+    if proc.poll() is None:
+        proc.kill()
+    proc.wait()
+    for pipe in (proc.stdin, proc.stdout):
+        with contextlib.suppress(OSError):
+            pipe.close()
+
+
 def die_with_parent(parent_pid: int) -> None:
     """Ask Linux to SIGKILL this process when its parent dies; exit now if it already has."""
     if sys.platform.startswith("linux"):
@@ -148,12 +159,7 @@ class LammpsWorker:
 
     def close(self) -> None:
         """End the process (at once if it is still running) and wait for it."""
-        if self._proc.poll() is None:
-            self._proc.kill()
-        self._proc.wait()
-        for pipe in (self._proc.stdin, self._proc.stdout):
-            with contextlib.suppress(OSError):
-                pipe.close()
+        end_child(self._proc)
 
     def _message(self) -> dict | None:
         """The worker's next message, or None if it has exited (or died in the middle of a line)."""

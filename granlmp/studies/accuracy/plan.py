@@ -35,7 +35,7 @@ from ...errors import GranlmpError, InstabilityError, SettingsError
 from . import horizon as hz
 from . import side_process
 from .check import check_run
-from .reference import (AIM, COST_S, DEFAULT_TOL, Choice, check_tol, choose_dt, frame_grid, on_frames,
+from .reference import (AIM, DEFAULT_TOL, Choice, check_tol, choose_dt, frame_grid, on_frames,
                         reference_solution)
 
 #: Measure dt before LAMMPS runs when that is estimated at most this share of the LAMMPS loop at the model's dt.
@@ -77,25 +77,10 @@ class Estimate:
         return beside_s <= max(CHECK_MAX_SHARE * self.run_s, CHECK_FREE_S)
 
 
-def _contacts(p) -> int:
-    return max(p.network.n_pairs + p.network.n_wall_contacts, 1)
-
-
-def _cost_s(p, tau: float, dt_tau: float, method: str) -> float:
-    from ...engines import estimated_seconds
-
-    return estimated_seconds(p, tau, dt_tau, method)
-
-
-def _start_s() -> float:
-    """The reference side's start, counted whether or not a warm child waits: a run's dt must not depend on
-    what ran before it in the same process."""
-    return REFERENCE_START_S
-
-
 def estimate(p, grid, dt_run: float, *, measure_first: bool, n_ranks: int = 1) -> Estimate:
     """The reference side's cost around a LAMMPS run at ``dt_run`` (upper bounds: the horizon is taken at the
     heavy-bead model's, granlmp.physics.timestep.model_horizon_tau)."""
+    from ...engines import estimated_seconds as cost_s
     from ...physics.timestep import model_horizon_tau
     from .reference import _first_reference_dt
 
@@ -106,14 +91,17 @@ def estimate(p, grid, dt_run: float, *, measure_first: bool, n_ranks: int = 1) -
     past = span < end
     cores = 2 if measure_first else 1
     dt_ref = _first_reference_dt(p, grid.dt_tau)
-    reference_s = 1.5 * _cost_s(p, span, dt_ref, "rk4")
-    horizon_s = 2 * _cost_s(p, span, dt_run, "verlet")
-    ensemble_s = (hz.ENSEMBLE_MEMBERS * end - 2 * span) / dt_run * _contacts(p) * COST_S["verlet"] if past else 0.0
-    run_s = _cost_s(p, end, dt_run, "lammps") / max(n_ranks, 1)
+    reference_s = 1.5 * cost_s(p, span, dt_ref, "rk4")
+    horizon_s = 2 * cost_s(p, span, dt_run, "verlet")
+    # the members past the two that measured the horizon, and those two past it
+    ensemble_s = cost_s(p, hz.ENSEMBLE_MEMBERS * end - 2 * span, dt_run, "verlet") if past else 0.0
+    run_s = cost_s(p, end, dt_run, "lammps") / max(n_ranks, 1)
     if measure_first:
-        trials_s = 2 * _cost_s(p, span, dt_run, "verlet")
-        return Estimate(_start_s() + (reference_s + horizon_s + trials_s) / cores, ensemble_s, ensemble_s, run_s)
-    return Estimate(0.0, _start_s() + reference_s + horizon_s + ensemble_s, ensemble_s, run_s)
+        trials_s = 2 * cost_s(p, span, dt_run, "verlet")
+        return Estimate(REFERENCE_START_S + (reference_s + horizon_s + trials_s) / cores, ensemble_s, ensemble_s,
+                        run_s)
+    # the start is counted whether or not a warm child waits: a run's dt must not depend on what ran before it
+    return Estimate(0.0, REFERENCE_START_S + reference_s + horizon_s + ensemble_s, ensemble_s, run_s)
 
 
 @dataclass

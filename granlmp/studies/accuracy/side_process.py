@@ -18,7 +18,6 @@ whose call ended is kept for the next run of the process (:func:`acquire`, :func
 from __future__ import annotations
 
 import atexit
-import contextlib
 import weakref
 import json
 import os
@@ -107,12 +106,9 @@ class SideProcess:
 
     def close(self) -> None:
         """End the child at once and wait for it."""
-        if self._proc.poll() is None:
-            self._proc.kill()
-        self._proc.wait()
-        for pipe in (self._proc.stdin, self._proc.stdout):
-            with contextlib.suppress(OSError):
-                pipe.close()
+        from ...engines.lammps.worker import end_child
+
+        end_child(self._proc)
 
 
 def _model_breakdown():
