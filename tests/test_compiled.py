@@ -49,8 +49,8 @@ def test_compiled_general_kernels_equal_the_numpy_definition(make):
     scene = make()
     settings = RunSettings(tau_end=15.0, dt_tau=0.01, frame_every_tau=1.0)
     for method in ("verlet", "rk4"):
-        _, fast, w_fast = solve_with_dissipation(scene, settings, method, compiled=True)
-        _, slow, w_slow = solve_with_dissipation(scene, settings, method, compiled=False)
+        _, fast, w_fast, _ = solve_with_dissipation(scene, settings, method, compiled=True)
+        _, slow, w_slow, _ = solve_with_dissipation(scene, settings, method, compiled=False)
         assert np.abs(fast - slow).max() / scene.v0_bar < 1e-11, method
         if w_fast is not None:
             assert np.abs(w_fast - w_slow).max() <= 1e-11 * np.abs(w_slow).max(), method
@@ -71,7 +71,7 @@ def test_a_trajectory_in_stretches_is_one_run_bit_for_bit(make, method):
 
     scene = make()
     settings = RunSettings(dt_tau=0.01, tau_end=50.0, frame_every_tau=0.5)
-    taus, frames, w = solve_with_dissipation(scene, settings, method)
+    taus, frames, w, _ = solve_with_dissipation(scene, settings, method)
     trajectory = Trajectory(scene, method, 0.01, settings.frame_stride)
     parts = [trajectory.advance(k) for k in (3, 17, 40, 40)]
     np.testing.assert_array_equal(np.concatenate([frames[:1]] + [part[1] for part in parts]), frames)

@@ -23,6 +23,7 @@ def test_every_example_is_listed_in_its_readme():
     ("02_own_scene.py", 60, ["three-chains-aluminium: 81 beads", "RK4 at dt", "scene file:"]),
     ("03_sweep.py", 40, ["engine fastest for tol 0.001", "12 point(s) done now", "figure:"]),
     ("04_dem_vs_reference.py", 40, ["max |dv| / V0, chain beads", "LAMMPS dt"]),
+    ("05_driven_band_gap.py", 2000, ["acoustic band up to", "in the gap the amplitude falls", "figure:"]),
 ], ids=lambda v: v if isinstance(v, str) else None)
 def test_the_example_runs_and_writes_its_outputs(script, tau_end, expect, tmp_path):
     assert (ROOT / "examples" / script) in EXAMPLES

@@ -154,8 +154,9 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
                     assert f[f"{name}/{wall}"].attrs["units"] == "N"
                     assert f[f"{name}/{wall}"].shape == (n_frames, n_beads)
                 continue
-            if name == "series/dissipated_energy" or name == "series/sensor_force" or name.startswith("sensors/"):
-                assert name not in f   # only where contacts are damped, where the scene has sensors
+            if (name in ("series/dissipated_energy", "series/sensor_force", "series/drive_force", "series/drive_work")
+                    or name.startswith(("sensors/", "drives/"))):
+                assert name not in f   # only where contacts are damped, where the scene has sensors, drives
                 continue
             assert f[name].attrs["units"] == unit, name
         assert f["beads/chain"][()].tolist() == [1] * 20 + [2] * 20 + [3] * 19

@@ -72,6 +72,22 @@ def test_a_diatomic_chain_has_its_gap_between_the_textbook_edges():
     assert ((modes.omega > 0.999 * high)).sum() == 40 and ((modes.omega < 1.001 * low)).sum() == 40
 
 
+def test_inside_the_gap_the_transfer_matrix_gives_the_textbook_decay():
+    p = diatomic()
+    k = _k_lin(p.network.pair_k[0])
+    m1, m2 = p.mass[p.is_reference_kind][0], p.mass[~p.is_reference_kind][0]
+    bands = dispersion(p)
+    ((low, high),) = bands.gaps
+    omega = np.linspace(low, high, 9)[1:-1]
+    # the diatomic chain's cos q = 1 - (2 k (m1 + m2) w^2 - m1 m2 w^4) / (2 k^2); in the gap cos q = -cosh mu
+    cosh_mu = (2 * k * (m1 + m2) * omega**2 - m1 * m2 * omega**4) / (2 * k**2) - 1
+    np.testing.assert_allclose(bands.decay_per_cell(omega), np.arccosh(cosh_mu), rtol=1e-9)
+    # in the bands a wave passes undamped
+    inside = np.concatenate([np.linspace(0.01, 0.99, 7) * low, high + np.linspace(0.01, 0.99, 7) * (bands.omega.max() - high)])
+    assert (bands.decay_per_cell(inside) == 0.0).all()
+    assert bands.decay_per_cell(1.2 * bands.omega.max()) > 0   # above the optical band, nothing passes either
+
+
 def test_a_scene_without_precompression_has_no_linearization():
     with pytest.raises(SceneError, match="linearization is singular"):
         linear_modes(granlmp.prepare(granlmp.chain_1d(10)))

@@ -153,8 +153,9 @@ def equipartition_bead(series, rtol: float = EQUIPARTITION_RTOL) -> int | None:
 
 
 def energy_drift(series) -> float:
-    """max |E(t) / E(0) - 1| of the scene's total energy."""
-    return guards.energy_drift(series.balance_energy)
+    """max |E(t) / E(0) - 1| of the scene's total energy (with the dissipated energy, less the drives' work);
+    for a driven scene, max |E(t) - E(0)| over the most energy the scene held (its E(0) may be zero)."""
+    return guards.series_energy_drift(series)
 
 
 def equipartition_crossing(series) -> float:

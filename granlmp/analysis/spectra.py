@@ -6,12 +6,16 @@ A signal is one of a series' time series, named as on the command line:
     sensor:NAME      a sensor bead's force (granlmp/model/sensors.py; N)
     bead:C:I         bead I of chain C: its velocity along the impact's direction (m/s)
     contact:C:I      the normal force between beads I and I + 1 of chain C (N)
+    drive:NAME       a drive's force on its bead (granlmp/model/drives.py; N)
 
 Forces are taken less their value at t = 0 (a precompressed scene's static force), velocities as they are.
 The spectrum is the magnitude of the discrete Fourier transform of the signal times a Hann window, scaled by
 the frame interval and by 1 / (the window's mean) so that a sinusoid of amplitude A over the run reads A T / 2
 at its frequency (units: the signal's times s); frequencies in Hz (also rad/s and per tau). The frames must
 resolve what is asked: the highest frequency is the Nyquist frequency 1 / (2 frame interval).
+
+A transmission spectrum (:func:`transmission`) is one signal's spectrum over another's, frequency by frequency: a
+driven run's response over its drive (both windowed alike, so the window cancels where the drive has content).
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ class Spectrum:
 
     def peak(self) -> tuple[float, float]:
         """(frequency Hz, magnitude) of the largest component past f = 0."""
-        k = 1 + int(np.argmax(self.magnitude[1:]))
+        k = 1 + int(np.nanargmax(self.magnitude[1:]))
         return float(self.frequency_hz[k]), float(self.magnitude[k])
 
     def share_above(self, frequency_hz: float) -> float:
@@ -74,6 +78,12 @@ def signal(series, what: str) -> tuple[np.ndarray, str]:
                                    f"{', '.join(names) or 'none'})")
             f = series.sensor_force[:, names.index(parts[1])]
             return f - f[0], "N"
+        if parts[0] == "drive" and len(parts) == 2:
+            names = [d.name for d in series.scene.drives]
+            if parts[1] not in names:
+                raise GranlmpError(f"no drive {parts[1]!r} in scene {series.scene.name!r} (drives: "
+                                   f"{', '.join(names) or 'none'})")
+            return series.drive_force[:, names.index(parts[1])], "N"
         if parts[0] in ("bead", "contact") and len(parts) == 3:
             chain, index = int(parts[1]), int(parts[2])
             column = p.bead_position(chain, index)
@@ -94,8 +104,8 @@ def signal(series, what: str) -> tuple[np.ndarray, str]:
         raise
     except Exception as exc:   # a bead the scene lacks: its own one-line SceneError
         raise GranlmpError(str(exc)) from None
-    raise GranlmpError(f"{what!r} is not a signal: give transmitted, sensor:NAME, bead:CHAIN:INDEX or "
-                       f"contact:CHAIN:INDEX")
+    raise GranlmpError(f"{what!r} is not a signal: give transmitted, sensor:NAME, bead:CHAIN:INDEX, "
+                       f"contact:CHAIN:INDEX or drive:NAME")
 
 
 def spectrum(series, what: str = "transmitted") -> Spectrum:
@@ -108,3 +118,20 @@ def spectrum(series, what: str = "transmitted") -> Spectrum:
     # the window's mean undone: a sinusoid of amplitude A over the run's T reads A T / 2
     magnitude = np.abs(np.fft.rfft(x * window)) * dt / window.mean()
     return Spectrum(what, f"{unit} s", np.fft.rfftfreq(len(x), dt), magnitude, series.scene.zeta)
+
+
+#: Where the reference's spectrum is below this share of its largest, the transmission is not defined (nan): the
+#: drive put nothing there to transmit.
+TRANSMISSION_FLOOR = 1e-6
+
+
+def transmission(series, what: str, against: str) -> Spectrum:
+    """|X_what(f)| / |X_against(f)| of ``series`` (module docstring): e.g. a sensor's force over a drive's, where
+    the drive has content (nan where its spectrum is below :data:`TRANSMISSION_FLOOR` of its largest)."""
+    out, ref = spectrum(series, what), spectrum(series, against)
+    unit_out, unit_ref = out.unit.split()[0], ref.unit.split()[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(ref.magnitude > TRANSMISSION_FLOOR * ref.magnitude.max(), out.magnitude / ref.magnitude,
+                         np.nan)
+    unit = "1" if unit_out == unit_ref else f"{unit_out}/{unit_ref}"
+    return Spectrum(f"{what} / {against}", unit, out.frequency_hz, ratio, series.scene.zeta)

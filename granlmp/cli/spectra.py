@@ -60,16 +60,18 @@ def spectrum(args) -> int:
     import json
 
     from ..analysis.spectra import spectrum as spectrum_of
+    from ..analysis.spectra import transmission
     from ..io.series import Series
 
     series = Series.from_h5(args.series)
-    result = spectrum_of(series, args.of)
+    result = spectrum_of(series, args.of) if args.over is None else transmission(series, args.of, args.over)
     f_peak, m_peak = result.peak()
     if args.json:
         print(json.dumps({"what": result.what, "unit": result.unit, "frequency_hz": result.frequency_hz.tolist(),
                           "magnitude": result.magnitude.tolist()}))
     else:
-        print(f"{series.scene.name} ({series.engine}): spectrum of {result.what}, {len(result.frequency_hz)} "
+        print(f"{series.scene.name} ({series.engine}): {'transmission' if args.over else 'spectrum'} of "
+              f"{result.what}, {len(result.frequency_hz)} "
               f"frequencies from 0 to {result.frequency_hz[-1] / 1e3:.5g} kHz (the frames' Nyquist frequency)")
         print(f"  largest component {f_peak / 1e3:.5g} kHz, |X| = {m_peak:.4g} {result.unit}")
     if args.plot:
@@ -93,10 +95,13 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=modes, **vocabulary(p))
 
     p = sub.add_parser("spectrum", help="the spectrum of a series' signal: the transmitted force, a sensor, a bead's "
-                                        "velocity, a contact's force")
+                                        "velocity, a contact's force, a drive; with --over a transmission spectrum")
     p.add_argument("series", metavar="SERIES.h5", help="a series.h5 or its run directory")
     p.add_argument("--of", default="transmitted", metavar="SIGNAL",
-                   help="transmitted (default), sensor:NAME, bead:CHAIN:INDEX or contact:CHAIN:INDEX")
+                   help="transmitted (default), sensor:NAME, bead:CHAIN:INDEX, contact:CHAIN:INDEX or drive:NAME")
+    p.add_argument("--over", metavar="SIGNAL",
+                   help="a transmission spectrum: --of's spectrum over this signal's (e.g. drive:NAME), frequency "
+                        "by frequency")
     p.add_argument("--json", action="store_true", help="print the frequencies (Hz) and magnitudes as JSON")
     p.add_argument("--plot", metavar="FILE", help="write the spectrum's figure")
     debug_option(p)

@@ -23,7 +23,8 @@ from ..physics.guards import INTEGRATED_WITH_MOTION
 def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, time_s: np.ndarray,
                        vx: np.ndarray, vy: np.ndarray, ux: np.ndarray, uy: np.ndarray,
                        wall_force: dict[str, np.ndarray], attrs: dict[str, Any] | None = None,
-                       energies: MotionEnergies | None = None, dissipated_energy: np.ndarray | None = None):
+                       energies: MotionEnergies | None = None, dissipated_energy: np.ndarray | None = None,
+                       drive_work: np.ndarray | None = None):
     """A :class:`~granlmp.io.series.Series` from the motion of every bead of ``prepared``.
 
     Parameters
@@ -44,6 +45,9 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
         The energy the damping took, as the engine integrated it; for a damped scene without it, it is
         integrated here over the frames (:func:`~granlmp.physics.damping.dissipated_energy_from_frames`),
         and the attribute ``dissipated_energy_method`` says which.
+    drive_work : (n_frames,) J, optional
+        The work the drives did, as the engine integrated it; for a driven scene without it (LAMMPS), Simpson's
+        rule over the frames of the drives' power, and the attribute ``drive_work_method`` says which.
     """
     from ..io.series import Series
 
@@ -80,9 +84,16 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
             attrs["dissipated_energy_method"] = "Simpson's rule over the frames of the damping power"
         else:
             attrs["dissipated_energy_method"] = INTEGRATED_WITH_MOTION
+    if prepared.drives is not None:
+        if drive_work is None:
+            power = prepared.drives.power_w(time_s, vx, vy)
+            drive_work = dissipated_energy_from_frames(np.asarray(time_s, dtype=float), power)
+            attrs["drive_work_method"] = "Simpson's rule over the frames of the drives' power"
+        else:
+            attrs["drive_work_method"] = INTEGRATED_WITH_MOTION
     return Series(prepared=prepared, engine=engine, dt_s=float(dt_s), frame_stride=int(frame_stride),
                   time_s=np.asarray(time_s, dtype=float), vx=vx, vy=vy, ux=ux, uy=uy,
                   wall_force=dict(wall_force), kinetic_energy=kinetic, potential_energy=potential,
                   pair_energy=pair_energy, wall_energy=wall_energy, transmitted_force=transmitted, attrs=attrs,
                   dissipated_energy=None if dissipated_energy is None else np.asarray(dissipated_energy, dtype=float),
-                  pair_force=pair_force)
+                  pair_force=pair_force, drive_work=None if drive_work is None else np.asarray(drive_work, dtype=float))

@@ -13,12 +13,13 @@ dataset:
     /series/{time, tau, vx, vy, ux, uy, kinetic_energy, potential_energy,
              pair_energy, wall_energy, total_energy, transmitted_force, pair_force}
     /series/dissipated_energy                                  (only where contacts are damped)
+    /drives/{name, chain, index, bead, direction_x, direction_y}, /series/{drive_force, drive_work}  (driven scenes)
     /series/wall_force/<wall>
     /sensors/{name, chain, index, bead}, /series/sensor_force       (only where the scene has sensors)
-    /bead, /pair, /wall_contact, /sensor                       (0-based numbers: dimension scales)
+    /bead, /pair, /wall_contact, /sensor, /drive               (0-based numbers: dimension scales)
     root attributes: engine, dt, v0, zeta, scene (TOML), tau_end, frame_stride, ...
 
-Every dataset's axes are attached to HDF5 dimension scales (tau, bead, pair, wall_contact, sensor), so that
+Every dataset's axes are attached to HDF5 dimension scales (tau, bead, pair, wall_contact, sensor, drive), so that
 ``xarray.open_dataset(path, engine="h5netcdf", group="series")`` has named dimensions and a tau coordinate.
 
 Schema 2 added /beads/role, /beads/kind and /series/dissipated_energy, schema 3 /series/pair_force; older
@@ -55,7 +56,9 @@ UNITS = {
     "series/pair_energy": "J", "series/wall_energy": "J", "series/total_energy": "J",
     "series/transmitted_force": "N", "series/wall_force": "N", "series/dissipated_energy": "J",
     "series/pair_force": "N", "series/sensor_force": "N", "sensors/name": "1", "sensors/chain": "1",
-    "sensors/index": "1", "sensors/bead": "1",
+    "sensors/index": "1", "sensors/bead": "1", "series/drive_force": "N", "series/drive_work": "J",
+    "drives/name": "1", "drives/chain": "1", "drives/index": "1", "drives/bead": "1", "drives/direction_x": "1",
+    "drives/direction_y": "1",
 }
 
 DESCRIPTIONS = {
@@ -89,6 +92,11 @@ DESCRIPTIONS = {
     "series/sensor_force": "force each sensor bead reads (/sensors): the mean of the normal forces of its two "
                            "contacts along its chain (series/pair_force), positive in compression",
     "sensors/bead": "0-based position in /beads of the sensor bead",
+    "series/drive_force": "force of each drive (/drives) on its bead along its direction, the signal at the "
+                          "frame's time",
+    "series/drive_work": "work the drives did since t = 0: total_energy + dissipated_energy - drive_work is the "
+                         "impact's energy, to the integration's accuracy",
+    "drives/bead": "0-based position in /beads of the driven bead",
     "sensors/index": "1-based position of the sensor bead along its chain",
 }
 #: Root attributes that the file's own fields hold; the others come back in ``Series.attrs``.
@@ -127,6 +135,8 @@ class Series:
     dissipated_energy: np.ndarray | None = None
     #: (n_frames, n_pairs) N: the normal force of each network pair (DESCRIPTIONS["series/pair_force"]).
     pair_force: np.ndarray | None = None
+    #: Work the drives did since t = 0 (J, per frame), for driven scenes; else None.
+    drive_work: np.ndarray | None = None
 
     # ----- derived views
     @property
@@ -151,9 +161,19 @@ class Series:
     def balance_energy(self) -> np.ndarray:
         """Total plus dissipated energy (J), per frame: the impact's energy E0 throughout, to the accuracy
         of the integration (the total energy itself for elastic contacts)."""
-        if self.dissipated_energy is None:
+        if self.dissipated_energy is None and self.drive_work is None:
             return self.total_energy
-        return self.total_energy + self.dissipated_energy
+        out = self.total_energy
+        if self.dissipated_energy is not None:
+            out = out + self.dissipated_energy
+        if self.drive_work is not None:
+            out = out - self.drive_work
+        return out
+
+    @property
+    def drive_force(self) -> np.ndarray:
+        """(n_frames, n_drives) N: each drive's force at the frames' times (granlmp/physics/drives.py)."""
+        return self.prepared.drives.forces_n(self.time_s)
 
     @property
     def sensor_force(self) -> np.ndarray:
@@ -236,12 +256,22 @@ class Series:
                 data["sensors/index"] = np.array([s.index for s in sensors], dtype=np.int64)
                 data["sensors/bead"] = np.array([self.bead(s.chain, s.index) for s in sensors], dtype=np.int64)
                 data["series/sensor_force"] = self.sensor_force
+            drives = self.prepared.drives
+            if drives is not None:
+                data["drives/name"] = np.array(drives.names, dtype=h5py.string_dtype())
+                data["drives/chain"] = np.array([d.chain for d in self.scene.drives], dtype=np.int64)
+                data["drives/index"] = np.array([d.index for d in self.scene.drives], dtype=np.int64)
+                data["drives/bead"] = drives.bead
+                data["drives/direction_x"], data["drives/direction_y"] = drives.direction.T.copy()
+                data["series/drive_force"] = self.drive_force
+                data["series/drive_work"] = self.drive_work
             datasets = {name: _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name), compress)
                         for name, array in data.items()}
             for wall, array in self.wall_force.items():
                 name = f"series/wall_force/{wall}"
                 datasets[name] = _dataset(f, name, array, "N", DESCRIPTIONS["series/wall_force"], compress)
-            _dimension_scales(f, datasets, p.n_beads, network.n_pairs, network.n_wall_contacts, len(sensors))
+            _dimension_scales(f, datasets, p.n_beads, network.n_pairs, network.n_wall_contacts, len(sensors),
+                              0 if drives is None else len(drives.names))
         self.timings["write_s"] = time.perf_counter() - start
         return path
 
@@ -277,7 +307,8 @@ class Series:
                     transmitted_force=s["transmitted_force"][()],
                     attrs={k: v for k, v in f.attrs.items() if k not in _RESERVED},
                     dissipated_energy=s["dissipated_energy"][()] if "dissipated_energy" in s else None,
-                    pair_force=s["pair_force"][()] if "pair_force" in s else None)
+                    pair_force=s["pair_force"][()] if "pair_force" in s else None,
+                    drive_work=s["drive_work"][()] if "drive_work" in s else None)
             except KeyError as exc:
                 raise GranlmpError(f"{path} is not a granlmp series file (missing {exc})") from None
         if series.pair_force is None:   # a file of schema 1 or 2: the forces as a run computes them
@@ -290,19 +321,23 @@ class Series:
 #: The dimensions of series.h5, as HDF5 dimension scales (netCDF's, so that xarray, netCDF tools and h5py
 #: name them): the frames' tau, and the beads', pairs' and wall contacts' numbers (0-based), which sit at the
 #: root so that every group sees them.
-DIMENSIONS = {"tau": "series/tau", "bead": "bead", "pair": "pair", "wall_contact": "wall_contact", "sensor": "sensor"}
+DIMENSIONS = {"tau": "series/tau", "bead": "bead", "pair": "pair", "wall_contact": "wall_contact", "sensor": "sensor",
+              "drive": "drive"}
 #: The (tau, contact) datasets of /series, by the contacts their second axis counts (the others count beads).
-PER_CONTACT = {"pair_energy": "pair", "pair_force": "pair", "wall_energy": "wall_contact", "sensor_force": "sensor"}
+PER_CONTACT = {"pair_energy": "pair", "pair_force": "pair", "wall_energy": "wall_contact", "sensor_force": "sensor",
+               "drive_force": "drive"}
 
 
 def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_contacts: int,
-                      n_sensors: int = 0) -> None:
+                      n_sensors: int = 0, n_drives: int = 0) -> None:
     """Make tau and the root bead, pair and wall-contact numbers dimension scales, and attach them to every
     dataset of ``datasets`` (name -> h5py Dataset) by what its axes count (frames first, then beads, pairs or
     wall contacts). The handles are kept, not looked up by name: h5py's lookups cost more than the attaching."""
     sizes = {"bead": n_beads, "pair": n_pairs, "wall_contact": n_wall_contacts}
     if n_sensors:
         sizes["sensor"] = n_sensors
+    if n_drives:
+        sizes["drive"] = n_drives
     scales = {}
     for name, size in sizes.items():
         d = f.create_dataset(name, data=np.arange(size, dtype=np.int64))
@@ -321,8 +356,8 @@ def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_cont
             obj.dims[0].attach_scale(scales["bead"])
         elif top == "contacts":
             obj.dims[0].attach_scale(scales["pair" if leaf.startswith("pair_") else "wall_contact"])
-        elif top == "sensors":
-            obj.dims[0].attach_scale(scales["sensor"])
+        elif top in ("sensors", "drives"):
+            obj.dims[0].attach_scale(scales[top[:-1]])
         elif top == "series":
             if obj.ndim >= 1 and obj.shape[0] == n_frames:
                 obj.dims[0].attach_scale(scales["tau"])

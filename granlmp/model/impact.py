@@ -103,6 +103,9 @@ class Excitation:
         Further beads moving at t = 0 (not with a striker).
     striker : Striker or None
         A free striker that hits the struck bead (which then starts at rest).
+    at_rest : bool
+        Set nothing moving (a driven scene, granlmp/model/drives.py): V0 is then only the run's velocity scale
+        (its tolerance, its figures) and the impact's energy is zero.
     """
 
     chain: int = 1
@@ -112,6 +115,7 @@ class Excitation:
     direction: tuple[float, float] = (1.0, 0.0)
     also: tuple = ()
     striker: Striker | None = None
+    at_rest: bool = False
 
     def __post_init__(self):
         v.positive_int("excitation: chain", self.chain)
@@ -136,6 +140,11 @@ class Excitation:
         if self.striker is not None and also:
             raise SceneError("excitation: a striker and further struck beads (also) do not go together; "
                              "give the struck beads with no striker, or the striker alone")
+        if not isinstance(self.at_rest, bool):
+            raise SceneError(f"excitation: at_rest must be true or false, got {self.at_rest!r}")
+        if self.at_rest and (self.striker is not None or also):
+            raise SceneError("excitation: at_rest sets nothing moving, so it takes no striker and no struck beads "
+                             "(also)")
 
     def striker_beads(self, scene, target: Bead, chain: int) -> tuple[Bead, ...]:
         """The striker's beads, placed before ``target`` against the direction; () without a striker."""
@@ -152,6 +161,8 @@ class Excitation:
 
     def moving(self) -> tuple[tuple[int, int, tuple[float, float]], ...]:
         """(chain, index, velocity in V0) of each bead moving at t = 0 but the striker's."""
+        if self.at_rest:
+            return ()
         first = () if self.striker is not None else ((self.chain, self.index, self.direction),)
         return first + tuple((s.chain, s.index, s.velocity) for s in self.also)
 
@@ -167,12 +178,14 @@ class Excitation:
             exc["also"] = [s.to_dict() for s in self.also]
         if self.striker is not None:
             exc["striker"] = self.striker.to_dict()
+        if self.at_rest:
+            exc["at_rest"] = True
         return exc
 
     @classmethod
     def from_dict(cls, exc: Mapping[str, Any]) -> "Excitation":
         v.keys("[excitation]", exc, required=set(),
-               optional={"chain", "index", "v0_m_s", "v0_bar", "direction", "also", "striker"})
+               optional={"chain", "index", "v0_m_s", "v0_bar", "direction", "also", "striker", "at_rest"})
         data = dict(exc)
         if "also" in data:
             if not isinstance(data["also"], list):

@@ -7,6 +7,7 @@ from typing import Iterable
 
 from ..errors import SceneError, SettingsError
 from .impact import Striker
+from .drives import inline_drive_files
 from .layouts import ChannelLayout, HexagonalLayout, ListedLayout, Segment, coupling_radius, inline_bead_file
 from .materials import STEEL, BeadKind, Material
 from .scene import Excitation, Scene, read_toml_file
@@ -153,7 +154,7 @@ def load(spec: str | Path) -> tuple[Scene, RunSettings | None]:
         data = read_toml_file(path)
         run = data.pop("run", None)
         try:
-            data = inline_bead_file(data, path.parent)
+            data = inline_drive_files(inline_bead_file(data, path.parent), path.parent)
             scene = Scene.from_dict(data)
             settings = RunSettings.from_dict(run) if run is not None else None
         except (SceneError, SettingsError) as exc:

@@ -26,6 +26,7 @@ from . import validate as v
 from .dissipation import check_materials, damping_from_list
 from .impact import Excitation
 from .loading import Precompression, check_walls
+from .drives import drives_from_list
 from .sensors import sensors_from_list
 from .layouts import WALL_NAMES, Bead, Layout, Wall, layout_from_dict
 from .materials import BeadKind, Material
@@ -62,6 +63,10 @@ class Scene:
     sensors : tuple of Sensor
         Beads whose force is read as an embedded sensor reads it (:mod:`granlmp.model.sensors`); they change
         nothing of the run, only what its series reports.
+    drives : tuple of Drive
+        Beads pushed by a force in time (:mod:`granlmp.model.drives`): harmonic, tone burst, chirp, half-sine
+        or a table. A driven scene's impact may set nothing moving (``[excitation] at_rest = true``): its V0
+        is then only the velocity scale of the run (its tolerance, its figures).
     """
 
     name: str
@@ -74,6 +79,7 @@ class Scene:
     damping: tuple = ()
     precompression: Precompression | None = None
     sensors: tuple = ()
+    drives: tuple = ()
 
     def __post_init__(self):
         v.name("scene name", self.name, dots=True)
@@ -138,6 +144,14 @@ class Scene:
         # whether each sensor's bead and its neighbours exist and touch is known once the beads are placed
         # (granlmp/physics/prepared.py): coupling beads and a striker's are sites too
         object.__setattr__(self, "sensors", sensors_from_list(self.sensors))
+        object.__setattr__(self, "drives", drives_from_list(self.drives))
+        for d in self.drives:
+            if not self.layout.has_site(d.chain, d.index):
+                raise SceneError(f"drive {d.name!r} names chain {d.chain}, bead {d.index}, which this scene does "
+                                 f"not have")
+        if exc.at_rest and not self.drives:
+            raise SceneError("[excitation] at_rest sets nothing moving, and the scene has no drive: nothing would "
+                             "move; give a [[drives]] entry or leave at_rest out")
 
     # ----- look-ups
     def material(self, name: str) -> Material:
@@ -264,6 +278,7 @@ class Scene:
             **({"damping": [d.to_dict() for d in self.damping]} if self.damping else {}),
             **({"precompression": self.precompression.to_dict()} if self.precompression else {}),
             **({"sensors": [s.to_dict() for s in self.sensors]} if self.sensors else {}),
+            **({"drives": [d.to_dict() for d in self.drives]} if self.drives else {}),
         }
 
     def to_toml(self, settings=None) -> str:
@@ -279,7 +294,7 @@ class Scene:
     def from_dict(cls, data: Mapping[str, Any]) -> "Scene":
         """Build a scene from plain data (parsed TOML); unknown or missing keys are errors."""
         v.keys("scene file", data, required={"name", "layout", "excitation", "materials", "kinds"},
-               optional={"walls", "run", "damping", "precompression", "sensors"})
+               optional={"walls", "run", "damping", "precompression", "sensors", "drives"})
         layout = layout_from_dict(data["layout"])
         walls = v.table("walls", data.get("walls", {}))
         v.keys("[walls]", walls, required=set(), optional={"names", "material"})
@@ -301,7 +316,8 @@ class Scene:
                    excitation=Excitation.from_dict(exc), walls=tuple(wall_names), wall_material=walls.get("material"),
                    damping=damping_from_list(data.get("damping", [])),
                    precompression=Precompression.from_dict(data["precompression"]) if "precompression" in data
-                   else None, sensors=sensors_from_list(data.get("sensors", [])))
+                   else None, sensors=sensors_from_list(data.get("sensors", [])),
+                   drives=drives_from_list(data.get("drives", [])))
 
     @classmethod
     def from_toml(cls, text: str, source: str = "scene") -> "Scene":

@@ -75,11 +75,14 @@ def dt_advice(scene, dt_tau: float, tol: bool = True, frame_every_tau: float | N
             f"try dt_tau = {suggested_dt_tau(scene, frame_every_tau):g}" + (" or tol = 1e-3" if tol else ""))
 
 
-def instability_message(engine: str, tau: float, ke_ratio: float, advice: str) -> str:
-    """Why a run stopped (kinetic energy above E0 at ``tau``); ``advice``: what to change (:func:`dt_advice`)."""
+def instability_message(engine: str, tau: float, ke_ratio: float, advice: str, driven: bool = False) -> str:
+    """Why a run stopped (kinetic energy above E0 at ``tau``); ``advice``: what to change (:func:`dt_advice`);
+    ``driven``: E0 is a driven scene's energy bound (granlmp/physics/drives.py)."""
     ratio = "is not finite" if not math.isfinite(ke_ratio) else f"reached {ke_ratio:.3g} E0"
-    return (f"{engine} run stopped at tau = {tau:.4g}: the kinetic energy {ratio}, more than the impact energy E0 "
-            f"an elastic scene can hold, so the integration is unstable; {advice}")
+    held = ("the most energy E0 its impact and drives can put in" if driven
+            else "the impact energy E0 an elastic scene can hold")
+    return (f"{engine} run stopped at tau = {tau:.4g}: the kinetic energy {ratio}, more than {held}, so the "
+            f"integration is unstable; {advice}")
 
 
 def lost_beads_message(engine: str, advice: str) -> str:
@@ -88,10 +91,30 @@ def lost_beads_message(engine: str, advice: str) -> str:
             f"integration is unstable; {advice}")
 
 
-def energy_drift(total_energy: np.ndarray) -> float:
-    """max |E(t) / E(0) - 1| of a total-energy series."""
+def energy_drift(total_energy: np.ndarray, scale: float | None = None) -> float:
+    """max |E(t) / E(0) - 1| of a total-energy series; with ``scale`` (J), max |E(t) - E(0)| / scale (a driven
+    scene's balance, whose E(0), the impact's energy, may be zero: its scale is the most energy it held)."""
     e = total_energy
+    if scale is not None:
+        return float(np.max(np.abs(e - e[0])) / scale)
     return float(np.max(np.abs(e / e[0] - 1.0)))
+
+
+def series_energy_drift(series) -> float:
+    """:func:`energy_drift` of a series' energy balance (with the dissipated energy, less the drives' work); for a
+    driven scene relative to the most energy the scene held (its E(0) may be zero)."""
+    if series.drive_work is not None:
+        return energy_drift(series.balance_energy, scale=float(np.max(series.total_energy)))
+    return energy_drift(series.balance_energy)
+
+
+def integrated_afterwards(series) -> bool:
+    """Whether the series' dissipated energy or drives' work was summed over its frames afterwards (LAMMPS's
+    damped and driven runs: LAMMPS reports neither), so that the energy balance is the quadrature's, not the
+    run's."""
+    return any(value is not None and series.attrs.get(f"{name}_method") != INTEGRATED_WITH_MOTION
+               for name, value in (("dissipated_energy", series.dissipated_energy),
+                                   ("drive_work", series.drive_work)))
 
 
 def drift_message(engine: str, drift: float, remedy: str) -> str:
@@ -111,9 +134,9 @@ def warn_drift(series, engine: str, remedy: str) -> None:
     reports no damping work) its quadrature error, not the run's, dominates the balance (1e-3 of E0 at
     frames of 0.5 tau on the paper's scenes), so the balance says nothing about the run and is not checked.
     """
-    if series.dissipated_energy is not None and series.attrs.get("dissipated_energy_method") != INTEGRATED_WITH_MOTION:
+    if integrated_afterwards(series):
         return
-    drift = energy_drift(series.balance_energy)
+    drift = series_energy_drift(series)
     if not drift <= DRIFT_WARN:
         warnings.warn(drift_message(engine, drift, remedy), RuntimeWarning, stacklevel=3)
 
@@ -136,7 +159,10 @@ def frame_warnings(scene, settings) -> list[str]:
                      f"falls on a whole number of steps of dt_tau = {settings.dt_tau:g} (give a frame_every_tau "
                      f"that is a multiple of it, or no dt_tau, which then divides it)")
     contact = heavy_contact_time_tau(scene)
-    if math.isfinite(contact) and stored > contact / FRAMES_PER_CONTACT:
+    # a scene at rest but for its drives sends no pulse: what its frames must resolve is its drives'
+    # frequencies, which granlmp/physics/drives.py checks (check_resolved)
+    impact = not getattr(getattr(scene, "scene", scene), "excitation").at_rest
+    if impact and math.isfinite(contact) and stored > contact / FRAMES_PER_CONTACT:
         notes.append(f"frames every {stored:.6g} tau are too sparse for the pulse, whose contacts last "
                      f"{contact:.3g} tau: its peak force and arrival are read from one or two frames (give "
                      f"frame_every_tau = {contact / 10:.2g} or less)")

@@ -84,6 +84,29 @@ class Dispersion:
     omega: np.ndarray
     kinds: tuple[str, ...]
     cell_m: float
+    springs_n_m: np.ndarray | None = None   # the cell's linear contact stiffnesses: spring s joins bead s to s + 1
+    masses_kg: np.ndarray | None = None     # the cell's beads' masses
+
+    def decay_per_cell(self, omega) -> np.ndarray:
+        """The amplitude's decay rate mu (per cell, nepers) of a wave at angular frequency ``omega`` (rad/s, any
+        shape): 0 in a band, > 0 in a gap, where a driven chain's amplitude falls as exp(-mu n) over n cells.
+
+        From the cell's transfer matrix T(omega): u_{n+1} = ((k_{n-1} + k_n - m_n omega^2) u_n - k_{n-1} u_{n-1})
+        / k_n over its beads; det T = 1, so its eigenvalues are exp(+-i q) in a band and exp(+-mu) (times -1 in
+        a gap at the cell's zone edge) where |tr T| / 2 = cosh mu > 1.
+        """
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        k, m = self.springs_n_m, self.masses_kg
+        out = np.empty(w.shape)
+        for n, wn in np.ndenumerate(w):
+            t = np.eye(2)
+            for b in range(len(m)):
+                k_before, k_after = k[b - 1], k[b]   # the cell repeats: bead 0's spring before is the last
+                step = np.array([[(k_before + k_after - m[b] * wn * wn) / k_after, -k_before / k_after], [1.0, 0.0]])
+                t = step @ t
+            half_trace = abs(np.trace(t)) / 2.0
+            out[n] = math.acosh(half_trace) if half_trace > 1.0 else 0.0
+        return out if np.ndim(omega) else out[0]
 
     @property
     def gaps(self) -> list[tuple[float, float]]:
@@ -134,7 +157,8 @@ def dispersion(prepared, chain: int | None = None, n_q: int = 201) -> Dispersion
         dyn = inv_root[:, None] * d * inv_root[None, :]
         omega[n] = np.sqrt(np.maximum(np.linalg.eigvalsh(dyn), 0.0))
     cell = float(np.sum(2.0 * prepared.radius[columns[start:start + p]]))
-    return Dispersion(q=q, omega=omega, kinds=tuple(kinds[start:start + p]), cell_m=cell)
+    return Dispersion(q=q, omega=omega, kinds=tuple(kinds[start:start + p]), cell_m=cell, springs_n_m=springs.copy(),
+                      masses_kg=mass.copy())
 
 
 def _chain_stiffness(prepared, columns) -> np.ndarray:

@@ -19,6 +19,7 @@ from ..errors import SceneError
 from ..model.layouts import ROLE_CHAIN, ROLE_COUPLING, ROLE_STRIKER, Bead, Wall, bead_name
 from ..model.scene import Scene
 from .damping import ContactDamping, contact_damping
+from .drives import SceneDrives, check_above_residual, energy_bound_j, scene_drives
 from .hertz import HERTZ, HertzLaw
 from .network import ContactNetwork, find_contacts
 from .statics import StaticState, load_forces, static_state
@@ -127,7 +128,22 @@ class PreparedScene:
         bead can reach, the neighbour checks and the expected impact speeds all
         rest on this bound.
         """
+        if self.drives is not None:   # the drives can put in more: the energy bound (granlmp/physics/drives.py)
+            return _read_only(np.sqrt(2.0 * self.energy_bound_j / self.mass))
         return _read_only(self.scene.v0_m_s * np.sqrt(self.impact_mass_kg / self.mass))
+
+    @functools.cached_property
+    def drives(self) -> SceneDrives | None:
+        """The scene's drives resolved to its beads (granlmp/physics/drives.py), or None without drives."""
+        drives = scene_drives(self.scene)
+        if self.static is not None:
+            check_above_residual(drives, self.static.residual_n)
+        return drives
+
+    @functools.cached_property
+    def energy_bound_j(self) -> float:
+        """The most energy the scene can hold at any time (J): E0 of the impact, plus what its drives can put in."""
+        return energy_bound_j(self.impact_energy_j, self.drives, self.mass)
 
     @functools.cached_property
     def damping(self) -> ContactDamping | None:

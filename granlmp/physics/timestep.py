@@ -166,6 +166,13 @@ def expected_speeds(scene) -> np.ndarray:
     v0 = p.scene.v0_m_s
     speeds = np.minimum(2.0 * struck_mass / (struck_mass + mass) * SOLITARY_WAVE_PEAK * v0, p.speed_bounds)
     speeds[p.moving_beads] = np.maximum(speeds[p.moving_beads], v0 * np.hypot(*p.initial_velocity_v0[p.moving_beads].T))
+    if p.drives is not None:
+        # a driven bead as a struck one, at the fastest its drives can move it (granlmp/physics/drives.py)
+        for b in p.drives.bead:
+            vb = p.speed_bounds[b]
+            speeds = np.maximum(speeds, np.minimum(2.0 * mass[b] / (mass[b] + mass) * SOLITARY_WAVE_PEAK * vb,
+                                                   p.speed_bounds))
+            speeds[b] = max(speeds[b], vb)
     return speeds
 
 

@@ -19,6 +19,8 @@ DUMP_FILE = "dump.granlmp"
 #: inside the loop or to parse after it (used where the dump is not kept, e.g. sweep points).
 BINARY_DUMP_FILE = "dump.granlmp.bin"
 LOG_FILE = "log.lammps"
+#: A driven deck's work of its drives at every frame (fix print: a line "step work_J" per frame).
+DRIVE_WORK_FILE = "drive.granlmp"
 
 # ----- index variables: the deck's defaults run it as it is (lmp -in in.granlmp inside its directory);
 # the runner sets them on the command line (-var NAME VALUE), which LAMMPS lets win over the deck's.
@@ -28,6 +30,9 @@ STEPS_VARIABLE = "nsteps"
 #: needs no working directory of its own (the process's stays where it is).
 DATA_VARIABLE = "data_file"
 DUMP_VARIABLE = "dump_file"
+DRIVE_VARIABLE = "drive_file"
+#: A driven deck's running mean of its drives' power since step 0 (fix ave/time ... ave running).
+DRIVE_POWER_FIX = "drive_power"
 #: Kinetic energy over the impact energy E0 (an equal-style variable the guard tests).
 KE_RATIO_VARIABLE = "ke_ratio"
 

@@ -24,10 +24,12 @@ from ...model import units
 from ...model.dissipation import lookup
 from ...model.layouts import bead_name
 from ...model.settings import RunSettings
+from ...physics.drives import check_resolved
 from ...physics.guards import KE_GUARD_RTOL, check_every
 from ...physics.prepared import PreparedScene, as_prepared
 from . import balance, contract
 from .contract import BINARY_DUMP_FILE, DATA_FILE, DUMP_FILE, INPUT_FILE
+from .drives import deck_drives, drive_power_formula, initial_drive_power
 
 
 def template_dir() -> Path:
@@ -342,6 +344,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
     p = as_prepared(scene)
     scene = p.scene
     check_step_count(settings)
+    check_resolved(p.drives, units.seconds_from_tau(settings.frame_stride * settings.dt_tau, scene.zeta))
     atoms, types = _atoms_and_types(p)
     walls, groups = _wall_fixes(p, settings, prune)
     sqrt_zeta = math.sqrt(scene.zeta)
@@ -355,7 +358,8 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
         "c": {"data_variable": contract.DATA_VARIABLE, "dump_variable": contract.DUMP_VARIABLE,
               "steps_variable": contract.STEPS_VARIABLE, "ke_ratio": contract.KE_RATIO_VARIABLE,
               "guard_fix": contract.GUARD_FIX, "displacement": contract.DISPLACEMENT_COMPUTE,
-              "thermo": " ".join(contract.THERMO_COLUMNS)},
+              "thermo": " ".join(contract.THERMO_COLUMNS), "drive_variable": contract.DRIVE_VARIABLE,
+              "drive_power": contract.DRIVE_POWER_FIX},
         "law": p.law,
         "scene_name": scene.name,
         "atoms": atoms,
@@ -383,7 +387,11 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
         "n_steps": settings.n_steps,
         "frame_stride": settings.frame_stride,
         "thermo_every": max(1, settings.n_steps // 10),
-        "guard": {"e0": _num(p.impact_energy_j), "limit": _num(1.0 + KE_GUARD_RTOL),
+        "drives": deck_drives(p),
+        "drive_file": contract.DRIVE_WORK_FILE,
+        "drive_power": drive_power_formula(p),
+        "drive_power0": _num(initial_drive_power(p)),
+        "guard": {"e0": _num(p.energy_bound_j), "limit": _num(1.0 + KE_GUARD_RTOL),
                   "every": check_every(p, settings.dt_tau, settings.n_steps)},
         "excitation": {"chain": exc.chain, "index": exc.index, "v0": _num(scene.v0_m_s), "v0_bar": _num(scene.v0_bar),
                        "striker": exc.striker, "moving": _moving(p)},

@@ -101,9 +101,10 @@ def plan(p, settings, n_ranks: int, binary_dump: bool) -> Plan:
     return Plan("process", n_ranks, binary_dump)
 
 
-def series_from_dump(raw, p, deck, attrs: dict | None = None, energies=None):
+def series_from_dump(raw, p, deck, attrs: dict | None = None, energies=None, run_dir: Path | None = None):
     """A :class:`~granlmp.io.series.Series` from a :class:`~granlmp.io.dump.RawDump` of ``deck`` (rendered for
-    ``p`` by :func:`~deck.render_deck`); ``energies``: see :func:`~granlmp.engines.motion.series_from_motion`."""
+    ``p`` by :func:`~deck.render_deck`); ``energies``: see :func:`~granlmp.engines.motion.series_from_motion`;
+    ``run_dir``: where a driven deck wrote its drives' work (without it, the work is summed over the frames)."""
     from ...errors import GranlmpError
     from ..motion import series_from_motion
 
@@ -116,9 +117,30 @@ def series_from_dump(raw, p, deck, attrs: dict | None = None, energies=None):
         # f_ID[2|3] is the wall's force on the bead along x|y; along the inward normal it is the compression.
         sign = normals[fix.name][0 if fix.axis == "x" else 1]
         wall_force[fix.name] += sign * c[fix.force_column]
+    drive_work = None
+    if p.drives is not None and run_dir is not None:
+        drive_work = read_drive_work(run_dir / contract.DRIVE_WORK_FILE, raw.steps)
     return series_from_motion(p, engine="lammps", dt_s=deck.dt_s, frame_stride=deck.frame_stride,
                               time_s=raw.steps * deck.dt_s, vx=c["vx"], vy=c["vy"], ux=c[contract.UX_COLUMN],
-                              uy=c[contract.UY_COLUMN], wall_force=wall_force, attrs=attrs, energies=energies)
+                              uy=c[contract.UY_COLUMN], wall_force=wall_force, attrs=attrs, energies=energies,
+                              drive_work=drive_work)
+
+
+def read_drive_work(path: Path, steps: np.ndarray) -> np.ndarray:
+    """The drives' work (J) at the dump's ``steps`` from the deck's drive file (fix print: "step work" per frame,
+    none at step 0, where it is 0)."""
+    from ...errors import GranlmpError
+
+    try:
+        rows = np.loadtxt(path, comments="#", ndmin=2)
+    except (OSError, ValueError) as exc:
+        raise GranlmpError(f"cannot read the drives' work from {path}: {exc}") from None
+    work = dict(zip(rows[:, 0].astype(np.int64).tolist(), rows[:, 1].tolist()))
+    work.setdefault(0, 0.0)
+    missing = [int(s) for s in steps if int(s) not in work]
+    if missing:
+        raise GranlmpError(f"{path} has no drives' work at step {missing[0]} (of {len(missing)} frames)")
+    return np.array([work[int(s)] for s in steps])
 
 
 class LammpsEngine(Engine):
@@ -184,7 +206,7 @@ class LammpsEngine(Engine):
             loop_s = _execute(how, p, settings, deck, run_dir, worker, follower, progress)
             read = time.perf_counter()
             raw = _read(how, deck, run_dir, follower, progress)
-            series = series_from_dump(raw, p, deck, energies=energies, attrs={
+            series = series_from_dump(raw, p, deck, energies=energies, run_dir=run_dir, attrs={
                 "lammps_version": version, "loop_time_s": loop_s, "dt_tau": settings.dt_tau,
                 "mpi_ranks": n_ranks, "tau_end_requested": settings.tau_end})
             series.timings["series_s"] = time.perf_counter() - read   # the dump read, and the series from it
@@ -225,7 +247,8 @@ def _execute(how: Plan, p, settings, deck, run_dir: Path, worker, follower, prog
         tau = units.tau_from_seconds(halt.time_s, p.scene.zeta)
         raise InstabilityError(instability_message(LammpsEngine.label, tau, halt.ke_ratio,
                                                    dt_advice(p, settings.dt_tau,
-                                                             frame_every_tau=settings.frame_every_tau))) from None
+                                                             frame_every_tau=settings.frame_every_tau),
+                                                   driven=p.drives is not None)) from None
     except LammpsError as exc:
         if "lost atoms" in str(exc).lower():
             # Beads cannot leave the box of an energy-conserving run (deck.box_bounds): an unstable one.

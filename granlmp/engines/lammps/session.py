@@ -55,6 +55,7 @@ class LammpsSession:
         self.run_dir = Path(run_dir).resolve()
         self.variables = {contract.DATA_VARIABLE: contract.quoted(str(self.run_dir / contract.DATA_FILE)),
                           contract.DUMP_VARIABLE: contract.quoted(str(self.run_dir / dump_file)),
+                          contract.DRIVE_VARIABLE: contract.quoted(str(self.run_dir / contract.DRIVE_WORK_FILE)),
                           **(variables or {})}
         self._lmp = None
 

@@ -40,9 +40,11 @@ def wall_contact_forces(p, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, method: str,
-                       attrs: dict | None = None, dissipated: np.ndarray | None = None):
+                       attrs: dict | None = None, dissipated: np.ndarray | None = None,
+                       drive_work: np.ndarray | None = None):
     """A :class:`~granlmp.io.series.Series` (SI) of ``scene`` (a Scene or a PreparedScene) from the
-    dimensionless frames of :func:`solve` (and the dissipated energy of :func:`solve_with_dissipation`)."""
+    dimensionless frames of :func:`solve` (and the dissipated energy and drives' work of
+    :func:`solve_with_dissipation`)."""
     from ..motion import series_from_motion
     from ...physics.prepared import as_prepared
 
@@ -51,6 +53,7 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
     n = p.n_beads
     r1, zeta = scene.r1_m, scene.zeta
     u, v = frames_in_si(p, frames)
+    joules = units.energy_scale(zeta, r1, p.mass[reference_bead(p)])
     wall_force = {}
     f_contact = wall_contact_forces(p, u, v)
     for w_no, name in enumerate(network.wall_names):
@@ -61,8 +64,8 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
     return series_from_motion(p, engine=f"reference-{method}", dt_s=units.seconds_from_tau(settings.dt_tau, zeta),
                               frame_stride=settings.frame_stride, time_s=units.seconds_from_tau(taus, zeta),
                               vx=v[..., 0], vy=v[..., 1], ux=u[..., 0], uy=u[..., 1], wall_force=wall_force,
-                              attrs=attrs, dissipated_energy=None if dissipated is None else
-                              dissipated * units.energy_scale(zeta, r1, p.mass[reference_bead(p)]))
+                              attrs=attrs, dissipated_energy=None if dissipated is None else dissipated * joules,
+                              drive_work=None if drive_work is None else drive_work * joules)
 
 
 #: The compiled loops count steps in 64-bit integers.
@@ -114,11 +117,11 @@ class ReferenceEngine(Engine):
         from ...io import rundir
 
         start = time.perf_counter()
-        taus, frames, dissipated = solve_with_dissipation(p, settings, method=self.method, **options)
+        taus, frames, dissipated, work = solve_with_dissipation(p, settings, method=self.method, **options)
         attrs = {"solve_time_s": time.perf_counter() - start, "dt_tau": settings.dt_tau,
                  "tau_end_requested": settings.tau_end, "method": self.method, **options}
         built = time.perf_counter()
-        series = series_from_frames(p, settings, taus, frames, self.method, attrs, dissipated)
+        series = series_from_frames(p, settings, taus, frames, self.method, attrs, dissipated, work)
         series.timings["series_s"] = time.perf_counter() - built
         if annotate is not None:
             annotate(series)

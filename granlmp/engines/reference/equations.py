@@ -23,6 +23,7 @@ move so far that the list of such pairs stops being complete.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +31,7 @@ import numpy as np
 from ...errors import GranlmpError
 from ...model import units
 from ...physics.damping import damping_force
+from ...physics.drives import SceneDrives
 from ...physics.hertz import HertzLaw
 from ...physics.prepared import PreparedScene, as_prepared
 
@@ -62,6 +64,9 @@ class Equations:
     wall_gbar: np.ndarray | None = None
     wall_p: np.ndarray | None = None
     load: np.ndarray | None = None        # (n, 2) held force on each bead (precompression), as kbar scales k
+    drives: SceneDrives | None = None     # driven beads (granlmp/physics/drives.py); their forces in N ...
+    drive_scale: float = 1.0              # ... times this in the equations' units (as load)
+    seconds_per_tau: float = 1.0          # the drives' signals are functions of t in s
 
     @property
     def damped(self) -> bool:
@@ -69,9 +74,30 @@ class Equations:
         return self.pair_gbar is not None
 
     @property
+    def driven(self) -> bool:
+        """Whether beads are driven (a force in time; the state then carries the drives' work)."""
+        return self.drives is not None
+
+    @property
     def general(self) -> bool:
-        """Whether the scene needs the general kernels (damped contacts or a held load)."""
-        return self.damped or self.load is not None
+        """Whether the scene needs the general kernels (damped contacts, a held load or drives)."""
+        return self.damped or self.load is not None or self.driven
+
+    def drive_force(self, tau) -> np.ndarray:
+        """The drives' forces in the equations' units at time ``tau`` (a float: (n_d,); an array: (len, n_d))."""
+        f = self.drives.forces_n(np.asarray(tau) * self.seconds_per_tau) * self.drive_scale
+        return f[0] if np.ndim(tau) == 0 else f
+
+    def drive_table(self, tau0: float, h: float, n_steps: int) -> np.ndarray:
+        """The compiled kernels' table of the drives' forces: (rows, n_d), row k at tau0 + k h / 2 for the
+        2 n_steps + 1 half steps of a piece of run (fewer once every drive has ended), then a row of zeros."""
+        if not self.driven:
+            return np.zeros((1, 0))
+        end = self.drives.end_s / self.seconds_per_tau
+        rows = int(min(2 * n_steps + 1, max(0, math.ceil(2.0 * (end - tau0) / h) + 2)))
+        table = np.zeros((rows + 1, len(self.drives.bead)))
+        table[:rows] = self.drive_force(tau0 + 0.5 * h * np.arange(rows))
+        return table
 
     @classmethod
     def of(cls, scene) -> "Equations":
@@ -94,19 +120,23 @@ class Equations:
                        "wall_p": d.wall_p}
         if p.load is not None:
             damping["load"] = p.load * units.force_scale(r1, zeta, m1)
+        if p.drives is not None:
+            damping.update(drives=p.drives, drive_scale=units.force_scale(r1, zeta, m1),
+                           seconds_per_tau=units.seconds_per_tau(zeta))
         return cls(n=p.n_beads, pair_i=network.pair_i, pair_j=network.pair_j,
                    pair_d0=pair_d0, pair_c=network.pair_contact_m / r1,
                    pair_kbar=network.pair_k * scale, wall_bead=network.wall_bead,
                    wall_normal=network.wall_normal, wall_gap=network.wall_gap_m / r1,
                    wall_kbar=network.wall_k * scale, inv_mbar=m1 / p.mass, law=p.law, **damping)
 
-    def accelerations(self, q: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
-        """q'' (n, 2) at displacements q (n, 2) and, for a damped scene, velocities q' (n, 2): vectorized over
-        contacts, no loop."""
-        return self.forces(q, v)[0]
+    def accelerations(self, q: np.ndarray, v: np.ndarray | None = None, tau: float = 0.0) -> np.ndarray:
+        """q'' (n, 2) at displacements q (n, 2) and, for a damped scene, velocities q' (n, 2), at time ``tau`` (a
+        driven scene's forces depend on it): vectorized over contacts, no loop."""
+        return self.forces(q, v, tau)[0]
 
-    def forces(self, q, v):
-        """(q'' (n, 2), the damping's power dW/dtau) at displacements q and velocities v (v unused when elastic)."""
+    def forces(self, q, v, tau: float = 0.0):
+        """(q'' (n, 2), the damping's power dW/dtau, the drives' power) at displacements q and velocities v (v
+        unused when elastic and undriven) at time ``tau``."""
         force = self.law.force
         d = self.pair_d0 + (q[self.pair_j] - q[self.pair_i])
         dist = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
@@ -129,19 +159,32 @@ class Equations:
         ay += np.bincount(self.wall_bead, f_wall * self.wall_normal[:, 1], n)
         if self.load is not None:
             ax, ay = ax + self.load[:, 0], ay + self.load[:, 1]
-        return np.stack([ax * self.inv_mbar, ay * self.inv_mbar], axis=1), power
+        drive_power = 0.0
+        if self.driven:
+            f, d, b = self.drive_force(tau), self.drives.direction, self.drives.bead
+            ax += np.bincount(b, f * d[:, 0], n)
+            ay += np.bincount(b, f * d[:, 1], n)
+            drive_power = float((f * (v[b] * d).sum(axis=1)).sum())
+        return np.stack([ax * self.inv_mbar, ay * self.inv_mbar], axis=1), power, drive_power
 
     def rhs(self, tau: float, y: np.ndarray) -> np.ndarray:
-        """dy/dtau for the flat state y = [q, q'] (and, for a damped scene, the dissipated energy W last)."""
+        """dy/dtau for the flat state y = [q, q'] (then, for a damped scene, the dissipated energy W, and for a
+        driven one the drives' work: :meth:`extras`)."""
         half = 2 * self.n
         q = y[:half].reshape(self.n, 2)
         if not self.general:
             return np.concatenate([y[half:], self.accelerations(q).ravel()])
         v = y[half:2 * half].reshape(self.n, 2)
-        if not self.damped:
-            return np.concatenate([y[half:], self.accelerations(q, v).ravel()])
-        a, power = self.forces(q, v)
-        return np.concatenate([y[half:2 * half], a.ravel(), [power]])
+        a, power, drive_power = self.forces(q, v, tau)
+        return np.concatenate([y[half:2 * half], a.ravel(), self.extras(power, drive_power)])
+
+    def extras(self, power: float, drive_power: float) -> list:
+        """What the state carries after q and q', and the rates of it: [W's] if damped, [Wd's] if driven."""
+        return ([power] if self.damped else []) + ([drive_power] if self.driven else [])
+
+    @property
+    def n_extras(self) -> int:
+        return int(self.damped) + int(self.driven)
 
     @property
     def kernel_args(self) -> tuple:
@@ -158,9 +201,11 @@ class Equations:
         as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
         n_p, n_w = len(self.pair_i), len(self.wall_bead)
         damped = self.damped
+        drives = ((np.ascontiguousarray(self.drives.bead, dtype=np.int64), as_f(self.drives.direction).reshape(-1, 2))
+                  if self.driven else (np.zeros(0, dtype=np.int64), np.zeros((0, 2))))
         return (as_f(self.pair_gbar) if damped else np.zeros(n_p), as_f(self.pair_p) if damped else np.zeros(n_p),
                 as_f(self.wall_gbar) if damped else np.zeros(n_w), as_f(self.wall_p) if damped else np.zeros(n_w),
-                as_f(self.load).reshape(-1, 2) if self.load is not None else np.zeros((self.n, 2)))
+                as_f(self.load).reshape(-1, 2) if self.load is not None else np.zeros((self.n, 2))) + drives
 
     def compiled_rhs(self):
         """The same rhs with the compiled acceleration kernel."""
@@ -169,12 +214,14 @@ class Equations:
         args, n, half = self.kernel_args, self.n, 2 * self.n
         acc = np.empty((n, 2))
         if self.general:
-            args, damped = args + self.general_args, self.damped
+            args, driven = args + self.general_args, self.driven
+            no_drive = np.zeros(0)
 
             def general_rhs(tau, y):
-                power = kernels.general_accelerations(y[:half].reshape(n, 2), y[half:2 * half].reshape(n, 2), *args,
-                                                      acc)
-                return np.concatenate([y[half:2 * half], acc.ravel()] + ([[power]] if damped else []))
+                force = self.drive_force(tau) if driven else no_drive
+                power, drive_power = kernels.general_accelerations(y[:half].reshape(n, 2),
+                                                                   y[half:2 * half].reshape(n, 2), *args, force, acc)
+                return np.concatenate([y[half:2 * half], acc.ravel(), self.extras(power, drive_power)])
             return general_rhs
 
         def rhs(tau, y):
@@ -198,6 +245,14 @@ def initial_state(scene) -> np.ndarray:
     y = np.zeros(4 * n)
     y[2 * n:] = p.scene.v0_bar * p.initial_velocity_v0.ravel()
     return y
+
+
+def energy_bound(p: PreparedScene, impact: np.ndarray, mbar: np.ndarray) -> float:
+    """The most energy the scene can hold (dimensionless, as :func:`kinetic_energy`): the kinetic energy of the
+    impact state ``impact``, or for a driven scene its energy bound (granlmp/physics/drives.py) in these units."""
+    if p.drives is None:
+        return kinetic_energy(impact, mbar)
+    return p.energy_bound_j / units.energy_scale(p.scene.zeta, p.scene.r1_m, p.mass[reference_bead(p)])
 
 
 def kinetic_energy(y: np.ndarray, mbar: np.ndarray) -> float | np.ndarray:

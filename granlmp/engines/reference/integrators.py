@@ -20,7 +20,9 @@ from ...model.settings import RunSettings
 from ...physics.guards import KE_GUARD_RTOL, dt_advice, instability_message
 from ...physics.prepared import as_prepared
 from .. import DOP853_RTOL  # noqa: F401  (the registry holds the engines' defaults; re-exported)
-from .equations import Equations, check_model, initial_state, kinetic_energy
+from ...model import units
+from ...physics.drives import check_resolved
+from .equations import Equations, check_model, energy_bound, initial_state, kinetic_energy
 from .interrupt import StopFlag, interruptible
 
 
@@ -35,11 +37,12 @@ def rk4_step(f, t: float, y: np.ndarray, h: float) -> np.ndarray:
 
 def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, stop: StopFlag, **_):
     """Frames of RK4 at step h, a frame every ``stride`` steps; stops at the first frame above ``ke_limit``.
-    Returns (frames, W): W the dissipated energy of each frame for a damped scene, else None."""
+    Returns (frames, W, Wd): W the dissipated energy of each frame for a damped scene, Wd the drives' work for a
+    driven one, else None."""
     n = eq.n
     if compiled:
         return _compiled(eq, "rk4_frames", y0, taus, h, stride, ke_limit, stop)
-    y = np.concatenate([y0, [0.0]]) if eq.damped else y0   # the dissipated energy W rides last
+    y = np.concatenate([y0, np.zeros(eq.n_extras)])   # the dissipated energy W and the drives' work ride last
     frames = np.empty((len(taus), y.size))
     frames[0] = y
     for k in range(1, len(taus)):
@@ -55,41 +58,51 @@ def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, sto
 
 def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, stop: StopFlag, **_):
     """Frames of velocity Verlet at step h, LAMMPS's integrator step for step (the forces after the drift see
-    the half-step velocities); (frames, W) as :func:`_rk4`."""
+    the half-step velocities; the drives' work by the trapezoid rule of their power at full steps); (frames, W,
+    Wd) as :func:`_rk4`."""
     if compiled:
         return _compiled(eq, "verlet_frames", y0, taus, h, stride, ke_limit, stop)
     n = eq.n
     q, p = y0[:2 * n].reshape(n, 2).copy(), y0[2 * n:].reshape(n, 2).copy()
-    a, power = eq.forces(q, p)
-    w, frames, ws = 0.0, [np.concatenate([q.ravel(), p.ravel()])], [0.0]
+    a, power, _ = eq.forces(q, p, 0.0)
+    drive_power = eq.forces(q, p, 0.0)[2]
+    w, wd, k, frames, ws, wds = 0.0, 0.0, 0, [np.concatenate([q.ravel(), p.ravel()])], [0.0], [0.0]
     for _ in range(1, len(taus)):
         stop.raise_if_set()
         for _ in range(stride):
+            k += 1
             p = p + 0.5 * h * a
             q = q + h * p
-            a, power = eq.forces(q, p)
+            a, power, _ = eq.forces(q, p, k * h)
             w += h * power
             p = p + 0.5 * h * a
+            if eq.driven:
+                now = eq.forces(q, p, k * h)[2]
+                wd += 0.5 * h * (drive_power + now)
+                drive_power = now
         frames.append(np.concatenate([q.ravel(), p.ravel()]))
         ws.append(w)
+        wds.append(wd)
         if not kinetic_energy(frames[-1], mbar) <= ke_limit:
             break
-    return np.array(frames), (np.array(ws) if eq.damped else None)
+    return np.array(frames), (np.array(ws) if eq.damped else None), (np.array(wds) if eq.driven else None)
 
 
-def _compiled(eq: Equations, kernel: str, y0, taus, h, stride, ke_limit, stop: StopFlag, w0: float = 0.0):
-    """(frames, W) of the fixed-step kernel ``kernel`` of :mod:`kernels` (its ``_general`` form for a damped or
-    loaded scene, which also integrates W from ``w0``), run so that ``stop`` and Ctrl-C stop it."""
-    frames, ws = compiled_frames(eq, kernel, y0, w0, h, len(taus), stride, ke_limit, stop)
-    return frames, (ws if eq.damped else None)
+def _compiled(eq: Equations, kernel: str, y0, taus, h, stride, ke_limit, stop: StopFlag):
+    """(frames, W, Wd) of the fixed-step kernel ``kernel`` of :mod:`kernels` (its ``_general`` form for a damped,
+    loaded or driven scene, which also integrates W and Wd), run so that ``stop`` and Ctrl-C stop it."""
+    frames, ws, wds = compiled_frames(eq, kernel, y0, 0.0, h, len(taus), stride, ke_limit, stop)
+    return frames, (ws if eq.damped else None), (wds if eq.driven else None)
 
 
 def compiled_frames(eq: Equations, kernel: str, y0: np.ndarray, w0: float, h: float, n_frames: int, stride: int,
-                    ke_limit: float, stop: StopFlag, a: np.ndarray | None = None):
-    """(frames (n_done, 4 n), W (n_done,) or None) of ``kernel`` ('rk4_frames' or 'verlet_frames', the
-    ``_general`` form where the scene needs it) from the state ``y0`` (and W = ``w0``), ``n_frames`` frames
-    ``stride`` steps of ``h`` apart, the first being ``y0``; fewer if the energy guard (``ke_limit``) stopped
-    it. Stopped if ``stop`` was set (or Ctrl-C pressed) before it finished.
+                    ke_limit: float, stop: StopFlag, a: np.ndarray | None = None, wd0: float = 0.0,
+                    tau0: float = 0.0):
+    """(frames (n_done, 4 n), W (n_done,) or None, Wd (n_done,) or None) of ``kernel`` ('rk4_frames' or
+    'verlet_frames', the ``_general`` form where the scene needs it) from the state ``y0`` at time ``tau0`` (and
+    W = ``w0``, the drives' work Wd = ``wd0``), ``n_frames`` frames ``stride`` steps of ``h`` apart, the first
+    being ``y0``; fewer if the energy guard (``ke_limit``) stopped it. Stopped if ``stop`` was set (or Ctrl-C
+    pressed) before it finished.
 
     Velocity Verlet carries the acceleration of its last step: ``a`` ((n, 2), updated in place) is the one
     the step to ``y0`` computed, for a run continued from it; None computes it from ``y0`` (a start)."""
@@ -98,29 +111,33 @@ def compiled_frames(eq: Equations, kernel: str, y0: np.ndarray, w0: float, h: fl
     n = eq.n
     q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
     args = eq.kernel_args + (eq.general_args if eq.general else ())
+    if eq.general:
+        args = args + (eq.drive_table(tau0, h, (n_frames - 1) * stride),)
     head = (q0, p0)
     if kernel == "verlet_frames":
-        head = (q0, p0, initial_acceleration(eq, y0) if a is None else a)
+        head = (q0, p0, initial_acceleration(eq, y0, tau0) if a is None else a)
     fn = getattr(kernels, f"{kernel}_general" if eq.general else kernel)
     tail = (h, n_frames, stride, ke_limit, stop.array, *args)
     if eq.general:
-        qs, ps, ws, n_done = interruptible(lambda: fn(*head, float(w0), *tail), stop)
+        qs, ps, ws, wds, n_done = interruptible(lambda: fn(*head, float(w0), float(wd0), *tail), stop)
     else:
         qs, ps, n_done = interruptible(lambda: fn(*head, *tail), stop)
-        ws = None
+        ws = wds = None
     frames = np.concatenate([qs.reshape(n_frames, -1), ps.reshape(n_frames, -1)], axis=1)[:n_done]
-    return frames, (None if ws is None else ws[:n_done])
+    return frames, (None if ws is None else ws[:n_done]), (None if wds is None else wds[:n_done])
 
 
-def initial_acceleration(eq: Equations, y: np.ndarray) -> np.ndarray:
-    """q'' (n, 2) at the state ``y`` by the compiled right-hand side: velocity Verlet's first acceleration."""
+def initial_acceleration(eq: Equations, y: np.ndarray, tau: float = 0.0) -> np.ndarray:
+    """q'' (n, 2) at the state ``y`` at time ``tau`` by the compiled right-hand side: velocity Verlet's first
+    acceleration."""
     from . import kernels
 
     n = eq.n
     a = np.empty((n, 2))
     q, p = y[:2 * n].reshape(n, 2), y[2 * n:].reshape(n, 2)
     if eq.general:
-        kernels.general_accelerations(q, p, *eq.kernel_args, *eq.general_args, a)
+        force = eq.drive_force(tau) if eq.driven else np.zeros(0)
+        kernels.general_accelerations(q, p, *eq.kernel_args, *eq.general_args, force, a)
     else:
         kernels.accelerations(q, *eq.kernel_args, a)
     return a
@@ -135,19 +152,42 @@ def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, s
     def rhs(tau, y):   # scipy's loop calls it at every stage: where a stop is seen
         stop.raise_if_set()
         return inner(tau, y)
-    y = np.concatenate([y0, [0.0]]) if eq.damped else y0
-    sol = interruptible(lambda: solve_ivp(rhs, (0.0, taus[-1]), y, method="DOP853", t_eval=taus, rtol=rtol,
-                                          atol=atol), stop)
-    if not sol.success:
-        raise GranlmpError(f"DOP853 failed: {sol.message}")
-    return _split(eq, sol.y.T)
+    y = np.concatenate([y0, np.zeros(eq.n_extras)])
+    # a drive's force may jump or kink where it starts and ends: the solver stops there and starts anew, so that
+    # no step straddles it
+    breaks = sorted({t for t in _drive_breaks(eq) if 0.0 < t < taus[-1]})
+
+    def piece(t0, t1, y_start, t_eval):
+        sol = interruptible(lambda: solve_ivp(rhs, (t0, t1), y_start, method="DOP853", t_eval=t_eval, rtol=rtol,
+                                              atol=atol), stop)
+        if not sol.success:
+            raise GranlmpError(f"DOP853 failed: {sol.message}")
+        return sol.y.T
+    if not breaks:
+        return _split(eq, piece(0.0, taus[-1], y, taus))
+    out, bounds = [y[None, :]], [0.0] + breaks + [float(taus[-1])]
+    for t0, t1 in zip(bounds[:-1], bounds[1:]):
+        inside = taus[(taus > t0) & (taus <= t1)]
+        ys = piece(t0, t1, y, np.append(inside, t1) if not inside.size or inside[-1] != t1 else inside)
+        out.append(ys[:inside.size])
+        y = ys[-1]
+    return _split(eq, np.concatenate(out))
+
+
+def _drive_breaks(eq: Equations) -> list[float]:
+    """The times (tau) where a drive's signal starts or ends, where its force may jump or kink."""
+    if not eq.driven:
+        return []
+    return [t / eq.seconds_per_tau for s in eq.drives.signals for t in (s.start_s, s.end_s)]
 
 
 def _split(eq: Equations, frames: np.ndarray):
-    """(frames of q and q', W) of frames that carry W last (a damped scene); (frames, None) otherwise."""
-    if not eq.damped:
-        return frames, None
-    return np.ascontiguousarray(frames[:, :4 * eq.n]), frames[:, 4 * eq.n].copy()
+    """(frames of q and q', W, Wd) of frames that carry W (a damped scene) and Wd (a driven one) last."""
+    if not eq.n_extras:
+        return frames, None, None
+    extra = frames[:, 4 * eq.n:]
+    return (np.ascontiguousarray(frames[:, :4 * eq.n]), extra[:, 0].copy() if eq.damped else None,
+            extra[:, -1].copy() if eq.driven else None)
 
 
 #: The integrators by name: the reference engines of :mod:`granlmp.engines` are these.
@@ -161,16 +201,16 @@ def solve(scene, settings: RunSettings | None = None, method: str = "rk4", rtol:
 
     :func:`solve_with_dissipation` gives the dissipated energy too.
     """
-    taus, frames, _ = solve_with_dissipation(scene, settings, method, rtol, atol, compiled, y0, stop)
+    taus, frames, _, _ = solve_with_dissipation(scene, settings, method, rtol, atol, compiled, y0, stop)
     return taus, frames
 
 
 def solve_with_dissipation(scene, settings: RunSettings | None = None, method: str = "rk4",
                            rtol: float = DOP853_RTOL, atol: float | None = None, compiled: bool = True,
                            y0: np.ndarray | None = None, stop: StopFlag | None = None):
-    """Solve the scene's equations; return (tau (n_f,), y (n_f, 4 n), W (n_f,) or None) on the settings' frame
-    grid: W the energy the damping took up to each frame, in units of m1 zeta R1^2 (None if no contact
-    dissipates).
+    """Solve the scene's equations; return (tau (n_f,), y (n_f, 4 n), W (n_f,) or None, Wd (n_f,) or None) on the
+    settings' frame grid: W the energy the damping took up to each frame, Wd the work the drives did, in units of
+    m1 zeta R1^2 (None if no contact dissipates, if no bead is driven).
 
     Parameters
     ----------
@@ -184,7 +224,8 @@ def solve_with_dissipation(scene, settings: RunSettings | None = None, method: s
         numpy definition, step by step with :func:`rk4_step`.
     y0 : array (4 n,), optional
         The state to start from (layout of :func:`~equations.initial_state`); default the scene's impact.
-        The energy guard bounds the kinetic energy by the scene's impact energy either way.
+        The energy guard bounds the kinetic energy by the scene's impact energy either way (and what its drives
+        can put in: granlmp/physics/drives.py).
     stop : StopFlag, optional
         Setting it from another thread stops the solve (:class:`~interrupt.Stopped`); Ctrl-C and SIGTERM stop
         it either way (KeyboardInterrupt).
@@ -208,14 +249,15 @@ def solve_with_dissipation(scene, settings: RunSettings | None = None, method: s
     stride, n_steps = settings.frame_stride, settings.n_steps
     h = settings.dt_tau
     taus = np.arange(0, n_steps + 1, stride) * h
+    check_resolved(p.drives, units.seconds_from_tau(settings.frame_stride * settings.dt_tau, p.scene.zeta))
     mbar = 1.0 / eq.inv_mbar
-    ke_limit = (1.0 + KE_GUARD_RTOL) * kinetic_energy(impact, mbar)
-    frames, dissipated = METHODS[method](eq, y0, taus, h=h, stride=stride, ke_limit=ke_limit, mbar=mbar,
-                                         compiled=compiled, rtol=rtol, stop=StopFlag() if stop is None else stop,
-                                         atol=atol if atol is not None else rtol * p.scene.v0_bar)
+    ke_limit = (1.0 + KE_GUARD_RTOL) * energy_bound(p, impact, mbar)
+    frames, dissipated, work = METHODS[method](eq, y0, taus, h=h, stride=stride, ke_limit=ke_limit, mbar=mbar,
+                                               compiled=compiled, rtol=rtol, stop=StopFlag() if stop is None else stop,
+                                               atol=atol if atol is not None else rtol * p.scene.v0_bar)
     _guard(p, method, settings, taus, frames, mbar, ke_limit)
     check_model(p, frames)
-    return taus, frames, dissipated
+    return taus, frames, dissipated, work
 
 
 def _guard(p, method: str, settings: RunSettings, taus: np.ndarray, frames: np.ndarray, mbar: np.ndarray,
@@ -230,4 +272,5 @@ def _guard(p, method: str, settings: RunSettings, taus: np.ndarray, frames: np.n
         # RK4's and Verlet's step is dt_tau; DOP853 chooses its own, to its tolerance
         advice = ("try a smaller rtol" if method == "dop853" else
                   dt_advice(p, settings.dt_tau, tol=False, frame_every_tau=settings.frame_every_tau))
-        raise InstabilityError(instability_message(f"reference {method}", float(taus[k]), ratio, advice))
+        raise InstabilityError(instability_message(f"reference {method}", float(taus[k]), ratio, advice,
+                                                   driven=p.drives is not None))

@@ -124,12 +124,20 @@ def _damping(gbar, p, delta, rate):
 
 @njit(cache=True, fastmath=False, nogil=True)
 def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap,
-                          wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p, load, out):
-    """q'' into ``out`` at displacements q and velocities v (n, 2) of a damped or loaded scene (damping
-    gbar = 0 where a contact is elastic, load the held force on each bead); returns the dissipation rate
-    dW/dtau. See Equations.accelerations."""
+                          wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p, load, drive_bead, drive_dir,
+                          drive_force, out):
+    """q'' into ``out`` at displacements q and velocities v (n, 2) of a damped, loaded or driven scene (damping
+    gbar = 0 where a contact is elastic, load the held force on each bead, drive_force (n_d,) each drive's force
+    now, along drive_dir on drive_bead); returns the dissipation rate dW/dtau and the drives' power. See
+    Equations.accelerations."""
     out[:, :] = load
     power = 0.0
+    drive_power = 0.0
+    for d in range(drive_bead.shape[0]):
+        b, f = drive_bead[d], drive_force[d]
+        out[b, 0] += f * drive_dir[d, 0]
+        out[b, 1] += f * drive_dir[d, 1]
+        drive_power += f * (drive_dir[d, 0] * v[b, 0] + drive_dir[d, 1] * v[b, 1])
     for c in range(pair_i.shape[0]):
         i, j = pair_i[c], pair_j[c]
         dx = pair_d0[c, 0] + q[j, 0] - q[i, 0]
@@ -158,27 +166,46 @@ def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall
     for b in range(out.shape[0]):
         out[b, 0] *= inv_mbar[b]
         out[b, 1] *= inv_mbar[b]
+    return power, drive_power
+
+
+@njit(inline="always")
+def _drive_row(drive_table, k):
+    """The drives' forces at half step k of a run's piece (its table's last row, zeros, once the drives end)."""
+    return drive_table[min(k, drive_table.shape[0] - 1)]
+
+
+@njit(inline="always")
+def _drive_power(drive_bead, drive_dir, force, p):
+    """The drives' power sum f d . p at velocities p."""
+    power = 0.0
+    for d in range(drive_bead.shape[0]):
+        b = drive_bead[d]
+        power += force[d] * (drive_dir[d, 0] * p[b, 0] + drive_dir[d, 1] * p[b, 1])
     return power
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def rk4_frames_general(q0, p0, w0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c,
+def rk4_frames_general(q0, p0, w0, wd0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c,
                        pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar,
-                       wall_p, load):
-    """:func:`rk4_frames` of a damped or loaded scene: the forces depend on the velocities, so each stage takes its own
-    (p, p + h/2 a1, p + h/2 a2, p + h a3), and the dissipated energy W, w0 at the first frame, is integrated by
-    the same stages.
+                       wall_p, load, drive_bead, drive_dir, drive_table):
+    """:func:`rk4_frames` of a damped, loaded or driven scene: the forces depend on the velocities, so each stage
+    takes its own (p, p + h/2 a1, p + h/2 a2, p + h a3), and the dissipated energy W (w0 at the first frame) and
+    the drives' work Wd (wd0) are integrated by the same stages. ``drive_table`` (rows, n_d): the drives' forces
+    at every half step from the first frame on (its last row zeros, for the time after them); the stages read
+    rows 2k, 2k + 1, 2k + 1, 2k + 2 of step k.
 
-    Returns q and p of each frame, W of each frame (n_frames,), and the number of frames computed.
+    Returns q and p of each frame, W and Wd of each frame (n_frames,), and the number of frames computed.
     """
     n = q0.shape[0]
     qs = np.empty((n_frames, n, 2))
     ps = np.empty((n_frames, n, 2))
     ws = np.zeros(n_frames)
-    ws[0] = w0
+    wds = np.zeros(n_frames)
+    ws[0], wds[0] = w0, wd0
     q, p = q0.copy(), p0.copy()
     qs[0], ps[0] = q, p
-    w = w0
+    w, wd, k = w0, wd0, 0
     a1 = np.empty((n, 2))
     a2 = np.empty((n, 2))
     a3 = np.empty((n, 2))
@@ -186,39 +213,41 @@ def rk4_frames_general(q0, p0, w0, h, n_frames, stride, ke_limit, stop, pair_i, 
     qt = np.empty((n, 2))
     pt = np.empty((n, 2))
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
-            pair_gbar, pair_p, wall_gbar, wall_p, load)
+            pair_gbar, pair_p, wall_gbar, wall_p, load, drive_bead, drive_dir)
     hh4, hh2, hh6, h6 = 0.25 * h * h, 0.5 * h * h, h * h / 6.0, h / 6.0
     for frame in range(1, n_frames):
         for _ in range(stride):
             if stop[0] != 0:   # asked to stop: the frames done so far
-                return qs, ps, ws, frame
+                return qs, ps, ws, wds, frame
             # the stages element by element, as in rk4_frames
-            w1 = general_accelerations(q, p, *args, a1)
+            w1, d1 = general_accelerations(q, p, *args, _drive_row(drive_table, 2 * k), a1)
             for b in range(n):
                 for c in range(2):
                     qt[b, c] = q[b, c] + 0.5 * h * p[b, c]
                     pt[b, c] = p[b, c] + 0.5 * h * a1[b, c]
-            w2 = general_accelerations(qt, pt, *args, a2)
+            w2, d2 = general_accelerations(qt, pt, *args, _drive_row(drive_table, 2 * k + 1), a2)
             for b in range(n):
                 for c in range(2):
                     qt[b, c] = q[b, c] + 0.5 * h * p[b, c] + hh4 * a1[b, c]
                     pt[b, c] = p[b, c] + 0.5 * h * a2[b, c]
-            w3 = general_accelerations(qt, pt, *args, a3)
+            w3, d3 = general_accelerations(qt, pt, *args, _drive_row(drive_table, 2 * k + 1), a3)
             for b in range(n):
                 for c in range(2):
                     qt[b, c] = q[b, c] + h * p[b, c] + hh2 * a2[b, c]
                     pt[b, c] = p[b, c] + h * a3[b, c]
-            w4 = general_accelerations(qt, pt, *args, a4)
+            w4, d4 = general_accelerations(qt, pt, *args, _drive_row(drive_table, 2 * k + 2), a4)
             for b in range(n):
                 for c in range(2):
                     q[b, c] = q[b, c] + h * p[b, c] + hh6 * (a1[b, c] + a2[b, c] + a3[b, c])
                     p[b, c] = p[b, c] + h6 * (a1[b, c] + 2.0 * a2[b, c] + 2.0 * a3[b, c] + a4[b, c])
             w += h6 * (w1 + 2.0 * w2 + 2.0 * w3 + w4)
+            wd += h6 * (d1 + 2.0 * d2 + 2.0 * d3 + d4)
+            k += 1
         qs[frame], ps[frame] = q, p
-        ws[frame] = w
+        ws[frame], wds[frame] = w, wd
         if not _kinetic(p, inv_mbar) <= ke_limit:  # also true for nan
-            return qs, ps, ws, frame + 1
-    return qs, ps, ws, n_frames
+            return qs, ps, ws, wds, frame + 1
+    return qs, ps, ws, wds, n_frames
 
 
 @njit(cache=True, fastmath=False, nogil=True)
@@ -255,42 +284,54 @@ def verlet_frames(q0, p0, a, h, n_frames, stride, ke_limit, stop, pair_i, pair_j
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def verlet_frames_general(q0, p0, a, w0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c,
+def verlet_frames_general(q0, p0, a, w0, wd0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c,
                           pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p,
-                          wall_gbar, wall_p, load):
+                          wall_gbar, wall_p, load, drive_bead, drive_dir, drive_table):
     """:func:`verlet_frames` of a damped or loaded scene, as LAMMPS steps it: the forces after the drift see
     the half-step velocities (so a velocity-dependent force is first order in h, as in LAMMPS); the
     dissipated energy W, w0 at the first frame, grows by h times the damping power of that evaluation.
     ``a`` as in :func:`verlet_frames` (for a start: :func:`general_accelerations` of q0 and p0); here it matters
-    that a continued run takes it from the last step, whose forces saw half-step velocities.
+    that a continued run takes it from the last step, whose forces saw half-step velocities. The drives' forces
+    come from ``drive_table`` as in :func:`rk4_frames_general` (step k's forces: row 2 k + 2, at its end, as
+    LAMMPS's fix addforce evaluates them); their work Wd (wd0 at the first frame) grows by the trapezoid rule of
+    their power at the steps' full velocities.
 
-    Returns q and p of each frame, W of each frame (n_frames,), and the number of frames computed.
+    Returns q and p of each frame, W and Wd of each frame (n_frames,), and the number of frames computed.
     """
     n = q0.shape[0]
     qs = np.empty((n_frames, n, 2))
     ps = np.empty((n_frames, n, 2))
     ws = np.zeros(n_frames)
-    ws[0] = w0
+    wds = np.zeros(n_frames)
+    ws[0], wds[0] = w0, wd0
     q, p = q0.copy(), p0.copy()
     qs[0], ps[0] = q, p
-    w = w0
+    w, wd, k = w0, wd0, 0
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
-            pair_gbar, pair_p, wall_gbar, wall_p, load)
+            pair_gbar, pair_p, wall_gbar, wall_p, load, drive_bead, drive_dir)
     half = 0.5 * h
+    drive_power = _drive_power(drive_bead, drive_dir, _drive_row(drive_table, 0), p)
     for frame in range(1, n_frames):
         for _ in range(stride):
             if stop[0] != 0:   # asked to stop: the frames done so far
-                return qs, ps, ws, frame
+                return qs, ps, ws, wds, frame
             for b in range(n):
                 for c in range(2):
                     p[b, c] = p[b, c] + half * a[b, c]
                     q[b, c] = q[b, c] + h * p[b, c]
-            w += h * general_accelerations(q, p, *args, a)
+            force = _drive_row(drive_table, 2 * k + 2)
+            damping_power, _ = general_accelerations(q, p, *args, force, a)
+            w += h * damping_power
             for b in range(n):
                 for c in range(2):
                     p[b, c] = p[b, c] + half * a[b, c]
+            if drive_bead.shape[0]:
+                power = _drive_power(drive_bead, drive_dir, force, p)
+                wd += half * (drive_power + power)
+                drive_power = power
+            k += 1
         qs[frame], ps[frame] = q, p
-        ws[frame] = w
+        ws[frame], wds[frame] = w, wd
         if not _kinetic(p, inv_mbar) <= ke_limit:  # also true for nan
-            return qs, ps, ws, frame + 1
-    return qs, ps, ws, n_frames
+            return qs, ps, ws, wds, frame + 1
+    return qs, ps, ws, wds, n_frames

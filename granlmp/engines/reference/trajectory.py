@@ -19,7 +19,7 @@ import numpy as np
 from ...errors import InstabilityError
 from ...physics.guards import KE_GUARD_RTOL, dt_advice, instability_message
 from ...physics.prepared import as_prepared
-from .equations import Equations, check_model, initial_state, kinetic_energy
+from .equations import Equations, check_model, energy_bound, initial_state, kinetic_energy
 from .integrators import compiled_frames, initial_acceleration
 from .interrupt import StopFlag
 
@@ -49,7 +49,8 @@ class Trajectory:
         self.stop = stop if stop is not None else StopFlag()
         self._mbar = 1.0 / self.eq.inv_mbar
         # the guard bounds the kinetic energy by the impact's, whatever the start (as solve's does)
-        self._ke_limit = (1.0 + KE_GUARD_RTOL) * kinetic_energy(impact, self._mbar)
+        self._ke_limit = (1.0 + KE_GUARD_RTOL) * energy_bound(self.p, impact, self._mbar)
+        self.wd = 0.0    # the drives' work by then (a driven scene)
         self._a = None   # velocity Verlet's last acceleration (None: computed from y at the first advance)
 
     def tau_of(self, frame: int) -> float:
@@ -71,8 +72,9 @@ class Trajectory:
             if self._a is None:
                 self._a = initial_acceleration(self.eq, self.y)
             a = self._a.copy()   # updated in place by the loop: kept only if the frames are
-        frames, ws = compiled_frames(self.eq, self.kernel, self.y, self.w, self.dt_tau, n_frames + 1,
-                                     self.frame_stride, self._ke_limit, self.stop, a=a)
+        frames, ws, wds = compiled_frames(self.eq, self.kernel, self.y, self.w, self.dt_tau, n_frames + 1,
+                                          self.frame_stride, self._ke_limit, self.stop, a=a, wd0=self.wd,
+                                          tau0=self.tau)
         new = frames[1:]
         taus = np.array([self.tau_of(self.frame + k) for k in range(1, len(new) + 1)])
         if len(new) < n_frames:   # the guard stopped it at its last frame
@@ -80,11 +82,13 @@ class Trajectory:
             raise InstabilityError(instability_message(
                 f"reference {self.method}", float(taus[-1]), float(ratio),
                 dt_advice(self.p, self.dt_tau, tol=False,
-                          frame_every_tau=self.frame_stride * self.dt_tau)))
+                          frame_every_tau=self.frame_stride * self.dt_tau), driven=self.p.drives is not None))
         check_model(self.p, new)
         self.y = new[-1].copy()
         self._a = a
         if ws is not None:
             self.w = float(ws[-1])
+        if wds is not None:
+            self.wd = float(wds[-1])
         self.frame += n_frames
         return taus, new, (ws[1:] if self.eq.damped else None)

@@ -136,9 +136,9 @@ def energy_balance_drift(series) -> float:
     """max |(E + dissipated) / E0 - 1| of a run, or nan where the dissipated energy was summed over the frames
     afterwards (LAMMPS's damped runs: the balance is then the quadrature's, not the run's)."""
     from ...analysis.quantities import energy_drift
-    from ...physics.guards import INTEGRATED_WITH_MOTION
+    from ...physics.guards import integrated_afterwards
 
-    if series.dissipated_energy is not None and series.attrs.get("dissipated_energy_method") != INTEGRATED_WITH_MOTION:
+    if integrated_afterwards(series):
         return math.nan
     return energy_drift(series)
 

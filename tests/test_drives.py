@@ -1,0 +1,245 @@
+"""Driven beads: the signals (numpy and LAMMPS's formulas), the engines' agreement, the drives' work, bad input.
+
+Expected numbers come from the signals' definitions (granlmp/model/drives.py), the impulse theorem (a chain free
+of walls gains the momentum integral F dt, 2 A D / pi for a half-sine) and energy conservation (a driven elastic
+scene holds the work its drives did).
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import granlmp
+from granlmp import Precompression, RunSettings, engines
+from granlmp.engines.lammps.drives import signal_formula
+from granlmp.errors import SceneError, SettingsError
+from granlmp.model import units
+from granlmp.model.drives import Drive, Signal
+from granlmp.model.impact import Excitation
+from granlmp.physics.drives import energy_bound_j, impulse_bound_n_s, signal_force_n
+
+SIGNALS = [Signal("harmonic", amplitude_n=2.0, frequency_hz=1500.0, duration_s=3e-3, start_s=1e-4),
+           Signal("tone_burst", amplitude_n=1.5, frequency_hz=4000.0, cycles=5),
+           Signal("chirp", amplitude_n=1.0, start_hz=500.0, end_hz=6000.0, duration_s=2e-3),
+           Signal("half_sine", amplitude_n=3.0, duration_s=4e-4, start_s=2e-4),
+           Signal("table", times_s=(0.0, 1e-4, 3e-4, 6e-4), forces_n=(0.0, 2.0, -1.0, 0.5))]
+
+
+def test_the_signals_follow_their_definitions():
+    harmonic, burst, chirp, half, table = SIGNALS
+    # zero before the start and from the end on
+    for s in SIGNALS:
+        assert signal_force_n(s, [s.start_s - 1e-9, s.end_s, s.end_s + 1e-3]).tolist() == [0.0, 0.0, 0.0]
+    # a quarter period after the start, the harmonic is at its amplitude
+    assert signal_force_n(harmonic, harmonic.start_s + 0.25 / 1500.0) == pytest.approx(2.0, rel=1e-12)
+    # the tone burst: 2.25 cycles in, sin(4.5 pi) = 1 and the Hann window of 5 cycles is (1 - cos(2 pi 0.45)) / 2
+    assert signal_force_n(burst, 2.25 / 4000.0) == pytest.approx(1.5 * 0.5 * (1 - math.cos(2 * math.pi * 0.45)),
+                                                                 rel=1e-12)
+    # the half-sine peaks at the middle of its duration; its impulse is 2 A D / pi
+    assert signal_force_n(half, half.start_s + 2e-4) == pytest.approx(3.0, rel=1e-12)
+    t = np.linspace(half.start_s, half.end_s, 200001)
+    assert np.trapezoid(signal_force_n(half, t), t) == pytest.approx(2 * 3.0 * 4e-4 / math.pi, rel=1e-9)
+    assert impulse_bound_n_s(half) == pytest.approx(2 * 3.0 * 4e-4 / math.pi, rel=1e-12)
+    # the chirp's phase 2 pi (f0 s + (f1 - f0) s^2 / 2D): its zero crossings come closer together
+    t = np.linspace(0.0, 2e-3, 400001)
+    crossings = t[1:][np.diff(np.signbit(signal_force_n(chirp, t)))]
+    assert len(crossings) == pytest.approx(2 * (500.0 + 6000.0) / 2 * 2e-3, abs=2)
+    # the table: linear between its rows
+    assert signal_force_n(table, [5e-5, 2e-4, 4.5e-4]).tolist() == pytest.approx([1.0, 0.5, -0.25])
+    for s in SIGNALS:   # every bound is an upper bound of integral |F| dt
+        t = np.linspace(0.0, s.end_s, 100001)
+        assert np.trapezoid(np.abs(signal_force_n(s, t)), t) <= impulse_bound_n_s(s) * (1 + 1e-6)
+
+
+def test_lammps_evaluates_the_same_signals(lammps_module):
+    lmp = lammps_module.lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"])
+    try:
+        for command in ("units si", "region box block 0 1 0 1 0 1", "create_box 1 box"):
+            lmp.command(command)   # LAMMPS evaluates variables once a box exists
+        times = np.linspace(0.0, 3.5e-3, 61)
+        for s in SIGNALS:
+            lmp.command(f"variable f equal {signal_formula(s, 'v_s')}")
+            got = []
+            for t in times:
+                lmp.command("variable s delete")
+                lmp.command(f"variable s equal {float(t - s.start_s)!r}")
+                got.append(lmp.extract_variable("f"))
+            np.testing.assert_allclose(got, signal_force_n(s, times), rtol=1e-12, atol=1e-12 * s.amplitude_n,
+                                       err_msg=s.kind)
+            lmp.command("variable f delete")
+    finally:
+        lmp.close()
+
+
+def _pushed_chain(n=12, walls=(), pulse_tau=5.0, direction=(1.0, 0.0)):
+    """A chain of steel beads at rest, pushed at bead 1 by a half-sine force pulse of ``pulse_tau`` (no walls:
+    nothing but the drive acts on it from outside) of impulse m V0."""
+    base = granlmp.chain_1d(n, walls=walls)
+    m = granlmp.prepare(base).mass[0]
+    duration_s = units.seconds_from_tau(pulse_tau, base.zeta)
+    amplitude = math.pi * m * base.v0_m_s / (2 * duration_s)   # impulse m V0
+    drive = Drive(1, 1, Signal("half_sine", amplitude_n=amplitude, duration_s=duration_s), direction=direction)
+    exc = Excitation(chain=1, index=1, v0_bar=base.v0_bar, at_rest=True)
+    return base.with_changes(drives=(drive,), excitation=exc), amplitude, duration_s
+
+
+def test_a_pushed_chain_gains_the_pulse_s_impulse_and_its_work_in_every_engine(lammps_module):
+    scene, amplitude, duration_s = _pushed_chain()
+    p = granlmp.prepare(scene)
+    settings = RunSettings(dt_tau=0.01, tau_end=40.0, frame_every_tau=0.5)
+    runs = {e: engines.run(e, p, None, settings) for e in ("lammps", "verlet", "rk4", "dop853")}
+    impulse = 2 * amplitude * duration_s / math.pi
+    v0 = scene.v0_m_s
+    # velocity Verlet (LAMMPS's and the reference's) sums the force at its steps: the trapezoid rule of the
+    # impulse, short of it by (pi h / D)^2 / 12 for a half-sine of D = 5 tau at h = 0.01 tau
+    trapezoid = 1.0 - (math.pi * 0.01 / 5.0) ** 2 / 12.0
+    for name, s in runs.items():
+        momentum = (p.mass * s.vx[-1]).sum()
+        if name in ("lammps", "verlet"):
+            assert momentum / impulse - 1 == pytest.approx(trapezoid - 1, rel=1e-3), name
+        else:
+            assert momentum == pytest.approx(impulse, rel=1e-10), name           # the impulse theorem
+        assert abs((p.mass * s.vy[-1]).sum()) < 1e-12 * impulse, name
+        # elastic: the energy the chain holds is the drives' work, to the integration's accuracy
+        assert s.total_energy[-1] == pytest.approx(s.drive_work[-1], rel=1e-6), name
+        assert s.drive_work[-1] > 0.1 * impulse**2 / (2 * p.mass.sum())
+        np.testing.assert_allclose(s.drive_force[:, 0], signal_force_n(scene.drives[0].signal, s.time_s))
+    # LAMMPS and the reference's velocity Verlet at the same dt: the same trajectory to rounding
+    assert np.abs(runs["lammps"].vx - runs["verlet"].vx).max() < 1e-9 * v0
+    # and both at dt^2 of DOP853; RK4 closer still
+    assert np.abs(runs["lammps"].vx - runs["dop853"].vx).max() < 1e-3 * v0
+    assert np.abs(runs["rk4"].vx - runs["dop853"].vx).max() < 1e-6 * v0
+    # every engine integrates the work with the motion; LAMMPS and Verlet alike, the trapezoid rule of the steps
+    assert {s.attrs["drive_work_method"] for s in runs.values()} == {"integrated with the motion"}
+    assert runs["lammps"].drive_work == pytest.approx(runs["verlet"].drive_work, rel=1e-9, abs=1e-12 * impulse * v0)
+    assert abs(runs["rk4"].drive_work[-1] - runs["dop853"].drive_work[-1]) < 1e-8 * runs["dop853"].drive_work[-1]
+
+
+def test_a_push_at_an_angle_gives_its_momentum_along_it(lammps_module):
+    scene, amplitude, duration_s = _pushed_chain(n=4, direction=(0.6, 0.8))
+    p = granlmp.prepare(scene)
+    settings = RunSettings(dt_tau=0.01, tau_end=20.0, frame_every_tau=0.5)
+    impulse = 2 * amplitude * duration_s / math.pi
+    runs = {e: engines.run(e, p, None, settings) for e in ("lammps", "verlet", "dop853")}
+    for name, s in runs.items():
+        momentum = np.array([(p.mass * s.vx[-1]).sum(), (p.mass * s.vy[-1]).sum()])
+        np.testing.assert_allclose(momentum / impulse, [0.6, 0.8], rtol=1e-5, err_msg=name)
+        assert s.total_energy[-1] == pytest.approx(s.drive_work[-1], rel=1e-6), name
+    assert np.abs(runs["lammps"].vy - runs["verlet"].vy).max() < 1e-9 * scene.v0_m_s
+
+
+def test_the_guards_bound_a_driven_scene_by_what_its_drives_can_put_in():
+    scene, amplitude, duration_s = _pushed_chain()
+    p = granlmp.prepare(scene)
+    assert p.impact_energy_j == 0.0
+    impulse = 2 * amplitude * duration_s / math.pi
+    # a free bead pushed by the pulse would hold (integral F dt)^2 / 2m: the bound
+    assert p.energy_bound_j == pytest.approx(impulse**2 / (2 * p.mass[0]), rel=1e-12)
+    assert energy_bound_j(1.0, None, p.mass) == 1.0
+    assert p.speed_bounds[0] == pytest.approx(impulse / p.mass[0], rel=1e-12)
+    deck = granlmp.render_deck(p, RunSettings(dt_tau=0.01, tau_end=20.0)).files["in.granlmp"]
+    assert "fix             drive1 drive1 addforce v_drive1_x v_drive1_y 0.0" in deck
+    assert f"E0 = {p.energy_bound_j!r} J" in deck
+    # too long a step blows up and is stopped by the guard, which the drive does not blind
+    slow, _, _ = _pushed_chain(pulse_tau=100.0)
+    for engine in ("verlet", "lammps"):
+        with pytest.raises(granlmp.InstabilityError, match="most energy E0 its impact and drives can put in"):
+            engines.run(engine, slow, None, RunSettings(dt_tau=16.0, tau_end=1600.0, frame_every_tau=16.0))
+
+
+def test_a_driven_scene_reads_back_with_its_table_file(tmp_path):
+    scene, _, _ = _pushed_chain()
+    table = tmp_path / "force.csv"
+    table.write_text("time_s,force_n\n0.0,0.0\n1e-5,0.5\n3e-5,0.0\n")
+    data = scene.to_dict()
+    data["drives"] = [{"chain": 1, "index": 1, "signal": "table", "file": "force.csv"}]
+    import tomli_w
+
+    (tmp_path / "scene.toml").write_text(tomli_w.dumps(data))
+    loaded, _ = granlmp.load(tmp_path / "scene.toml")
+    assert loaded.drives[0].signal.times_s == (0.0, 1e-5, 3e-5) and loaded.drives[0].signal.forces_n == (0.0, 0.5, 0.0)
+    assert granlmp.Scene.from_toml(loaded.to_toml()) == loaded
+    assert granlmp.Scene.from_toml(scene.to_toml()) == scene
+
+
+@pytest.mark.parametrize("entry, message", [
+    ({"signal": "half_sine", "amplitude_n": 1.0, "duration_s": -1e-3}, "duration_s must be > 0"),
+    ({"signal": "harmonic", "amplitude_n": 1.0, "frequency_hz": 1e3}, "needs duration_s"),
+    ({"signal": "tone_burst", "amplitude_n": 1.0, "frequency_hz": 1e3, "cycles": 4, "duration_s": 1.0},
+     "takes no duration_s"),
+    ({"signal": "square", "amplitude_n": 1.0}, "not a valid signal"),
+    ({"signal": "table", "times_s": [0.0, 2e-5, 1e-5], "forces_n": [0.0, 1.0, 0.0]}, "increase"),
+    ({"signal": "half_sine", "amplitude_n": -1.0, "duration_s": 1e-3}, "amplitude_n must be > 0"),
+])
+def test_bad_signals_get_one_line(entry, message):
+    with pytest.raises(SceneError, match=message):
+        Drive.from_dict({"chain": 1, "index": 1, **entry})
+
+
+def test_bad_drives_get_one_line(tmp_path):
+    scene, _, _ = _pushed_chain()
+    drive = scene.drives[0]
+    with pytest.raises(SceneError, match="chain 1, bead 99, which this scene does not have"):
+        scene.with_changes(drives=(Drive(1, 99, drive.signal),))
+    with pytest.raises(SceneError, match="at_rest sets nothing moving, and the scene has no drive"):
+        scene.with_changes(drives=())
+    with pytest.raises(SceneError, match="drive table .* does not exist"):
+        granlmp.model.drives.read_table_csv(tmp_path / "missing.csv")
+    # a frequency above what the frames resolve: refused by both engines before anything runs
+    fast = scene.with_changes(drives=(Drive(1, 1, Signal("harmonic", amplitude_n=1.0, frequency_hz=2e5,
+                                                           duration_s=1e-4)),))
+    for engine in ("lammps", "rk4"):
+        with pytest.raises(SettingsError, match="above the .* Hz the frames resolve"):
+            engines.run(engine, fast, None, RunSettings(dt_tau=0.01, tau_end=10.0, frame_every_tau=0.5))
+    # a drive too weak for a precompressed scene's static state
+    pre = granlmp.chain_1d(10).with_changes(precompression=Precompression(50.0))
+    weak = pre.with_changes(drives=(Drive(1, 1, Signal("half_sine", amplitude_n=1e-14, duration_s=1e-5)),))
+    with pytest.raises(SceneError, match="force the static state leaves on a bead"):
+        granlmp.prepare(weak).drives
+
+
+def _diatomic(cells=12):
+    het = granlmp.preset("paper-heterogeneous")
+    layout = granlmp.model.ChannelLayout(segments=tuple(granlmp.model.Segment(k, 1) for _ in range(cells)
+                                                        for k in ("heavy", "light")),
+                                         chains=1, reference_kind="heavy", coupling_kind=None)
+    return het.with_changes(name="diatomic", layout=layout, walls=("right",), precompression=Precompression(50.0))
+
+
+def test_a_chirp_passes_the_bands_and_not_the_gap(lammps_module, tmp_path):
+    from granlmp.analysis.spectra import transmission
+    from granlmp.physics.linear import dispersion
+
+    base = _diatomic()
+    bands = dispersion(granlmp.prepare(base))
+    ((low, high),) = bands.gaps
+    top = float(bands.omega.max())
+    f1 = 1.2 * top / (2 * math.pi)
+    chirp = Signal("chirp", amplitude_n=0.5, start_hz=0.05 * low / (2 * math.pi), end_hz=f1, duration_s=1000 / f1)
+    scene = base.with_changes(drives=(Drive(1, 1, chirp, name="actuator"),),
+                              excitation=Excitation(chain=1, index=1, v0_bar=base.v0_bar, at_rest=True))
+    period_tau = 2 * math.pi / (1.2 * top) * math.sqrt(base.zeta)
+    dt = float(f"{period_tau / 50:.3g}")
+    tau_end = 1.02 * chirp.duration_s * math.sqrt(base.zeta)
+    out = tmp_path / "run"
+    series = engines.run("lammps", scene, out, RunSettings(dt_tau=dt, tau_end=tau_end, frame_every_tau=5 * dt))
+    tr = transmission(series, "contact:1:19", "drive:actuator")   # 10 cells in
+    w, m = tr.omega, tr.magnitude
+    acoustic = np.nanmedian(m[(w > 0.2 * low) & (w < 0.8 * low)])
+    gap = np.nanmedian(m[(w > low + 0.3 * (high - low)) & (w < high - 0.3 * (high - low))])
+    optical = np.nanmedian(m[(w > high + 0.2 * (top - high)) & (w < top - 0.2 * (top - high))])
+    # 10 cells into the gap, the transfer matrix gives exp(-10 mu) < 1e-7 of the drive; the bands pass
+    assert gap < 1e-3 * acoustic and gap < 1e-2 * optical
+    assert acoustic > 0.1 and np.exp(-10 * bands.decay_per_cell(0.5 * (low + high))) < 1e-7
+    r = subprocess.run([sys.executable, "-m", "granlmp.cli", "spectrum", str(out), "--of", "contact:1:19", "--over",
+                        "drive:actuator", "--plot", str(tmp_path / "tr.png")], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "transmission of contact:1:19 / drive:actuator" in r.stdout and (tmp_path / "tr.png").stat().st_size > 10_000
+    r = subprocess.run([sys.executable, "-m", "granlmp.cli", "spectrum", str(out), "--of", "drive:pusher"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode != 0 and "no drive 'pusher'" in r.stderr and len(r.stderr.strip().splitlines()) == 1
