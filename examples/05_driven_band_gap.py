@@ -92,6 +92,7 @@ def main() -> None:
     for label, (w, p) in runs.items():
         ax.semilogy(cells, p, "o-", ms=3, lw=0.8, label=f"{label}: {w:.4g} rad/s")
     ax.semilogy(cells, peak[0] * np.exp(-mu * (cells - 1)), "k--", lw=0.8, label=r"$e^{-\mu n}$, transfer matrix")
+    ax.set_ylim(bottom=0.1 * min(p.min() for _, p in runs.values()))   # the line goes on below the burst's floor
     ax.set(xlabel="cell n (heavy bead)", ylabel="largest |vx| (m/s)", title=f"{base.name}: a tone burst of {AMPLITUDE} N")
     ax.legend(fontsize=8)
     fig.tight_layout()

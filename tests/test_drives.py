@@ -43,8 +43,8 @@ def test_the_signals_follow_their_definitions():
     # the half-sine peaks at the middle of its duration; its impulse is 2 A D / pi
     assert signal_force_n(half, half.start_s + 2e-4) == pytest.approx(3.0, rel=1e-12)
     t = np.linspace(half.start_s, half.end_s, 200001)
-    assert np.trapezoid(signal_force_n(half, t), t) == pytest.approx(2 * 3.0 * 4e-4 / math.pi, rel=1e-9)
-    assert impulse_bound_n_s(half) == pytest.approx(2 * 3.0 * 4e-4 / math.pi, rel=1e-12)
+    assert np.trapezoid(signal_force_n(half, t), t) == pytest.approx(2 * 3.0 * 4e-4 / math.pi, rel=1e-9, abs=0)
+    assert impulse_bound_n_s(half) == pytest.approx(2 * 3.0 * 4e-4 / math.pi, rel=1e-12, abs=0)
     # the chirp's phase 2 pi (f0 s + (f1 - f0) s^2 / 2D): its zero crossings come closer together
     t = np.linspace(0.0, 2e-3, 400001)
     crossings = t[1:][np.diff(np.signbit(signal_force_n(chirp, t)))]
@@ -103,10 +103,10 @@ def test_a_pushed_chain_gains_the_pulse_s_impulse_and_its_work_in_every_engine(l
         if name in ("lammps", "verlet"):
             assert momentum / impulse - 1 == pytest.approx(trapezoid - 1, rel=1e-3), name
         else:
-            assert momentum == pytest.approx(impulse, rel=1e-10), name           # the impulse theorem
+            assert momentum == pytest.approx(impulse, rel=1e-10, abs=0), name           # the impulse theorem
         assert abs((p.mass * s.vy[-1]).sum()) < 1e-12 * impulse, name
         # elastic: the energy the chain holds is the drives' work, to the integration's accuracy
-        assert s.total_energy[-1] == pytest.approx(s.drive_work[-1], rel=1e-6), name
+        assert s.total_energy[-1] == pytest.approx(s.drive_work[-1], rel=1e-6, abs=0), name
         assert s.drive_work[-1] > 0.1 * impulse**2 / (2 * p.mass.sum())
         np.testing.assert_allclose(s.drive_force[:, 0], signal_force_n(scene.drives[0].signal, s.time_s))
     # LAMMPS and the reference's velocity Verlet at the same dt: the same trajectory to rounding
@@ -129,7 +129,7 @@ def test_a_push_at_an_angle_gives_its_momentum_along_it(lammps_module):
     for name, s in runs.items():
         momentum = np.array([(p.mass * s.vx[-1]).sum(), (p.mass * s.vy[-1]).sum()])
         np.testing.assert_allclose(momentum / impulse, [0.6, 0.8], rtol=1e-5, err_msg=name)
-        assert s.total_energy[-1] == pytest.approx(s.drive_work[-1], rel=1e-6), name
+        assert s.total_energy[-1] == pytest.approx(s.drive_work[-1], rel=1e-6, abs=0), name
     assert np.abs(runs["lammps"].vy - runs["verlet"].vy).max() < 1e-9 * scene.v0_m_s
 
 
@@ -139,9 +139,9 @@ def test_the_guards_bound_a_driven_scene_by_what_its_drives_can_put_in():
     assert p.impact_energy_j == 0.0
     impulse = 2 * amplitude * duration_s / math.pi
     # a free bead pushed by the pulse would hold (integral F dt)^2 / 2m: the bound
-    assert p.energy_bound_j == pytest.approx(impulse**2 / (2 * p.mass[0]), rel=1e-12)
+    assert p.energy_bound_j == pytest.approx(impulse**2 / (2 * p.mass[0]), rel=1e-12, abs=0)
     assert energy_bound_j(1.0, None, p.mass) == 1.0
-    assert p.speed_bounds[0] == pytest.approx(impulse / p.mass[0], rel=1e-12)
+    assert p.speed_bounds[0] == pytest.approx(impulse / p.mass[0], rel=1e-12, abs=0)
     deck = granlmp.render_deck(p, RunSettings(dt_tau=0.01, tau_end=20.0)).files["in.granlmp"]
     assert "fix             drive1 drive1 addforce v_drive1_x v_drive1_y 0.0" in deck
     assert f"E0 = {p.energy_bound_j!r} J" in deck
@@ -243,3 +243,42 @@ def test_a_chirp_passes_the_bands_and_not_the_gap(lammps_module, tmp_path):
     r = subprocess.run([sys.executable, "-m", "granlmp.cli", "spectrum", str(out), "--of", "drive:pusher"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode != 0 and "no drive 'pusher'" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_the_numpy_definition_and_the_kernels_drive_alike():
+    from granlmp.engines.reference.equations import Equations, initial_state
+    from granlmp.engines.reference.integrators import solve_with_dissipation
+
+    scene, _, duration_s = _pushed_chain(n=5, direction=(0.6, 0.8))
+    p = granlmp.prepare(scene)
+    eq = Equations.of(p)
+    rng = np.random.default_rng(7)
+    y = initial_state(p) + np.concatenate([1e-4 * rng.standard_normal(2 * p.n_beads),
+                                           scene.v0_bar * rng.standard_normal(2 * p.n_beads)])
+    fast = eq.compiled_rhs()
+    for tau in (0.0, 1.3, 2.5, 4.99, 7.0):   # the pulse lasts 5 tau
+        np.testing.assert_allclose(eq.rhs(tau, np.append(y, 0.0)), fast(tau, np.append(y, 0.0)), rtol=1e-12,
+                                   atol=1e-15)
+    settings = RunSettings(dt_tau=0.05, tau_end=10.0, frame_every_tau=1.0)
+    for method in ("rk4", "verlet"):
+        _, a, _, wa = solve_with_dissipation(p, settings, method, compiled=True)
+        _, b, _, wb = solve_with_dissipation(p, settings, method, compiled=False)
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12 * scene.v0_bar, err_msg=method)
+        np.testing.assert_allclose(wa, wb, rtol=1e-9, atol=1e-15, err_msg=method)
+
+
+def test_dop853_starts_anew_where_a_force_jumps():
+    # a harmonic that starts late and stops at 2.3 periods, where its force jumps from A sin(4.6 pi) to 0: the
+    # impulse theorem gives the chain A (1 - cos(2 pi f D)) / (2 pi f); DOP853 stepping over the jump is 5e-10 off
+    base = granlmp.chain_1d(6, walls=())
+    m = granlmp.prepare(base).mass[0]
+    f = 1.0 / units.seconds_from_tau(10.0, base.zeta)
+    duration = 2.3 / f
+    amplitude = math.pi * m * base.v0_m_s / (2 * duration)
+    signal = Signal("harmonic", amplitude_n=amplitude, frequency_hz=f, duration_s=duration, start_s=3.3 / f)
+    scene = base.with_changes(drives=(Drive(1, 1, signal),),
+                              excitation=Excitation(chain=1, index=1, v0_bar=base.v0_bar, at_rest=True))
+    p = granlmp.prepare(scene)
+    s = engines.run("dop853", p, None, RunSettings(dt_tau=0.01, tau_end=120.0, frame_every_tau=0.5))
+    impulse = amplitude / (2 * math.pi * f) * (1 - math.cos(2 * math.pi * f * duration))
+    assert (p.mass * s.vx[-1]).sum() == pytest.approx(impulse, rel=1.5e-10, abs=0)

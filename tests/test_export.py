@@ -1,5 +1,6 @@
-"""granlmp export: a run as a trajectory MDAnalysis opens, with the positions x0 + u (the run's own dump has
-none). MDAnalysis holds coordinates in float32, so it gets them to float32 rounding; the file holds float64."""
+"""granlmp export: a run as a trajectory MDAnalysis and OVITO open, with the positions x0 + u (the run's own dump
+has none), the velocities, radii and masses. MDAnalysis holds coordinates in float32, so it gets them to float32
+rounding; the file holds float64."""
 
 from __future__ import annotations
 
@@ -21,21 +22,31 @@ def run_dir(tmp_path_factory):
     return out
 
 
-def _universe(path, fmt):
+def _universe(path, fmt, **kwargs):
     import MDAnalysis as mda
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # no masses and no dt in a dump: MDAnalysis guesses them, and says so
-        return mda.Universe(str(path), format=fmt)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        u = mda.Universe(str(path), format=fmt, **kwargs)
+    u.warned = [str(w.message) for w in caught]
+    return u
 
 
 def test_mdanalysis_opens_the_lammps_dump_with_the_positions_and_velocities(run_dir, capsys):
     series = Series.from_h5(run_dir)
     assert main(["export", str(run_dir)]) == 0
     path = run_dir / "series.lammpstrj"
-    assert f"wrote {path}: {series.n_frames} frames of {series.prepared.n_beads} beads" in capsys.readouterr().out
-    u = _universe(path, "LAMMPSDUMP")
+    hint = capsys.readouterr().out
+    assert f"wrote {path}: {series.n_frames} frames of {series.prepared.n_beads} beads" in hint
+    dt_ps = series.dt_s * 1e12
+    assert f"format='LAMMPSDUMP', dt={dt_ps!r}" in hint
+    u = _universe(path, "LAMMPSDUMP", dt=dt_ps)
     assert len(u.trajectory) == series.n_frames and len(u.atoms) == series.prepared.n_beads
+    # the masses come from the dump's mass column, and the times (ps) from its steps and the dt printed
+    assert not [w for w in u.warned if "mass" in w.lower()], u.warned
+    np.testing.assert_allclose(u.atoms.masses, series.prepared.mass, rtol=1e-7)
+    u.trajectory[29]
+    assert u.trajectory.ts.time == pytest.approx(series.time_s[29] * 1e12, rel=1e-12)
     x0, y0 = series.prepared.position.T
     for frame in (0, 29, series.n_frames - 1):
         u.trajectory[frame]
@@ -46,16 +57,17 @@ def test_mdanalysis_opens_the_lammps_dump_with_the_positions_and_velocities(run_
     assert series.ux[29].std() > 1e-7   # the frame checked has moved: the test would see u left out
     # the file itself holds float64: x0 + u to the last bit
     lines = path.read_text().splitlines()
-    start = lines.index("ITEM: ATOMS id type x y z vx vy vz radius") + 1
+    start = lines.index("ITEM: ATOMS id type mass x y z vx vy vz radius") + 1
     table = np.array([line.split() for line in lines[start:start + series.prepared.n_beads]], dtype=float)
-    np.testing.assert_array_equal(table[:, 2], x0 + series.ux[0])
-    np.testing.assert_array_equal(table[:, 8], series.prepared.radius)
+    np.testing.assert_array_equal(table[:, 3], x0 + series.ux[0])
+    np.testing.assert_array_equal(table[:, 9], series.prepared.radius)
+    np.testing.assert_array_equal(table[:, 2], series.prepared.mass)
 
 
 def test_extended_xyz_names_each_bead_by_its_kind(run_dir, tmp_path):
     series = Series.from_h5(run_dir)
     path = export(series, tmp_path / "wave.extxyz", every=10)
-    u = _universe(path, "XYZ")
+    u = _universe(path, "XYZ")   # MDAnalysis's XYZ reader takes positions only (OVITO reads the rest)
     assert len(u.trajectory) == len(range(0, series.n_frames, 10))
     assert list(u.atoms.names) == [b.kind for b in series.prepared.beads]
     u.trajectory[3]
@@ -75,7 +87,7 @@ def test_bad_export_requests_are_one_line_errors(run_dir, tmp_path, capsys):
     assert "every must be a whole number >= 1" in capsys.readouterr().err
 
 
-def test_h5md_holds_float64_si(run_dir, tmp_path):
+def test_h5md_holds_float64_that_mdanalysis_opens(run_dir, tmp_path):
     import h5py
     from MDAnalysis.coordinates.H5MD import H5MDReader
 
@@ -84,15 +96,45 @@ def test_h5md_holds_float64_si(run_dir, tmp_path):
     x0, y0 = series.prepared.position.T
     with h5py.File(tmp_path / "wave.h5md", "r") as f:
         assert list(f["h5md"].attrs["version"]) == [1, 1]
-        position = f["particles/beads/position/value"]
-        assert position.dtype == np.float64 and position.attrs["unit"] == "m"
-        np.testing.assert_array_equal(position[29, :, 0], x0 + series.ux[29])   # to the last bit
-        np.testing.assert_array_equal(f["particles/beads/velocity/value"][29, :, 1], series.vy[29])
-        np.testing.assert_array_equal(f["particles/beads/radius"][()], series.prepared.radius)
-        np.testing.assert_array_equal(f["particles/beads/position/time"][()], series.time_s)
-        assert f["particles/beads/velocity/value"].attrs["unit"] == "m s-1"
-        assert [b.decode() for b in f["particles/beads/box"].attrs["boundary"]] == ["none"] * 3
-    # MDAnalysis 2.11's H5MD reader knows lengths in Angstrom, nm, pm and fm only, and refuses SI metres even
-    # unconverted: its users take the lammpstrj or extxyz export (the module docstring says so)
-    with pytest.raises(RuntimeError, match="unit 'm' is not recognized"):
-        H5MDReader(str(tmp_path / "wave.h5md"), convert_units=False)
+        position = f["particles/trajectory/position/value"]
+        assert position.dtype == np.float64 and position.attrs["unit"] == "nm"
+        np.testing.assert_array_equal(position[29, :, 0], (x0 + series.ux[29]) * 1e9)   # to the last bit
+        np.testing.assert_array_equal(f["particles/trajectory/velocity/value"][29, :, 1], series.vy[29])
+        np.testing.assert_array_equal(f["particles/trajectory/radius"][()], series.prepared.radius * 1e9)
+        np.testing.assert_array_equal(f["particles/trajectory/mass"][()], series.prepared.mass)
+        np.testing.assert_array_equal(f["particles/trajectory/position/time"][()], series.time_s)
+        assert f["particles/trajectory/velocity/value"].attrs["unit"] == "m s-1"
+        assert [b.decode() for b in f["particles/trajectory/box"].attrs["boundary"]] == ["none"] * 3
+    # MDAnalysis's H5MD reader finds the particles group "trajectory" and converts nm, m s-1 and s itself
+    u = _universe(tmp_path / "wave.h5md", "H5MD")
+    assert len(u.trajectory) == series.n_frames
+    u.trajectory[29]
+    np.testing.assert_allclose(u.atoms.positions[:, 0] * 1e-10, x0 + series.ux[29], rtol=0, atol=6e-8)   # A -> m
+    np.testing.assert_allclose(u.atoms.velocities[:, 1] * 100.0, series.vy[29], rtol=1e-6, atol=1e-12)  # A/ps -> m/s
+    assert u.trajectory.ts.time == pytest.approx(series.time_s[29] * 1e12, rel=1e-12)                  # ps
+    assert H5MDReader(str(tmp_path / "wave.h5md"), convert_units=False).units["length"] == "nm"
+
+
+def test_ovito_opens_the_dump_and_the_extended_xyz_whole(run_dir, tmp_path):
+    ovito_io = pytest.importorskip("ovito.io")
+    series = Series.from_h5(run_dir)
+    x0 = series.prepared.position[:, 0]
+    for fmt in ("lammpstrj", "extxyz"):
+        path = export(series, tmp_path / f"wave.{fmt}")
+        pipeline = ovito_io.import_file(str(path))
+        assert pipeline.source.num_frames == series.n_frames
+        data = pipeline.compute(29)
+        particles = data.particles
+        # float64 whole (OVITO's own parser of the 17 digits may land one bit off)
+        np.testing.assert_allclose(np.asarray(particles.positions)[:, 0], x0 + series.ux[29], rtol=3e-16, atol=0)
+        np.testing.assert_allclose(np.asarray(particles.velocities)[:, 1], series.vy[29], rtol=3e-16, atol=0)
+        np.testing.assert_allclose(np.asarray(particles["Radius"]), series.prepared.radius, rtol=1e-7)   # its float32
+        if fmt == "lammpstrj":
+            np.testing.assert_allclose(np.asarray(particles["Mass"]), series.prepared.mass, rtol=3e-16)
+            assert data.attributes["Timestep"] == 29 * series.frame_stride
+        else:
+            assert data.attributes["Time"] == series.time_s[29]
+    # OVITO 3.17 has no H5MD reader (the export's docstring says so): its users take the two files above
+    h5md = export(series, tmp_path / "wave.h5md")
+    with pytest.raises(RuntimeError, match="Could not detect the file format"):
+        ovito_io.import_file(str(h5md))

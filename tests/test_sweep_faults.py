@@ -1,4 +1,4 @@
-"""Faults at scale: a 1,000-point sweep whose worker processes are killed at random while it runs, and result
+"""Faults at scale: a 400-point sweep whose worker processes are killed at random while it runs, and result
 records corrupted between runs. Every point ends done exactly once, and the summary is each point's own."""
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ from pathlib import Path
 
 from granlmp.studies import sweep as sw
 
-#: 250 impact speeds x 4 chain lengths; each point a short RK4 solve, so that the sweep is about I/O and
-#: processes, which is what the faults hit.
-N_SPEEDS, LENGTHS = 250, (3, 4, 5, 6)
+#: 100 impact speeds x 4 chain lengths; each point a short RK4 solve, so that the sweep is about I/O and
+#: processes, which is what the faults hit (the 10,000-point sweeps of validation/ are the scale itself).
+N_SPEEDS, LENGTHS = 100, (3, 4, 5, 6)
 
 
 def _sweep_file(tmp_path: Path) -> Path:
@@ -70,7 +70,7 @@ def _assert_summary_is_each_points_own(out: Path, n: int) -> None:
 def test_a_sweep_whose_workers_are_killed_at_random_runs_every_point_exactly_once(tmp_path, lammps_module):
     path = _sweep_file(tmp_path)
     n = len(sw.load_sweep(path).points)
-    assert n == N_SPEEDS * len(LENGTHS) == 1000
+    assert n == N_SPEEDS * len(LENGTHS) == 400
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "granlmp.cli", "sweep", str(path), "--out", str(out), "--jobs",
                              "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -106,7 +106,7 @@ def test_a_sweep_whose_workers_are_killed_at_random_runs_every_point_exactly_onc
             proc.kill()
     assert proc.returncode == 0, stderr[-3000:]
     assert len(kills) >= 3, "the sweep finished before its workers could be killed; make it longer"
-    assert "1000 point(s) done now, 0 already done, 0 failed" in stdout
+    assert f"{n} point(s) done now, 0 already done, 0 failed" in stdout
     records = _records(out)
     assert len(records) == n
     done = [e["hash"] for e in sw.read_events(out) if e["state"] == "done"]
@@ -125,7 +125,7 @@ def test_a_sweep_whose_workers_are_killed_at_random_runs_every_point_exactly_onc
     again = subprocess.run([sys.executable, "-m", "granlmp.cli", "sweep", str(path), "--out", str(out), "--quiet"],
                            capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
-    assert "3 point(s) done now, 997 already done, 0 failed" in again.stdout
+    assert f"3 point(s) done now, {n - 3} already done, 0 failed" in again.stdout
     after = _records(out)
     assert {h for h in after if after[h] != records[h]} == set(victims)
     _assert_summary_is_each_points_own(out, n)

@@ -60,11 +60,10 @@ def driven(base, signal: Signal):
 
 
 def settings_for(scene, omega_max: float, tau_end: float) -> RunSettings:
-    """dt a 1/400 of the shortest period the run holds; frames 8 a period of omega_max."""
-    per_tau = 1.0 / math.sqrt(scene.zeta)
-    period_tau = 2 * math.pi / omega_max / per_tau
-    dt = float(f"{period_tau / 400:.3g}")
-    frame_steps = max(1, int(period_tau / 8 / dt))
+    """dt a 1/100 of the shortest period the run holds; frames 10 a period of omega_max."""
+    period_tau = 2 * math.pi / omega_max * math.sqrt(scene.zeta)
+    dt = float(f"{period_tau / 100:.3g}")
+    frame_steps = 10
     return RunSettings(dt_tau=dt, tau_end=tau_end, frame_every_tau=frame_steps * dt)
 
 
@@ -72,9 +71,11 @@ def part_transmission(base, bands) -> tuple[list[str], dict]:
     top = float(bands.omega.max())
     (low, high), = bands.gaps
     f0, f1 = 0.05 * low / (2 * math.pi), 1.25 * top / (2 * math.pi)
-    duration = 400.0 / f1 * 10   # a slow sweep: about 4000 periods of the top
-    scene = driven(base, Signal("chirp", amplitude_n=AMPLITUDE, start_hz=f0, end_hz=f1, duration_s=duration))
-    tau_end = (duration + 0.002) * math.sqrt(scene.zeta)
+    duration = 2000.0 / f1   # a sweep over 2000 periods of its top frequency
+    # in the middle of the run, where the spectra's Hann window (over the whole run) weighs drive and response alike
+    scene = driven(base, Signal("chirp", amplitude_n=AMPLITUDE, start_hz=f0, end_hz=f1, duration_s=duration,
+                                start_s=0.5 * duration))
+    tau_end = 2.0 * duration * math.sqrt(scene.zeta)
     st = settings_for(scene, 1.3 * top, tau_end)
     start = time.perf_counter()
     s = engines.run("lammps", scene, None, st)
@@ -88,7 +89,7 @@ def part_transmission(base, bands) -> tuple[list[str], dict]:
                                                                    ("optical", optical))}
     lines = ["## 1. Transmission spectrum", "",
              f"LAMMPS, a linear chirp of {AMPLITUDE:g} N from {f0:.4g} to {f1:.4g} Hz over {duration * 1e3:.3g} ms on "
-             f"bead 1, dt = {st.dt_tau:g} tau, frames every {st.frame_every_tau:g} tau ({elapsed:.0f} s). The "
+             f"bead 1, in the middle of a run twice as long, dt = {st.dt_tau:g} tau, frames every {st.frame_every_tau:g} tau ({elapsed:.0f} s). The "
              f"transmission is |X(f)| of the contact force between beads {2 * RECEIVER_CELL - 1} and "
              f"{2 * RECEIVER_CELL} (cell {RECEIVER_CELL}) over |X(f)| of the drive's force.", "",
              f"Bands of the cell (granlmp/physics/linear.py): acoustic 0 to {low:.6g} rad/s, gap to {high:.6g} rad/s, "
@@ -96,9 +97,13 @@ def part_transmission(base, bands) -> tuple[list[str], dict]:
              f"sqrt(2k (1/m_1 + 1/m_2)); tests/test_linear_modes.py holds them to 1e-9).", "",
              "| stretch | median transmission |", "|---|---|"]
     for k in ("acoustic", "gap", "optical"):
-        lines.append(f"| {k} band{' (middle 60 %)' if k == 'gap' else ''} | {median[k]:.3g} |")
+        lines.append(f"| {'gap (middle 60 %)' if k == 'gap' else k + ' band'} | {median[k]:.3g} |")
+    floor = math.exp(-RECEIVER_CELL * float(bands.decay_per_cell(0.5 * (low + high))))
     lines += ["", f"The gap transmits {median['gap'] / median['acoustic']:.2g} of the acoustic band's median "
-              f"({20 * math.log10(median['gap'] / median['acoustic']):.0f} dB).", ""]
+              f"({20 * math.log10(median['gap'] / median['acoustic']):.0f} dB). That is the spectra's floor, not the "
+              f"chain's: the transfer matrix gives exp(-{RECEIVER_CELL} mu) = {floor:.1g} at the gap's middle, far "
+              f"below what a Hann-windowed spectrum of a swept run resolves next to bands that ring at resonance "
+              f"(part 2 measures the decay itself).", ""]
     return lines, {"tr": tr, "low": low, "high": high, "top": top, "median": median}
 
 
@@ -106,7 +111,9 @@ def part_decay(base, bands) -> tuple[list[str], dict]:
     (low, high), = bands.gaps
     lines = ["## 2. Decay inside the gap", "",
              "LAMMPS, tone bursts of 40 cycles (Hann window) of the drive's amplitude; the largest |vx| of each cell's "
-             "heavy bead over the run, fitted as exp(-mu n) over cells 2-7 (least squares on its logarithm).", "",
+             "heavy bead over the run, fitted as exp(-mu n) over cells 1-4 (least squares on its logarithm; further "
+             "in, below about exp(-8) of cell 1, the burst's spectrum beyond the gap's edges, which its window "
+             "does not quite remove, passes and sets the floor the figure shows).", "",
              "| omega (rad/s) | where | mu, transfer matrix | mu, fitted | difference |", "|---|---|---|---|---|"]
     profiles = []
     for share in (0.3, 0.5, 0.7):
@@ -119,11 +126,22 @@ def part_decay(base, bands) -> tuple[list[str], dict]:
         heavy = np.array([p.bead_position(1, 2 * n - 1) for n in range(1, CELLS + 1)])
         peak = np.abs(s.vx[:, heavy]).max(axis=0)
         cells = np.arange(1, CELLS + 1)
-        fit = (cells >= 2) & (cells <= 7)
+        fit = cells <= 4
         mu_fit = -np.polyfit(cells[fit], np.log(peak[fit]), 1)[0]
         mu = float(bands.decay_per_cell(omega))
         lines.append(f"| {omega:.6g} | {share:.0%} across | {mu:.4f} | {mu_fit:.4f} | {mu_fit / mu - 1:+.2%} |")
         profiles.append((omega, mu, cells, peak))
+    lines += ["", "The floor is the burst's own: its spectrum's reach past the gap's edges falls as the burst grows "
+              "longer, and so does the floor (the median over cells 11-40 of the largest |vx|, over cell 1's, at the "
+              "gap's middle):", "", "| cycles | floor / cell 1 |", "|---|---|"]
+    omega = 0.5 * (low + high)
+    for cycles in (20, 40, 80):
+        f = omega / (2 * math.pi)
+        scene = driven(base, Signal("tone_burst", amplitude_n=AMPLITUDE, frequency_hz=f, cycles=cycles))
+        s = engines.run("lammps", scene, None, settings_for(scene, omega, (cycles / f) * math.sqrt(scene.zeta) * 1.05))
+        heavy = np.array([s.prepared.bead_position(1, 2 * n - 1) for n in range(1, CELLS + 1)])
+        peak = np.abs(s.vx[:, heavy]).max(axis=0)
+        lines.append(f"| {cycles} | {np.median(peak[10:]) / peak[0]:.2g} |")
     lines.append("")
     return lines, {"profiles": profiles}
 
@@ -146,9 +164,13 @@ def part_engines(base, bands) -> list[str]:
     for e, s in runs.items():
         balance = np.abs(s.balance_energy - s.balance_energy[0]).max() / s.total_energy.max()
         lines.append(f"| {e} | {s.drive_work[-1]:.6g} | {balance:.2g} | {s.attrs['drive_work_method']} |")
-    lines += ["", "LAMMPS and Verlet differ by the motion the static state's rounding in LAMMPS's coordinates sets "
-              "off (about 1e-9 m/s whatever the drive's amplitude: the same with the drive a million times "
-              "weaker), not by the drive.", ""]
+    weak = driven(base, Signal("tone_burst", amplitude_n=AMPLITUDE * 1e-5, frequency_hz=f, cycles=6))
+    weak_gap = np.abs(engines.run("lammps", weak, None, st).vx - engines.run("verlet", weak, None, st).vx).max()
+    gap = np.abs(runs["lammps"].vx - runs["verlet"].vx).max()
+    lines += ["", f"LAMMPS and Verlet differ by {gap:.2g} m/s at most; with the drive 1e5 times weaker, by "
+              f"{weak_gap:.2g} m/s. The difference does not scale with the drive: it is the motion that the static "
+              f"state's rounding in LAMMPS's coordinates (positions of 17 digits in its data file) sets off, not the "
+              f"drive's. On a chain without precompression the two agree to 1e-9 V0 (tests/test_drives.py).", ""]
     return lines
 
 
@@ -163,14 +185,15 @@ def figure(trans: dict, decay: dict) -> None:
     a.semilogy(tr.omega, tr.magnitude, lw=0.8, color="C0")
     a.axvspan(trans["low"], trans["high"], color="0.85", label="gap (linear modes)")
     a.axvline(trans["top"], color="0.4", ls="--", lw=0.8, label="optical top")
-    a.set(xlim=(0, 1.25 * trans["top"]), xlabel=r"$\omega$ (rad/s)",
+    a.set(xlim=(0.05 * trans["low"], 1.2 * trans["top"]), xlabel=r"$\omega$ (rad/s)",
           ylabel=f"|X| contact {RECEIVER_CELL} / |X| drive", title="transmission of a chirp")
     a.legend(fontsize=8)
     for n, (omega, mu, cells, peak) in enumerate(decay["profiles"]):
         b.semilogy(cells, peak, "o", ms=3, color=f"C{n}", label=fr"$\omega$ = {omega:.4g} rad/s")
-        b.semilogy(cells, peak[1] * np.exp(-mu * (cells - 2)), "-", lw=0.8, color=f"C{n}")
+        b.semilogy(cells, peak[0] * np.exp(-mu * (cells - 1)), "-", lw=0.8, color=f"C{n}")
+    b.set_ylim(bottom=0.1 * min(p.min() for _, _, _, p in decay["profiles"]))
     b.set(xlabel="cell n", ylabel="largest |vx| of the heavy bead (m/s)",
-          title=r"inside the gap: measured (dots), $e^{-\mu n}$ of the transfer matrix (lines)")
+          title=r"inside the gap: measured (dots), $e^{-\mu n}$ (lines)")
     b.legend(fontsize=8)
     fig.tight_layout()
     FIGURE.parent.mkdir(exist_ok=True)

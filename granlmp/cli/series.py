@@ -94,6 +94,7 @@ def waves(args) -> int:
 def export(args) -> int:
     from ..io.export import FORMATS
     from ..io.export import export as export_series
+    from ..io.export import mdanalysis_hint
     from ..io.series import Series
 
     series = Series.from_h5(args.series)
@@ -104,8 +105,11 @@ def export(args) -> int:
     else:
         out = Path(args.out)
     path = export_series(series, out, fmt, every=args.every, progress=True)
+    units = ("positions x0 + u in nm, velocities in m/s, radii in nm" if fmt == "h5md" else
+             "positions x0 + u in m, velocities in m/s, radii in m" + (", masses in kg" if fmt == "lammpstrj" else ""))
     print(f"wrote {path}: {len(range(0, series.n_frames, args.every))} frames of {series.prepared.n_beads} beads "
-          f"({fmt}; positions x0 + u in m, velocities in m/s, radii in m)")
+          f"({fmt}; {units})")
+    print(f"  {mdanalysis_hint(series, path, fmt)}")
     return 0
 
 

@@ -3,19 +3,23 @@
 The run's own dump holds velocities only (the deck leaves positions out: validation/deck_choices.md), so
 MDAnalysis finds no coordinates in it and OVITO no positions. An export rebuilds the positions as
 x0 + u in float64 from series.h5 (what the deck's dump cannot give to rounding: micrometre displacements
-on 0.5 m positions) and writes, per frame, every bead's position, velocity and radius. The box's lower
-corner is the origin (MDAnalysis reads a dump's coordinates relative to it), or lower where a bead centre
-goes below 0.
+on 0.5 m positions) and writes, per frame, every bead's position, velocity and radius (and, in the dump, its
+mass). The box's lower corner is the origin (MDAnalysis reads a dump's coordinates relative to it), or lower
+where a bead centre goes below 0.
 
-Units are SI throughout: positions and radii in m, velocities in m/s; the frame's time in s is the
-``ITEM: TIMESTEP`` step times dt (lammpstrj) or ``Time`` (extxyz). Bead types number the scene's kinds
-from 1 in the order of its ``[kinds]`` tables. The file is written atomically.
+The text formats are SI: positions and radii in m, velocities in m/s, masses in kg; the frame's time in s is the
+``ITEM: TIMESTEP`` step times dt (lammpstrj: the format has no time MDAnalysis reads, so MDAnalysis is given dt,
+:func:`mdanalysis_hint`) or ``Time`` (extxyz). Bead types number the scene's kinds from 1 in the order of its
+``[kinds]`` tables. The file is written atomically. Tested with MDAnalysis 2.11 (both, with masses and times)
+and OVITO 3.17's Python module (both, with masses, radii and velocities: tests/test_export.py).
 
-H5MD (https://www.nongnu.org/h5md/, version 1.1) is written with h5py, in float64 with the units as
-attributes (m, m s-1, s, kg): ``particles/beads/{position, velocity}/{step, time, value}``, the time-
-independent ``species`` (the bead type), ``mass`` and ``radius``, and a box without periodic boundaries.
-It serves h5py and H5MD readers that take SI units; MDAnalysis's H5MD reader (2.11) knows lengths in
-Angstrom, nm, pm and fm only and refuses metres, so MDAnalysis users take the lammpstrj or extxyz export.
+H5MD (https://www.nongnu.org/h5md/, version 1.1) is written with h5py in float64, units as attributes:
+``particles/trajectory/{position, velocity}/{step, time, value}``, the time-independent ``species`` (the bead
+type), ``mass`` (kg) and ``radius``, and a box without periodic boundaries. The particles group is called
+``trajectory`` and lengths are in nm (``position``, ``radius``), velocities in m s-1 and times in s, because
+MDAnalysis's H5MD reader looks for that group and knows lengths in Angstrom, nm, pm and fm only (metres it
+refuses): so it opens the file as it is. OVITO 3.17 reads no H5MD at all (its list of input formats has none);
+its users take the lammpstrj or the extxyz.
 """
 
 from __future__ import annotations
@@ -69,7 +73,8 @@ def export(series, path: str | Path, fmt: str | None = None, every: int = 1, pro
             _h5md(series, tmp, list(frames), x, y, types)
         return path
     # what leads each bead's line (its id and type, or its kind's name), as Python objects once
-    head, row, labels = ((_lammpstrj_head, LAMMPSTRJ_ROW, (range(1, len(types) + 1), types.tolist()))
+    head, row, labels = ((_lammpstrj_head, LAMMPSTRJ_ROW, (range(1, len(types) + 1), types.tolist(),
+                                                            series.prepared.mass.tolist()))
                          if fmt == "lammpstrj" else (_extxyz_head, EXTXYZ_ROW, ([kinds[t - 1] for t in types],)))
     radii, frame_format = radius.tolist(), row * len(types)
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
@@ -82,7 +87,7 @@ def export(series, path: str | Path, fmt: str | None = None, every: int = 1, pro
 
 
 #: One bead's line of each text format, in SI units, every float to 17 significant digits (float64 exactly).
-LAMMPSTRJ_ROW = "%d %d %.17g %.17g 0 %.17g %.17g 0 %.17g\n"
+LAMMPSTRJ_ROW = "%d %d %.17g %.17g %.17g 0 %.17g %.17g 0 %.17g\n"
 EXTXYZ_ROW = "%s %.17g %.17g 0 %.17g %.17g 0 %.17g\n"
 
 
@@ -90,7 +95,7 @@ def _lammpstrj_head(series, n: int, n_beads: int, r_max: float, box) -> str:
     return (f"ITEM: TIMESTEP\n{n * series.frame_stride}\nITEM: NUMBER OF ATOMS\n{n_beads}\n"
             f"ITEM: BOX BOUNDS ff ff ff\n{box[0]:.17g} {box[1]:.17g}\n{box[2]:.17g} {box[3]:.17g}\n"
             f"0 {r_max:.17g}\n"
-            "ITEM: ATOMS id type x y z vx vy vz radius\n")
+            "ITEM: ATOMS id type mass x y z vx vy vz radius\n")
 
 
 def _extxyz_head(series, n: int, n_beads: int, r_max: float, box) -> str:
@@ -116,11 +121,11 @@ def _h5md(series, path, frames: list, x, y, types) -> None:
         h5md.create_group("author").attrs["name"] = "granlmp"
         creator = h5md.create_group("creator")
         creator.attrs["name"], creator.attrs["version"] = "granlmp", __version__
-        beads = f.create_group("particles/beads")
+        beads = f.create_group("particles/trajectory")
         box = beads.create_group("box")
         box.attrs["dimension"] = np.int32(3)
         box.attrs["boundary"] = np.array([b"none"] * 3, dtype="S4")
-        for name, columns, unit in (("position", (x[n], y[n]), "m"),
+        for name, columns, unit in (("position", (x[n] * NM_PER_M, y[n] * NM_PER_M), "nm"),
                                     ("velocity", (series.vx[n], series.vy[n]), "m s-1")):
             g = beads.create_group(name)
             g.create_dataset("step", data=steps.astype(np.int64))
@@ -128,4 +133,19 @@ def _h5md(series, path, frames: list, x, y, types) -> None:
             g.create_dataset("value", data=np.stack([*columns, zeros], axis=-1)).attrs["unit"] = unit
         beads.create_dataset("species", data=types.astype(np.int32))
         beads.create_dataset("mass", data=p.mass).attrs["unit"] = "kg"
-        beads.create_dataset("radius", data=p.radius).attrs["unit"] = "m"
+        beads.create_dataset("radius", data=p.radius * NM_PER_M).attrs["unit"] = "nm"
+
+
+#: H5MD lengths are written in nm (module docstring).
+NM_PER_M = 1e9
+
+
+def mdanalysis_hint(series, path: Path, fmt: str) -> str:
+    """How MDAnalysis opens the export ``path`` of ``series`` with its times right: a LAMMPS dump counts steps, and
+    MDAnalysis's time is the step times the dt it is given, in ps."""
+    if fmt == "lammpstrj":
+        return (f"MDAnalysis: mda.Universe({str(path)!r}, format='LAMMPSDUMP', dt={series.dt_s * 1e12!r}) "
+                f"(dt in ps a step: times in ps, lengths in m as written)")
+    if fmt == "h5md":
+        return f"MDAnalysis: mda.Universe({str(path)!r}, format='H5MD') (lengths in nm, velocities in m/s)"
+    return f"MDAnalysis: mda.Universe({str(path)!r}, format='XYZ') (positions only; OVITO reads the velocities too)"
