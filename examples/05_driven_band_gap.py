@@ -30,6 +30,7 @@ from granlmp.physics.linear import dispersion
 CELLS = 24
 F0 = 50.0          # N, the precompression
 AMPLITUDE = 0.5    # N, the drive's
+VELOCITY_SCALE = 1e-4   # m/s, about the driven bead's speed: 0.5 N over the chain's impedance sqrt(k m)
 
 
 def chain() -> granlmp.Scene:
@@ -41,7 +42,8 @@ def chain() -> granlmp.Scene:
 
 def driven(base: granlmp.Scene, omega: float, cycles: int) -> granlmp.Scene:
     burst = Signal("tone_burst", amplitude_n=AMPLITUDE, frequency_hz=omega / (2 * math.pi), cycles=cycles)
-    at_rest = Excitation(chain=1, index=1, v0_bar=base.v0_bar, at_rest=True)   # V0: the velocity scale only
+    # V0 is only the velocity scale (of the tolerance, of the figures): the beads' speeds, about 1e-4 m/s
+    at_rest = Excitation(chain=1, index=1, v0_m_s=VELOCITY_SCALE, at_rest=True)
     return base.with_changes(drives=(Drive(1, 1, burst, name="actuator"),), excitation=at_rest)
 
 

@@ -282,3 +282,48 @@ def test_dop853_starts_anew_where_a_force_jumps():
     s = engines.run("dop853", p, None, RunSettings(dt_tau=0.01, tau_end=120.0, frame_every_tau=0.5))
     impulse = amplitude / (2 * math.pi * f) * (1 - math.cos(2 * math.pi * f * duration))
     assert (p.mass * s.vx[-1]).sum() == pytest.approx(impulse, rel=1.5e-10, abs=0)
+
+
+def test_a_sweep_varies_a_drive_and_tables_its_work(tmp_path):
+    # A precompressed chain (F0 = 50 N) pushed by a half-sine of 0.05 N and 0.1 N: a linear response (the pulse
+    # moves the contacts' overlaps by 1e-3 of theirs), so the drive's work goes as the amplitude squared
+    import csv
+
+    from granlmp.studies import sweep as sw
+
+    base = granlmp.chain_1d(10).with_changes(precompression=Precompression(50.0))
+    duration = units.seconds_from_tau(8.0, base.zeta)
+    drive = Drive(1, 1, Signal("half_sine", amplitude_n=0.05, duration_s=duration), name="pusher")
+    scene = base.with_changes(drives=(drive,), excitation=Excitation(chain=1, index=1, v0_bar=base.v0_bar,
+                                                                     at_rest=True))
+    (tmp_path / "base.toml").write_text(scene.to_toml(), encoding="utf-8")
+    (tmp_path / "sweep.toml").write_text('base = "base.toml"\nengine = "rk4"\n[run]\ntau_end = 40\ndt_tau = 0.02\n'
+                                         'frame_every_tau = 0.5\n[[grid]]\n"drives.0.amplitude_n" = [0.05, 0.1]\n')
+    out = tmp_path / "out"
+    report = sw.run_sweep(sw.load_sweep(tmp_path / "sweep.toml"), out, jobs=1, progress=False, log=lambda m: None)
+    assert len(report.done) == 2 and not report.failed
+    rows = sorted(csv.DictReader(open(out / sw.SUMMARY_CSV)), key=lambda r: float(r["drives.0.amplitude_n"]))
+    weak, strong = (float(r["drive_work_j"]) for r in rows)
+    assert strong / weak == pytest.approx(4.0, rel=2e-3)
+    assert all(float(r["energy_held_max_j"]) >= float(r["drive_work_j"]) > 0 for r in rows)
+
+
+def test_a_driven_scene_file_runs_checked_from_the_command_line(lammps_module, tmp_path):
+    base = _diatomic(8)
+    burst = Signal("tone_burst", amplitude_n=0.5, frequency_hz=2000.0, cycles=6)
+    scene = base.with_changes(drives=(Drive(1, 1, burst, name="actuator"),),
+                              excitation=Excitation(chain=1, index=1, v0_m_s=1e-4, at_rest=True))
+    path = tmp_path / "driven.toml"
+    path.write_text(scene.to_toml(), encoding="utf-8")
+    out = tmp_path / "run"
+    cli = [sys.executable, "-m", "granlmp.cli"]
+    r = subprocess.run(cli + ["run", str(path), "--tau-end", "200", "--out", str(out)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "checked against the reference" in r.stdout and "(within --tol 0.001)" in r.stdout
+    assert "energy balanced (E = E_impact + the drives' work)" in r.stdout
+    r = subprocess.run(cli + ["summary", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "the drives' work by the end" in r.stdout, r.stderr
+    assert not r.stderr.strip()   # no warning from a scene that starts with no energy at all
+    series = granlmp.Series.from_h5(out)
+    assert series.drive_work[-1] > 0 and series.scene.drives == scene.drives

@@ -205,8 +205,11 @@ def end_energies(series) -> dict[str, np.ndarray]:
 
 
 def energy_attenuation(series) -> dict[str, float]:
-    """1 - max E_last / E0 under both definitions (kinetic; kinetic plus contact energy)."""
+    """1 - max E_last / E0 under both definitions (kinetic; kinetic plus contact energy); nan where nothing was
+    struck (a driven scene at rest: no E0 to attenuate)."""
     e0 = impact_energy(series)
+    if not e0 > 0.0:
+        return {"kinetic": math.nan, "total": math.nan}
     e = end_energies(series)
     return {"kinetic": float(1.0 - e["last_kinetic"].max() / e0),
             "total": float(1.0 - e["last_total"].max() / e0)}
@@ -217,7 +220,8 @@ def chain_energy_share(series) -> dict[int, np.ndarray]:
     energies), keyed by their /beads/chain number."""
     per_bead = series.kinetic_energy + series.potential_energy
     total = per_bead.sum(axis=1)
-    return {c: per_bead[:, members].sum(axis=1) / total for c, members in series.prepared.groups().items()}
+    with np.errstate(invalid="ignore", divide="ignore"):   # nan where the scene holds nothing (a driven one at rest)
+        return {c: per_bead[:, members].sum(axis=1) / total for c, members in series.prepared.groups().items()}
 
 
 def coupling_groups(series) -> list[int]:

@@ -48,6 +48,10 @@ class Summary:
     pulse_speed_m_s: float = math.nan
     pulse_width_diameters: float = math.nan
     pulse_beads: str = ""
+    # a driven scene (granlmp/model/drives.py): the drives' work by the end and the most energy the scene held, J
+    # (nan: no drive)
+    drive_work_j: float = math.nan
+    energy_held_max_j: float = math.nan
 
     def as_dict(self) -> dict:
         """The fields; quantities that do not apply to the scene (nan) are None, so the dict is valid JSON
@@ -87,7 +91,9 @@ class Summary:
         reach = ("does not apply (one chain: no S waves run between chains)" if one
                  else f"{self.vy_near_over_far:.3g}" if math.isfinite(self.vy_near_over_far)
                  else "not measurable (no transverse motion at the far end)")
-        if self.has_right_wall and not self.pulse_arrived:
+        if math.isfinite(self.drive_work_j) and not math.isfinite(self.attenuation_kinetic):
+            attenuation = "does not apply: nothing was struck (the drives put the energy in)"
+        elif self.has_right_wall and not self.pulse_arrived:
             attenuation = f"does not apply: the pulse has not reached the right wall by tau = {self.tau_end:.4g}"
         else:
             attenuation = (f"{self.attenuation_kinetic:.1%} (kinetic), {self.attenuation_total:.1%} "
@@ -118,7 +124,11 @@ class Summary:
                                                                "beads the pulse passed, 5 beads from its ends"))
         for name, chain, index, force, when in self.sensors:
             rows.append((f"sensor {name} (chain {chain} bead {index})", f"peak {force:.4g} N at tau = {when:.4g}"))
-        if math.isfinite(self.dissipated_fraction):
+        if math.isfinite(self.drive_work_j):
+            rows += [("the drives' work by the end", f"{self.drive_work_j:.4g} J (the scene held at most "
+                                                     f"{self.energy_held_max_j:.4g} J)"),
+                     ("energy balance max |E - E_impact - W| / max E", f"{self.energy_drift:.2e}")]
+        elif math.isfinite(self.dissipated_fraction):
             rows += [("dissipated by the end", f"{self.dissipated_fraction:.1%} of E0"),
                      ("energy balance max |(E + dissipated)/E0 - 1|", f"{self.energy_drift:.2e}")]
         else:
@@ -168,4 +178,6 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
         horizon_tol=float(series.attrs.get("horizon_tol", math.nan)), sensors=sensors,
         pulse_speed_m_s=pulse.speed_m_s if pulse else math.nan,
         pulse_width_diameters=pulse.width_diameters if pulse else math.nan,
-        pulse_beads=f"{pulse.speed_fit.beads[0]}-{pulse.speed_fit.beads[-1]}" if pulse else "")
+        pulse_beads=f"{pulse.speed_fit.beads[0]}-{pulse.speed_fit.beads[-1]}" if pulse else "",
+        drive_work_j=float(series.drive_work[-1]) if series.drive_work is not None else math.nan,
+        energy_held_max_j=float(series.total_energy.max()) if series.drive_work is not None else math.nan)

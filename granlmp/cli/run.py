@@ -96,7 +96,8 @@ def _advice(plan) -> str:
                      f"it ({choice.error:.2g} V0, measured against the same reference)"
                      + (", or no dt_tau to have it chosen" if plan.policy == "given" else ""))
     if check.drift > check.tol:
-        parts.append(f"its energy balance drifted by {check.drift:.2g} of E0, above tol {check.tol:g}: a smaller "
+        parts.append(f"its energy balance drifted by {check.drift:.2g} of "
+                     f"{'the most energy the scene held' if check.driven else 'E0'}, above tol {check.tol:g}: a smaller "
                      f"timestep conserves it better")
     return "; ".join(parts)
 

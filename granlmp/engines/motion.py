@@ -46,8 +46,9 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
         integrated here over the frames (:func:`~granlmp.physics.damping.dissipated_energy_from_frames`),
         and the attribute ``dissipated_energy_method`` says which.
     drive_work : (n_frames,) J, optional
-        The work the drives did, as the engine integrated it; for a driven scene without it (LAMMPS), Simpson's
-        rule over the frames of the drives' power, and the attribute ``drive_work_method`` says which.
+        The work the drives did, as the engine integrated it (LAMMPS's deck sums it too); for a driven scene
+        without it (a dump read without its deck's drive file), Simpson's rule over the frames of the drives'
+        power, and the attribute ``drive_work_method`` says which.
     """
     from ..io.series import Series
 

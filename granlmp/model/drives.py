@@ -86,8 +86,10 @@ class Signal:
             raise SceneError(f"{where}: " + "; ".join(
                 ([f"needs {', '.join(missing)}"] if missing else []) +
                 ([f"takes no {', '.join(extra)} (it takes {', '.join(sorted(need))})"] if extra else [])))
-        if self.start_s < 0.0 or not math.isfinite(self.start_s):
+        start = v.finite(f"{where}: start_s", self.start_s)
+        if start < 0.0:
             raise SceneError(f"{where}: start_s must be >= 0 s, got {self.start_s!r}")
+        object.__setattr__(self, "start_s", start)
         object.__setattr__(self, "amplitude_n", v.positive(f"{where}: amplitude_n", self.amplitude_n))
         for k in ("frequency_hz", "duration_s", "cycles", "start_hz", "end_hz"):
             if getattr(self, k) is not None:
@@ -176,10 +178,9 @@ class Drive:
     def from_dict(cls, data: Mapping[str, Any]) -> "Drive":
         data = v.table("[[drives]] entry", data)
         kind = data.get("signal")
-        params = set(SIGNALS.get(kind, ()))
         v.keys("[[drives]] entry", data, required={"chain", "index", "signal"},
                optional={"name", "direction", "amplitude_n", "start_s", "frequency_hz", "duration_s", "cycles",
-                         "start_hz", "end_hz", "times_s", "forces_n"} | params)
+                         "start_hz", "end_hz", "times_s", "forces_n"})
         signal_args = {k: data[k] for k in ("amplitude_n", "start_s", "frequency_hz", "duration_s", "cycles",
                                              "start_hz", "end_hz") if k in data}
         for k in ("times_s", "forces_n"):
@@ -189,7 +190,7 @@ class Drive:
                 signal_args[k] = tuple(data[k])
         return cls(chain=data["chain"], index=data["index"], signal=Signal(kind=kind, **signal_args)
                    if isinstance(kind, str) else _no_signal(kind),
-                   direction=tuple(data.get("direction", (1.0, 0.0))), name=data.get("name", ""))
+                   direction=data.get("direction", (1.0, 0.0)), name=data.get("name", ""))
 
 
 def _no_signal(kind):

@@ -17,11 +17,11 @@ import numpy as np
 
 from ...errors import GranlmpError, InstabilityError
 from ...model.settings import RunSettings
+from ...model import units
+from ...physics.drives import check_resolved
 from ...physics.guards import KE_GUARD_RTOL, dt_advice, instability_message
 from ...physics.prepared import as_prepared
 from .. import DOP853_RTOL  # noqa: F401  (the registry holds the engines' defaults; re-exported)
-from ...model import units
-from ...physics.drives import check_resolved
 from .equations import Equations, check_model, energy_bound, initial_state, kinetic_energy
 from .interrupt import StopFlag, interruptible
 
@@ -64,8 +64,7 @@ def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, 
         return _compiled(eq, "verlet_frames", y0, taus, h, stride, ke_limit, stop)
     n = eq.n
     q, p = y0[:2 * n].reshape(n, 2).copy(), y0[2 * n:].reshape(n, 2).copy()
-    a, power, _ = eq.forces(q, p, 0.0)
-    drive_power = eq.forces(q, p, 0.0)[2]
+    a, power, drive_power = eq.forces(q, p, 0.0)
     w, wd, k, frames, ws, wds = 0.0, 0.0, 0, [np.concatenate([q.ravel(), p.ravel()])], [0.0], [0.0]
     for _ in range(1, len(taus)):
         stop.raise_if_set()

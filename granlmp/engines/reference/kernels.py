@@ -122,6 +122,22 @@ def _damping(gbar, p, delta, rate):
     return gbar * delta**p * rate
 
 
+@njit(inline="always")
+def _drive_row(drive_table, k):
+    """The drives' forces at half step k of a run's piece (its table's last row, zeros, once the drives end)."""
+    return drive_table[min(k, drive_table.shape[0] - 1)]
+
+
+@njit(inline="always")
+def _drive_power(drive_bead, drive_dir, force, p):
+    """The drives' power sum f d . p at velocities p."""
+    power = 0.0
+    for d in range(drive_bead.shape[0]):
+        b = drive_bead[d]
+        power += force[d] * (drive_dir[d, 0] * p[b, 0] + drive_dir[d, 1] * p[b, 1])
+    return power
+
+
 @njit(cache=True, fastmath=False, nogil=True)
 def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap,
                           wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p, load, drive_bead, drive_dir,
@@ -132,12 +148,10 @@ def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall
     Equations.accelerations."""
     out[:, :] = load
     power = 0.0
-    drive_power = 0.0
     for d in range(drive_bead.shape[0]):
-        b, f = drive_bead[d], drive_force[d]
-        out[b, 0] += f * drive_dir[d, 0]
-        out[b, 1] += f * drive_dir[d, 1]
-        drive_power += f * (drive_dir[d, 0] * v[b, 0] + drive_dir[d, 1] * v[b, 1])
+        out[drive_bead[d], 0] += drive_force[d] * drive_dir[d, 0]
+        out[drive_bead[d], 1] += drive_force[d] * drive_dir[d, 1]
+    drive_power = _drive_power(drive_bead, drive_dir, drive_force, v)
     for c in range(pair_i.shape[0]):
         i, j = pair_i[c], pair_j[c]
         dx = pair_d0[c, 0] + q[j, 0] - q[i, 0]
@@ -167,22 +181,6 @@ def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall
         out[b, 0] *= inv_mbar[b]
         out[b, 1] *= inv_mbar[b]
     return power, drive_power
-
-
-@njit(inline="always")
-def _drive_row(drive_table, k):
-    """The drives' forces at half step k of a run's piece (its table's last row, zeros, once the drives end)."""
-    return drive_table[min(k, drive_table.shape[0] - 1)]
-
-
-@njit(inline="always")
-def _drive_power(drive_bead, drive_dir, force, p):
-    """The drives' power sum f d . p at velocities p."""
-    power = 0.0
-    for d in range(drive_bead.shape[0]):
-        b = drive_bead[d]
-        power += force[d] * (drive_dir[d, 0] * p[b, 0] + drive_dir[d, 1] * p[b, 1])
-    return power
 
 
 @njit(cache=True, fastmath=False, nogil=True)

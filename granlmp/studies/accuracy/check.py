@@ -47,6 +47,7 @@ class Check:
     drift: float                       # max |(E + dissipated) / E0 - 1| of the run (nan: not checked)
     ensemble: object | None = None     # analysis.observed.EnsembleCheck past the horizon (None: not needed / made)
     note: str = ""                     # what could not be checked, and why
+    driven: bool = False               # drives put energy in: the balance is E = E_impact + their work, of max E
 
     @property
     def pointwise_passed(self) -> bool:
@@ -92,7 +93,9 @@ class Check:
                        f"V0 chain beads {pw.max_dv_chain:.2g} ({verdict} tol {self.tol:g}){coupling}{force}")
         if math.isfinite(self.drift):
             verdict = "within" if self.drift <= self.tol else "ABOVE"
-            out.append(f"energy conserved to {self.drift:.2g} of E0 over the whole run ({verdict} tol {self.tol:g})")
+            what = ("energy balanced (E = E_impact + the drives' work) to {:.2g} of the most the scene held" if self.driven
+                    else "energy conserved to {:.2g} of E0").format(self.drift)
+            out.append(f"{what} over the whole run ({verdict} tol {self.tol:g})")
         if self.ensemble is not None:
             e = self.ensemble
             worst = e.worst
@@ -164,7 +167,8 @@ def check_run(series, horizon, reference, members=None, note: str = "") -> Check
     return Check(tol=horizon.tol, horizon=horizon, pointwise=pw,
                  reference_dt_tau=math.nan if reference is None else reference.dt_tau,
                  reference_error=math.nan if reference is None else reference.error_estimate,
-                 drift=energy_balance_drift(series), ensemble=ensemble, note=note)
+                 drift=energy_balance_drift(series), ensemble=ensemble, note=note,
+                 driven=series.drive_work is not None)
 
 
 def _arrived_by(series, until_tau: float) -> bool:

@@ -28,6 +28,8 @@ METRICS = {
     "dissipated_fraction": ("energy the damping took by the end, of E0 (empty: elastic contacts)", "1"),
     "pulse_speed_m_s": ("speed of the leading pulse on the struck chain (granlmp/analysis/waves.py)", "m/s"),
     "pulse_width_diameters": ("width at half height of the leading pulse on the struck chain", "bead diameters"),
+    "drive_work_j": ("work the drives did by the end (empty: no drive)", "J"),
+    "energy_held_max_j": ("most energy a driven scene held (empty: no drive)", "J"),
     "run_time_s": ("wall time of the point", "s"),
     "loop_time_s": ("LAMMPS loop time (or solver time)", "s"),
     "dt_tau": ("timestep", "tau"),
