@@ -30,7 +30,7 @@ from granlmp.physics.linear import dispersion
 CELLS = 24
 F0 = 50.0          # N, the precompression
 AMPLITUDE = 0.5    # N, the drive's
-VELOCITY_SCALE = 1e-4   # m/s, about the driven bead's speed: 0.5 N over the chain's impedance sqrt(k m)
+VELOCITY_SCALE = 1e-4   # m/s, the order of the driven bead's speed (the runs print it)
 
 
 def chain() -> granlmp.Scene:

@@ -63,18 +63,34 @@ def test_compiled_general_kernels_equal_the_numpy_definition(make):
                          ids=["elastic", "damped-precompressed"])
 @pytest.mark.parametrize("method", ["verlet", "rk4"])
 def test_a_trajectory_in_stretches_is_one_run_bit_for_bit(make, method):
+    _stretches_are_one_run(make(), method)
+
+
+@pytest.mark.parametrize("method", ["verlet", "rk4"])
+def test_a_driven_trajectory_in_stretches_is_one_run_bit_for_bit(method):
+    """The drives' forces of a stretch are read at the half steps of the whole run, and their work carried on."""
+    from granlmp.model import units
+    from granlmp.model.drives import Drive, Signal
+
+    base = preset("chain-1d").with_changes(precompression=Precompression(10.0))
+    burst = Signal("tone_burst", amplitude_n=0.2, frequency_hz=1.0 / units.seconds_from_tau(7.0, base.zeta), cycles=4)
+    _stretches_are_one_run(base.with_changes(drives=(Drive(1, 1, burst),)), method)
+
+
+def _stretches_are_one_run(scene, method):
     """A check continues its solutions a stretch at a time (granlmp/engines/reference/trajectory.py): RK4 from
     its state, velocity Verlet from its state and its last step's acceleration (on damped contacts the forces
     of that step saw half-step velocities, so recomputing it from the frame would be another integrator)."""
     from granlmp.engines.reference.integrators import solve_with_dissipation
     from granlmp.engines.reference.trajectory import Trajectory
 
-    scene = make()
     settings = RunSettings(dt_tau=0.01, tau_end=50.0, frame_every_tau=0.5)
-    taus, frames, w, _ = solve_with_dissipation(scene, settings, method)
+    taus, frames, w, work = solve_with_dissipation(scene, settings, method)
     trajectory = Trajectory(scene, method, 0.01, settings.frame_stride)
     parts = [trajectory.advance(k) for k in (3, 17, 40, 40)]
     np.testing.assert_array_equal(np.concatenate([frames[:1]] + [part[1] for part in parts]), frames)
     np.testing.assert_array_equal(np.concatenate([[0.0]] + [part[0] for part in parts]), taus)
     if w is not None:
         np.testing.assert_array_equal(np.concatenate([part[2] for part in parts]), w[1:])
+    if work is not None:
+        assert trajectory.wd == work[-1]

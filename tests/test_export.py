@@ -115,26 +115,54 @@ def test_h5md_holds_float64_that_mdanalysis_opens(run_dir, tmp_path):
     assert H5MDReader(str(tmp_path / "wave.h5md"), convert_units=False).units["length"] == "nm"
 
 
+#: What OVITO reads of a file, printed as JSON by a process of its own: OVITO brings Qt, which has no place in the
+#: test process (its signal handling would be the suite's).
+OVITO_READ = """
+import json, sys
+import numpy as np
+from ovito.io import import_file
+try:
+    pipeline = import_file(sys.argv[1])
+except RuntimeError as exc:
+    print(json.dumps({"error": str(exc)}))
+    raise SystemExit(0)
+data = pipeline.compute(int(sys.argv[2]))
+p = data.particles
+out = {"frames": pipeline.source.num_frames, "x": np.asarray(p.positions)[:, 0].tolist(),
+       "vy": np.asarray(p.velocities)[:, 1].tolist(), "radius": np.asarray(p["Radius"]).tolist(),
+       "attributes": {k: v for k, v in data.attributes.items() if k in ("Timestep", "Time")}}
+if "Mass" in p:
+    out["mass"] = np.asarray(p["Mass"]).tolist()
+print(json.dumps(out))
+"""
+
+
+def _ovito(path, frame: int = 0) -> dict:
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", OVITO_READ, str(path), str(frame)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def test_ovito_opens_the_dump_and_the_extended_xyz_whole(run_dir, tmp_path):
-    ovito_io = pytest.importorskip("ovito.io")
+    pytest.importorskip("ovito")
     series = Series.from_h5(run_dir)
     x0 = series.prepared.position[:, 0]
     for fmt in ("lammpstrj", "extxyz"):
-        path = export(series, tmp_path / f"wave.{fmt}")
-        pipeline = ovito_io.import_file(str(path))
-        assert pipeline.source.num_frames == series.n_frames
-        data = pipeline.compute(29)
-        particles = data.particles
-        # float64 whole (OVITO's own parser of the 17 digits may land one bit off)
-        np.testing.assert_allclose(np.asarray(particles.positions)[:, 0], x0 + series.ux[29], rtol=3e-16, atol=0)
-        np.testing.assert_allclose(np.asarray(particles.velocities)[:, 1], series.vy[29], rtol=3e-16, atol=0)
-        np.testing.assert_allclose(np.asarray(particles["Radius"]), series.prepared.radius, rtol=1e-7)   # its float32
+        got = _ovito(export(series, tmp_path / f"wave.{fmt}"), 29)
+        assert got["frames"] == series.n_frames
+        # float64 whole (OVITO's own parser of the 17 digits may land one bit off); its radii are float32
+        np.testing.assert_allclose(got["x"], x0 + series.ux[29], rtol=3e-16, atol=0)
+        np.testing.assert_allclose(got["vy"], series.vy[29], rtol=3e-16, atol=0)
+        np.testing.assert_allclose(got["radius"], series.prepared.radius, rtol=1e-7)
         if fmt == "lammpstrj":
-            np.testing.assert_allclose(np.asarray(particles["Mass"]), series.prepared.mass, rtol=3e-16)
-            assert data.attributes["Timestep"] == 29 * series.frame_stride
+            np.testing.assert_allclose(got["mass"], series.prepared.mass, rtol=3e-16)
+            assert got["attributes"]["Timestep"] == 29 * series.frame_stride
         else:
-            assert data.attributes["Time"] == series.time_s[29]
+            assert got["attributes"]["Time"] == series.time_s[29]
     # OVITO 3.17 has no H5MD reader (the export's docstring says so): its users take the two files above
-    h5md = export(series, tmp_path / "wave.h5md")
-    with pytest.raises(RuntimeError, match="Could not detect the file format"):
-        ovito_io.import_file(str(h5md))
+    assert "Could not detect the file format" in _ovito(export(series, tmp_path / "wave.h5md"))["error"]

@@ -72,7 +72,7 @@ def part_transmission(base, bands) -> tuple[list[str], dict]:
     (low, high), = bands.gaps
     f0, f1 = 0.05 * low / (2 * math.pi), 1.25 * top / (2 * math.pi)
     duration = 2000.0 / f1   # a sweep over 2000 periods of its top frequency
-    # in the middle of the run, where the spectra's Hann window (over the whole run) weighs drive and response alike
+    # in the first half of the run: the second lets the response cross the chain before the record ends
     scene = driven(base, Signal("chirp", amplitude_n=AMPLITUDE, start_hz=f0, end_hz=f1, duration_s=duration,
                                 start_s=0.5 * duration))
     tau_end = 2.0 * duration * math.sqrt(scene.zeta)
@@ -89,7 +89,7 @@ def part_transmission(base, bands) -> tuple[list[str], dict]:
                                                                    ("optical", optical))}
     lines = ["## 1. Transmission spectrum", "",
              f"LAMMPS, a linear chirp of {AMPLITUDE:g} N from {f0:.4g} to {f1:.4g} Hz over {duration * 1e3:.3g} ms on "
-             f"bead 1, in the middle of a run twice as long, dt = {st.dt_tau:g} tau, frames every {st.frame_every_tau:g} tau ({elapsed:.0f} s). The "
+             f"bead 1, from a quarter of a run twice as long, dt = {st.dt_tau:g} tau, frames every {st.frame_every_tau:g} tau ({elapsed:.0f} s). The "
              f"transmission is |X(f)| of the contact force between beads {2 * RECEIVER_CELL - 1} and "
              f"{2 * RECEIVER_CELL} (cell {RECEIVER_CELL}) over |X(f)| of the drive's force.", "",
              f"Bands of the cell (granlmp/physics/linear.py): acoustic 0 to {low:.6g} rad/s, gap to {high:.6g} rad/s, "
@@ -102,8 +102,8 @@ def part_transmission(base, bands) -> tuple[list[str], dict]:
     lines += ["", f"The gap transmits {median['gap'] / median['acoustic']:.2g} of the acoustic band's median "
               f"({20 * math.log10(median['gap'] / median['acoustic']):.0f} dB). That is the spectra's floor, not the "
               f"chain's: the transfer matrix gives exp(-{RECEIVER_CELL} mu) = {floor:.1g} at the gap's middle, far "
-              f"below what a Hann-windowed spectrum of a swept run resolves next to bands that ring at resonance "
-              f"(part 2 measures the decay itself).", ""]
+              f"below the leakage of the bands' ringing, which the record cuts off at its end (the transmission "
+              f"takes no window, granlmp/analysis/spectra.py says why; part 2 measures the decay itself).", ""]
     return lines, {"tr": tr, "low": low, "high": high, "top": top, "median": median}
 
 

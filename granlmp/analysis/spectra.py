@@ -15,7 +15,9 @@ at its frequency (units: the signal's times s); frequencies in Hz (also rad/s an
 resolve what is asked: the highest frequency is the Nyquist frequency 1 / (2 frame interval).
 
 A transmission spectrum (:func:`transmission`) is one signal's spectrum over another's, frequency by frequency: a
-driven run's response over its drive (both windowed alike, so the window cancels where the drive has content).
+driven run's response over its drive. It takes both without a window: a window weighs a response that comes later
+than its drive by another factor than the drive (by w(t + delay) / w(t)), which no ratio undoes; a drive that
+starts and ends inside the run needs none, and the response's part past the run's end is what the record lacks.
 """
 
 from __future__ import annotations
@@ -108,13 +110,13 @@ def signal(series, what: str) -> tuple[np.ndarray, str]:
                        f"contact:CHAIN:INDEX or drive:NAME")
 
 
-def spectrum(series, what: str = "transmitted") -> Spectrum:
-    """The spectrum of the signal ``what`` of ``series`` (module docstring)."""
+def spectrum(series, what: str = "transmitted", window: bool = True) -> Spectrum:
+    """The spectrum of the signal ``what`` of ``series`` (module docstring); ``window=False``: none (rectangular)."""
     x, unit = signal(series, what)
     if len(x) < 8:
         raise GranlmpError(f"the series has {len(x)} frames: too few for a spectrum (at least 8)")
     dt = float(series.time_s[1] - series.time_s[0])
-    window = np.hanning(len(x))
+    window = np.hanning(len(x)) if window else np.ones(len(x))
     # the window's mean undone: a sinusoid of amplitude A over the run's T reads A T / 2
     magnitude = np.abs(np.fft.rfft(x * window)) * dt / window.mean()
     return Spectrum(what, f"{unit} s", np.fft.rfftfreq(len(x), dt), magnitude, series.scene.zeta)
@@ -126,9 +128,13 @@ TRANSMISSION_FLOOR = 1e-6
 
 
 def transmission(series, what: str, against: str) -> Spectrum:
-    """|X_what(f)| / |X_against(f)| of ``series`` (module docstring): e.g. a sensor's force over a drive's, where
-    the drive has content (nan where its spectrum is below :data:`TRANSMISSION_FLOOR` of its largest)."""
-    out, ref = spectrum(series, what), spectrum(series, against)
+    """|X_what(f)| / |X_against(f)| of ``series``, neither windowed (module docstring): e.g. a sensor's force over a
+    drive's, where the drive has content (nan where its spectrum is below :data:`TRANSMISSION_FLOOR` of its
+    largest); GranlmpError if ``against`` holds nothing in the run."""
+    out, ref = spectrum(series, what, window=False), spectrum(series, against, window=False)
+    if not ref.magnitude.max() > 0.0:
+        raise GranlmpError(f"{against} is zero throughout the run: nothing to divide by (does it start after the "
+                           f"run's end, tau {float(series.tau[-1]):.4g}?)")
     unit_out, unit_ref = out.unit.split()[0], ref.unit.split()[0]
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(ref.magnitude > TRANSMISSION_FLOOR * ref.magnitude.max(), out.magnitude / ref.magnitude,

@@ -180,4 +180,4 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
         pulse_width_diameters=pulse.width_diameters if pulse else math.nan,
         pulse_beads=f"{pulse.speed_fit.beads[0]}-{pulse.speed_fit.beads[-1]}" if pulse else "",
         drive_work_j=float(series.drive_work[-1]) if series.drive_work is not None else math.nan,
-        energy_held_max_j=float(series.total_energy.max()) if series.drive_work is not None else math.nan)
+        energy_held_max_j=series.most_energy_held_j if series.drive_work is not None else math.nan)

@@ -171,6 +171,12 @@ class Series:
         return out
 
     @property
+    def most_energy_held_j(self) -> float:
+        """The most energy (kinetic plus contact, J) the scene held in a frame: a driven scene's energy scale, whose
+        impact's E0 may be zero."""
+        return float(np.max(self.total_energy))
+
+    @property
     def drive_force(self) -> np.ndarray:
         """(n_frames, n_drives) N: each drive's force at the frames' times (granlmp/physics/drives.py)."""
         return self.prepared.drives.forces_n(self.time_s)

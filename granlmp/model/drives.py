@@ -17,8 +17,8 @@ signal          F(s) / amplitude_n, for 0 <= s < length                       le
 (f: ``frequency_hz``; f0, f1: ``start_hz``, ``end_hz``; a table's forces are in N and its amplitude is 1.)
 A drive pushes with the signal's force on top of everything else on the bead (a precompression's held force
 included); the energy it puts in is the work it does, which the series carry (granlmp/physics/drives.py
-evaluates the signals, bounds the energy and integrates the work; the deck applies the same signal with LAMMPS's
-``fix addforce``, granlmp/engines/lammps/drives.py).
+evaluates the signals, their power and the energy bound; the engines integrate the work with the motion; the deck
+applies the same signal with LAMMPS's ``fix addforce``, granlmp/engines/lammps/drives.py).
 
 In a scene file::
 
@@ -35,14 +35,12 @@ In a scene file::
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import SceneError
 from . import validate as v
-from .impact import _direction
 
 #: The signals and the parameters each takes (beside amplitude_n and start_s; a table's are its rows).
 SIGNALS = {
@@ -53,8 +51,11 @@ SIGNALS = {
     "table": ("times_s", "forces_n"),
 }
 
-#: A table has at most this many rows: LAMMPS evaluates it as one formula of a term per row at every step.
-MAX_TABLE_ROWS = 2000
+#: A table has at most this many rows: LAMMPS evaluates it as one formula of a term per row, a few times at every
+#: step, so its cost grows with its rows (resample a longer one).
+MAX_TABLE_ROWS = 200
+#: A scene has at most this many drives: LAMMPS gives each its group, and it has 32 groups in all.
+MAX_DRIVES = 16
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,8 @@ class Signal:
             raise SceneError(f"{where}: times_s must start at 0 s or later and increase, got {times[:4]}...")
         if self.amplitude_n != 1.0:
             raise SceneError(f"{where}: its forces are in N (forces_n); it takes no amplitude_n")
+        if not any(forces):
+            raise SceneError(f"{where}: every force is 0 N: the drive would do nothing")
         object.__setattr__(self, "times_s", times)
         object.__setattr__(self, "forces_n", forces)
 
@@ -128,10 +131,13 @@ class Signal:
 
     @property
     def highest_frequency_hz(self) -> float | None:
-        """The highest frequency the signal carries (its spectrum's main content): f; a chirp's higher end; a
-        half-sine's 1 / D (its spectrum's first zero); None for a table (any)."""
-        if self.kind in ("harmonic", "tone_burst"):
+        """The highest frequency the signal carries (its spectrum's main content): f; a tone burst's main lobe's
+        edge f (1 + 2 / cycles); a chirp's higher end; a half-sine's 1 / D (its spectrum's first zero); None for a
+        table (any)."""
+        if self.kind == "harmonic":
             return self.frequency_hz
+        if self.kind == "tone_burst":
+            return self.frequency_hz * (1.0 + 2.0 / self.cycles)
         if self.kind == "chirp":
             return max(self.start_hz, self.end_hz)
         if self.kind == "half_sine":
@@ -165,7 +171,7 @@ class Drive:
         object.__setattr__(self, "index", v.positive_int("drive index", self.index))
         if not isinstance(self.signal, Signal):
             raise SceneError(f"a drive's signal must be a Signal, got {self.signal!r}")
-        object.__setattr__(self, "direction", _direction("drive direction", self.direction))
+        object.__setattr__(self, "direction", v.unit_vector("drive direction", self.direction))
         object.__setattr__(self, "name", v.name("drive name", self.name or f"c{self.chain}b{self.index}"))
 
     def to_dict(self) -> dict:
@@ -203,6 +209,9 @@ def drives_from_list(entries) -> tuple[Drive, ...]:
         raise SceneError("drives must be a list of tables ([[drives]] entries with chain, index and signal)")
     drives = tuple(d if isinstance(d, Drive) else Drive.from_dict(d) for d in entries)
     v.unique("drive", [d.name for d in drives])
+    if len(drives) > MAX_DRIVES:
+        raise SceneError(f"{len(drives)} drives: granlmp takes at most {MAX_DRIVES} (LAMMPS gives each a group of its "
+                         f"own, of 32 in all)")
     return drives
 
 

@@ -11,28 +11,12 @@ This module describes; the speeds and energies it implies are computed by the pr
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
 from ..errors import SceneError
 from . import validate as v
 from .layouts import ROLE_STRIKER, Bead
-
-
-def _direction(where: str, value: Any) -> tuple[float, float]:
-    """A unit vector from two numbers (any length but zero)."""
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise SceneError(f"{where} must be two numbers [x, y], got {value!r}")
-    x, y = (v.finite(where, c) for c in value)
-    norm = math.hypot(x, y)
-    if norm == 0.0:
-        raise SceneError(f"{where} must not be [0, 0]")
-    if abs(norm - 1.0) <= 4.0 * 2.0**-52:
-        # a unit vector (one normalized already, e.g. read back from a scene file) stays as it is: normalizing
-        # it again could move its last bit, and a scene would not read back equal to itself
-        return (x, y)
-    return (x / norm, y / norm)
 
 
 def _velocity(where: str, value: Any) -> tuple[float, float]:
@@ -126,7 +110,7 @@ class Excitation:
             object.__setattr__(self, "v0_m_s", v.positive("excitation: v0_m_s", self.v0_m_s))
         else:
             object.__setattr__(self, "v0_bar", v.positive("excitation: v0_bar", self.v0_bar))
-        object.__setattr__(self, "direction", _direction("excitation: direction", self.direction))
+        object.__setattr__(self, "direction", v.unit_vector("excitation: direction", self.direction))
         also = tuple(s if isinstance(s, Struck) else Struck(**v.table("excitation: also", s)) for s in self.also)
         sites = [(self.chain, self.index)] + [(s.chain, s.index) for s in also]
         for site in sites:

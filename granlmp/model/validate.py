@@ -117,3 +117,18 @@ def keys(where: str, data: Mapping[str, Any], required: set[str], optional: Iter
     missing = sorted(set(required) - set(data))
     if missing:
         raise SceneError(f"{where}: missing key {', '.join(map(repr, missing))}")
+
+
+def unit_vector(where: str, value: Any) -> tuple[float, float]:
+    """A unit vector from two numbers (any length but zero)."""
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise SceneError(f"{where} must be two numbers [x, y], got {value!r}")
+    x, y = (finite(where, c) for c in value)
+    norm = math.hypot(x, y)
+    if norm == 0.0:
+        raise SceneError(f"{where} must not be [0, 0]")
+    if abs(norm - 1.0) <= 4.0 * 2.0**-52:
+        # a unit vector (one normalized already, e.g. read back from a scene file) stays as it is: normalizing
+        # it again could move its last bit, and a scene would not read back equal to itself
+        return (x, y)
+    return (x / norm, y / norm)

@@ -9,8 +9,11 @@ A driven scene's energy is not its impact's: E(t) = E_impact + W(t), W the work 
 carry. Before a run, W is bounded (:func:`energy_bound_j`): a drive of force F(t) on a bead of mass m puts in
 power F v <= |F| sqrt(2 E / m) (its kinetic energy is at most E), so sqrt(E) grows at most by |F| / sqrt(2 m) and
 E(t) <= (sqrt(E_impact) + sum over drives of I / sqrt(2 m))^2, I = integral of |F| dt (:func:`impulse_bound_n_s`).
-That bound holds whatever the contacts do (they and the walls store energy >= 0, damping takes it) and is
-what the in-run guards, the box and the neighbour checks use; a pushed free mass reaches it.
+It needs the scene's energy past its start to be its kinetic energy and more: so it is for contacts and walls that
+store energy >= 0 (Hertz's do; damping takes energy), and for a precompressed scene, whose energies are measured
+from its static state, as long as that state is the minimum of its potential the motion stays near (a 1D chain's
+is convex; a 2D packing's only near it). It is what the in-run guards, the box and the neighbour checks use; a
+pushed free mass reaches it.
 
 This module computes; the drives' descriptions and their checks of input are the model's.
 """
@@ -137,13 +140,17 @@ def energy_bound_j(impact_energy_j: float, drives: SceneDrives | None, mass: np.
     return root * root
 
 
-def check_resolved(drives: SceneDrives | None, frame_every_s: float) -> None:
+def check_resolved(drives: SceneDrives | None, frame_every_s: float, end_s: float) -> None:
     """SettingsError if a drive's signal carries a frequency above what the frames resolve (their Nyquist
-    frequency, 1 / (2 x the frame interval)): its spectrum and its work could not be read from them."""
+    frequency, 1 / (2 x the frame interval)): its spectrum could not be read from them; or if it starts only after
+    the run's end ``end_s`` (s)."""
     if drives is None:
         return
     nyquist = 0.5 / frame_every_s
     for name, s in zip(drives.names, drives.signals):
+        if s.start_s >= end_s:
+            raise SettingsError(f"drive {name!r} starts at {s.start_s:.4g} s, after the run ends ({end_s:.4g} s): it "
+                                f"would do nothing; a longer run (tau_end) or an earlier start_s")
         f = s.highest_frequency_hz
         if f is not None and f > nyquist:
             raise SettingsError(f"drive {name!r}: its {s.kind} reaches {f:.4g} Hz, above the {nyquist:.4g} Hz the "

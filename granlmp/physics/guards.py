@@ -104,7 +104,7 @@ def series_energy_drift(series) -> float:
     """:func:`energy_drift` of a series' energy balance (with the dissipated energy, less the drives' work); for a
     driven scene relative to the most energy the scene held (its E(0) may be zero)."""
     if series.drive_work is not None:
-        return energy_drift(series.balance_energy, scale=float(np.max(series.total_energy)))
+        return energy_drift(series.balance_energy, scale=series.most_energy_held_j)
     return energy_drift(series.balance_energy)
 
 

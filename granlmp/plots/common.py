@@ -47,7 +47,7 @@ def scales(series, si: bool) -> Scales:
         return Scales(series.time_s * 1e6, r"$t$ (µs)", "t (µs)", 1.0, r"$v_{c}$ (m/s)", 1e-3, r"$E$ (mJ)")
     e0, e_label = analysis.impact_energy(series), r"$E / E_0$"
     if not e0 > 0.0:   # a driven scene at rest: no impact energy; the most energy it held is the unit
-        e0, e_label = float(series.total_energy.max()), r"$E / E_{\max}$"
+        e0, e_label = series.most_energy_held_j, r"$E / E_{\max}$"
     return Scales(series.tau, r"$\tau = \sqrt{\zeta}\, t$", "τ", series.v0_m_s, r"$v_{c} / V_0$", e0, e_label)
 
 

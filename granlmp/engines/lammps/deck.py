@@ -29,7 +29,7 @@ from ...physics.guards import KE_GUARD_RTOL, check_every
 from ...physics.prepared import PreparedScene, as_prepared
 from . import balance, contract
 from .contract import BINARY_DUMP_FILE, DATA_FILE, DUMP_FILE, INPUT_FILE
-from .drives import deck_drives, drive_power_formula, initial_drive_power
+from .drives import drive_context
 
 
 def template_dir() -> Path:
@@ -344,7 +344,8 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
     p = as_prepared(scene)
     scene = p.scene
     check_step_count(settings)
-    check_resolved(p.drives, units.seconds_from_tau(settings.frame_stride * settings.dt_tau, scene.zeta))
+    check_resolved(p.drives, units.seconds_from_tau(settings.frame_stride * settings.dt_tau, scene.zeta),
+                   units.seconds_from_tau(settings.n_steps * settings.dt_tau, scene.zeta))
     atoms, types = _atoms_and_types(p)
     walls, groups = _wall_fixes(p, settings, prune)
     sqrt_zeta = math.sqrt(scene.zeta)
@@ -387,10 +388,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
         "n_steps": settings.n_steps,
         "frame_stride": settings.frame_stride,
         "thermo_every": max(1, settings.n_steps // 10),
-        "drives": deck_drives(p),
-        "drive_file": contract.DRIVE_WORK_FILE,
-        "drive_power": drive_power_formula(p),
-        "drive_power0": _num(initial_drive_power(p)),
+        **drive_context(p),
         "guard": {"e0": _num(p.energy_bound_j), "limit": _num(1.0 + KE_GUARD_RTOL),
                   "every": check_every(p, settings.dt_tau, settings.n_steps)},
         "excitation": {"chain": exc.chain, "index": exc.index, "v0": _num(scene.v0_m_s), "v0_bar": _num(scene.v0_bar),

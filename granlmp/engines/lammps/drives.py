@@ -50,11 +50,22 @@ def deck_drives(p) -> list[dict]:
     for n, (name, bead, (dx, dy), signal) in enumerate(zip(drives.names, drives.bead, drives.direction,
                                                           drives.signals), start=1):
         var = f"drive{n}"
+        # a component that is zero is a zero in the fix, not a variable LAMMPS would evaluate at every step
         out.append({"name": name, "var": var, "s_var": f"{var}_s", "atom_id": int(bead) + 1,
                     "start": _num(signal.start_s), "formula": signal_formula(signal, f"v_{var}_s"),
                     "dx": _num(dx), "dy": _num(dy), "kind": signal.kind.replace("_", " "),
+                    "fx": f"v_{var}_x" if dx else "0.0", "fy": f"v_{var}_y" if dy else "0.0",
                     "end": f"{signal.end_s:.6g}"})
     return out
+
+
+def drive_context(p) -> dict:
+    """What the deck template takes of the drives of ``p``: each drive, the drive file, the power's formula and its
+    value at t = 0 (an empty list of drives for an undriven scene)."""
+    from . import contract
+
+    return {"drives": deck_drives(p), "drive_file": contract.DRIVE_WORK_FILE, "drive_power": drive_power_formula(p),
+            "drive_power0": repr(initial_drive_power(p))}
 
 
 def drive_power_formula(p) -> str:
@@ -68,5 +79,5 @@ def initial_drive_power(p) -> float:
     drives = p.drives
     if drives is None:
         return 0.0
-    v = p.scene.v0_m_s * p.initial_velocity_v0[drives.bead]
-    return float((drives.forces_n([0.0])[0] * (v * drives.direction).sum(axis=1)).sum())
+    v = p.scene.v0_m_s * p.initial_velocity_v0
+    return float(drives.power_w([0.0], v[None, :, 0], v[None, :, 1])[0])

@@ -88,15 +88,16 @@ class Equations:
         f = self.drives.forces_n(np.asarray(tau) * self.seconds_per_tau) * self.drive_scale
         return f[0] if np.ndim(tau) == 0 else f
 
-    def drive_table(self, tau0: float, h: float, n_steps: int) -> np.ndarray:
-        """The compiled kernels' table of the drives' forces: (rows, n_d), row k at tau0 + k h / 2 for the
-        2 n_steps + 1 half steps of a piece of run (fewer once every drive has ended), then a row of zeros."""
+    def drive_table(self, step0: int, h: float, n_steps: int) -> np.ndarray:
+        """The compiled kernels' table of the drives' forces: (rows, n_d), row k at (2 step0 + k) h / 2 for the
+        2 n_steps + 1 half steps of a piece of run from step ``step0`` (fewer once every drive has ended), then a
+        row of zeros. The times count half steps from t = 0, so that a run in pieces reads the forces of one run."""
         if not self.driven:
             return np.zeros((1, 0))
         end = self.drives.end_s / self.seconds_per_tau
-        rows = int(min(2 * n_steps + 1, max(0, math.ceil(2.0 * (end - tau0) / h) + 2)))
+        rows = int(min(2 * n_steps + 1, max(0, math.ceil(2.0 * (end - step0 * h) / h) + 2)))
         table = np.zeros((rows + 1, len(self.drives.bead)))
-        table[:rows] = self.drive_force(tau0 + 0.5 * h * np.arange(rows))
+        table[:rows] = self.drive_force(0.5 * h * (2 * step0 + np.arange(rows)))
         return table
 
     @classmethod

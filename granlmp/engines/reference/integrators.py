@@ -96,9 +96,9 @@ def _compiled(eq: Equations, kernel: str, y0, taus, h, stride, ke_limit, stop: S
 
 def compiled_frames(eq: Equations, kernel: str, y0: np.ndarray, w0: float, h: float, n_frames: int, stride: int,
                     ke_limit: float, stop: StopFlag, a: np.ndarray | None = None, wd0: float = 0.0,
-                    tau0: float = 0.0):
+                    step0: int = 0):
     """(frames (n_done, 4 n), W (n_done,) or None, Wd (n_done,) or None) of ``kernel`` ('rk4_frames' or
-    'verlet_frames', the ``_general`` form where the scene needs it) from the state ``y0`` at time ``tau0`` (and
+    'verlet_frames', the ``_general`` form where the scene needs it) from the state ``y0`` at step ``step0`` (and
     W = ``w0``, the drives' work Wd = ``wd0``), ``n_frames`` frames ``stride`` steps of ``h`` apart, the first
     being ``y0``; fewer if the energy guard (``ke_limit``) stopped it. Stopped if ``stop`` was set (or Ctrl-C
     pressed) before it finished.
@@ -111,10 +111,10 @@ def compiled_frames(eq: Equations, kernel: str, y0: np.ndarray, w0: float, h: fl
     q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
     args = eq.kernel_args + (eq.general_args if eq.general else ())
     if eq.general:
-        args = args + (eq.drive_table(tau0, h, (n_frames - 1) * stride),)
+        args = args + (eq.drive_table(step0, h, (n_frames - 1) * stride),)
     head = (q0, p0)
     if kernel == "verlet_frames":
-        head = (q0, p0, initial_acceleration(eq, y0, tau0) if a is None else a)
+        head = (q0, p0, initial_acceleration(eq, y0, step0 * h) if a is None else a)
     fn = getattr(kernels, f"{kernel}_general" if eq.general else kernel)
     tail = (h, n_frames, stride, ke_limit, stop.array, *args)
     if eq.general:
@@ -174,10 +174,14 @@ def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, s
 
 
 def _drive_breaks(eq: Equations) -> list[float]:
-    """The times (tau) where a drive's signal starts or ends, where its force may jump or kink."""
+    """The times (tau) where a drive's force may jump or kink: where its signal starts and ends, and at every row
+    of a table (an adaptive step from a table's zero rows would step over the pulse between them)."""
     if not eq.driven:
         return []
-    return [t / eq.seconds_per_tau for s in eq.drives.signals for t in (s.start_s, s.end_s)]
+    times = []
+    for s in eq.drives.signals:
+        times += [s.start_s, s.end_s] + [s.start_s + t for t in s.times_s]
+    return [t / eq.seconds_per_tau for t in times]
 
 
 def _split(eq: Equations, frames: np.ndarray):
@@ -248,7 +252,8 @@ def solve_with_dissipation(scene, settings: RunSettings | None = None, method: s
     stride, n_steps = settings.frame_stride, settings.n_steps
     h = settings.dt_tau
     taus = np.arange(0, n_steps + 1, stride) * h
-    check_resolved(p.drives, units.seconds_from_tau(settings.frame_stride * settings.dt_tau, p.scene.zeta))
+    check_resolved(p.drives, units.seconds_from_tau(settings.frame_stride * settings.dt_tau, p.scene.zeta),
+                   units.seconds_from_tau(settings.n_steps * settings.dt_tau, p.scene.zeta))
     mbar = 1.0 / eq.inv_mbar
     ke_limit = (1.0 + KE_GUARD_RTOL) * energy_bound(p, impact, mbar)
     frames, dissipated, work = METHODS[method](eq, y0, taus, h=h, stride=stride, ke_limit=ke_limit, mbar=mbar,

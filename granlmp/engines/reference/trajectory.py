@@ -74,7 +74,7 @@ class Trajectory:
             a = self._a.copy()   # updated in place by the loop: kept only if the frames are
         frames, ws, wds = compiled_frames(self.eq, self.kernel, self.y, self.w, self.dt_tau, n_frames + 1,
                                           self.frame_stride, self._ke_limit, self.stop, a=a, wd0=self.wd,
-                                          tau0=self.tau)
+                                          step0=self.frame * self.frame_stride)
         new = frames[1:]
         taus = np.array([self.tau_of(self.frame + k) for k in range(1, len(new) + 1)])
         if len(new) < n_frames:   # the guard stopped it at its last frame
