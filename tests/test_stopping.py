@@ -98,27 +98,37 @@ def test_a_signal_in_the_lammps_run(tmp_path, sig):
     left_nothing(out)
 
 
+#: The check's last phase, driven through the calls granlmp run makes, in a process of its own as every run is (a
+#: long-lived test process once crashed here, in the SIGINT's interruption of the pipe read, after some 570 tests).
+WAITING_CHECK = """
+import os, signal, threading
+import granlmp
+from granlmp import RunSettings
+from granlmp.model import channel
+from granlmp.studies import accuracy
+
+p = granlmp.prepare(channel([("heavy", 1000, True)], chains=2, name="wide"))
+settings = RunSettings(dt_tau=0.1, tau_end=3000.0, frame_every_tau=5.0)
+plan = accuracy.plan_run(p, settings, dt_given=True, force_check=True)
+series = granlmp.run_lammps(p, None, RunSettings(dt_tau=0.1, tau_end=1.0), progress=False)   # its attrs only
+plan.start()
+side = plan.side
+threading.Timer(3.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+try:
+    plan.finish(series)
+    print("finished: the interrupt did not stop the wait")
+except KeyboardInterrupt:
+    plan.close()
+    print("side alive" if side.alive else "side ended")
+"""
+
+
 @pytest.mark.usefixtures("lammps_module")
 def test_ctrl_c_while_the_check_waits_for_the_reference_side():
     """The check's last phase: LAMMPS has finished and the run waits for its reference side (a process of its
     own, here with an ensemble of four solutions of 4,000 beads to tau 3000 to go). Ctrl-C there ends the wait
-    and the reference side's process. Driven in this process (the moment is the run's own, which a signal from
-    outside could not pick), through the calls granlmp run makes."""
-    import os
-    import threading
-
-    import granlmp
-    from granlmp import RunSettings
-    from granlmp.studies import accuracy
-
-    p = granlmp.prepare(channel([("heavy", 1000, True)], chains=2, name="wide"))
-    settings = RunSettings(dt_tau=0.1, tau_end=3000.0, frame_every_tau=5.0)
-    plan = accuracy.plan_run(p, settings, dt_given=True, force_check=True)
-    series = granlmp.run_lammps(p, None, RunSettings(dt_tau=0.1, tau_end=1.0), progress=False)   # its attrs only
-    plan.start()
-    side = plan.side
-    threading.Timer(3.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
-    with pytest.raises(KeyboardInterrupt):
-        plan.finish(series)
-    plan.close()
-    assert not side.alive, "the reference side's process outlived the interrupted check"
+    and the reference side's process. The moment is the run's own, which a signal from outside could not pick:
+    the script (WAITING_CHECK) makes the calls granlmp run makes and signals itself."""
+    done = subprocess.run([sys.executable, "-c", WAITING_CHECK], capture_output=True, text=True, timeout=DEADLINE_S * 3)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.strip().splitlines()[-1] == "side ended", "the reference side's process outlived the check"

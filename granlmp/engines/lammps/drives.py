@@ -11,6 +11,7 @@ segments, each switched on between its two rows.
 from __future__ import annotations
 
 from ...model.drives import Signal
+from . import contract
 
 
 def _num(x: float) -> str:
@@ -62,8 +63,6 @@ def deck_drives(p) -> list[dict]:
 def drive_context(p) -> dict:
     """What the deck template takes of the drives of ``p``: each drive, the drive file, the power's formula and its
     value at t = 0 (an empty list of drives for an undriven scene)."""
-    from . import contract
-
     return {"drives": deck_drives(p), "drive_file": contract.DRIVE_WORK_FILE, "drive_power": drive_power_formula(p),
             "drive_power0": repr(initial_drive_power(p))}
 
