@@ -322,13 +322,16 @@ def test_a_driven_scene_file_runs_checked_from_the_command_line(lammps_module, t
     r = subprocess.run(cli + ["run", str(path), "--tau-end", "200", "--out", str(out)], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr
-    assert "checked against the reference" in r.stdout and "(within --tol 0.001)" in r.stdout
-    assert "energy balanced (E = E_impact + the drives' work)" in r.stdout
+    assert "checked against the reference" in r.stdout
+    balance = next(line for line in r.stdout.splitlines() if "energy balanced (E = E_impact + the drives' work)" in line)
+    assert "(within --tol 0.001)" in balance, balance
     r = subprocess.run(cli + ["summary", str(out)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and "the drives' work by the end" in r.stdout, r.stderr
     assert not r.stderr.strip()   # no warning from a scene that starts with no energy at all
     series = granlmp.Series.from_h5(out)
     assert series.drive_work[-1] > 0 and series.scene.drives == scene.drives
+    # elastic and at rest at first: what the chain holds is the drive's work (to the run's tolerance)
+    assert np.abs(series.total_energy - series.drive_work).max() < 1e-3 * series.total_energy.max()
 
 
 def test_dop853_sees_a_table_pulse_after_zero_rows():

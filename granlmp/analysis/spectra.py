@@ -74,18 +74,10 @@ def signal(series, what: str) -> tuple[np.ndarray, str]:
                 raise GranlmpError(f"scene {series.scene.name!r} has no right wall: no transmitted force")
             return f - f[0], "N"
         if parts[0] == "sensor" and len(parts) == 2:
-            names = [s.name for s in series.scene.sensors]
-            if parts[1] not in names:
-                raise GranlmpError(f"no sensor {parts[1]!r} in scene {series.scene.name!r} (sensors: "
-                                   f"{', '.join(names) or 'none'})")
-            f = series.sensor_force[:, names.index(parts[1])]
+            f = series.sensor_force[:, _named(series, "sensor", series.scene.sensors, parts[1])]
             return f - f[0], "N"
         if parts[0] == "drive" and len(parts) == 2:
-            names = [d.name for d in series.scene.drives]
-            if parts[1] not in names:
-                raise GranlmpError(f"no drive {parts[1]!r} in scene {series.scene.name!r} (drives: "
-                                   f"{', '.join(names) or 'none'})")
-            return series.drive_force[:, names.index(parts[1])], "N"
+            return series.drive_force[:, _named(series, "drive", series.scene.drives, parts[1])], "N"
         if parts[0] in ("bead", "contact") and len(parts) == 3:
             chain, index = int(parts[1]), int(parts[2])
             column = p.bead_position(chain, index)
@@ -108,6 +100,14 @@ def signal(series, what: str) -> tuple[np.ndarray, str]:
         raise GranlmpError(str(exc)) from None
     raise GranlmpError(f"{what!r} is not a signal: give transmitted, sensor:NAME, bead:CHAIN:INDEX, "
                        f"contact:CHAIN:INDEX or drive:NAME")
+
+
+def _named(series, kind: str, items, name: str) -> int:
+    """The position of the sensor or drive called ``name`` among the scene's ``items``; GranlmpError naming them."""
+    names = [item.name for item in items]
+    if name not in names:
+        raise GranlmpError(f"no {kind} {name!r} in scene {series.scene.name!r} ({kind}s: {', '.join(names) or 'none'})")
+    return names.index(name)
 
 
 def spectrum(series, what: str = "transmitted", window: bool = True) -> Spectrum:

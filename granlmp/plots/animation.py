@@ -58,16 +58,8 @@ def _ffmpeg_ready() -> bool:
     return True
 
 
-def animate(series, path: str | Path, *, quantity: str = "speed", max_frames: int = 200, fps: int = 20,
-            progress: bool = True) -> Film:
-    """Write the film of ``series`` to ``path`` (.gif or .mp4); see the module docstring."""
-    from matplotlib.collections import PatchCollection
-    from matplotlib.colors import LogNorm
-    from matplotlib.patches import Circle
-
-    from .arrangement import draw_walls
-
-    path = Path(path)
+def _check_request(path: Path, quantity: str, max_frames: int, fps: int) -> bool:
+    """GranlmpError, in one line, for a film that cannot be made as asked; whether it is an MP4."""
     if path.suffix.lower() not in SUFFIXES:
         raise GranlmpError(f"cannot write a film as {path.name!r}: the suffix must be one of {', '.join(SUFFIXES)}")
     if quantity not in QUANTITIES:
@@ -79,6 +71,20 @@ def animate(series, path: str | Path, *, quantity: str = "speed", max_frames: in
     if mp4 and not _ffmpeg_ready():
         raise GranlmpError('an MP4 needs ffmpeg, which is not on PATH: pip install ".[animate]" (imageio-ffmpeg), '
                            "or write a .gif")
+    return mp4
+
+
+def animate(series, path: str | Path, *, quantity: str = "speed", max_frames: int = 200, fps: int = 20,
+            progress: bool = True) -> Film:
+    """Write the film of ``series`` to ``path`` (.gif or .mp4); see the module docstring."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.colors import LogNorm
+    from matplotlib.patches import Circle
+
+    from .arrangement import draw_walls
+
+    path = Path(path)
+    mp4 = _check_request(path, quantity, max_frames, fps)
     label, unit, values_of = QUANTITIES[quantity]
     values = values_of(series)
     step = max(1, math.ceil(series.n_frames / max_frames))

@@ -263,6 +263,8 @@ def run_optimize(study: Study | str | Path, out: str | Path, executor=None, jobs
                  log: Callable[[str], None] | None = None) -> OptimizeReport:
     """Run ``study`` into ``out`` until it has ``trials`` (default: the study file's) finished trials; see the
     module docstring. ``executor`` and ``jobs`` as :func:`granlmp.studies.sweep.run_sweep`'s."""
+    # Over 80 lines: one ask-run-tell loop whose state (the optuna study, the point store, the pool, the bar and
+    # the stop handling) every part reads and changes; split into a class holding that state when it next changes.
     import os
 
     from tqdm import tqdm

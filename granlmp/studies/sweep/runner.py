@@ -2,6 +2,10 @@
 
 A point's errors are recorded in its error.json, never raised: the sweep goes on. A KeyboardInterrupt (or
 SIGTERM from the command line) stops the sweep; finished points stay finished.
+
+Over 500 lines (by a few): the pool, its restarts and the stop handling share one set of worker functions that
+must stay importable by the pool's processes; the pool (class Workers and _new_pool) moves to a module of its own
+when it next changes.
 """
 
 from __future__ import annotations
