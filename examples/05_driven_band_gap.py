@@ -41,7 +41,7 @@ def chain() -> granlmp.Scene:
 
 
 def driven(base: granlmp.Scene, omega: float, cycles: int) -> granlmp.Scene:
-    burst = Signal("tone_burst", amplitude_n=AMPLITUDE, frequency_hz=omega / (2 * math.pi), cycles=cycles)
+    burst = Signal("tone_burst", amplitude=AMPLITUDE, frequency_hz=omega / (2 * math.pi), cycles=cycles)
     # V0 is only the velocity scale (of the tolerance, of the figures): the beads' speeds, about 1e-4 m/s
     at_rest = Excitation(chain=1, index=1, v0_m_s=VELOCITY_SCALE, at_rest=True)
     return base.with_changes(drives=(Drive(1, 1, burst, name="actuator"),), excitation=at_rest)

@@ -73,7 +73,7 @@ def test_a_driven_trajectory_in_stretches_is_one_run_bit_for_bit(method):
     from granlmp.model.drives import Drive, Signal
 
     base = preset("chain-1d").with_changes(precompression=Precompression(10.0))
-    burst = Signal("tone_burst", amplitude_n=0.2, frequency_hz=1.0 / units.seconds_from_tau(7.0, base.zeta), cycles=4)
+    burst = Signal("tone_burst", amplitude=0.2, frequency_hz=1.0 / units.seconds_from_tau(7.0, base.zeta), cycles=4)
     _stretches_are_one_run(base.with_changes(drives=(Drive(1, 1, burst),)), method)
 
 

@@ -23,11 +23,11 @@ from granlmp.model.drives import Drive, Signal
 from granlmp.model.impact import Excitation
 from granlmp.physics.drives import energy_bound_j, impulse_bound_n_s, signal_force_n
 
-SIGNALS = [Signal("harmonic", amplitude_n=2.0, frequency_hz=1500.0, duration_s=3e-3, start_s=1e-4),
-           Signal("tone_burst", amplitude_n=1.5, frequency_hz=4000.0, cycles=5),
-           Signal("chirp", amplitude_n=1.0, start_hz=500.0, end_hz=6000.0, duration_s=2e-3),
-           Signal("half_sine", amplitude_n=3.0, duration_s=4e-4, start_s=2e-4),
-           Signal("table", times_s=(0.0, 1e-4, 3e-4, 6e-4), forces_n=(0.0, 2.0, -1.0, 0.5))]
+SIGNALS = [Signal("harmonic", amplitude=2.0, frequency_hz=1500.0, duration_s=3e-3, start_s=1e-4),
+           Signal("tone_burst", amplitude=1.5, frequency_hz=4000.0, cycles=5),
+           Signal("chirp", amplitude=1.0, start_hz=500.0, end_hz=6000.0, duration_s=2e-3),
+           Signal("half_sine", amplitude=3.0, duration_s=4e-4, start_s=2e-4),
+           Signal("table", times_s=(0.0, 1e-4, 3e-4, 6e-4), values=(0.0, 2.0, -1.0, 0.5))]
 
 
 def test_the_signals_follow_their_definitions():
@@ -69,7 +69,7 @@ def test_lammps_evaluates_the_same_signals(lammps_module):
                 lmp.command("variable s delete")
                 lmp.command(f"variable s equal {float(t - s.start_s)!r}")
                 got.append(lmp.extract_variable("f"))
-            np.testing.assert_allclose(got, signal_force_n(s, times), rtol=1e-12, atol=1e-12 * s.amplitude_n,
+            np.testing.assert_allclose(got, signal_force_n(s, times), rtol=1e-12, atol=1e-12 * s.amplitude,
                                        err_msg=s.kind)
             lmp.command("variable f delete")
     finally:
@@ -83,7 +83,7 @@ def _pushed_chain(n=12, walls=(), pulse_tau=5.0, direction=(1.0, 0.0)):
     m = granlmp.prepare(base).mass[0]
     duration_s = units.seconds_from_tau(pulse_tau, base.zeta)
     amplitude = math.pi * m * base.v0_m_s / (2 * duration_s)   # impulse m V0
-    drive = Drive(1, 1, Signal("half_sine", amplitude_n=amplitude, duration_s=duration_s), direction=direction)
+    drive = Drive(1, 1, Signal("half_sine", amplitude=amplitude, duration_s=duration_s), direction=direction)
     exc = Excitation(chain=1, index=1, v0_bar=base.v0_bar, at_rest=True)
     return base.with_changes(drives=(drive,), excitation=exc), amplitude, duration_s
 
@@ -162,7 +162,7 @@ def test_a_driven_scene_reads_back_with_its_table_file(tmp_path):
 
     (tmp_path / "scene.toml").write_text(tomli_w.dumps(data))
     loaded, _ = granlmp.load(tmp_path / "scene.toml")
-    assert loaded.drives[0].signal.times_s == (0.0, 1e-5, 3e-5) and loaded.drives[0].signal.forces_n == (0.0, 0.5, 0.0)
+    assert loaded.drives[0].signal.times_s == (0.0, 1e-5, 3e-5) and loaded.drives[0].signal.values == (0.0, 0.5, 0.0)
     assert granlmp.Scene.from_toml(loaded.to_toml()) == loaded
     assert granlmp.Scene.from_toml(scene.to_toml()) == scene
 
@@ -191,14 +191,14 @@ def test_bad_drives_get_one_line(tmp_path):
     with pytest.raises(SceneError, match="drive table .* does not exist"):
         granlmp.model.drives.read_table_csv(tmp_path / "missing.csv")
     # a frequency above what the frames resolve: refused by both engines before anything runs
-    fast = scene.with_changes(drives=(Drive(1, 1, Signal("harmonic", amplitude_n=1.0, frequency_hz=2e5,
+    fast = scene.with_changes(drives=(Drive(1, 1, Signal("harmonic", amplitude=1.0, frequency_hz=2e5,
                                                            duration_s=1e-4)),))
     for engine in ("lammps", "rk4"):
         with pytest.raises(SettingsError, match="above the .* Hz the frames resolve"):
             engines.run(engine, fast, None, RunSettings(dt_tau=0.01, tau_end=10.0, frame_every_tau=0.5))
     # a drive too weak for a precompressed scene's static state
     pre = granlmp.chain_1d(10).with_changes(precompression=Precompression(50.0))
-    weak = pre.with_changes(drives=(Drive(1, 1, Signal("half_sine", amplitude_n=1e-14, duration_s=1e-5)),))
+    weak = pre.with_changes(drives=(Drive(1, 1, Signal("half_sine", amplitude=1e-14, duration_s=1e-5)),))
     with pytest.raises(SceneError, match="force the static state leaves on a bead"):
         granlmp.prepare(weak).drives
 
@@ -220,7 +220,7 @@ def test_a_chirp_passes_the_bands_and_not_the_gap(lammps_module, tmp_path):
     ((low, high),) = bands.gaps
     top = float(bands.omega.max())
     f1 = 1.2 * top / (2 * math.pi)
-    chirp = Signal("chirp", amplitude_n=0.5, start_hz=0.05 * low / (2 * math.pi), end_hz=f1, duration_s=1000 / f1)
+    chirp = Signal("chirp", amplitude=0.5, start_hz=0.05 * low / (2 * math.pi), end_hz=f1, duration_s=1000 / f1)
     scene = base.with_changes(drives=(Drive(1, 1, chirp, name="actuator"),),
                               excitation=Excitation(chain=1, index=1, v0_bar=base.v0_bar, at_rest=True))
     period_tau = 2 * math.pi / (1.2 * top) * math.sqrt(base.zeta)
@@ -277,7 +277,7 @@ def test_dop853_starts_anew_where_a_force_jumps():
     f = 1.0 / units.seconds_from_tau(10.0, base.zeta)
     duration = 2.3 / f
     amplitude = math.pi * m * base.v0_m_s / (2 * duration)
-    signal = Signal("harmonic", amplitude_n=amplitude, frequency_hz=f, duration_s=duration, start_s=3.3 / f)
+    signal = Signal("harmonic", amplitude=amplitude, frequency_hz=f, duration_s=duration, start_s=3.3 / f)
     scene = base.with_changes(drives=(Drive(1, 1, signal),),
                               excitation=Excitation(chain=1, index=1, v0_bar=base.v0_bar, at_rest=True))
     p = granlmp.prepare(scene)
@@ -295,7 +295,7 @@ def test_a_sweep_varies_a_drive_and_tables_its_work(tmp_path):
 
     base = granlmp.chain_1d(10).with_changes(precompression=Precompression(50.0))
     duration = units.seconds_from_tau(8.0, base.zeta)
-    drive = Drive(1, 1, Signal("half_sine", amplitude_n=0.05, duration_s=duration), name="pusher")
+    drive = Drive(1, 1, Signal("half_sine", amplitude=0.05, duration_s=duration), name="pusher")
     scene = base.with_changes(drives=(drive,), excitation=Excitation(chain=1, index=1, v0_bar=base.v0_bar,
                                                                      at_rest=True))
     (tmp_path / "base.toml").write_text(scene.to_toml(), encoding="utf-8")
@@ -312,7 +312,7 @@ def test_a_sweep_varies_a_drive_and_tables_its_work(tmp_path):
 
 def test_a_driven_scene_file_runs_checked_from_the_command_line(lammps_module, tmp_path):
     base = _diatomic(8)
-    burst = Signal("tone_burst", amplitude_n=0.5, frequency_hz=2000.0, cycles=6)
+    burst = Signal("tone_burst", amplitude=0.5, frequency_hz=2000.0, cycles=6)
     scene = base.with_changes(drives=(Drive(1, 1, burst, name="actuator"),),
                               excitation=Excitation(chain=1, index=1, v0_m_s=1e-4, at_rest=True))
     path = tmp_path / "driven.toml"
@@ -338,7 +338,7 @@ def test_dop853_sees_a_table_pulse_after_zero_rows():
     # a table at zero force for 8 tau and then a triangle of 1 tau: from rest, an adaptive step would jump over it
     base = granlmp.chain_1d(6, walls=())
     tau = units.seconds_from_tau(1.0, base.zeta)
-    signal = Signal("table", times_s=(0.0, 8 * tau, 8.5 * tau, 9 * tau), forces_n=(0.0, 0.0, 2.0, 0.0))
+    signal = Signal("table", times_s=(0.0, 8 * tau, 8.5 * tau, 9 * tau), values=(0.0, 0.0, 2.0, 0.0))
     scene = base.with_changes(drives=(Drive(1, 1, signal),),
                               excitation=Excitation(chain=1, index=1, v0_bar=base.v0_bar, at_rest=True))
     p = granlmp.prepare(scene)

@@ -73,7 +73,7 @@ def part_transmission(base, bands) -> tuple[list[str], dict]:
     f0, f1 = 0.05 * low / (2 * math.pi), 1.25 * top / (2 * math.pi)
     duration = 2000.0 / f1   # a sweep over 2000 periods of its top frequency
     # in the first half of the run: the second lets the response cross the chain before the record ends
-    scene = driven(base, Signal("chirp", amplitude_n=AMPLITUDE, start_hz=f0, end_hz=f1, duration_s=duration,
+    scene = driven(base, Signal("chirp", amplitude=AMPLITUDE, start_hz=f0, end_hz=f1, duration_s=duration,
                                 start_s=0.5 * duration))
     tau_end = 2.0 * duration * math.sqrt(scene.zeta)
     st = settings_for(scene, 1.3 * top, tau_end)
@@ -119,7 +119,7 @@ def part_decay(base, bands) -> tuple[list[str], dict]:
     for share in (0.3, 0.5, 0.7):
         omega = low + share * (high - low)
         f = omega / (2 * math.pi)
-        scene = driven(base, Signal("tone_burst", amplitude_n=AMPLITUDE, frequency_hz=f, cycles=40))
+        scene = driven(base, Signal("tone_burst", amplitude=AMPLITUDE, frequency_hz=f, cycles=40))
         tau_end = (40 / f) * math.sqrt(scene.zeta) * 1.05
         s = engines.run("lammps", scene, None, settings_for(scene, omega, tau_end))
         p = s.prepared
@@ -137,7 +137,7 @@ def part_decay(base, bands) -> tuple[list[str], dict]:
     omega = 0.5 * (low + high)
     for cycles in (20, 40, 80):
         f = omega / (2 * math.pi)
-        scene = driven(base, Signal("tone_burst", amplitude_n=AMPLITUDE, frequency_hz=f, cycles=cycles))
+        scene = driven(base, Signal("tone_burst", amplitude=AMPLITUDE, frequency_hz=f, cycles=cycles))
         s = engines.run("lammps", scene, None, settings_for(scene, omega, (cycles / f) * math.sqrt(scene.zeta) * 1.05))
         heavy = np.array([s.prepared.bead_position(1, 2 * n - 1) for n in range(1, CELLS + 1)])
         peak = np.abs(s.vx[:, heavy]).max(axis=0)
@@ -149,7 +149,7 @@ def part_decay(base, bands) -> tuple[list[str], dict]:
 def part_engines(base, bands) -> list[str]:
     (low, _), = bands.gaps
     f = 0.5 * low / (2 * math.pi)
-    scene = driven(base, Signal("tone_burst", amplitude_n=AMPLITUDE, frequency_hz=f, cycles=6))
+    scene = driven(base, Signal("tone_burst", amplitude=AMPLITUDE, frequency_hz=f, cycles=6))
     st = RunSettings(dt_tau=0.01, tau_end=300.0, frame_every_tau=0.1)
     runs = {e: engines.run(e, scene, None, st) for e in ("lammps", "verlet", "rk4", "dop853")}
     vmax = np.abs(runs["dop853"].vx).max()
@@ -164,7 +164,7 @@ def part_engines(base, bands) -> list[str]:
     for e, s in runs.items():
         balance = np.abs(s.balance_energy - s.balance_energy[0]).max() / s.total_energy.max()
         lines.append(f"| {e} | {s.drive_work[-1]:.6g} | {balance:.2g} | {s.attrs['drive_work_method']} |")
-    weak = driven(base, Signal("tone_burst", amplitude_n=AMPLITUDE * 1e-5, frequency_hz=f, cycles=6))
+    weak = driven(base, Signal("tone_burst", amplitude=AMPLITUDE * 1e-5, frequency_hz=f, cycles=6))
     weak_gap = np.abs(engines.run("lammps", weak, None, st).vx - engines.run("verlet", weak, None, st).vx).max()
     gap = np.abs(runs["lammps"].vx - runs["verlet"].vx).max()
     lines += ["", f"LAMMPS and Verlet differ by {gap:.2g} m/s at most; with the drive 1e5 times weaker, by "

@@ -6,7 +6,7 @@ A signal is one of a series' time series, named as on the command line:
     sensor:NAME      a sensor bead's force (granlmp/model/sensors.py; N)
     bead:C:I         bead I of chain C: its velocity along the impact's direction (m/s)
     contact:C:I      the normal force between beads I and I + 1 of chain C (N)
-    drive:NAME       a drive's force on its bead (granlmp/model/drives.py; N)
+    drive:NAME       a drive's force on its bead (granlmp/model/drives.py; N), or a moved wall's displacement (m)
 
 Forces are taken less their value at t = 0 (a precompressed scene's static force), velocities as they are.
 The spectrum is the magnitude of the discrete Fourier transform of the signal times a Hann window, scaled by
@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import GranlmpError
+from ..model.drives import WallDrive
 
 
 @dataclass(frozen=True)
@@ -77,7 +78,11 @@ def signal(series, what: str) -> tuple[np.ndarray, str]:
             f = series.sensor_force[:, _named(series, "sensor", series.scene.sensors, parts[1])]
             return f - f[0], "N"
         if parts[0] == "drive" and len(parts) == 2:
-            return series.drive_force[:, _named(series, "drive", series.scene.drives, parts[1])], "N"
+            scene = series.scene
+            drive = scene.drives[_named(series, "drive", scene.drives, parts[1])]
+            if isinstance(drive, WallDrive):   # a moved wall: its displacement
+                return series.wall_displacement[:, scene.wall_drives.index(drive)], "m"
+            return series.drive_force[:, scene.bead_drives.index(drive)], "N"
         if parts[0] in ("bead", "contact") and len(parts) == 3:
             chain, index = int(parts[1]), int(parts[2])
             column = p.bead_position(chain, index)

@@ -56,7 +56,7 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
     # order whether a series was just computed (DOP853's frames are a transposed array) or read.
     vx, vy, ux, uy = (np.ascontiguousarray(a, dtype=float) for a in (vx, vy, ux, uy))
     if energies is None or energies.n_frames != len(time_s) or energies.network is not prepared.network:
-        energies = MotionEnergies(prepared, len(time_s))
+        energies = MotionEnergies(prepared, len(time_s), time_s=time_s)
     energies.extend(ux, uy, len(time_s), threads=usable_cores())
     pair_energy, wall_energy, potential, closing_max = energies.result()
     elastic = energies.pair_force[:len(time_s)] if energies.pair_force is not None else None
@@ -71,6 +71,8 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
         warnings.warn(f"{prepared.label(network.near_i[n])} and {prepared.label(network.near_j[n])} came into "
                       f"contact though they were apart at t = 0; the potential energy leaves such contacts out",
                       RuntimeWarning, stacklevel=2)
+    if prepared.wall_drives is not None:
+        _check_moved_walls(prepared, wall_force, attrs)
     if "right" in wall_force:
         beads = prepared.transmitting_beads
         right = wall_force["right"]
@@ -80,14 +82,16 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
         transmitted = np.full(len(time_s), np.nan)
     if prepared.damping is not None:
         if dissipated_energy is None:
-            power = dissipated_power(prepared, ux, uy, vx, vy)
+            power = dissipated_power(prepared, ux, uy, vx, vy, time_s)
             dissipated_energy = dissipated_energy_from_frames(np.asarray(time_s, dtype=float), power)
             attrs["dissipated_energy_method"] = "Simpson's rule over the frames of the damping power"
         else:
             attrs["dissipated_energy_method"] = INTEGRATED_WITH_MOTION
-    if prepared.drives is not None:
+    if prepared.driven:
         if drive_work is None:
-            power = prepared.drives.power_w(time_s, vx, vy)
+            power = np.zeros(len(time_s)) if prepared.drives is None else prepared.drives.power_w(time_s, vx, vy)
+            if prepared.wall_drives is not None:
+                power = power + prepared.wall_drives.power_w(time_s, _wall_contact_force(prepared, wall_force))
             drive_work = dissipated_energy_from_frames(np.asarray(time_s, dtype=float), power)
             attrs["drive_work_method"] = "Simpson's rule over the frames of the drives' power"
         else:
@@ -98,3 +102,30 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
                   pair_energy=pair_energy, wall_energy=wall_energy, transmitted_force=transmitted, attrs=attrs,
                   dissipated_energy=None if dissipated_energy is None else np.asarray(dissipated_energy, dtype=float),
                   pair_force=pair_force, drive_work=None if drive_work is None else np.asarray(drive_work, dtype=float))
+
+
+def _wall_contact_force(prepared, wall_force: dict[str, np.ndarray]) -> np.ndarray:
+    """(n_frames, n_wall_contacts) N: the network's wall contacts' forces, out of the walls' per-bead forces."""
+    net = prepared.network
+    out = np.zeros((len(next(iter(wall_force.values()))), net.n_wall_contacts))
+    for c, (w, b) in enumerate(zip(net.wall_index.tolist(), net.wall_bead.tolist())):
+        out[:, c] = wall_force[net.wall_names[w]][:, b]
+    return out
+
+
+def _check_moved_walls(prepared, wall_force: dict[str, np.ndarray], attrs: dict) -> None:
+    """Warn if a moved wall pushed a bead it did not touch at t = 0 (the network, and the reference solver's
+    equations, leave that contact out)."""
+    net = prepared.network
+    for m, k in enumerate(prepared.wall_drives.wall.tolist()):
+        name = prepared.walls[k].name
+        if name not in wall_force:
+            continue
+        touching = np.zeros(prepared.n_beads, dtype=bool)
+        touching[net.wall_bead[net.wall_index == k]] = True
+        pushed = np.flatnonzero((np.abs(wall_force[name]) > 0.0).any(axis=0) & ~touching)
+        if pushed.size:
+            attrs["contacts_outside_network"] = int(attrs.get("contacts_outside_network", 0)) + int(pushed.size)
+            warnings.warn(f"the moved {name} wall pushed {prepared.label(int(pushed[0]))}, which did not touch it at "
+                          f"t = 0 ({pushed.size} such bead(s)); the energies leave such contacts out",
+                          RuntimeWarning, stacklevel=3)

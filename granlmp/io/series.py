@@ -14,9 +14,10 @@ dataset:
              pair_energy, wall_energy, total_energy, transmitted_force, pair_force}
     /series/dissipated_energy                                  (only where contacts are damped)
     /drives/{name, chain, index, bead, direction_x, direction_y}, /series/{drive_force, drive_work}  (driven scenes)
+    /moved_walls/{name, wall}, /series/{wall_displacement, drive_work}                 (scenes with moved walls)
     /series/wall_force/<wall>
     /sensors/{name, chain, index, bead}, /series/sensor_force       (only where the scene has sensors)
-    /bead, /pair, /wall_contact, /sensor, /drive               (0-based numbers: dimension scales)
+    /bead, /pair, /wall_contact, /sensor, /drive, /moved_wall  (0-based numbers: dimension scales)
     root attributes: engine, dt, v0, zeta, scene (TOML), tau_end, frame_stride, ...
 
 Every dataset's axes are attached to HDF5 dimension scales (tau, bead, pair, wall_contact, sensor, drive), so that
@@ -58,7 +59,7 @@ UNITS = {
     "series/pair_force": "N", "series/sensor_force": "N", "sensors/name": "1", "sensors/chain": "1",
     "sensors/index": "1", "sensors/bead": "1", "series/drive_force": "N", "series/drive_work": "J",
     "drives/name": "1", "drives/chain": "1", "drives/index": "1", "drives/bead": "1", "drives/direction_x": "1",
-    "drives/direction_y": "1",
+    "drives/direction_y": "1", "moved_walls/name": "1", "moved_walls/wall": "1", "series/wall_displacement": "m",
 }
 
 DESCRIPTIONS = {
@@ -94,8 +95,11 @@ DESCRIPTIONS = {
     "sensors/bead": "0-based position in /beads of the sensor bead",
     "series/drive_force": "force of each drive (/drives) on its bead along its direction, the signal at the "
                           "frame's time",
-    "series/drive_work": "work the drives did since t = 0: total_energy + dissipated_energy - drive_work is the "
-                         "impact's energy, to the integration's accuracy",
+    "series/drive_work": "work the drives and the moved walls did since t = 0: total_energy + "
+                         "dissipated_energy - drive_work is the impact's energy, to the integration's accuracy",
+    "series/wall_displacement": "displacement of each moved wall (/moved_walls) along its normal into the beads "
+                                "since t = 0, the signal at the frame's time",
+    "moved_walls/wall": "the name of the moved wall (its force: /series/wall_force/<wall>)",
     "drives/bead": "0-based position in /beads of the driven bead",
     "sensors/index": "1-based position of the sensor bead along its chain",
 }
@@ -182,6 +186,11 @@ class Series:
         return self.prepared.drives.forces_n(self.time_s)
 
     @property
+    def wall_displacement(self) -> np.ndarray:
+        """(n_frames, n_moved_walls) m: each moved wall's displacement into the beads at the frames' times."""
+        return self.prepared.wall_drives.displacements_m(self.time_s)
+
+    @property
     def sensor_force(self) -> np.ndarray:
         """(n_frames, n_sensors) N: what each of the scene's sensors reads (granlmp/physics/forces.py)."""
         from ..physics.forces import sensor_forces
@@ -265,11 +274,18 @@ class Series:
             drives = self.prepared.drives
             if drives is not None:
                 data["drives/name"] = np.array(drives.names, dtype=h5py.string_dtype())
-                data["drives/chain"] = np.array([d.chain for d in self.scene.drives], dtype=np.int64)
-                data["drives/index"] = np.array([d.index for d in self.scene.drives], dtype=np.int64)
+                data["drives/chain"] = np.array([d.chain for d in self.scene.bead_drives], dtype=np.int64)
+                data["drives/index"] = np.array([d.index for d in self.scene.bead_drives], dtype=np.int64)
                 data["drives/bead"] = drives.bead
                 data["drives/direction_x"], data["drives/direction_y"] = drives.direction.T.copy()
                 data["series/drive_force"] = self.drive_force
+            moved = self.prepared.wall_drives
+            if moved is not None:
+                data["moved_walls/name"] = np.array(moved.names, dtype=h5py.string_dtype())
+                data["moved_walls/wall"] = np.array([self.scene.walls[k] for k in moved.wall],
+                                                    dtype=h5py.string_dtype())
+                data["series/wall_displacement"] = self.wall_displacement
+            if self.drive_work is not None:
                 data["series/drive_work"] = self.drive_work
             datasets = {name: _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name), compress)
                         for name, array in data.items()}
@@ -277,7 +293,7 @@ class Series:
                 name = f"series/wall_force/{wall}"
                 datasets[name] = _dataset(f, name, array, "N", DESCRIPTIONS["series/wall_force"], compress)
             _dimension_scales(f, datasets, p.n_beads, network.n_pairs, network.n_wall_contacts, len(sensors),
-                              0 if drives is None else len(drives.names))
+                              0 if drives is None else len(drives.names), 0 if moved is None else len(moved.names))
         self.timings["write_s"] = time.perf_counter() - start
         return path
 
@@ -328,14 +344,14 @@ class Series:
 #: name them): the frames' tau, and the beads', pairs' and wall contacts' numbers (0-based), which sit at the
 #: root so that every group sees them.
 DIMENSIONS = {"tau": "series/tau", "bead": "bead", "pair": "pair", "wall_contact": "wall_contact", "sensor": "sensor",
-              "drive": "drive"}
+              "drive": "drive", "moved_wall": "moved_wall"}
 #: The (tau, contact) datasets of /series, by the contacts their second axis counts (the others count beads).
 PER_CONTACT = {"pair_energy": "pair", "pair_force": "pair", "wall_energy": "wall_contact", "sensor_force": "sensor",
-               "drive_force": "drive"}
+               "drive_force": "drive", "wall_displacement": "moved_wall"}
 
 
 def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_contacts: int,
-                      n_sensors: int = 0, n_drives: int = 0) -> None:
+                      n_sensors: int = 0, n_drives: int = 0, n_moved_walls: int = 0) -> None:
     """Make tau and the root bead, pair and wall-contact numbers dimension scales, and attach them to every
     dataset of ``datasets`` (name -> h5py Dataset) by what its axes count (frames first, then beads, pairs or
     wall contacts). The handles are kept, not looked up by name: h5py's lookups cost more than the attaching."""
@@ -344,6 +360,8 @@ def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_cont
         sizes["sensor"] = n_sensors
     if n_drives:
         sizes["drive"] = n_drives
+    if n_moved_walls:
+        sizes["moved_wall"] = n_moved_walls
     scales = {}
     for name, size in sizes.items():
         d = f.create_dataset(name, data=np.arange(size, dtype=np.int64))
@@ -362,7 +380,7 @@ def _dimension_scales(f, datasets: dict, n_beads: int, n_pairs: int, n_wall_cont
             obj.dims[0].attach_scale(scales["bead"])
         elif top == "contacts":
             obj.dims[0].attach_scale(scales["pair" if leaf.startswith("pair_") else "wall_contact"])
-        elif top in ("sensors", "drives"):
+        elif top in ("sensors", "drives", "moved_walls"):
             obj.dims[0].attach_scale(scales[top[:-1]])
         elif top == "series":
             if obj.ndim >= 1 and obj.shape[0] == n_frames:

@@ -26,7 +26,7 @@ from . import validate as v
 from .dissipation import check_materials, damping_from_list
 from .impact import Excitation
 from .loading import Precompression, check_walls
-from .drives import drives_from_list
+from .drives import Drive, WallDrive, drives_from_list
 from .sensors import sensors_from_list
 from .layouts import WALL_NAMES, Bead, Layout, Wall, layout_from_dict
 from .materials import BeadKind, Material
@@ -63,9 +63,9 @@ class Scene:
     sensors : tuple of Sensor
         Beads whose force is read as an embedded sensor reads it (:mod:`granlmp.model.sensors`); they change
         nothing of the run, only what its series reports.
-    drives : tuple of Drive
-        Beads pushed by a force in time (:mod:`granlmp.model.drives`): harmonic, tone burst, chirp, half-sine
-        or a table. A driven scene's impact may set nothing moving (``[excitation] at_rest = true``): its V0
+    drives : tuple of Drive and WallDrive
+        Beads pushed by a force in time and walls moved by a displacement in time (:mod:`granlmp.model.drives`):
+        harmonic, tone burst, chirp, half-sine or a table, and for a wall a constant speed (a ramp). A driven scene's impact may set nothing moving (``[excitation] at_rest = true``): its V0
         is then only the velocity scale of the run (its tolerance, its figures).
     """
 
@@ -145,13 +145,27 @@ class Scene:
         # (granlmp/physics/prepared.py): coupling beads and a striker's are sites too
         object.__setattr__(self, "sensors", sensors_from_list(self.sensors))
         object.__setattr__(self, "drives", drives_from_list(self.drives))
-        for d in self.drives:
+        for d in self.wall_drives:
+            if d.wall not in self.walls:
+                raise SceneError(f"drive {d.name!r} moves the {d.wall!r} wall, which this scene does not have (its "
+                                 f"walls: {', '.join(self.walls) or 'none'})")
+        for d in self.bead_drives:
             if not self.layout.has_site(d.chain, d.index):
                 raise SceneError(f"drive {d.name!r} names chain {d.chain}, bead {d.index}, which this scene does "
                                  f"not have")
         if exc.at_rest and not self.drives:
             raise SceneError("[excitation] at_rest sets nothing moving, and the scene has no drive: nothing would "
                              "move; give a [[drives]] entry or leave at_rest out")
+
+    @property
+    def bead_drives(self) -> tuple[Drive, ...]:
+        """The drives that push beads (a force in time), in the order of ``drives``."""
+        return tuple(d for d in self.drives if isinstance(d, Drive))
+
+    @property
+    def wall_drives(self) -> tuple[WallDrive, ...]:
+        """The drives that move walls (a displacement in time), in the order of ``drives``."""
+        return tuple(d for d in self.drives if isinstance(d, WallDrive))
 
     # ----- look-ups
     def material(self, name: str) -> Material:

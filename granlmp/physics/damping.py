@@ -122,9 +122,10 @@ def contact_damping(prepared) -> ContactDamping | None:
     return ContactDamping(pair_g=pair_g, pair_p=pair_p, wall_g=wall_g, wall_p=wall_p)
 
 
-def dissipated_power(prepared, ux, uy, vx, vy) -> np.ndarray:
+def dissipated_power(prepared, ux, uy, vx, vy, time_s=None) -> np.ndarray:
     """The power the damping takes out of the motion (W) in each frame of displacements u (m) and velocities
-    v (m/s), arrays (n_frames, n_beads): sum gamma (d delta / dt)^2 over the contacts; zeros if undamped."""
+    v (m/s), arrays (n_frames, n_beads): sum gamma (d delta / dt)^2 over the contacts; zeros if undamped. A scene
+    with moved walls needs the frames' times ``time_s`` (s)."""
     damping = prepared.damping
     n_frames = np.shape(ux)[0]
     if damping is None:
@@ -135,6 +136,9 @@ def dissipated_power(prepared, ux, uy, vx, vy) -> np.ndarray:
     b, normal = net.wall_bead, net.wall_normal
     wall_delta = -net.wall_gap_m - (ux[:, b] * normal[:, 0] + uy[:, b] * normal[:, 1])
     wall_rate = -(vx[:, b] * normal[:, 0] + vy[:, b] * normal[:, 1])
+    if prepared.wall_drives is not None:
+        wall_delta = wall_delta + prepared.wall_shift_m(time_s)
+        wall_rate = wall_rate + prepared.wall_drives.contact_speed_m_s(time_s)
     return power + (damping.wall_force(wall_delta, wall_rate) * wall_rate).sum(axis=1)
 
 

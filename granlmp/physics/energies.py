@@ -60,7 +60,8 @@ class MotionEnergies:
     computed in the same blocks while the overlaps are in cache.
     """
 
-    def __init__(self, prepared, n_frames: int, block_elements: int = 1 << 18, forces: bool = True):
+    def __init__(self, prepared, n_frames: int, block_elements: int = 1 << 18, forces: bool = True,
+                 time_s: np.ndarray | None = None):
         network = prepared.network
         self.network, self.law, self.n_frames, self.done = network, prepared.law, n_frames, 0
         n_beads = prepared.n_beads
@@ -82,6 +83,12 @@ class MotionEnergies:
             self._static = (self.law.energy(network.pair_k, static_overlap),
                             self.law.energy(network.wall_k, network.wall_overlaps(zero)[0]), prepared.load)
         self._step = max(1, block_elements // max(1, n_p + n_near + n_w))
+        # moved walls: how far each wall contact was pushed in at each frame (the frames' times needed)
+        self.wall_shift = None
+        if prepared.wall_drives is not None:
+            if time_s is None or len(time_s) < n_frames:
+                raise ValueError("the energies of a scene with moved walls need the frames' times")
+            self.wall_shift = prepared.wall_shift_m(np.asarray(time_s, dtype=float)[:n_frames])
 
     def _block(self, ux: np.ndarray, uy: np.ndarray, f: slice) -> np.ndarray:
         """Fill frames f of the outputs; return the block's largest near-pair overlaps."""
@@ -99,6 +106,8 @@ class MotionEnergies:
             self.pair_force[f] = self.law.force(net.pair_k, delta)
         wd = -net.wall_gap_m - (take(bx, net.wall_bead, axis=1) * net.wall_normal[:, 0]
                                 + take(by, net.wall_bead, axis=1) * net.wall_normal[:, 1])
+        if self.wall_shift is not None:
+            wd = wd + self.wall_shift[f]
         we = self.wall_energy[f]
         self.law.energy(net.wall_k, wd, out=we)
         if self._static is not None:
@@ -147,9 +156,10 @@ class MotionEnergies:
 
 
 def motion_energies(prepared, ux: np.ndarray, uy: np.ndarray, block_elements: int = 1 << 18,
-                    threads: int | None = None):
+                    threads: int | None = None, time_s: np.ndarray | None = None):
     """:class:`MotionEnergies` of a whole motion ux, uy ((n_frames, n_beads) m) on ``threads`` threads (default:
-    the cores this process may use; the numbers do not depend on it); returns its :meth:`~MotionEnergies.result`."""
-    energies = MotionEnergies(prepared, ux.shape[0], block_elements, forces=False)
+    the cores this process may use; the numbers do not depend on it); returns its :meth:`~MotionEnergies.result`.
+    A scene with moved walls needs the frames' times ``time_s`` (s)."""
+    energies = MotionEnergies(prepared, ux.shape[0], block_elements, forces=False, time_s=time_s)
     energies.extend(ux, uy, ux.shape[0], threads=usable_cores() if threads is None else threads)
     return energies.result()

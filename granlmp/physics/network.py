@@ -107,10 +107,12 @@ class ContactNetwork:
         gap = np.sqrt(np.sum(offsets * offsets, axis=-1)) - self.near_contact_m
         return np.flatnonzero(gap <= moved_m[self.near_i] + moved_m[self.near_j] + 1e-9 * self.near_contact_m)
 
-    def wall_overlaps(self, displacement: np.ndarray) -> np.ndarray:
-        """Overlap delta (m) of each bead-wall contact from displacements (..., n_beads, 2)."""
+    def wall_overlaps(self, displacement: np.ndarray, shift_m: np.ndarray | None = None) -> np.ndarray:
+        """Overlap delta (m) of each bead-wall contact from displacements (..., n_beads, 2), and ``shift_m``
+        (..., n_wall_contacts), how far the moved walls' contacts were pushed in (None: the walls at rest)."""
         u = displacement[..., self.wall_bead, :]
-        return -self.wall_gap_m - np.sum(u * self.wall_normal, axis=-1)
+        delta = -self.wall_gap_m - np.sum(u * self.wall_normal, axis=-1)
+        return delta if shift_m is None else delta + shift_m
 
     def pair_between(self, a: int, b: int) -> int | None:
         """The position in pair_i, pair_j of the network pair of beads ``a`` and ``b`` (either order), None if

@@ -19,7 +19,8 @@ from ..errors import SceneError
 from ..model.layouts import ROLE_CHAIN, ROLE_COUPLING, ROLE_STRIKER, Bead, Wall, bead_name
 from ..model.scene import Scene
 from .damping import ContactDamping, contact_damping
-from .drives import SceneDrives, check_above_residual, energy_bound_j, scene_drives
+from .drives import (SceneDrives, SceneWallDrives, check_above_residual, energy_bound_j, scene_drives,
+                     scene_wall_drives)
 from .hertz import HERTZ, HertzLaw
 from .network import ContactNetwork, find_contacts
 from .statics import StaticState, load_forces, static_state
@@ -128,7 +129,7 @@ class PreparedScene:
         bead can reach, the neighbour checks and the expected impact speeds all
         rest on this bound.
         """
-        if self.drives is not None:   # the drives can put in more: the energy bound (granlmp/physics/drives.py)
+        if self.driven:   # the drives can put in more: the energy bound (granlmp/physics/drives.py)
             return _read_only(np.sqrt(2.0 * self.energy_bound_j / self.mass))
         return _read_only(self.scene.v0_m_s * np.sqrt(self.impact_mass_kg / self.mass))
 
@@ -141,9 +142,27 @@ class PreparedScene:
         return drives
 
     @functools.cached_property
+    def wall_drives(self) -> SceneWallDrives | None:
+        """The scene's moved walls resolved to its walls and wall contacts (granlmp/physics/drives.py), or None."""
+        return scene_wall_drives(self.scene, self.network)
+
+    def wall_shift_m(self, time_s) -> np.ndarray | None:
+        """(len(time_s), n_wall_contacts) m: how far each wall contact was pushed in by its wall's move at the
+        times ``time_s`` (s); None if no wall moves."""
+        return None if self.wall_drives is None else self.wall_drives.contact_shift_m(time_s)
+
+    @property
+    def driven(self) -> bool:
+        """Whether a drive pushes a bead or moves a wall: the scene's energy is then its impact's plus their work."""
+        return bool(self.scene.drives)
+
+    @functools.cached_property
     def energy_bound_j(self) -> float:
-        """The most energy the scene can hold at any time (J): E0 of the impact, plus what its drives can put in."""
-        return energy_bound_j(self.impact_energy_j, self.drives, self.mass)
+        """The most energy the scene can hold at any time (J): E0 of the impact, plus what its drives and moved
+        walls can put in."""
+        net = self.network
+        delta0 = np.maximum(-net.wall_gap_m, 0.0)
+        return energy_bound_j(self.impact_energy_j, self.drives, self.mass, self.wall_drives, net.wall_k, delta0)
 
     @functools.cached_property
     def damping(self) -> ContactDamping | None:

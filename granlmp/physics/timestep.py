@@ -74,6 +74,7 @@ from pathlib import Path
 
 from ..errors import SettingsError
 from ..model import units
+from .drives import fastest_rate
 from .prepared import as_prepared
 
 #: The timestep aims at tol / SAFETY_FACTOR (see the module docstring): 1.5 in error, 1.22 in dt.
@@ -166,13 +167,18 @@ def expected_speeds(scene) -> np.ndarray:
     v0 = p.scene.v0_m_s
     speeds = np.minimum(2.0 * struck_mass / (struck_mass + mass) * SOLITARY_WAVE_PEAK * v0, p.speed_bounds)
     speeds[p.moving_beads] = np.maximum(speeds[p.moving_beads], v0 * np.hypot(*p.initial_velocity_v0[p.moving_beads].T))
-    if p.drives is not None:
-        # a driven bead as a struck one, at the fastest its drives can move it (granlmp/physics/drives.py)
-        for b in p.drives.bead:
-            vb = p.speed_bounds[b]
-            speeds = np.maximum(speeds, np.minimum(2.0 * mass[b] / (mass[b] + mass) * SOLITARY_WAVE_PEAK * vb,
-                                                   p.speed_bounds))
-            speeds[b] = max(speeds[b], vb)
+    driven = [] if p.drives is None else [(b, p.speed_bounds[b]) for b in p.drives.bead]
+    if p.wall_drives is not None:
+        # a bead a moving wall touches leaves it at up to twice the wall's speed (a bounce off a moving mirror)
+        walls = p.wall_drives
+        for c in np.flatnonzero(walls.contact >= 0):
+            b = int(p.network.wall_bead[c])
+            driven.append((b, min(2.0 * fastest_rate(walls.signals[walls.contact[c]]), p.speed_bounds[b])))
+    # a driven bead as a struck one, at the fastest its drives can move it (granlmp/physics/drives.py)
+    for b, vb in driven:
+        speeds = np.maximum(speeds, np.minimum(2.0 * mass[b] / (mass[b] + mass) * SOLITARY_WAVE_PEAK * vb,
+                                               p.speed_bounds))
+        speeds[b] = max(speeds[b], vb)
     return speeds
 
 

@@ -33,6 +33,8 @@ DUMP_VARIABLE = "dump_file"
 DRIVE_VARIABLE = "drive_file"
 #: A driven deck's running mean of its drives' power since step 0 (fix ave/time ... ave running).
 DRIVE_POWER_FIX = "drive_power"
+#: A deck's running mean of its moved walls' work per step since step 0 (fix ave/time ... ave running).
+WALL_WORK_FIX = "wall_work"
 #: Kinetic energy over the impact energy E0 (an equal-style variable the guard tests).
 KE_RATIO_VARIABLE = "ke_ratio"
 

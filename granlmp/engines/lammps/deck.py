@@ -24,7 +24,7 @@ from ...model import units
 from ...model.dissipation import lookup
 from ...model.layouts import bead_name
 from ...model.settings import RunSettings
-from ...physics.drives import check_resolved
+from ...physics.drives import check_resolved, travel_bound_m
 from ...physics.guards import KE_GUARD_RTOL, check_every
 from ...physics.prepared import PreparedScene, as_prepared
 from . import balance, contract
@@ -56,6 +56,7 @@ class WallFix:
     e_star: str
     damp: str = "0.0"     # the damping model's coefficient (0.0: the default model, switched off)
     damping: str = ""     # ' damping MODEL' where the contacts dissipate, else nothing
+    style: str = "wall/gran"   # a moved wall's: wall/gran/region, ``plane`` then 'region ID' of its moving plane
 
     @property
     def force_column(self) -> str:
@@ -174,10 +175,14 @@ def _wall_fixes(p: PreparedScene, settings: RunSettings, prune: bool) -> tuple[l
     reach = bead_reach(p, settings)
     fixes, groups = [], []
     materials = list(dict.fromkeys(bead.material for bead in p.beads))
-    for wall in p.walls:
+    moved = {} if p.wall_drives is None else {int(k): (n, s) for n, (k, s) in
+                                               enumerate(zip(p.wall_drives.wall, p.wall_drives.signals), start=1)}
+    for w_no, wall in enumerate(p.walls):
         wm = scene.material(wall.material)
         axis = 0 if wall.axis == "x" else 1
         gap = np.abs(p.position[:, axis] - wall.position_m) - p.radius
+        if w_no in moved:   # a moved wall can come as far as it travels
+            gap = gap - travel_bound_m(moved[w_no][1])
         near = gap <= reach if prune else np.ones(p.n_beads, dtype=bool)
         for mat_name in materials:
             members = near & (bead_material == mat_name)
@@ -195,9 +200,10 @@ def _wall_fixes(p: PreparedScene, settings: RunSettings, prune: bool) -> tuple[l
                 groups.append({"name": group, "ids": _id_ranges(np.flatnonzero(members) + 1),
                                "count": int(members.sum()), "wall": wall.name, "material": mat_name})
             lo_hi = f"{_num(wall.position_m)} NULL" if wall.side == "lo" else f"NULL {_num(wall.position_m)}"
+            where = {"plane": f"{wall.axis}plane {lo_hi}"} if w_no not in moved else {
+                "plane": f"region wall{moved[w_no][0]}_plane", "style": "wall/gran/region"}
             fixes.append(WallFix(
-                id=fix_id, name=wall.name, group=group,
-                plane=f"{wall.axis}plane {lo_hi}", axis=wall.axis,
+                id=fix_id, name=wall.name, group=group, **where, axis=wall.axis,
                 E=_num(e_fix), nu=_num(wm.poisson_ratio), e_star=_num(e_star),
                 **_damping_words(scene, mat_name, wall.material)))
     return fixes, groups
@@ -344,7 +350,8 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
     p = as_prepared(scene)
     scene = p.scene
     check_step_count(settings)
-    check_resolved(p.drives, units.seconds_from_tau(settings.frame_stride * settings.dt_tau, scene.zeta),
+    check_resolved((p.drives, p.wall_drives),
+                   units.seconds_from_tau(settings.frame_stride * settings.dt_tau, scene.zeta),
                    units.seconds_from_tau(settings.n_steps * settings.dt_tau, scene.zeta))
     atoms, types = _atoms_and_types(p)
     walls, groups = _wall_fixes(p, settings, prune)
@@ -360,7 +367,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
               "steps_variable": contract.STEPS_VARIABLE, "ke_ratio": contract.KE_RATIO_VARIABLE,
               "guard_fix": contract.GUARD_FIX, "displacement": contract.DISPLACEMENT_COMPUTE,
               "thermo": " ".join(contract.THERMO_COLUMNS), "drive_variable": contract.DRIVE_VARIABLE,
-              "drive_power": contract.DRIVE_POWER_FIX},
+              "drive_power": contract.DRIVE_POWER_FIX, "wall_work": contract.WALL_WORK_FIX},
         "law": p.law,
         "scene_name": scene.name,
         "atoms": atoms,
@@ -388,7 +395,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
         "n_steps": settings.n_steps,
         "frame_stride": settings.frame_stride,
         "thermo_every": max(1, settings.n_steps // 10),
-        **drive_context(p),
+        **drive_context(p, walls),
         "guard": {"e0": _num(p.energy_bound_j), "limit": _num(1.0 + KE_GUARD_RTOL),
                   "every": check_every(p, settings.dt_tau, settings.n_steps)},
         "excitation": {"chain": exc.chain, "index": exc.index, "v0": _num(scene.v0_m_s), "v0_bar": _num(scene.v0_bar),

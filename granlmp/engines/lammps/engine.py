@@ -118,7 +118,7 @@ def series_from_dump(raw, p, deck, attrs: dict | None = None, energies=None, run
         sign = normals[fix.name][0 if fix.axis == "x" else 1]
         wall_force[fix.name] += sign * c[fix.force_column]
     drive_work = None
-    if p.drives is not None and run_dir is not None:
+    if p.driven and run_dir is not None:
         drive_work = read_drive_work(run_dir / contract.DRIVE_WORK_FILE, raw.steps)
     return series_from_motion(p, engine="lammps", dt_s=deck.dt_s, frame_stride=deck.frame_stride,
                               time_s=raw.steps * deck.dt_s, vx=c["vx"], vy=c["vy"], ux=c[contract.UX_COLUMN],
@@ -221,7 +221,7 @@ def _follower(p, deck, run_dir: Path):
     from ...io.dump import DumpFollower
     from ...physics.energies import MotionEnergies
 
-    energies = MotionEnergies(p, deck.n_frames)
+    energies = MotionEnergies(p, deck.n_frames, time_s=np.arange(deck.n_frames) * deck.frame_stride * deck.dt_s)
     follower = DumpFollower(run_dir / deck.dump_file, deck.dump_columns, deck.n_frames,
                             on_frames=lambda columns, n: energies.extend(columns[contract.UX_COLUMN],
                                                                          columns[contract.UY_COLUMN], n))
@@ -248,7 +248,7 @@ def _execute(how: Plan, p, settings, deck, run_dir: Path, worker, follower, prog
         raise InstabilityError(instability_message(LammpsEngine.label, tau, halt.ke_ratio,
                                                    dt_advice(p, settings.dt_tau,
                                                              frame_every_tau=settings.frame_every_tau),
-                                                   driven=p.drives is not None)) from None
+                                                   driven=p.driven)) from None
     except LammpsError as exc:
         if "lost atoms" in str(exc).lower():
             # Beads cannot leave the box of an energy-conserving run (deck.box_bounds): an unstable one.

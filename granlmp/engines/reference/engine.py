@@ -26,15 +26,18 @@ def frames_in_si(p, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return q * r1, v
 
 
-def wall_contact_forces(p, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+def wall_contact_forces(p, u: np.ndarray, v: np.ndarray, time_s: np.ndarray | None = None) -> np.ndarray:
     """(n_f, n_wall_contacts) N: each bead-wall contact's normal force (the contact law on the displacements
     ``u``, and the damping's share from the velocities ``v``, both (n_f, n_beads, 2) SI), positive in
-    compression."""
+    compression; a scene with moved walls needs the frames' times ``time_s`` (s), where its walls stood."""
     network = p.network
-    overlaps = network.wall_overlaps(u)
+    moved = p.wall_drives is not None
+    overlaps = network.wall_overlaps(u, p.wall_shift_m(time_s) if moved else None)
     f_contact = p.law.force(network.wall_k, overlaps)
     if p.damping is not None:   # the damping's share of each wall's force, from the velocities
         rate = -(v[:, network.wall_bead, :] * network.wall_normal).sum(axis=-1)
+        if moved:
+            rate = rate + p.wall_drives.contact_speed_m_s(time_s)
         f_contact = f_contact + p.damping.wall_force(overlaps, rate)
     return f_contact
 
@@ -55,7 +58,7 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
     u, v = frames_in_si(p, frames)
     joules = units.energy_scale(zeta, r1, p.mass[reference_bead(p)])
     wall_force = {}
-    f_contact = wall_contact_forces(p, u, v)
+    f_contact = wall_contact_forces(p, u, v, units.seconds_from_tau(taus, zeta))
     for w_no, name in enumerate(network.wall_names):
         forces = np.zeros((len(frames), n))
         on_wall = network.wall_index == w_no

@@ -31,7 +31,7 @@ import numpy as np
 from ...errors import GranlmpError
 from ...model import units
 from ...physics.damping import damping_force
-from ...physics.drives import SceneDrives
+from ...physics.drives import SceneDrives, SceneWallDrives
 from ...physics.hertz import HertzLaw
 from ...physics.prepared import PreparedScene, as_prepared
 
@@ -67,6 +67,8 @@ class Equations:
     drives: SceneDrives | None = None     # driven beads (granlmp/physics/drives.py); their forces in N ...
     drive_scale: float = 1.0              # ... times this in the equations' units (as load)
     seconds_per_tau: float = 1.0          # the drives' signals are functions of t in s
+    wall_drives: SceneWallDrives | None = None   # moved walls; their displacements in m ...
+    length_scale: float = 1.0                    # ... times this (1 / R1) in the equations' units
 
     @property
     def damped(self) -> bool:
@@ -75,8 +77,23 @@ class Equations:
 
     @property
     def driven(self) -> bool:
-        """Whether beads are driven (a force in time; the state then carries the drives' work)."""
-        return self.drives is not None
+        """Whether beads are driven or walls moved (the state then carries the drives' work)."""
+        return self.drives is not None or self.wall_drives is not None
+
+    @property
+    def n_drives(self) -> int:
+        return 0 if self.drives is None else len(self.drives.bead)
+
+    @property
+    def n_moved_walls(self) -> int:
+        return 0 if self.wall_drives is None else len(self.wall_drives.wall)
+
+    @property
+    def wall_move(self) -> np.ndarray:
+        """(n_w,) the moved wall of each wall contact, -1 for a fixed one."""
+        if self.wall_drives is None:
+            return np.full(len(self.wall_bead), -1, dtype=np.int64)
+        return np.ascontiguousarray(self.wall_drives.contact, dtype=np.int64)
 
     @property
     def general(self) -> bool:
@@ -88,16 +105,39 @@ class Equations:
         f = self.drives.forces_n(np.asarray(tau) * self.seconds_per_tau) * self.drive_scale
         return f[0] if np.ndim(tau) == 0 else f
 
+    def drive_rows(self, tau) -> np.ndarray:
+        """The drives at times ``tau`` (a float: (cols,); an array: (len, cols)), as the compiled kernels read
+        them: each drive's force, then each moved wall's displacement into the beads (u / R1) and its speed
+        (d(u / R1) / d tau), in the equations' units."""
+        taus = np.atleast_1d(np.asarray(tau, dtype=float))
+        parts = [self.drive_force(taus)] if self.drives is not None else [np.zeros((len(taus), 0))]
+        if self.wall_drives is not None:
+            t = taus * self.seconds_per_tau
+            parts += [self.wall_drives.displacements_m(t) * self.length_scale,
+                      self.wall_drives.speeds_m_s(t) * (self.length_scale * self.seconds_per_tau)]
+        rows = np.concatenate(parts, axis=1)
+        return rows[0] if np.ndim(tau) == 0 else rows
+
+    @property
+    def drives_end_tau(self) -> float:
+        """When the last drive ends (tau): from then on the drives' rows stay as they are."""
+        ends = ([self.drives.end_s] if self.drives is not None else []) + (
+            [self.wall_drives.end_s] if self.wall_drives is not None else [])
+        return max(ends) / self.seconds_per_tau
+
     def drive_table(self, step0: int, h: float, n_steps: int) -> np.ndarray:
-        """The compiled kernels' table of the drives' forces: (rows, n_d), row k at (2 step0 + k) h / 2 for the
-        2 n_steps + 1 half steps of a piece of run from step ``step0`` (fewer once every drive has ended), then a
-        row of zeros. The times count half steps from t = 0, so that a run in pieces reads the forces of one run."""
+        """The compiled kernels' table of the drives (:meth:`drive_rows`): (rows, cols), row k at (2 step0 + k) h
+        / 2 for the 2 n_steps + 1 half steps of a piece of run from step ``step0`` (fewer once every drive has
+        ended), then the row that holds after them (forces 0, walls where they stopped). The times count half
+        steps from t = 0, so that a run in pieces reads the drives of one run."""
         if not self.driven:
             return np.zeros((1, 0))
-        end = self.drives.end_s / self.seconds_per_tau
+        end = self.drives_end_tau
         rows = int(min(2 * n_steps + 1, max(0, math.ceil(2.0 * (end - step0 * h) / h) + 2)))
-        table = np.zeros((rows + 1, len(self.drives.bead)))
-        table[:rows] = self.drive_force(0.5 * h * (2 * step0 + np.arange(rows)))
+        table = np.empty((rows + 1, self.n_drives + 2 * self.n_moved_walls))
+        table[:rows] = self.drive_rows(0.5 * h * (2 * step0 + np.arange(rows)))
+        table[rows] = self.drive_rows(end + 1.0)
+        table[rows, self.n_drives + self.n_moved_walls:] = 0.0
         return table
 
     @classmethod
@@ -122,8 +162,11 @@ class Equations:
         if p.load is not None:
             damping["load"] = p.load * units.force_scale(r1, zeta, m1)
         if p.drives is not None:
-            damping.update(drives=p.drives, drive_scale=units.force_scale(r1, zeta, m1),
-                           seconds_per_tau=units.seconds_per_tau(zeta))
+            damping.update(drives=p.drives, drive_scale=units.force_scale(r1, zeta, m1))
+        if p.wall_drives is not None:
+            damping.update(wall_drives=p.wall_drives, length_scale=1.0 / r1)
+        if p.driven:
+            damping["seconds_per_tau"] = units.seconds_per_tau(zeta)
         return cls(n=p.n_beads, pair_i=network.pair_i, pair_j=network.pair_j,
                    pair_d0=pair_d0, pair_c=network.pair_contact_m / r1,
                    pair_kbar=network.pair_k * scale, wall_bead=network.wall_bead,
@@ -135,18 +178,28 @@ class Equations:
         driven scene's forces depend on it): vectorized over contacts, no loop."""
         return self.forces(q, v, tau)[0]
 
-    def forces(self, q, v, tau: float = 0.0):
+    def forces(self, q, v, tau: float = 0.0, row: np.ndarray | None = None, wall_force: np.ndarray | None = None):
         """(q'' (n, 2), the damping's power dW/dtau, the drives' power) at displacements q and velocities v (v
-        unused when elastic and undriven) at time ``tau``."""
+        unused when elastic and undriven) at time ``tau``; ``row`` (:meth:`drive_rows`) gives the drives instead of
+        ``tau`` (velocity Verlet's walls move at their step's mean speed), and each moved wall's force on the beads
+        goes into ``wall_force`` (n_m,) if given."""
         force = self.law.force
         d = self.pair_d0 + (q[self.pair_j] - q[self.pair_i])
         dist = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
         delta = self.pair_c - dist
         delta_w = -self.wall_gap - (q[self.wall_bead] * self.wall_normal).sum(axis=1)
+        moved = self.wall_move >= 0
+        if self.wall_drives is not None:   # a moved wall's contacts: its displacement and speed now
+            walls = (self.drive_rows(tau) if row is None else row)[self.n_drives:]
+            shift = np.where(moved, walls[np.maximum(self.wall_move, 0)], 0.0)
+            speed = np.where(moved, walls[self.n_moved_walls + np.maximum(self.wall_move, 0)], 0.0)
+            delta_w = delta_w + shift
         f_pair, f_wall, power = force(self.pair_kbar, delta), force(self.wall_kbar, delta_w), 0.0
         if self.damped:
             rate = -((v[self.pair_j] - v[self.pair_i]) * d).sum(axis=1) / dist
             rate_w = -(v[self.wall_bead] * self.wall_normal).sum(axis=1)
+            if self.wall_drives is not None:
+                rate_w = rate_w + speed
             damp = damping_force(self.pair_gbar, self.pair_p, delta, rate)
             damp_w = damping_force(self.wall_gbar, self.wall_p, delta_w, rate_w)
             f_pair, f_wall = f_pair + damp, f_wall + damp_w
@@ -161,11 +214,16 @@ class Equations:
         if self.load is not None:
             ax, ay = ax + self.load[:, 0], ay + self.load[:, 1]
         drive_power = 0.0
-        if self.driven:
-            f, d, b = self.drive_force(tau), self.drives.direction, self.drives.bead
+        if self.drives is not None:
+            f = self.drive_force(tau) if row is None else row[:self.n_drives]
+            d, b = self.drives.direction, self.drives.bead
             ax += np.bincount(b, f * d[:, 0], n)
             ay += np.bincount(b, f * d[:, 1], n)
             drive_power = float((f * (v[b] * d).sum(axis=1)).sum())
+        if self.wall_drives is not None:   # a moved wall's power: its contacts' forces times its speed
+            drive_power += float((f_wall * speed)[moved].sum())
+            if wall_force is not None:
+                wall_force[:] = np.bincount(self.wall_move[moved], f_wall[moved], self.n_moved_walls)
         return np.stack([ax * self.inv_mbar, ay * self.inv_mbar], axis=1), power, drive_power
 
     def rhs(self, tau: float, y: np.ndarray) -> np.ndarray:
@@ -198,12 +256,13 @@ class Equations:
 
     @property
     def general_args(self) -> tuple:
-        """The arrays the general kernels take after :attr:`kernel_args`: damping (zeros where elastic), load."""
+        """The arrays the general kernels take after :attr:`kernel_args`: damping (zeros where elastic), load, the
+        drives' beads and directions, the moved wall of each wall contact."""
         as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
         n_p, n_w = len(self.pair_i), len(self.wall_bead)
         damped = self.damped
         drives = ((np.ascontiguousarray(self.drives.bead, dtype=np.int64), as_f(self.drives.direction).reshape(-1, 2))
-                  if self.driven else (np.zeros(0, dtype=np.int64), np.zeros((0, 2))))
+                  if self.drives is not None else (np.zeros(0, dtype=np.int64), np.zeros((0, 2)))) + (self.wall_move,)
         return (as_f(self.pair_gbar) if damped else np.zeros(n_p), as_f(self.pair_p) if damped else np.zeros(n_p),
                 as_f(self.wall_gbar) if damped else np.zeros(n_w), as_f(self.wall_p) if damped else np.zeros(n_w),
                 as_f(self.load).reshape(-1, 2) if self.load is not None else np.zeros((self.n, 2))) + drives
@@ -216,12 +275,13 @@ class Equations:
         acc = np.empty((n, 2))
         if self.general:
             args, driven = args + self.general_args, self.driven
-            no_drive = np.zeros(0)
+            no_drive, wall_force = np.zeros(0), np.zeros(self.n_moved_walls)
 
             def general_rhs(tau, y):
-                force = self.drive_force(tau) if driven else no_drive
+                row = self.drive_rows(tau) if driven else no_drive
                 power, drive_power = kernels.general_accelerations(y[:half].reshape(n, 2),
-                                                                   y[half:2 * half].reshape(n, 2), *args, force, acc)
+                                                                   y[half:2 * half].reshape(n, 2), *args, row,
+                                                                   wall_force, acc)
                 return np.concatenate([y[half:2 * half], acc.ravel(), self.extras(power, drive_power)])
             return general_rhs
 
@@ -251,7 +311,7 @@ def initial_state(scene) -> np.ndarray:
 def energy_bound(p: PreparedScene, impact: np.ndarray, mbar: np.ndarray) -> float:
     """The most energy the scene can hold (dimensionless, as :func:`kinetic_energy`): the kinetic energy of the
     impact state ``impact``, or for a driven scene its energy bound (granlmp/physics/drives.py) in these units."""
-    if p.drives is None:
+    if not p.driven:
         return kinetic_energy(impact, mbar)
     return p.energy_bound_j / units.energy_scale(p.scene.zeta, p.scene.r1_m, p.mass[reference_bead(p)])
 
@@ -263,15 +323,18 @@ def kinetic_energy(y: np.ndarray, mbar: np.ndarray) -> float | np.ndarray:
     return 0.5 * (mbar * (v**2).sum(axis=-1)).sum(axis=-1)
 
 
-def check_model(scene, frames: np.ndarray) -> None:
+def check_model(scene, frames: np.ndarray, taus: np.ndarray | None = None) -> None:
     """Raise ModelBreakdown if the frames of ``scene`` (a Scene or a PreparedScene) left the system the
     equations describe.
 
     A pair apart at t = 0 that overlaps in a frame is missing from the
     equations; and once a bead has moved by more than the largest radius, a
-    pair beyond the near list of the contact network could touch unseen.
+    pair beyond the near list of the contact network could touch unseen. Nor may a moved wall reach a bead it
+    did not touch at t = 0 (a scene with moved walls needs the frames' times ``taus``).
     """
     p = as_prepared(scene)
+    if p.wall_drives is not None and taus is not None:
+        _check_moved_walls(p, frames, taus)
     network = p.network
     n = p.n_beads
     u = frames[:, : 2 * n].reshape(len(frames), n, 2) * p.scene.r1_m
@@ -290,3 +353,21 @@ def check_model(scene, frames: np.ndarray) -> None:
         raise ModelBreakdown(f"{p.label(network.near_i[c])} and {p.label(network.near_j[c])} came into contact "
                              f"(frame {f}) though they were apart at t = 0: the equations of the t = 0 network "
                              f"leave that contact out")
+
+
+def _check_moved_walls(p: PreparedScene, frames: np.ndarray, taus: np.ndarray) -> None:
+    """ModelBreakdown if a moved wall overlaps, in a frame, a bead that is not among its contacts of t = 0."""
+    n, net, walls = p.n_beads, p.network, p.wall_drives
+    u = frames[:, : 2 * n].reshape(len(frames), n, 2) * p.scene.r1_m
+    shift = walls.displacements_m(np.asarray(taus) * units.seconds_per_tau(p.scene.zeta))
+    for m, k in enumerate(walls.wall.tolist()):
+        wall = p.walls[k]
+        axis, normal = (0 if wall.axis == "x" else 1), np.array(wall.inward_normal)
+        others = np.setdiff1d(np.arange(n), net.wall_bead[net.wall_index == k])
+        gap = ((p.position[others, axis] + u[:, others, axis] - wall.position_m) * normal[axis]
+               - p.radius[others] - shift[:, m:m + 1])
+        if gap.size and gap.min() < 0.0:
+            f, b = np.unravel_index(int(np.argmin(gap)), gap.shape)
+            raise ModelBreakdown(f"the moved {wall.name} wall reached {p.label(int(others[b]))} (frame {f}), which "
+                                 f"did not touch it at t = 0: the equations of the t = 0 network leave that contact "
+                                 f"out")

@@ -64,7 +64,12 @@ def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, 
         return _compiled(eq, "verlet_frames", y0, taus, h, stride, ke_limit, stop)
     n = eq.n
     q, p = y0[:2 * n].reshape(n, 2).copy(), y0[2 * n:].reshape(n, 2).copy()
-    a, power, drive_power = eq.forces(q, p, 0.0)
+    n_d, n_m = eq.n_drives, eq.n_moved_walls
+    still = eq.drive_rows(0.0) if eq.driven else None
+    if eq.driven:
+        still[n_d + n_m:] = 0.0   # the walls at rest at the start, as LAMMPS's setup sees them
+    wall_force = np.zeros(n_m)
+    a, power, drive_power = eq.forces(q, p, 0.0, row=still, wall_force=wall_force)
     w, wd, k, frames, ws, wds = 0.0, 0.0, 0, [np.concatenate([q.ravel(), p.ravel()])], [0.0], [0.0]
     for _ in range(1, len(taus)):
         stop.raise_if_set()
@@ -72,12 +77,20 @@ def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, 
             k += 1
             p = p + 0.5 * h * a
             q = q + h * p
-            a, power, _ = eq.forces(q, p, k * h)
+            row = None
+            if eq.driven:   # a moved wall at its step's mean speed, as LAMMPS's region infers it
+                row, before = eq.drive_rows(k * h), eq.drive_rows((k - 1) * h)
+                row[n_d + n_m:] = (row[n_d:n_d + n_m] - before[n_d:n_d + n_m]) / h
+            previous = wall_force.copy()
+            a, power, _ = eq.forces(q, p, k * h, row=row, wall_force=wall_force)
             w += h * power
             p = p + 0.5 * h * a
-            if eq.driven:
-                now = eq.forces(q, p, k * h)[2]
+            if eq.driven:   # the bead drives' power at full steps (the walls' apart: their rate is not theirs)
+                pushed = row.copy()
+                pushed[n_d:] = 0.0
+                now = eq.forces(q, p, k * h, row=pushed)[2]
                 wd += 0.5 * h * (drive_power + now)
+                wd += float(np.sum(0.5 * (previous + wall_force) * (row[n_d:n_d + n_m] - before[n_d:n_d + n_m])))
                 drive_power = now
         frames.append(np.concatenate([q.ravel(), p.ravel()]))
         ws.append(w)
@@ -96,7 +109,7 @@ def _compiled(eq: Equations, kernel: str, y0, taus, h, stride, ke_limit, stop: S
 
 def compiled_frames(eq: Equations, kernel: str, y0: np.ndarray, w0: float, h: float, n_frames: int, stride: int,
                     ke_limit: float, stop: StopFlag, a: np.ndarray | None = None, wd0: float = 0.0,
-                    step0: int = 0):
+                    step0: int = 0, wall_force: np.ndarray | None = None):
     """(frames (n_done, 4 n), W (n_done,) or None, Wd (n_done,) or None) of ``kernel`` ('rk4_frames' or
     'verlet_frames', the ``_general`` form where the scene needs it) from the state ``y0`` at step ``step0`` (and
     W = ``w0``, the drives' work Wd = ``wd0``), ``n_frames`` frames ``stride`` steps of ``h`` apart, the first
@@ -104,17 +117,23 @@ def compiled_frames(eq: Equations, kernel: str, y0: np.ndarray, w0: float, h: fl
     pressed) before it finished.
 
     Velocity Verlet carries the acceleration of its last step: ``a`` ((n, 2), updated in place) is the one
-    the step to ``y0`` computed, for a run continued from it; None computes it from ``y0`` (a start)."""
+    the step to ``y0`` computed, for a run continued from it; None computes it from ``y0`` (a start). So it
+    carries the moved walls' forces of that step (``wall_force`` (n_m,), updated in place; with ``a`` None, those
+    at ``y0`` are computed into it)."""
     from . import kernels
 
     n = eq.n
     q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:].reshape(n, 2)
     args = eq.kernel_args + (eq.general_args if eq.general else ())
     if eq.general:
-        args = args + (eq.drive_table(step0, h, (n_frames - 1) * stride),)
+        if wall_force is None:
+            wall_force = np.zeros(eq.n_moved_walls)
+        args = args + (wall_force, eq.drive_table(step0, h, (n_frames - 1) * stride))
     head = (q0, p0)
     if kernel == "verlet_frames":
-        head = (q0, p0, initial_acceleration(eq, y0, step0 * h) if a is None else a)
+        if a is None:
+            a = initial_acceleration(eq, y0, step0 * h, wall_force)
+        head = (q0, p0, a)
     fn = getattr(kernels, f"{kernel}_general" if eq.general else kernel)
     tail = (h, n_frames, stride, ke_limit, stop.array, *args)
     if eq.general:
@@ -126,17 +145,21 @@ def compiled_frames(eq: Equations, kernel: str, y0: np.ndarray, w0: float, h: fl
     return frames, (None if ws is None else ws[:n_done]), (None if wds is None else wds[:n_done])
 
 
-def initial_acceleration(eq: Equations, y: np.ndarray, tau: float = 0.0) -> np.ndarray:
+def initial_acceleration(eq: Equations, y: np.ndarray, tau: float = 0.0,
+                         wall_force: np.ndarray | None = None) -> np.ndarray:
     """q'' (n, 2) at the state ``y`` at time ``tau`` by the compiled right-hand side: velocity Verlet's first
-    acceleration."""
+    acceleration, with the moved walls at rest (as LAMMPS's setup sees them); their forces go into ``wall_force``
+    (n_m,) if given."""
     from . import kernels
 
     n = eq.n
     a = np.empty((n, 2))
     q, p = y[:2 * n].reshape(n, 2), y[2 * n:].reshape(n, 2)
     if eq.general:
-        force = eq.drive_force(tau) if eq.driven else np.zeros(0)
-        kernels.general_accelerations(q, p, *eq.kernel_args, *eq.general_args, force, a)
+        row = eq.drive_rows(tau) if eq.driven else np.zeros(0)
+        row[eq.n_drives + eq.n_moved_walls:] = 0.0
+        kernels.general_accelerations(q, p, *eq.kernel_args, *eq.general_args, row,
+                                      np.zeros(eq.n_moved_walls) if wall_force is None else wall_force, a)
     else:
         kernels.accelerations(q, *eq.kernel_args, a)
     return a
@@ -179,7 +202,9 @@ def _drive_breaks(eq: Equations) -> list[float]:
     if not eq.driven:
         return []
     times = []
-    for s in eq.drives.signals:
+    signals = (eq.drives.signals if eq.drives is not None else ()) + (
+        eq.wall_drives.signals if eq.wall_drives is not None else ())
+    for s in signals:
         times += [s.start_s, s.end_s] + [s.start_s + t for t in s.times_s]
     return [t / eq.seconds_per_tau for t in times]
 
@@ -252,7 +277,7 @@ def solve_with_dissipation(scene, settings: RunSettings | None = None, method: s
     stride, n_steps = settings.frame_stride, settings.n_steps
     h = settings.dt_tau
     taus = np.arange(0, n_steps + 1, stride) * h
-    check_resolved(p.drives, units.seconds_from_tau(settings.frame_stride * settings.dt_tau, p.scene.zeta),
+    check_resolved((p.drives, p.wall_drives), units.seconds_from_tau(settings.frame_stride * settings.dt_tau, p.scene.zeta),
                    units.seconds_from_tau(settings.n_steps * settings.dt_tau, p.scene.zeta))
     mbar = 1.0 / eq.inv_mbar
     ke_limit = (1.0 + KE_GUARD_RTOL) * energy_bound(p, impact, mbar)
@@ -260,7 +285,7 @@ def solve_with_dissipation(scene, settings: RunSettings | None = None, method: s
                                                compiled=compiled, rtol=rtol, stop=StopFlag() if stop is None else stop,
                                                atol=atol if atol is not None else rtol * p.scene.v0_bar)
     _guard(p, method, settings, taus, frames, mbar, ke_limit)
-    check_model(p, frames)
+    check_model(p, frames, taus[:len(frames)])
     return taus, frames, dissipated, work
 
 
@@ -277,4 +302,4 @@ def _guard(p, method: str, settings: RunSettings, taus: np.ndarray, frames: np.n
         advice = ("try a smaller rtol" if method == "dop853" else
                   dt_advice(p, settings.dt_tau, tol=False, frame_every_tau=settings.frame_every_tau))
         raise InstabilityError(instability_message(f"reference {method}", float(taus[k]), ratio, advice,
-                                                   driven=p.drives is not None))
+                                                   driven=p.driven))

@@ -141,17 +141,20 @@ def _drive_power(drive_bead, drive_dir, force, p):
 @njit(cache=True, fastmath=False, nogil=True)
 def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap,
                           wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p, load, drive_bead, drive_dir,
-                          drive_force, out):
+                          wall_move, row, wall_force, out):
     """q'' into ``out`` at displacements q and velocities v (n, 2) of a damped, loaded or driven scene (damping
-    gbar = 0 where a contact is elastic, load the held force on each bead, drive_force (n_d,) each drive's force
-    now, along drive_dir on drive_bead); returns the dissipation rate dW/dtau and the drives' power. See
-    Equations.accelerations."""
+    gbar = 0 where a contact is elastic, load the held force on each bead). ``row``: the drives now, as a row of
+    Equations.drive_table: each drive's force (along drive_dir on drive_bead), then each moved wall's
+    displacement into the beads and its speed; ``wall_move`` (n_w,) the moved wall of each wall contact (-1:
+    fixed); each moved wall's force on the beads goes into ``wall_force`` (n_m,). Returns the dissipation rate
+    dW/dtau and the drives' power (the moved walls' included). See Equations.accelerations."""
     out[:, :] = load
     power = 0.0
-    for d in range(drive_bead.shape[0]):
-        out[drive_bead[d], 0] += drive_force[d] * drive_dir[d, 0]
-        out[drive_bead[d], 1] += drive_force[d] * drive_dir[d, 1]
-    drive_power = _drive_power(drive_bead, drive_dir, drive_force, v)
+    n_d, n_m = drive_bead.shape[0], wall_force.shape[0]
+    for d in range(n_d):
+        out[drive_bead[d], 0] += row[d] * drive_dir[d, 0]
+        out[drive_bead[d], 1] += row[d] * drive_dir[d, 1]
+    drive_power = _drive_power(drive_bead, drive_dir, row, v)
     for c in range(pair_i.shape[0]):
         i, j = pair_i[c], pair_j[c]
         dx = pair_d0[c, 0] + q[j, 0] - q[i, 0]
@@ -167,16 +170,26 @@ def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall
             out[j, 1] += f * dy
             out[i, 0] -= f * dx
             out[i, 1] -= f * dy
+    for m in range(n_m):
+        wall_force[m] = 0.0
     for c in range(wall_bead.shape[0]):
         b = wall_bead[c]
+        m = wall_move[c]
         delta = -wall_gap[c] - (q[b, 0] * wall_normal[c, 0] + q[b, 1] * wall_normal[c, 1])
+        if m >= 0:
+            delta += row[n_d + m]
         if delta > 0.0:
             rate = -(v[b, 0] * wall_normal[c, 0] + v[b, 1] * wall_normal[c, 1])
+            if m >= 0:
+                rate += row[n_d + n_m + m]
             fd = _damping(wall_gbar[c], wall_p[c], delta, rate)
             power += fd * rate
             f = _force(wall_kbar[c], delta) + fd
             out[b, 0] += f * wall_normal[c, 0]
             out[b, 1] += f * wall_normal[c, 1]
+            if m >= 0:
+                wall_force[m] += f
+                drive_power += f * row[n_d + n_m + m]
     for b in range(out.shape[0]):
         out[b, 0] *= inv_mbar[b]
         out[b, 1] *= inv_mbar[b]
@@ -186,12 +199,13 @@ def general_accelerations(q, v, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall
 @njit(cache=True, fastmath=False, nogil=True)
 def rk4_frames_general(q0, p0, w0, wd0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c,
                        pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar,
-                       wall_p, load, drive_bead, drive_dir, drive_table):
+                       wall_p, load, drive_bead, drive_dir, wall_move, wall_force, drive_table):
     """:func:`rk4_frames` of a damped, loaded or driven scene: the forces depend on the velocities, so each stage
     takes its own (p, p + h/2 a1, p + h/2 a2, p + h a3), and the dissipated energy W (w0 at the first frame) and
-    the drives' work Wd (wd0) are integrated by the same stages. ``drive_table`` (rows, n_d): the drives' forces
-    at every half step from the first frame on (its last row zeros, for the time after them); the stages read
-    rows 2k, 2k + 1, 2k + 1, 2k + 2 of step k.
+    the drives' work Wd (wd0) are integrated by the same stages. ``drive_table``: the drives' forces and the
+    moved walls' displacements and speeds at every half step from the first frame on (Equations.drive_table; its
+    last row holds for the time after them); the stages read rows 2k, 2k + 1, 2k + 1, 2k + 2 of step k.
+    ``wall_force`` (n_m,) is scratch.
 
     Returns q and p of each frame, W and Wd of each frame (n_frames,), and the number of frames computed.
     """
@@ -211,29 +225,29 @@ def rk4_frames_general(q0, p0, w0, wd0, h, n_frames, stride, ke_limit, stop, pai
     qt = np.empty((n, 2))
     pt = np.empty((n, 2))
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
-            pair_gbar, pair_p, wall_gbar, wall_p, load, drive_bead, drive_dir)
+            pair_gbar, pair_p, wall_gbar, wall_p, load, drive_bead, drive_dir, wall_move)
     hh4, hh2, hh6, h6 = 0.25 * h * h, 0.5 * h * h, h * h / 6.0, h / 6.0
     for frame in range(1, n_frames):
         for _ in range(stride):
             if stop[0] != 0:   # asked to stop: the frames done so far
                 return qs, ps, ws, wds, frame
             # the stages element by element, as in rk4_frames
-            w1, d1 = general_accelerations(q, p, *args, _drive_row(drive_table, 2 * k), a1)
+            w1, d1 = general_accelerations(q, p, *args, _drive_row(drive_table, 2 * k), wall_force, a1)
             for b in range(n):
                 for c in range(2):
                     qt[b, c] = q[b, c] + 0.5 * h * p[b, c]
                     pt[b, c] = p[b, c] + 0.5 * h * a1[b, c]
-            w2, d2 = general_accelerations(qt, pt, *args, _drive_row(drive_table, 2 * k + 1), a2)
+            w2, d2 = general_accelerations(qt, pt, *args, _drive_row(drive_table, 2 * k + 1), wall_force, a2)
             for b in range(n):
                 for c in range(2):
                     qt[b, c] = q[b, c] + 0.5 * h * p[b, c] + hh4 * a1[b, c]
                     pt[b, c] = p[b, c] + 0.5 * h * a2[b, c]
-            w3, d3 = general_accelerations(qt, pt, *args, _drive_row(drive_table, 2 * k + 1), a3)
+            w3, d3 = general_accelerations(qt, pt, *args, _drive_row(drive_table, 2 * k + 1), wall_force, a3)
             for b in range(n):
                 for c in range(2):
                     qt[b, c] = q[b, c] + h * p[b, c] + hh2 * a2[b, c]
                     pt[b, c] = p[b, c] + h * a3[b, c]
-            w4, d4 = general_accelerations(qt, pt, *args, _drive_row(drive_table, 2 * k + 2), a4)
+            w4, d4 = general_accelerations(qt, pt, *args, _drive_row(drive_table, 2 * k + 2), wall_force, a4)
             for b in range(n):
                 for c in range(2):
                     q[b, c] = q[b, c] + h * p[b, c] + hh6 * (a1[b, c] + a2[b, c] + a3[b, c])
@@ -284,15 +298,19 @@ def verlet_frames(q0, p0, a, h, n_frames, stride, ke_limit, stop, pair_i, pair_j
 @njit(cache=True, fastmath=False, nogil=True)
 def verlet_frames_general(q0, p0, a, w0, wd0, h, n_frames, stride, ke_limit, stop, pair_i, pair_j, pair_d0, pair_c,
                           pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p,
-                          wall_gbar, wall_p, load, drive_bead, drive_dir, drive_table):
+                          wall_gbar, wall_p, load, drive_bead, drive_dir, wall_move, wall_force, drive_table):
     """:func:`verlet_frames` of a damped or loaded scene, as LAMMPS steps it: the forces after the drift see
     the half-step velocities (so a velocity-dependent force is first order in h, as in LAMMPS); the
     dissipated energy W, w0 at the first frame, grows by h times the damping power of that evaluation.
     ``a`` as in :func:`verlet_frames` (for a start: :func:`general_accelerations` of q0 and p0); here it matters
     that a continued run takes it from the last step, whose forces saw half-step velocities. The drives' forces
-    come from ``drive_table`` as in :func:`rk4_frames_general` (step k's forces: row 2 k + 2, at its end, as
-    LAMMPS's fix addforce evaluates them); their work Wd (wd0 at the first frame) grows by the trapezoid rule of
-    their power at the steps' full velocities.
+    and the moved walls' displacements come from ``drive_table`` as in :func:`rk4_frames_general` (step k's:
+    row 2 k + 2, at its end, as LAMMPS's fix addforce and its moving region evaluate them); a moved wall's speed
+    is its displacement's step over h (LAMMPS's region infers it so). The drives' work Wd (wd0 at the first frame)
+    grows by the trapezoid rule of their power at the steps' full velocities, and a moved wall's by its mean
+    force over the step times its displacement in it. ``wall_force`` (n_m,), like ``a``, holds the moved walls'
+    forces of the last step (for a start: those of :func:`general_accelerations` with the walls at rest, as
+    LAMMPS's setup sees them) and is updated in place.
 
     Returns q and p of each frame, W and Wd of each frame (n_frames,), and the number of frames computed.
     """
@@ -306,8 +324,11 @@ def verlet_frames_general(q0, p0, a, w0, wd0, h, n_frames, stride, ke_limit, sto
     qs[0], ps[0] = q, p
     w, wd, k = w0, wd0, 0
     args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
-            pair_gbar, pair_p, wall_gbar, wall_p, load, drive_bead, drive_dir)
+            pair_gbar, pair_p, wall_gbar, wall_p, load, drive_bead, drive_dir, wall_move)
     half = 0.5 * h
+    n_d, n_m = drive_bead.shape[0], wall_force.shape[0]
+    row = np.empty(drive_table.shape[1])
+    previous = wall_force.copy()
     drive_power = _drive_power(drive_bead, drive_dir, _drive_row(drive_table, 0), p)
     for frame in range(1, n_frames):
         for _ in range(stride):
@@ -317,16 +338,22 @@ def verlet_frames_general(q0, p0, a, w0, wd0, h, n_frames, stride, ke_limit, sto
                 for c in range(2):
                     p[b, c] = p[b, c] + half * a[b, c]
                     q[b, c] = q[b, c] + h * p[b, c]
-            force = _drive_row(drive_table, 2 * k + 2)
-            damping_power, _ = general_accelerations(q, p, *args, force, a)
+            row[:] = _drive_row(drive_table, 2 * k + 2)
+            before = _drive_row(drive_table, 2 * k)
+            for m in range(n_m):   # the wall's speed as LAMMPS's region infers it
+                row[n_d + n_m + m] = (row[n_d + m] - before[n_d + m]) / h
+            damping_power, _ = general_accelerations(q, p, *args, row, wall_force, a)
             w += h * damping_power
             for b in range(n):
                 for c in range(2):
                     p[b, c] = p[b, c] + half * a[b, c]
-            if drive_bead.shape[0]:
-                power = _drive_power(drive_bead, drive_dir, force, p)
+            if n_d:
+                power = _drive_power(drive_bead, drive_dir, row, p)
                 wd += half * (drive_power + power)
                 drive_power = power
+            for m in range(n_m):
+                wd += 0.5 * (previous[m] + wall_force[m]) * (row[n_d + m] - before[n_d + m])
+                previous[m] = wall_force[m]
             k += 1
         qs[frame], ps[frame] = q, p
         ws[frame], wds[frame] = w, wd

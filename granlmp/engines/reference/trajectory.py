@@ -51,7 +51,8 @@ class Trajectory:
         # the guard bounds the kinetic energy by the impact's, whatever the start (as solve's does)
         self._ke_limit = (1.0 + KE_GUARD_RTOL) * energy_bound(self.p, impact, self._mbar)
         self.wd = 0.0    # the drives' work by then (a driven scene)
-        self._a = None   # velocity Verlet's last acceleration (None: computed from y at the first advance)
+        self._a = None   # velocity Verlet's last acceleration (None: computed from y at the first advance) ...
+        self._wall_force = None   # ... and the moved walls' forces of that step
 
     def tau_of(self, frame: int) -> float:
         """The time (tau) of frame number ``frame``, as :func:`~integrators.solve` computes its frame times."""
@@ -67,14 +68,16 @@ class Trajectory:
         Raises InstabilityError (the energy guard: a step too long), ModelBreakdown (the motion left the
         equations' network) or Stopped (its flag was set; the state then stays where it was).
         """
-        a = None
+        a = wall_force = None
         if self.kernel == "verlet_frames":
             if self._a is None:
-                self._a = initial_acceleration(self.eq, self.y)
-            a = self._a.copy()   # updated in place by the loop: kept only if the frames are
+                self._wall_force = np.zeros(self.eq.n_moved_walls)
+                self._a = initial_acceleration(self.eq, self.y, 0.0, self._wall_force)
+            # updated in place by the loop: kept only if the frames are
+            a, wall_force = self._a.copy(), self._wall_force.copy()
         frames, ws, wds = compiled_frames(self.eq, self.kernel, self.y, self.w, self.dt_tau, n_frames + 1,
                                           self.frame_stride, self._ke_limit, self.stop, a=a, wd0=self.wd,
-                                          step0=self.frame * self.frame_stride)
+                                          step0=self.frame * self.frame_stride, wall_force=wall_force)
         new = frames[1:]
         taus = np.array([self.tau_of(self.frame + k) for k in range(1, len(new) + 1)])
         if len(new) < n_frames:   # the guard stopped it at its last frame
@@ -82,10 +85,10 @@ class Trajectory:
             raise InstabilityError(instability_message(
                 f"reference {self.method}", float(taus[-1]), float(ratio),
                 dt_advice(self.p, self.dt_tau, tol=False,
-                          frame_every_tau=self.frame_stride * self.dt_tau), driven=self.p.drives is not None))
-        check_model(self.p, new)
+                          frame_every_tau=self.frame_stride * self.dt_tau), driven=self.p.driven))
+        check_model(self.p, new, taus)
         self.y = new[-1].copy()
-        self._a = a
+        self._a, self._wall_force = a, wall_force
         if ws is not None:
             self.w = float(ws[-1])
         if wds is not None:

@@ -46,7 +46,8 @@ class Solution:
         self.velocity_until, self.energy_from = velocity_until, energy_from
         y = self.trajectory.y
         self._v0 = p.scene.v0_bar
-        self._tau, self._velocity, self._force = [np.zeros(1)], [self._velocity_of(y[None])], [self._force_of(y[None])]
+        self._tau, self._velocity = [np.zeros(1)], [self._velocity_of(y[None])]
+        self._force = [self._force_of(np.zeros(1), y[None])]
         self._energy_tau, self._energy, self._kinetic, self._dissipated = [], [], [], []
         self._e0 = p.impact_energy_j
         self._w_scale = units.energy_scale(p.scene.zeta, p.scene.r1_m, p.mass[reference_bead(p)])
@@ -65,13 +66,13 @@ class Solution:
         n = self.p.n_beads
         return frames[:, 2 * n:].reshape(len(frames), n, 2) / self._v0
 
-    def _force_of(self, frames: np.ndarray) -> np.ndarray:
+    def _force_of(self, taus: np.ndarray, frames: np.ndarray) -> np.ndarray:
         p, net = self.p, self.p.network
         if "right" not in net.wall_names:
             return np.full(len(frames), np.nan)
         u, v = frames_in_si(p, frames)
         right = (net.wall_index == net.wall_names.index("right")) & np.isin(net.wall_bead, p.transmitting_beads)
-        return wall_contact_forces(p, u, v)[:, right].sum(axis=1)
+        return wall_contact_forces(p, u, v, units.seconds_from_tau(taus, p.scene.zeta))[:, right].sum(axis=1)
 
     def advance(self, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
         """Compute the next ``n_frames`` frames and keep what is observed of them; return their times and
@@ -82,7 +83,7 @@ class Solution:
         keep = taus <= self.velocity_until * (1 + 1e-12)
         self._tau.append(taus)
         self._velocity.append(velocity[keep])
-        self._force.append(self._force_of(frames))
+        self._force.append(self._force_of(taus, frames))
         self._last = (taus, frames, ws)
         self._observe_energies(taus, frames, ws)
         return taus, velocity
@@ -105,7 +106,8 @@ class Solution:
         taus, frames, ws = taus[late], frames[late], (None if ws is None else ws[late])
         p = self.p
         u, v = frames_in_si(p, frames)
-        _, _, potential, _ = motion_energies(p, u[..., 0], u[..., 1], threads=1)
+        _, _, potential, _ = motion_energies(p, u[..., 0], u[..., 1], threads=1,
+                                             time_s=units.seconds_from_tau(taus, p.scene.zeta))
         kinetic = 0.5 * p.mass * (v ** 2).sum(axis=-1)
         self._energy_tau.append(taus)
         self._energy.append(group_energies(p, kinetic, potential) / self._e0)
