@@ -4,6 +4,7 @@ rounding; the file holds float64."""
 
 from __future__ import annotations
 
+import importlib.util
 import warnings
 
 import numpy as np
@@ -149,7 +150,10 @@ def _ovito(path, frame: int = 0) -> dict:
 
 
 def test_ovito_opens_the_dump_and_the_extended_xyz_whole(run_dir, tmp_path):
-    pytest.importorskip("ovito")
+    # looked for, not imported: importing it would load Qt into this process, and OVITO's own SIGINT handler,
+    # under which a blocked read no longer ends on Ctrl-C
+    if importlib.util.find_spec("ovito") is None:
+        pytest.skip("OVITO's Python module is not installed (it is in the test extras: pip install '.[test]')")
     series = Series.from_h5(run_dir)
     x0 = series.prepared.position[:, 0]
     for fmt in ("lammpstrj", "extxyz"):

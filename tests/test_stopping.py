@@ -99,16 +99,20 @@ def test_a_signal_in_the_lammps_run(tmp_path, sig):
 
 
 #: The check's last phase, driven through the calls granlmp run makes, in a process of its own as every run is (a
-#: long-lived test process once crashed here, in the SIGINT's interruption of the pipe read, after some 570 tests).
+#: long-lived test process once crashed here, in the SIGINT's interruption of the pipe read, after some 570 tests,
+#: once OVITO's module, imported by a test, had put its own SIGINT handler in front of Python's). ``{restart}``:
+#: whether the SIGINT handler resumes interrupted system calls (SA_RESTART), as OVITO's does.
 WAITING_CHECK = """
 import os, signal, threading
+if {restart}:
+    signal.siginterrupt(signal.SIGINT, False)
 import granlmp
 from granlmp import RunSettings
 from granlmp.model import channel
 from granlmp.studies import accuracy
 
 p = granlmp.prepare(channel([("heavy", 1000, True)], chains=2, name="wide"))
-settings = RunSettings(dt_tau=0.1, tau_end=3000.0, frame_every_tau=5.0)
+settings = RunSettings(dt_tau=0.1, tau_end={tau_end}, frame_every_tau=5.0)
 plan = accuracy.plan_run(p, settings, dt_given=True, force_check=True)
 series = granlmp.run_lammps(p, None, RunSettings(dt_tau=0.1, tau_end=1.0), progress=False)   # its attrs only
 plan.start()
@@ -124,11 +128,40 @@ except KeyboardInterrupt:
 
 
 @pytest.mark.usefixtures("lammps_module")
-def test_ctrl_c_while_the_check_waits_for_the_reference_side():
+@pytest.mark.parametrize("restart", [False, True], ids=["python-handler", "handler-with-SA_RESTART"])
+def test_ctrl_c_while_the_check_waits_for_the_reference_side(restart):
     """The check's last phase: LAMMPS has finished and the run waits for its reference side (a process of its
     own, here with an ensemble of four solutions of 4,000 beads to tau 3000 to go). Ctrl-C there ends the wait
-    and the reference side's process. The moment is the run's own, which a signal from outside could not pick:
+    and the reference side's process, also when the process's SIGINT handler resumes interrupted reads (a
+    library's, such as OVITO's). The moment is the run's own, which a signal from outside could not pick:
     the script (WAITING_CHECK) makes the calls granlmp run makes and signals itself."""
-    done = subprocess.run([sys.executable, "-c", WAITING_CHECK], capture_output=True, text=True, timeout=DEADLINE_S * 3)
+    script = WAITING_CHECK.format(restart=restart, tau_end=3000.0)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=DEADLINE_S * 3)
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.strip().splitlines()[-1] == "side ended", "the reference side's process outlived the check"
+
+
+#: A reference side that never answers (its child sleeps), waited for under a SIGINT handler that resumes
+#: interrupted reads (SA_RESTART, as OVITO's module installs): Ctrl-C must end the wait all the same.
+SILENT_SIDE = """
+import os, signal, subprocess, sys, threading
+signal.siginterrupt(signal.SIGINT, False)
+from granlmp.studies.accuracy.side_process import SideProcess
+side = SideProcess()
+side.close()
+side._proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE)
+side.pending = True
+threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+try:
+    side.result()
+    print("answered")
+except KeyboardInterrupt:
+    print("interrupted", "child ended" if side._proc.poll() is not None else "child alive")
+"""
+
+
+def test_ctrl_c_ends_a_wait_for_a_silent_reference_side_under_any_sigint_handler():
+    done = subprocess.run([sys.executable, "-c", SILENT_SIDE], capture_output=True, text=True, timeout=DEADLINE_S)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.strip().splitlines()[-1] == "interrupted child ended"

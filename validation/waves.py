@@ -129,25 +129,50 @@ def part_two() -> tuple[list[str], dict]:
     return text, data
 
 
+#: Beads past a mass interface where its leading transmitted pulse is taken as formed (its peak steady there).
+FORMED_AFTER = 30
+
+
 def part_three() -> list[str]:
     het = granlmp.preset("paper-heterogeneous")
-    rows = []
+    rows, steady = [], 0.0
     for first, second in (("heavy", "light"), ("light", "heavy")):
         scene = het.with_changes(name=f"{first}-{second}", walls=(), layout=ChannelLayout(
-            segments=(Segment(first, 20), Segment(second, 20)), chains=1, reference_kind="heavy",
+            segments=(Segment(first, 20), Segment(second, FORMED_AFTER + 10)), chains=1, reference_kind="heavy",
             coupling_kind=None))
-        series = run(scene, 1e-4, 45)
-        (interface,) = analyse_waves(series).interfaces
+        series = run(scene, 1e-4, 100)
+        waves = analyse_waves(series)
+        (interface,) = waves.interfaces
+        (wave,) = waves.chains.values()
+        m1, m2 = series.prepared.mass[19], series.prepared.mass[20]
+        incident, transmitted = wave.peak_v0[14], wave.peak_v0[19 + FORMED_AFTER]   # beads 15 and 20 + 30
+        steady = max(steady, abs(wave.peak_v0[19 + FORMED_AFTER + 5] / transmitted - 1))
+        expected = 2 * m1 / (m1 + m2)
+        measured = transmitted / incident
         rows.append(f"| {first} -> {second} | {interface.mass_ratio:.4g} | {interface.force_ratio:.4g} | "
-                    f"{interface.energy_transmitted:.4g} |")
+                    f"{interface.energy_transmitted:.4g} | {expected:.4g} | {measured:.4g} | "
+                    f"{100 * (measured / expected - 1):+.1f}% |")
     return ["## 3. A mass interface", "",
-            "Free chains of 20 beads of one kind then 20 of the other (the paper's steel beads, R2 = R1 / 2), struck "
-            "on the first bead at V0_bar = 1e-4. Measured (granlmp/analysis/waves.py): the leading peak force 4 "
-            "contacts past the interface over 4 contacts before it, and the share of the chain's energy past the "
-            "interface once the transmitted pulse is 4 beads through. The literature (Nesterenko 2001, ch. 1; "
-            "Vergara, PRL 95, 108002, 2005) shows these by figure: from heavy to light a train of solitary waves "
-            "goes on and nothing comes back compressed; from light to heavy a part is reflected.", "",
-            "| crossing | mass ratio | peak force after / before | energy past it |", "|---|---|---|---|", *rows]
+            f"Free chains of 20 beads of one kind then {FORMED_AFTER + 10} of the other (the paper's steel beads, "
+            "R2 = R1 / 2), struck on the first bead at V0_bar = 1e-4. Measured (granlmp/analysis/waves.py): the "
+            "leading peak force 4 contacts past the interface over 4 contacts before it, the share of the chain's "
+            "energy past the interface once the transmitted pulse is 4 beads through, and the leading transmitted "
+            f"pulse's peak velocity {FORMED_AFTER} beads past the interface (formed: 5 beads on it differs by "
+            f"{steady:.1e}) over the "
+            "incident's (bead 15). Expected for the last: the quasi-particle model of Tichler et al. (PRL 111, "
+            "048001, 2013: a solitary wave collides with the interface as a particle of an effective mass, "
+            "conserving energy and momentum), here in one dimension, where a solitary wave's shape in bead units "
+            "is the same in both chains (the Hertz chain's equations scale out m, k and the amplitude), so that "
+            "the effective masses are in the ratio of the bead masses and the transmitted wave leaves at "
+            "2 m1 / (m1 + m2) of the incident's velocity, as in a binary collision. The literature (Nesterenko "
+            "2001, ch. 1; Vergara, PRL 95, 108002, 2005) shows the rest by figure: from heavy to light a train "
+            "of solitary waves goes on and nothing comes back compressed; from light to heavy a part is "
+            "reflected.", "",
+            "| crossing | mass ratio | peak force after / before | energy past it | transmitted velocity, "
+            "quasi-particle | measured | difference |", "|---|---|---|---|---|---|---|", *rows, "",
+            "The quasi-particle collision, built by its authors for a front parallel to an interface of two "
+            "hexagonal lattices, underestimates the leading pulse a one-dimensional chain transmits: the beads at "
+            "the interface pass it more than one collision of the two waves' effective masses would."]
 
 
 def part_four() -> list[str]:

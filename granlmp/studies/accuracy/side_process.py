@@ -10,7 +10,10 @@ one, :meth:`SideProcess.result` waits for its answer (LAMMPS runs in between).
 
 The child ignores Ctrl-C (this process handles it, and kills the child: :meth:`SideProcess.close`) and dies
 with its parent (``PR_SET_PDEATHSIG``, as the LAMMPS worker does). Calls and answers are pickled over its
-pipes (a prepared scene of 6,000 beads is 2 MB). Its errors come back as the errors they were: the reference's
+pipes (a prepared scene of 6,000 beads is 2 MB); an answer goes as its length and its bytes, which this process
+reads in short waits (select), so that Ctrl-C ends the wait whatever SIGINT handler the process holds (a
+library's installed with SA_RESTART, as OVITO's Python module does, would resume a blocked read until the
+answer came). Its errors come back as the errors they were: the reference's
 InstabilityError and ModelBreakdown, a GranlmpError, or a RuntimeError carrying a bug's traceback. A child
 whose call ended is kept for the next run of the process (:func:`acquire`, :func:`release`): its numba is warm.
 """
@@ -22,11 +25,17 @@ import weakref
 import json
 import os
 import pickle
+import select
 import signal
+import struct
 import subprocess
 import sys
 
 from ...errors import GranlmpError, InstabilityError, SettingsError
+
+#: An answer's length before its bytes; how long a wait for them lasts before Ctrl-C is looked at again (s).
+_LENGTH = struct.Struct("<Q")
+POLL_S = 0.05
 
 #: Children whose last call ended, warm for the next run (at most this many are kept).
 _idle: list["SideProcess"] = []
@@ -71,7 +80,7 @@ class SideProcess:
         child (it is in the middle of its call) and is raised."""
         while True:
             try:
-                status, value = pickle.load(self._proc.stdout)
+                status, value = pickle.loads(self._read_answer())
             except KeyboardInterrupt:
                 self.close()
                 raise
@@ -92,13 +101,29 @@ class SideProcess:
 
     def ready(self, timeout_s: float) -> bool:
         """Whether the answer is there within ``timeout_s`` (it is waited for so long, no longer)."""
-        import select
-
-        try:   # (nothing of an answer is in the reader's buffer yet: one answer a call, read whole by result())
+        try:   # (nothing is read ahead of an answer: :meth:`_read_answer` takes its bytes and no more)
             readable, _, _ = select.select([self._proc.stdout], [], [], timeout_s)
         except (OSError, ValueError):
             return True   # result() will say what became of the child
         return bool(readable)
+
+    def _read_answer(self) -> bytes:
+        """The next answer's pickled bytes (its length first), each read after a wait of at most POLL_S, in which
+        a KeyboardInterrupt is raised as soon as it comes; EOFError if the child ended first."""
+        head = self._read_exactly(_LENGTH.size)
+        return self._read_exactly(_LENGTH.unpack(head)[0])
+
+    def _read_exactly(self, n: int) -> bytes:
+        fd, parts = self._proc.stdout.fileno(), []
+        while n:
+            if not self.ready(POLL_S):
+                continue
+            chunk = os.read(fd, min(n, 1 << 20))
+            if not chunk:
+                raise EOFError("the child closed its answers")
+            parts.append(chunk)
+            n -= len(chunk)
+        return b"".join(parts)
 
     @property
     def alive(self) -> bool:
@@ -201,5 +226,7 @@ def main(argv: list[str]) -> int:
         except Exception:   # a bug: its traceback goes to the parent
             import traceback
             reply = ("error", ("RuntimeError", f"the check's reference process failed:\n{traceback.format_exc()}"))
-        pickle.dump(reply, answers, protocol=pickle.HIGHEST_PROTOCOL)
+        data = pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
+        answers.write(_LENGTH.pack(len(data)))
+        answers.write(data)
         answers.flush()
