@@ -157,6 +157,7 @@ def test_lammps_and_verlet_agree_on_a_damped_precompressed_chain_shaken_by_its_w
         assert np.abs(s.balance_energy).max() <= 1e-3 * s.most_energy_held_j
 
 
+@pytest.mark.filterwarnings("ignore:reference verlet run finished with relative energy drift")   # damped: first order
 def test_a_pushed_bead_and_a_moved_wall_in_one_scene():
     # a free damped chain: a half-sine force on its first bead, and its right wall shaken; no left wall
     push = Drive(1, 1, Signal("half_sine", amplitude=0.05, duration_s=1e-4), name="pusher")

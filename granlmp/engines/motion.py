@@ -88,20 +88,26 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
         else:
             attrs["dissipated_energy_method"] = INTEGRATED_WITH_MOTION
     if prepared.driven:
-        if drive_work is None:
-            power = np.zeros(len(time_s)) if prepared.drives is None else prepared.drives.power_w(time_s, vx, vy)
-            if prepared.wall_drives is not None:
-                power = power + prepared.wall_drives.power_w(time_s, _wall_contact_force(prepared, wall_force))
-            drive_work = dissipated_energy_from_frames(np.asarray(time_s, dtype=float), power)
-            attrs["drive_work_method"] = "Simpson's rule over the frames of the drives' power"
-        else:
-            attrs["drive_work_method"] = INTEGRATED_WITH_MOTION
+        drive_work = _drive_work(prepared, drive_work, time_s, vx, vy, wall_force, attrs)
     return Series(prepared=prepared, engine=engine, dt_s=float(dt_s), frame_stride=int(frame_stride),
                   time_s=np.asarray(time_s, dtype=float), vx=vx, vy=vy, ux=ux, uy=uy,
                   wall_force=dict(wall_force), kinetic_energy=kinetic, potential_energy=potential,
                   pair_energy=pair_energy, wall_energy=wall_energy, transmitted_force=transmitted, attrs=attrs,
                   dissipated_energy=None if dissipated_energy is None else np.asarray(dissipated_energy, dtype=float),
                   pair_force=pair_force, drive_work=None if drive_work is None else np.asarray(drive_work, dtype=float))
+
+
+def _drive_work(prepared, drive_work, time_s, vx, vy, wall_force, attrs: dict) -> np.ndarray:
+    """The drives' work (J, per frame): the engine's, or Simpson's rule over the frames of the drives' and the
+    moved walls' power; ``attrs`` says which."""
+    if drive_work is not None:
+        attrs["drive_work_method"] = INTEGRATED_WITH_MOTION
+        return drive_work
+    power = np.zeros(len(time_s)) if prepared.drives is None else prepared.drives.power_w(time_s, vx, vy)
+    if prepared.wall_drives is not None:
+        power = power + prepared.wall_drives.power_w(time_s, _wall_contact_force(prepared, wall_force))
+    attrs["drive_work_method"] = "Simpson's rule over the frames of the drives' power"
+    return dissipated_energy_from_frames(np.asarray(time_s, dtype=float), power)
 
 
 def _wall_contact_force(prepared, wall_force: dict[str, np.ndarray]) -> np.ndarray:

@@ -271,22 +271,8 @@ class Series:
                 data["sensors/index"] = np.array([s.index for s in sensors], dtype=np.int64)
                 data["sensors/bead"] = np.array([self.bead(s.chain, s.index) for s in sensors], dtype=np.int64)
                 data["series/sensor_force"] = self.sensor_force
-            drives = self.prepared.drives
-            if drives is not None:
-                data["drives/name"] = np.array(drives.names, dtype=h5py.string_dtype())
-                data["drives/chain"] = np.array([d.chain for d in self.scene.bead_drives], dtype=np.int64)
-                data["drives/index"] = np.array([d.index for d in self.scene.bead_drives], dtype=np.int64)
-                data["drives/bead"] = drives.bead
-                data["drives/direction_x"], data["drives/direction_y"] = drives.direction.T.copy()
-                data["series/drive_force"] = self.drive_force
-            moved = self.prepared.wall_drives
-            if moved is not None:
-                data["moved_walls/name"] = np.array(moved.names, dtype=h5py.string_dtype())
-                data["moved_walls/wall"] = np.array([self.scene.walls[k] for k in moved.wall],
-                                                    dtype=h5py.string_dtype())
-                data["series/wall_displacement"] = self.wall_displacement
-            if self.drive_work is not None:
-                data["series/drive_work"] = self.drive_work
+            data.update(self._drive_data(h5py.string_dtype()))
+            drives, moved = self.prepared.drives, self.prepared.wall_drives
             datasets = {name: _dataset(f, name, array, UNITS[name], DESCRIPTIONS.get(name), compress)
                         for name, array in data.items()}
             for wall, array in self.wall_force.items():
@@ -296,6 +282,26 @@ class Series:
                               0 if drives is None else len(drives.names), 0 if moved is None else len(moved.names))
         self.timings["write_s"] = time.perf_counter() - start
         return path
+
+    def _drive_data(self, string) -> dict:
+        """The datasets of the drives (/drives, /moved_walls) and their series, by name (``string``: h5py's
+        string dtype)."""
+        data = {}
+        drives, moved = self.prepared.drives, self.prepared.wall_drives
+        if drives is not None:
+            data["drives/name"] = np.array(drives.names, dtype=string)
+            data["drives/chain"] = np.array([d.chain for d in self.scene.bead_drives], dtype=np.int64)
+            data["drives/index"] = np.array([d.index for d in self.scene.bead_drives], dtype=np.int64)
+            data["drives/bead"] = drives.bead
+            data["drives/direction_x"], data["drives/direction_y"] = drives.direction.T.copy()
+            data["series/drive_force"] = self.drive_force
+        if moved is not None:
+            data["moved_walls/name"] = np.array(moved.names, dtype=string)
+            data["moved_walls/wall"] = np.array([self.scene.walls[k] for k in moved.wall], dtype=string)
+            data["series/wall_displacement"] = self.wall_displacement
+        if self.drive_work is not None:
+            data["series/drive_work"] = self.drive_work
+        return data
 
     @classmethod
     def from_h5(cls, path: str | Path) -> "Series":
