@@ -35,7 +35,7 @@ from .lazy import exports
 # Everything else loads on first use (PEP 562): `import granlmp` stays free of numpy, so that the
 # LAMMPS worker process (granlmp/engines/lammps/worker.py) stays free of it too.
 _LAZY = {
-    **dict.fromkeys(["PRESETS", "BeadKind", "ChannelLayout", "Damping", "Excitation", "HexagonalLayout", "Intruder",
+    **dict.fromkeys(["PRESETS", "BeadKind", "ChannelLayout", "Damping", "Excitation", "Friction", "HexagonalLayout", "Intruder",
                      "ListedLayout", "Material", "Precompression", "RunSettings", "Scene", "Segment", "Sensor", "Striker", "Struck", "bead_list",
                      "chain_1d", "channel", "hexagonal_strip", "load", "paper_heterogeneous", "paper_homogeneous",
                      "preset", "two_chain", "with_striker"], "model"),

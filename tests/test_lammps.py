@@ -155,8 +155,9 @@ def test_pipeline_writes_the_contract_schema(tmp_path):
                     assert f[f"{name}/{wall}"].shape == (n_frames, n_beads)
                 continue
             if (name in ("series/dissipated_energy", "series/sensor_force", "series/drive_force", "series/drive_work",
-                         "series/wall_displacement") or name.startswith(("sensors/", "drives/", "moved_walls/"))):
-                assert name not in f   # only where contacts are damped, the scene has sensors, drives, moved walls
+                         "series/wall_displacement", "series/spin", "series/rotational_energy")
+                    or name.startswith(("sensors/", "drives/", "moved_walls/"))):
+                assert name not in f   # only where contacts are damped; sensors, drives, moved walls, friction
                 continue
             assert f[name].attrs["units"] == unit, name
         assert f["beads/chain"][()].tolist() == [1] * 20 + [2] * 20 + [3] * 19

@@ -124,7 +124,10 @@ class Summary:
                                                                "beads the pulse passed, 5 beads from its ends"))
         for name, chain, index, force, when in self.sensors:
             rows.append((f"sensor {name} (chain {chain} bead {index})", f"peak {force:.4g} N at tau = {when:.4g}"))
-        if math.isfinite(self.drive_work_j):
+        if not math.isfinite(self.energy_drift):
+            rows.append(("energy balance", "not measured: the series of a scene with friction holds neither what "
+                                           "sliding took nor the tangential energy"))
+        elif math.isfinite(self.drive_work_j):
             rows += [("the drives' work by the end", f"{self.drive_work_j:.4g} J (the scene held at most "
                                                      f"{self.energy_held_max_j:.4g} J)"),
                      ("energy balance max |E - E_impact - W| / max E", f"{self.energy_drift:.2e}")]

@@ -24,7 +24,7 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
                        vx: np.ndarray, vy: np.ndarray, ux: np.ndarray, uy: np.ndarray,
                        wall_force: dict[str, np.ndarray], attrs: dict[str, Any] | None = None,
                        energies: MotionEnergies | None = None, dissipated_energy: np.ndarray | None = None,
-                       drive_work: np.ndarray | None = None):
+                       drive_work: np.ndarray | None = None, spin: np.ndarray | None = None):
     """A :class:`~granlmp.io.series.Series` from the motion of every bead of ``prepared``.
 
     Parameters
@@ -45,6 +45,8 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
         The energy the damping took, as the engine integrated it; for a damped scene without it, it is
         integrated here over the frames (:func:`~granlmp.physics.damping.dissipated_energy_from_frames`),
         and the attribute ``dissipated_energy_method`` says which.
+    spin : (n_frames, n_beads) rad/s, optional
+        Each bead's spin about z, for a scene with friction.
     drive_work : (n_frames,) J, optional
         The work the drives did, as the engine integrated it (LAMMPS's deck sums it too); for a driven scene
         without it (a dump read without its deck's drive file), Simpson's rule over the frames of the drives'
@@ -94,7 +96,8 @@ def series_from_motion(prepared, engine: str, dt_s: float, frame_stride: int, ti
                   wall_force=dict(wall_force), kinetic_energy=kinetic, potential_energy=potential,
                   pair_energy=pair_energy, wall_energy=wall_energy, transmitted_force=transmitted, attrs=attrs,
                   dissipated_energy=None if dissipated_energy is None else np.asarray(dissipated_energy, dtype=float),
-                  pair_force=pair_force, drive_work=None if drive_work is None else np.asarray(drive_work, dtype=float))
+                  pair_force=pair_force, drive_work=None if drive_work is None else np.asarray(drive_work, dtype=float),
+                  spin=None if spin is None else np.ascontiguousarray(spin, dtype=float))
 
 
 def _drive_work(prepared, drive_work, time_s, vx, vy, wall_force, attrs: dict) -> np.ndarray:

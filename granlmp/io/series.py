@@ -15,6 +15,7 @@ dataset:
     /series/dissipated_energy                                  (only where contacts are damped)
     /drives/{name, chain, index, bead, direction_x, direction_y}, /series/{drive_force, drive_work}  (driven scenes)
     /moved_walls/{name, wall}, /series/{wall_displacement, drive_work}                 (scenes with moved walls)
+    /series/{spin, rotational_energy}                                                  (scenes with friction)
     /series/wall_force/<wall>
     /sensors/{name, chain, index, bead}, /series/sensor_force       (only where the scene has sensors)
     /bead, /pair, /wall_contact, /sensor, /drive, /moved_wall  (0-based numbers: dimension scales)
@@ -58,6 +59,7 @@ UNITS = {
     "series/transmitted_force": "N", "series/wall_force": "N", "series/dissipated_energy": "J",
     "series/pair_force": "N", "series/sensor_force": "N", "sensors/name": "1", "sensors/chain": "1",
     "sensors/index": "1", "sensors/bead": "1", "series/drive_force": "N", "series/drive_work": "J",
+    "series/spin": "rad/s", "series/rotational_energy": "J",
     "drives/name": "1", "drives/chain": "1", "drives/index": "1", "drives/bead": "1", "drives/direction_x": "1",
     "drives/direction_y": "1", "moved_walls/name": "1", "moved_walls/wall": "1", "series/wall_displacement": "m",
 }
@@ -100,6 +102,8 @@ DESCRIPTIONS = {
     "series/wall_displacement": "displacement of each moved wall (/moved_walls) along its normal into the beads "
                                 "since t = 0, the signal at the frame's time",
     "moved_walls/wall": "the name of the moved wall (its force: /series/wall_force/<wall>)",
+    "series/spin": "each bead's spin about z (counter-clockwise positive), scenes with friction",
+    "series/rotational_energy": "each bead's kinetic energy of rotation, 1/2 I omega^2, I = 2/5 m R^2 (a sphere)",
     "drives/bead": "0-based position in /beads of the driven bead",
     "sensors/index": "1-based position of the sensor bead along its chain",
 }
@@ -141,6 +145,8 @@ class Series:
     pair_force: np.ndarray | None = None
     #: Work the drives did since t = 0 (J, per frame), for driven scenes; else None.
     drive_work: np.ndarray | None = None
+    #: (n_frames, n_beads) rad/s: each bead's spin about z, for scenes with friction; else None.
+    spin: np.ndarray | None = None
 
     # ----- derived views
     @property
@@ -158,8 +164,19 @@ class Series:
 
     @property
     def total_energy(self) -> np.ndarray:
-        """Kinetic plus contact potential energy of the scene (J), per frame."""
-        return self.kinetic_energy.sum(axis=1) + self.potential_energy.sum(axis=1)
+        """Kinetic (of translation, and of rotation where beads spin) plus contact potential energy of the scene
+        (J), per frame."""
+        total = self.kinetic_energy.sum(axis=1) + self.potential_energy.sum(axis=1)
+        return total if self.spin is None else total + self.rotational_energy.sum(axis=1)
+
+    @property
+    def rotational_energy(self) -> np.ndarray:
+        """(n_frames, n_beads) J: each bead's kinetic energy of rotation, 1/2 I omega^2 with a sphere's
+        I = 2/5 m R^2 (zeros without friction)."""
+        if self.spin is None:
+            return np.zeros_like(self.vx)
+        p = self.prepared
+        return 0.2 * p.mass * p.radius ** 2 * self.spin ** 2
 
     @property
     def balance_energy(self) -> np.ndarray:
@@ -264,6 +281,8 @@ class Series:
                 data["series/dissipated_energy"] = self.dissipated_energy
             if self.pair_force is not None:
                 data["series/pair_force"] = self.pair_force
+            if self.spin is not None:
+                data["series/spin"], data["series/rotational_energy"] = self.spin, self.rotational_energy
             sensors = self.scene.sensors
             if sensors:
                 data["sensors/name"] = np.array([s.name for s in sensors], dtype=h5py.string_dtype())
@@ -336,7 +355,8 @@ class Series:
                     attrs={k: v for k, v in f.attrs.items() if k not in _RESERVED},
                     dissipated_energy=s["dissipated_energy"][()] if "dissipated_energy" in s else None,
                     pair_force=s["pair_force"][()] if "pair_force" in s else None,
-                    drive_work=s["drive_work"][()] if "drive_work" in s else None)
+                    drive_work=s["drive_work"][()] if "drive_work" in s else None,
+                    spin=s["spin"][()] if "spin" in s else None)
             except KeyError as exc:
                 raise GranlmpError(f"{path} is not a granlmp series file (missing {exc})") from None
         if series.pair_force is None:   # a file of schema 1 or 2: the forces as a run computes them

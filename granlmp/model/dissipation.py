@@ -92,10 +92,11 @@ def lookup(damping: tuple[Damping, ...], material_a: str, material_b: str) -> Da
     return None
 
 
-def check_materials(damping: tuple[Damping, ...], known: Mapping[str, Any]) -> None:
-    """SceneError for a damping entry naming a material the scene does not have."""
-    for d in damping:
+def check_materials(entries, known: Mapping[str, Any], what: str = "damping") -> None:
+    """SceneError for an entry (a damping, or another property of a pair of materials: ``what``) naming a
+    material the scene does not have."""
+    for d in entries:
         for m in d.materials:
             if m not in known:
-                raise SceneError(f"damping names material {m!r}, which the scene does not have. Please choose "
+                raise SceneError(f"{what} names material {m!r}, which the scene does not have. Please choose "
                                  f"from: {', '.join(known)}")

@@ -24,6 +24,7 @@ from ..errors import SceneError
 from . import units
 from . import validate as v
 from .dissipation import check_materials, damping_from_list
+from .friction import friction_from_list
 from .impact import Excitation
 from .loading import Precompression, check_walls
 from .drives import Drive, WallDrive, drives_from_list
@@ -60,6 +61,9 @@ class Scene:
         none: elastic contacts, as in the paper.
     precompression : Precompression or None
         A static force on the chains' first beads, held during the run (:mod:`granlmp.model.loading`).
+    friction : tuple of Friction
+        Tangential friction (and rolling resistance) of the contacts of pairs of materials
+        (:mod:`granlmp.model.friction`); default none: frictionless contacts, as in the paper.
     sensors : tuple of Sensor
         Beads whose force is read as an embedded sensor reads it (:mod:`granlmp.model.sensors`); they change
         nothing of the run, only what its series reports.
@@ -80,6 +84,7 @@ class Scene:
     precompression: Precompression | None = None
     sensors: tuple = ()
     drives: tuple = ()
+    friction: tuple = ()
 
     def __post_init__(self):
         v.name("scene name", self.name, dots=True)
@@ -102,6 +107,8 @@ class Scene:
             self.material(k.material)  # raises if unknown
         object.__setattr__(self, "damping", damping_from_list(self.damping))
         check_materials(self.damping, {m.name: m for m in self.materials})
+        object.__setattr__(self, "friction", friction_from_list(self.friction))
+        check_materials(self.friction, {m.name: m for m in self.materials}, "friction")
         if isinstance(self.precompression, Mapping):
             object.__setattr__(self, "precompression", Precompression.from_dict(self.precompression))
         if self.precompression is not None and not isinstance(self.precompression, Precompression):
@@ -293,6 +300,7 @@ class Scene:
             **({"precompression": self.precompression.to_dict()} if self.precompression else {}),
             **({"sensors": [s.to_dict() for s in self.sensors]} if self.sensors else {}),
             **({"drives": [d.to_dict() for d in self.drives]} if self.drives else {}),
+            **({"friction": [f.to_dict() for f in self.friction]} if self.friction else {}),
         }
 
     def to_toml(self, settings=None) -> str:
@@ -308,7 +316,7 @@ class Scene:
     def from_dict(cls, data: Mapping[str, Any]) -> "Scene":
         """Build a scene from plain data (parsed TOML); unknown or missing keys are errors."""
         v.keys("scene file", data, required={"name", "layout", "excitation", "materials", "kinds"},
-               optional={"walls", "run", "damping", "precompression", "sensors", "drives"})
+               optional={"walls", "run", "damping", "precompression", "sensors", "drives", "friction"})
         layout = layout_from_dict(data["layout"])
         walls = v.table("walls", data.get("walls", {}))
         v.keys("[walls]", walls, required=set(), optional={"names", "material"})
@@ -331,7 +339,7 @@ class Scene:
                    damping=damping_from_list(data.get("damping", [])),
                    precompression=Precompression.from_dict(data["precompression"]) if "precompression" in data
                    else None, sensors=sensors_from_list(data.get("sensors", [])),
-                   drives=drives_from_list(data.get("drives", [])))
+                   drives=drives_from_list(data.get("drives", [])), friction=friction_from_list(data.get("friction", [])))
 
     @classmethod
     def from_toml(cls, text: str, source: str = "scene") -> "Scene":

@@ -102,7 +102,10 @@ def energy_drift(total_energy: np.ndarray, scale: float | None = None) -> float:
 
 def series_energy_drift(series) -> float:
     """:func:`energy_drift` of a series' energy balance (with the dissipated energy, less the drives' work); for a
-    driven scene relative to the most energy the scene held (its E(0) may be zero)."""
+    driven scene relative to the most energy the scene held (its E(0) may be zero). NaN for a scene with friction:
+    its series holds neither what sliding took nor the contacts' tangential energy (LAMMPS reports neither)."""
+    if series.spin is not None:
+        return math.nan
     if series.drive_work is not None:
         return energy_drift(series.balance_energy, scale=series.most_energy_held_j)
     return energy_drift(series.balance_energy)
@@ -134,7 +137,7 @@ def warn_drift(series, engine: str, remedy: str) -> None:
     reports no damping work) its quadrature error, not the run's, dominates the balance (1e-3 of E0 at
     frames of 0.5 tau on the paper's scenes), so the balance says nothing about the run and is not checked.
     """
-    if integrated_afterwards(series):
+    if integrated_afterwards(series) or series.spin is not None:   # not the run's balance, or none measured
         return
     drift = series_energy_drift(series)
     if not drift <= DRIFT_WARN:

@@ -152,6 +152,12 @@ class PreparedScene:
         return None if self.wall_drives is None else self.wall_drives.contact_shift_m(time_s)
 
     @property
+    def frictional(self) -> bool:
+        """Whether some contact carries a tangential force or a rolling torque (granlmp/model/friction.py): its
+        beads then spin."""
+        return any(f.acts for f in self.scene.friction)
+
+    @property
     def driven(self) -> bool:
         """Whether a drive pushes a bead or moves a wall: the scene's energy is then its impact's plus their work."""
         return bool(self.scene.drives)

@@ -30,6 +30,7 @@ from ...physics.prepared import PreparedScene, as_prepared
 from . import balance, contract
 from .contract import BINARY_DUMP_FILE, DATA_FILE, DUMP_FILE, INPUT_FILE
 from .drives import drive_context
+from .friction import SPIN_COLUMN, tangential_words
 
 
 def template_dir() -> Path:
@@ -56,6 +57,7 @@ class WallFix:
     e_star: str
     damp: str = "0.0"     # the damping model's coefficient (0.0: the default model, switched off)
     damping: str = ""     # ' damping MODEL' where the contacts dissipate, else nothing
+    tangential: str = "tangential linear_nohistory 0.0 0.0"   # the tangential model's words (friction.py)
     style: str = "wall/gran"   # a moved wall's: wall/gran/region, ``plane`` then 'region ID' of its moving plane
 
     @property
@@ -205,6 +207,7 @@ def _wall_fixes(p: PreparedScene, settings: RunSettings, prune: bool) -> tuple[l
             fixes.append(WallFix(
                 id=fix_id, name=wall.name, group=group, **where, axis=wall.axis,
                 E=_num(e_fix), nu=_num(wm.poisson_ratio), e_star=_num(e_star),
+                tangential=tangential_words(scene, p.law, mat_name, wall.material),
                 **_damping_words(scene, mat_name, wall.material)))
     return fixes, groups
 
@@ -218,13 +221,14 @@ def _damping_words(scene, material_a: str, material_b: str) -> dict:
 
 
 def _pair_coeffs(p: PreparedScene, types: list[dict]) -> list[dict] | None:
-    """One pair_coeff per pair of atom types (bead materials) where some contact dissipates, else None.
+    """One pair_coeff per pair of atom types (bead materials) where some contact dissipates or has friction, else
+    None.
 
     Every pair then has its own damping model and coefficient, which LAMMPS would otherwise mix (a
-    geometric mean). An explicit i j pair of hertz/material takes E* = E / (2 (1 - nu^2)) from its own E and
+    geometric mean), and its own tangential model. An explicit i j pair of hertz/material takes E* = E / (2 (1 - nu^2)) from its own E and
     nu, so a pair of two materials gets E = 2 (1 - nu_i^2) E*(i, j) with nu = nu_i, as the walls do.
     """
-    if p.damping is None:
+    if p.damping is None and not p.frictional:
         return None
     scene, out = p.scene, []
     for a in types:
@@ -242,6 +246,7 @@ def _pair_coeffs(p: PreparedScene, types: list[dict]) -> list[dict] | None:
             words = _damping_words(scene, ma.name, mb.name)
             out.append({"i": a["id"], "j": b["id"], "E": _num(e), "nu": _num(ma.poisson_ratio),
                         "damp": words.get("damp", "0.0"), "damping": words.get("damping", ""),
+                        "tangential": tangential_words(scene, p.law, ma.name, mb.name),
                         "comment": f"{ma.name}-{mb.name}" + (f": {d.model} {d.value!r}" if words else ": elastic")})
     return out
 
@@ -300,7 +305,7 @@ def _pair_style(p: PreparedScene, types: list[dict]) -> dict | None:
     gran/hertz/history has one stiffness for all pairs, so it serves scenes of one bead material:
     F = Kn delta sqrt(delta R*) with Kn = 4/3 E* is eq. 2, and it is about twice as fast as granular.
     """
-    if len(types) != 1 or p.damping is not None:   # its damping is not LAMMPS granular's models
+    if len(types) != 1 or p.damping is not None or p.frictional:   # its damping and friction are not granular's
         return None
     m = p.scene.material(types[0]["material"])
     e_star = p.law.effective_modulus(m.youngs_modulus_pa, m.poisson_ratio, m.youngs_modulus_pa, m.poisson_ratio)
@@ -358,7 +363,8 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
     sqrt_zeta = math.sqrt(scene.zeta)
     dt_s = units.seconds_from_tau(settings.dt_tau, scene.zeta)
     # Only what the series reads: the positions are x0 + u, so x y z are not dumped.
-    columns = contract.MOTION_COLUMNS + tuple(w.force_column for w in walls)
+    spins = p.frictional
+    columns = contract.MOTION_COLUMNS + ((SPIN_COLUMN,) if spins else ()) + tuple(w.force_column for w in walls)
     skin = 0.1 * p.radius.min()
     exc = scene.excitation
     dump_file = BINARY_DUMP_FILE if binary_dump else DUMP_FILE
@@ -379,7 +385,8 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
         "groups": groups,
         "walls": walls,
         "n_scene_walls": len(p.walls),
-        "enforce2d": not prune,
+        "enforce2d": not prune or spins,
+        "spins": spins,
         "costs": [_num(c) for c in balance.bead_costs(p)] if balance.balanced(p, n_ranks) else None,
         "box": box_bounds(p, settings),
         "data_file": DATA_FILE,

@@ -28,12 +28,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import GranlmpError
+from ...errors import GranlmpError, SettingsError
 from ...model import units
 from ...physics.damping import damping_force
 from ...physics.drives import SceneDrives, SceneWallDrives
 from ...physics.hertz import HertzLaw
 from ...physics.prepared import PreparedScene, as_prepared
+
+
+#: Why the reference solver refuses a scene with friction (yet): its contacts are normal only.
+NO_REFERENCE_FRICTION = ("the reference solver has no friction yet (its contacts are normal only): a run with "
+                         "friction is not checked against it")
 
 
 class ModelBreakdown(GranlmpError):
@@ -144,6 +149,8 @@ class Equations:
     def of(cls, scene) -> "Equations":
         """The equations of ``scene`` (a Scene or a PreparedScene)."""
         p = as_prepared(scene)
+        if p.frictional:
+            raise SettingsError(NO_REFERENCE_FRICTION)
         network, scene = p.network, p.scene
         r1, zeta = scene.r1_m, scene.zeta
         m1 = p.mass[reference_bead(p)]

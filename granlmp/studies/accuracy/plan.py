@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ...engines.reference.equations import ModelBreakdown
+from ...engines.reference.equations import NO_REFERENCE_FRICTION, ModelBreakdown
 from ...engines.reference.interrupt import StopFlag
 from ...errors import GranlmpError, InstabilityError, SettingsError
 from . import horizon as hz
@@ -257,13 +257,20 @@ def plan_run(p, settings, *, dt_given: bool, tol: float | None = None, check: bo
     grid = settings if dt_given else frame_grid(settings)
     if dt_given:
         plan = RunPlan(p, grid, settings, "given", "given", tol, log=log)
+        if p.frictional:
+            if force_check:
+                raise SettingsError(NO_REFERENCE_FRICTION)
+            plan.skipped = NO_REFERENCE_FRICTION
+            return plan
         return _afford(plan, estimate(p, frame_grid(settings), settings.dt_tau, measure_first=False, n_ranks=n_ranks),
                        check, force_check)
     model = settings_for_tolerance(p, settings, tol, check_floor=False, quiet=True)
     model_how = f"from the heavy-bead error model for tol {tol:g}; light beads not bounded"
-    if not check:
-        return _countable(RunPlan(p, grid, model, model_how, "unchecked", tol, skipped="asked not to (check=False)",
-                                  log=log))
+    if not check or p.frictional:
+        if p.frictional and force_check:
+            raise SettingsError(NO_REFERENCE_FRICTION)
+        why = "asked not to (check=False)" if not check else NO_REFERENCE_FRICTION
+        return _countable(RunPlan(p, grid, model, model_how, "unchecked", tol, skipped=why, log=log))
     first = estimate(p, grid, model.dt_tau, measure_first=True, n_ranks=n_ranks)
     if budget_s is not None:   # a deck: measured if that is cheap enough, never checked
         if first.before_s <= budget_s:

@@ -1,0 +1,116 @@
+"""Friction in LAMMPS's decks (granlmp/model/friction.py, granlmp/engines/lammps/friction.py): spins and sliding.
+
+Expected numbers come from the mechanics of an impact in gross sliding (the contact slides throughout when the
+tangential speed exceeds (7/2) mu (1 + e) times the normal one): the tangential impulse is mu times the normal
+one, (1 + e) m* v_n, so a sphere on a wall changes its tangential speed by mu (1 + e) v_n and its spin by
+(5 / 2R) mu (1 + e) v_n (I = 2/5 m R^2); two equal spheres (m* = m / 2) each by half of the first and by
+(5 / 4R) mu (1 + e) v_n. Elastic normal contacts here: e = 1.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import pytest
+
+from granlmp import Friction, RunSettings, engines
+from granlmp.errors import SceneError, SettingsError
+from granlmp.model import BeadKind, Excitation, ListedLayout, Material, Scene
+
+STEEL = Material("steel", 193e9, 0.3, 7930.0)
+R = 0.0125
+MU = 0.1
+THETA = math.radians(60)    # tan 60 = 1.73 > (7/2) 0.1 (1 + 1) = 0.7: gross sliding
+SPEED = 0.1
+SETTINGS = RunSettings(dt_tau=0.01, tau_end=40.0, frame_every_tau=0.5)
+
+
+def oblique(beads, walls=(), friction=(Friction(("steel", "steel"), MU),)) -> Scene:
+    """The first of ``beads`` moving at SPEED, THETA from -y (onto a bottom wall) or from +x (onto a bead)."""
+    direction = (math.sin(THETA), -math.cos(THETA)) if walls else (math.cos(THETA), math.sin(THETA))
+    return Scene(name="oblique", materials=(STEEL,), kinds=(BeadKind("heavy", R, "steel"),),
+                 layout=ListedLayout(listed=tuple({"x_m": x, "y_m": y, "kind": "heavy"} for x, y in beads)),
+                 walls=walls, excitation=Excitation(v0_m_s=SPEED, direction=direction), friction=friction)
+
+
+@pytest.mark.parametrize("friction", [Friction(("steel", "steel"), MU),
+                                      Friction(("steel", "steel"), MU, model="linear_history", k_t_n_m=2e7)],
+                         ids=["mindlin", "linear_history"])
+def test_a_sphere_sliding_on_a_wall_turns_and_slows_as_coulomb_says(friction):
+    s = engines.run("lammps", oblique([(0.0, R)], walls=("bottom",), friction=(friction,)), None, SETTINGS)
+    vn, vt = SPEED * math.cos(THETA), SPEED * math.sin(THETA)
+    impulse = MU * 2 * vn   # mu (1 + e) v_n per unit mass
+    assert s.vy[-1, 0] == pytest.approx(vn, rel=1e-8)                 # it leaves the wall as it came
+    assert s.vx[-1, 0] == pytest.approx(vt - impulse, rel=1e-8)
+    assert s.spin[-1, 0] == pytest.approx(-2.5 / R * impulse, rel=1e-8)  # clockwise: it rolls along +x
+    m = s.prepared.mass[0]
+    spin = 2.5 / R * impulse
+    assert s.rotational_energy[-1, 0] == pytest.approx(0.5 * 0.4 * m * R ** 2 * spin ** 2, rel=1e-8)
+    # sliding took energy: what is left is the translation and the spin
+    assert s.total_energy[-1] == pytest.approx(0.5 * m * (vn ** 2 + (vt - impulse) ** 2) + 0.5 * 0.4 * m * R ** 2
+                                               * spin ** 2, rel=1e-6)
+
+
+def test_two_spheres_in_an_oblique_impact_share_the_tangential_impulse():
+    s = engines.run("lammps", oblique([(0.0, 0.0), (2 * R, 0.0)]), None, SETTINGS)
+    vn, vt = SPEED * math.cos(THETA), SPEED * math.sin(THETA)
+    impulse = MU * 2 * vn / 2   # mu (1 + e) m* v_n / m, m* = m / 2
+    # the formulas hold for a fixed line of centres; this one turns while the beads slide past each other, by
+    # about v_t t_contact / 2R = 2e-4 rad here, and takes the impulses with it to that order
+    m_star, k = s.prepared.mass[0] / 2, s.prepared.network.pair_k[0]
+    contact_s = 2.9432 * (5 * m_star * vn ** 2 / (4 * k)) ** 0.4 / vn   # Hertz's collision time
+    turn = vt * contact_s / (2 * R)
+    assert s.vx[-1].tolist() == pytest.approx([0.0, vn], abs=2 * turn * SPEED)   # equal masses: normal speeds swap
+    assert s.vy[-1].tolist() == pytest.approx([vt - impulse, impulse], rel=2 * turn / MU)
+    assert s.spin[-1].tolist() == pytest.approx([-2.5 / R * impulse] * 2, rel=2 * turn / MU)
+    assert s.spin[-1, 0] == pytest.approx(s.spin[-1, 1], rel=1e-9)   # the same torque on both, whatever the turn
+
+
+def test_frictionless_decks_keep_their_words():
+    import granlmp
+
+    frictionless = oblique([(0.0, R)], walls=("bottom",), friction=())
+    deck = granlmp.render_deck(frictionless, SETTINGS).files["in.granlmp"]
+    assert "tangential linear_nohistory 0.0 0.0" in deck and "nve/sphere" not in deck and "omegaz" not in deck
+    with_mu = granlmp.render_deck(oblique([(0.0, R)], walls=("bottom",)), SETTINGS).files["in.granlmp"]
+    assert with_mu.count("tangential mindlin NULL 0.0 0.1") == 2 and "nve/sphere" in with_mu
+    assert "enforce2d" in with_mu and "omegaz" in with_mu
+    # a pair of materials without friction stays frictionless beside one with it
+    zero = oblique([(0.0, R)], walls=("bottom",), friction=(Friction(("steel", "steel"), 0.0),))
+    assert "tangential linear_nohistory" in granlmp.render_deck(zero, SETTINGS).files["in.granlmp"]
+
+
+def test_the_reference_solver_says_it_has_no_friction_and_runs_go_unchecked(tmp_path):
+    scene = oblique([(0.0, R)], walls=("bottom",))
+    with pytest.raises(SettingsError, match="no friction yet") as info:
+        engines.run("rk4", scene, None, SETTINGS)
+    assert "\n" not in str(info.value)
+    path = tmp_path / "oblique.toml"
+    path.write_text(scene.to_toml() + "\n[run]\ntau_end = 40.0\n")
+    done = subprocess.run([sys.executable, "-m", "granlmp.cli", "run", str(path), "--out", str(tmp_path / "run")],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "no friction yet" in done.stdout + done.stderr
+    summary = subprocess.run([sys.executable, "-m", "granlmp.cli", "summary", str(tmp_path / "run")],
+                             capture_output=True, text=True, timeout=120)
+    assert "energy balance" in summary.stdout and "not measured" in summary.stdout
+
+
+@pytest.mark.parametrize("entry, message", [
+    ({"materials": ["steel", "steel"], "mu": -0.1}, "mu must be >= 0"),
+    ({"materials": ["steel", "steel"], "mu": 0.1, "model": "coulomb"}, "not one of LAMMPS's granular tangential"),
+    ({"materials": ["steel", "steel"], "mu": 0.1, "model": "linear_nohistory"}, "no elastic tangential displacement"),
+    ({"materials": ["steel", "steel"], "mu": 0.1, "model": "linear_history"}, "needs its stiffness k_t_n_m"),
+    ({"materials": ["steel", "steel"], "mu": 0.1, "k_t_n_m": 1e7}, "takes no k_t_n_m"),
+    ({"materials": ["steel", "steel"], "mu": 0.1, "rolling_k": 1e5}, "rolling_mu > 0"),
+    ({"materials": ["steel", "rubber"], "mu": 0.1}, "names material 'rubber'"),
+    ({"materials": ["steel", "steel"], "mu": 0.1, "slip": 1}, "slip"),
+])
+def test_bad_friction_gets_one_line(entry, message):
+    data = oblique([(0.0, R)], walls=("bottom",)).to_dict()
+    data["friction"] = [entry]
+    with pytest.raises(SceneError, match=message) as info:
+        Scene.from_dict(data)
+    assert "\n" not in str(info.value)
