@@ -217,8 +217,10 @@ def energy_attenuation(series) -> dict[str, float]:
 
 def chain_energy_share(series) -> dict[int, np.ndarray]:
     """Share of the scene's energy held by each chain and by the coupling beads per frame (bead-attributed
-    energies), keyed by their /beads/chain number."""
+    energies, their spins' included), keyed by their /beads/chain number."""
     per_bead = series.kinetic_energy + series.potential_energy
+    if series.spin is not None:
+        per_bead = per_bead + series.rotational_energy
     total = per_bead.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):   # nan where the scene holds nothing (a driven one at rest)
         return {c: per_bead[:, members].sum(axis=1) / total for c, members in series.prepared.groups().items()}
