@@ -13,11 +13,13 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from granlmp import Friction, RunSettings, engines
 from granlmp.errors import SceneError, SettingsError
 from granlmp.model import BeadKind, Excitation, ListedLayout, Material, Scene
+from granlmp.physics.friction import contact_torque, mindlin_coefficient, surface_velocity, tangential_force
 
 STEEL = Material("steel", 193e9, 0.3, 7930.0)
 R = 0.0125
@@ -68,6 +70,89 @@ def test_two_spheres_in_an_oblique_impact_share_the_tangential_impulse():
     assert s.spin[-1, 0] == pytest.approx(s.spin[-1, 1], rel=1e-9)   # the same torque on both, whatever the turn
 
 
+def _verlet_with_friction(p, dt_s: float, n_steps: int, stride: int, v0: np.ndarray):
+    """LAMMPS's fix nve/sphere on the one contact of ``p`` (a pair, or a bead against a wall), its forces from
+    granlmp/physics/friction.py and Hertz's law: (velocities (n_frames, n_beads, 2), spins (n_frames, n_beads))."""
+    net, law = p.network, p.law
+    rad, mass = p.radius, p.mass
+    inertia = 0.4 * mass * rad ** 2
+    f = p.scene.friction[0]
+    wall = net.n_wall_contacts == 1
+    a_mat, b_mat = p.scene.material(p.beads[0].material), p.scene.material(p.beads[-1].material)
+    k_t = mindlin_coefficient(a_mat.youngs_modulus_pa, a_mat.poisson_ratio, b_mat.youngs_modulus_pa,
+                              b_mat.poisson_ratio)
+    x, v, w, hist = p.position.copy(), v0.copy(), np.zeros(p.n_beads), np.zeros((1, 2))
+
+    def forces(update):
+        if wall:
+            b, n = net.wall_bead[0], net.wall_normal[0]
+            delta = -((x[b] - p.position[b]) @ n) - net.wall_gap_m[0]
+            r_eff, v_rel, w_rel, lever = rad[b], v[b], rad[b] * w[b], rad[b]
+            k_n = net.wall_k[0]
+        else:
+            i, j = net.pair_i[0], net.pair_j[0]
+            d = x[i] - x[j]
+            dist = np.hypot(*d)
+            n, delta = d / dist, rad[i] + rad[j] - dist
+            r_eff, v_rel, w_rel = rad[i] * rad[j] / (rad[i] + rad[j]), v[i] - v[j], rad[i] * w[i] + rad[j] * w[j]
+            k_n = net.pair_k[0]
+        force, torque = np.zeros_like(x), np.zeros(p.n_beads)
+        if delta <= 0.0:
+            return force, torque, hist
+        f_n = float(law.force(np.array([k_n]), np.array([delta]))[0])
+        contact_radius = np.sqrt(r_eff * delta)
+        v_tr = surface_velocity(v_rel[None], n[None], np.array([w_rel]))
+        f_t, h = tangential_force(hist, n[None], v_tr, np.array([k_t * contact_radius]), np.array([f.mu * abs(f_n)]),
+                                  0.0, dt_s, update)
+        total = f_n * n + f_t[0]
+        if wall:
+            force[b], torque[b] = total, contact_torque(n, f_t[0], lever)
+        else:
+            force[i], force[j] = total, -total
+            torque[i] = contact_torque(n, f_t[0], rad[i] - 0.5 * delta)
+            torque[j] = contact_torque(n, f_t[0], rad[j] - 0.5 * delta)
+        return force, torque, h
+
+    force, torque, hist = forces(update=False)
+    vs, ws = [v.copy()], [w.copy()]
+    for step in range(1, n_steps + 1):
+        v += 0.5 * dt_s * force / mass[:, None]
+        x += dt_s * v
+        w += 0.5 * dt_s * torque / inertia
+        force, torque, hist = forces(update=True)
+        v += 0.5 * dt_s * force / mass[:, None]
+        w += 0.5 * dt_s * torque / inertia
+        if step % stride == 0:
+            vs.append(v.copy())
+            ws.append(w.copy())
+    return np.array(vs), np.array(ws)
+
+
+@pytest.mark.parametrize("case", ["wall", "pair"])
+def test_lammps_steps_the_tangential_law_of_the_reference(case):
+    # stick and slip in turn: 20 degrees from the normal, mu = 0.3 ((7/2) mu (1 + e) = 2.1 > tan 20 = 0.36)
+    theta, mu = math.radians(20), 0.3
+    friction = (Friction(("steel", "steel"), mu),)
+    if case == "wall":
+        scene = oblique([(0.0, R)], walls=("bottom",), friction=friction)
+        direction = (math.sin(theta), -math.cos(theta))
+    else:   # a heavy bead onto a light one
+        scene = oblique([(0.0, 0.0), (1.5 * R, 0.0)], friction=friction).with_changes(
+            kinds=(BeadKind("heavy", R, "steel"), BeadKind("light", R / 2, "steel")),
+            layout=ListedLayout(listed=({"x_m": 0.0, "y_m": 0.0, "kind": "heavy"},
+                                        {"x_m": 1.5 * R, "y_m": 0.0, "kind": "light"})))
+        direction = (math.cos(theta), math.sin(theta))
+    scene = scene.with_changes(excitation=Excitation(v0_m_s=SPEED, direction=direction))
+    settings = RunSettings(dt_tau=0.01, tau_end=40.0, frame_every_tau=0.1)
+    s = engines.run("lammps", scene, None, settings)
+    p = s.prepared
+    v0 = SPEED * p.initial_velocity_v0
+    vs, ws = _verlet_with_friction(p, s.dt_s, settings.n_steps, settings.frame_stride, v0)
+    assert np.abs(ws).max() * R > 0.1 * SPEED   # it spins
+    assert np.abs(vs[..., 0] - s.vx).max() <= 1e-10 * SPEED and np.abs(vs[..., 1] - s.vy).max() <= 1e-10 * SPEED
+    assert np.abs(ws - s.spin).max() * R <= 1e-10 * SPEED
+
+
 def test_frictionless_decks_keep_their_words():
     import granlmp
 
@@ -75,7 +160,8 @@ def test_frictionless_decks_keep_their_words():
     deck = granlmp.render_deck(frictionless, SETTINGS).files["in.granlmp"]
     assert "tangential linear_nohistory 0.0 0.0" in deck and "nve/sphere" not in deck and "omegaz" not in deck
     with_mu = granlmp.render_deck(oblique([(0.0, R)], walls=("bottom",)), SETTINGS).files["in.granlmp"]
-    assert with_mu.count("tangential mindlin NULL 0.0 0.1") == 2 and "nve/sphere" in with_mu
+    eight_g = 8 * 193e9 / (4 * (2 - 0.3) * (1 + 0.3))   # 8 G* of steel on steel (Mindlin)
+    assert with_mu.count(f"tangential mindlin {eight_g!r} 0.0 0.1") == 2 and "nve/sphere" in with_mu
     assert "enforce2d" in with_mu and "omegaz" in with_mu
     # a pair of materials without friction stays frictionless beside one with it
     zero = oblique([(0.0, R)], walls=("bottom",), friction=(Friction(("steel", "steel"), 0.0),))

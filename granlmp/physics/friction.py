@@ -1,0 +1,84 @@
+"""The tangential contact law: Mindlin's stiffness, the elastic tangential displacement (a contact's history), its
+rotation with the contact, Coulomb's cap, and the torque it turns the beads with.
+
+This is the readable definition, vectorized over contacts, of what LAMMPS's ``pair_style granular`` and ``fix
+wall/gran`` do with ``tangential mindlin`` and ``tangential linear_history`` (granlmp/model/friction.py, the deck:
+granlmp/engines/lammps/friction.py), step for step, so that a velocity Verlet built on it reproduces LAMMPS to
+rounding (tests/test_friction.py holds the two together on a sphere against a wall and on two spheres). For each
+contact, with n its unit normal (from the other body to this bead), v_r the relative velocity at the centres and
+w_r = R_i omega_i + R_j omega_j (a wall: R_i omega_i):
+
+    v_tr = v_r - (v_r . n) n - w_r x n                   the relative velocity of the surfaces at the contact
+    xi  <- xi rotated into the plane normal to n (its length kept), + dt v_tr     at every step of the run
+    F_t  = -k_t xi - gamma_t v_tr,   k_t = 8 G* a (mindlin, a = sqrt(R* delta)) or k_t (linear_history)
+    |F_t| > mu |F_n|:  F_t scaled to mu |F_n|, xi = -(F_t + gamma_t v_tr) / k_t     (the contact slides)
+    torque on each body: -(n x F_t) (R - delta / 2) for a pair, -(n x F_t) R against a wall
+
+with G* = 1 / ((2 - nu_1) 2 (1 + nu_1) / E_1 + (2 - nu_2) 2 (1 + nu_2) / E_2), Mindlin's (the same LAMMPS derives
+for one material). The rotation is skipped when xi is already in the plane to 1e-10 of the Coulomb cap, as LAMMPS
+skips it. In the plane, vectors are (x, y) and spins and torques their z components.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: LAMMPS's tolerance for rotating a contact's history into the tangent plane (of the Coulomb force).
+FRAME_EPSILON = 1e-10
+
+
+def effective_shear_modulus(e1_pa, nu1, e2_pa, nu2):
+    """Mindlin's G* of two bodies (Pa): 1 / G* = 2 (2 - nu1) (1 + nu1) / E1 + 2 (2 - nu2) (1 + nu2) / E2."""
+    return 1.0 / (2.0 * (2.0 - nu1) * (1.0 + nu1) / e1_pa + 2.0 * (2.0 - nu2) * (1.0 + nu2) / e2_pa)
+
+
+def mindlin_coefficient(e1_pa, nu1, e2_pa, nu2):
+    """k_t / a of Mindlin's tangential stiffness, 8 G* (N/m^2): times the contact radius a, N/m."""
+    return 8.0 * effective_shear_modulus(e1_pa, nu1, e2_pa, nu2)
+
+
+def cross_z(w, n):
+    """(w z) x n for spins w (z components) and in-plane vectors n (..., 2): (-w n_y, w n_x)."""
+    return np.stack([-w * n[..., 1], w * n[..., 0]], axis=-1)
+
+
+def surface_velocity(v_rel, n, w_rel):
+    """v_tr (..., 2): the relative tangential velocity of the surfaces at the contacts, v_r - (v_r . n) n - w_r x n,
+    for relative centre velocities ``v_rel`` (..., 2), normals ``n`` and w_r = R_i omega_i + R_j omega_j."""
+    vn = np.sum(v_rel * n, axis=-1)
+    return v_rel - vn[..., None] * n - cross_z(w_rel, n)
+
+
+def tangential_force(history, n, v_tr, k_t, f_crit, gamma_t, dt: float, update: bool = True):
+    """(F_t (n_c, 2), the new history (n_c, 2)) of contacts with histories ``history``, normals ``n``, surface
+    velocities ``v_tr``, stiffnesses ``k_t`` (N/m, the contact radius in it for Mindlin), Coulomb caps ``f_crit``
+    (mu |F_n|, N) and tangential damping ``gamma_t`` (N s/m); ``update``: a step of the run (LAMMPS's setup
+    computes the force without moving the history)."""
+    h = np.array(history, dtype=float, copy=True)
+    if update:
+        along = np.sum(h * n, axis=-1)
+        rotate = np.abs(along) * k_t > FRAME_EPSILON * f_crit
+        if rotate.any():
+            length = np.sqrt(np.sum(h * h, axis=-1))
+            projected = h - along[..., None] * n
+            plen = np.sqrt(np.sum(projected * projected, axis=-1))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                scale = np.where(plen > 0.0, length / plen, 0.0)
+            h = np.where(rotate[..., None], projected * scale[..., None], h)
+        h = h + dt * v_tr
+    damping = gamma_t[..., None] * v_tr if np.ndim(gamma_t) else gamma_t * v_tr
+    fs = -k_t[..., None] * h - damping
+    magnitude = np.sqrt(np.sum(fs * fs, axis=-1))
+    slides = magnitude > f_crit
+    if slides.any():
+        moving = np.sqrt(np.sum(h * h, axis=-1)) != 0.0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            capped = fs * (f_crit / magnitude)[..., None]
+            h = np.where((slides & moving)[..., None], -(capped + damping) / k_t[..., None], h)
+        fs = np.where(slides[..., None], np.where(moving[..., None], capped, 0.0), fs)
+    return fs, h
+
+
+def contact_torque(n, f_t, lever):
+    """The z torque -(n x F_t) times the lever arm (R - delta / 2 for a pair's bead, R against a wall)."""
+    return -(n[..., 0] * f_t[..., 1] - n[..., 1] * f_t[..., 0]) * lever
