@@ -40,8 +40,9 @@ def oblique(beads, walls=(), friction=(Friction(("steel", "steel"), MU),)) -> Sc
 @pytest.mark.parametrize("friction", [Friction(("steel", "steel"), MU),
                                       Friction(("steel", "steel"), MU, model="linear_history", k_t_n_m=2e7)],
                          ids=["mindlin", "linear_history"])
-def test_a_sphere_sliding_on_a_wall_turns_and_slows_as_coulomb_says(friction):
-    s = engines.run("lammps", oblique([(0.0, R)], walls=("bottom",), friction=(friction,)), None, SETTINGS)
+@pytest.mark.parametrize("engine", ["lammps", "verlet"])
+def test_a_sphere_sliding_on_a_wall_turns_and_slows_as_coulomb_says(friction, engine):
+    s = engines.run(engine, oblique([(0.0, R)], walls=("bottom",), friction=(friction,)), None, SETTINGS)
     vn, vt = SPEED * math.cos(THETA), SPEED * math.sin(THETA)
     impulse = MU * 2 * vn   # mu (1 + e) v_n per unit mass
     assert s.vy[-1, 0] == pytest.approx(vn, rel=1e-8)                 # it leaves the wall as it came
@@ -55,8 +56,9 @@ def test_a_sphere_sliding_on_a_wall_turns_and_slows_as_coulomb_says(friction):
                                                * spin ** 2, rel=1e-6)
 
 
-def test_two_spheres_in_an_oblique_impact_share_the_tangential_impulse():
-    s = engines.run("lammps", oblique([(0.0, 0.0), (2 * R, 0.0)]), None, SETTINGS)
+@pytest.mark.parametrize("engine", ["lammps", "verlet"])
+def test_two_spheres_in_an_oblique_impact_share_the_tangential_impulse(engine):
+    s = engines.run(engine, oblique([(0.0, 0.0), (2 * R, 0.0)]), None, SETTINGS)
     vn, vt = SPEED * math.cos(THETA), SPEED * math.sin(THETA)
     impulse = MU * 2 * vn / 2   # mu (1 + e) m* v_n / m, m* = m / 2
     # the formulas hold for a fixed line of centres; this one turns while the beads slide past each other, by
@@ -153,6 +155,24 @@ def test_lammps_steps_the_tangential_law_of_the_reference(case):
     assert np.abs(ws - s.spin).max() * R <= 1e-10 * SPEED
 
 
+@pytest.mark.parametrize("scene", ["paper-heterogeneous", "hexagonal", "bead-list"])
+def test_lammps_and_the_reference_verlet_step_friction_the_same(scene):
+    """At the same dt the reference's velocity Verlet with friction is LAMMPS's trajectory, to rounding (the
+    issue's bound for normal and damped contacts: 2e-8 V0 to tau 100), spins included."""
+    import granlmp
+
+    base = {"paper-heterogeneous": lambda: granlmp.preset("paper-heterogeneous"),
+            "hexagonal": lambda: granlmp.hexagonal_strip(rows=5, beads=20, name="strip"),
+            "bead-list": lambda: oblique([(0.0, R), (2 * R, R), (4 * R, R)], walls=("bottom",))}[scene]()
+    frictional = base.with_changes(friction=(Friction(("steel", "steel"), 0.3),))
+    settings = RunSettings(dt_tau=0.05, tau_end=100.0, frame_every_tau=1.0)
+    lmp, verlet = (engines.run(e, frictional, None, settings) for e in ("lammps", "verlet"))
+    v0 = lmp.v0_m_s
+    assert (np.abs(lmp.spin) * lmp.prepared.radius).max() > 0.01 * v0   # they spin
+    assert max(np.abs(lmp.vx - verlet.vx).max(), np.abs(lmp.vy - verlet.vy).max()) <= 2e-8 * v0
+    assert (np.abs(lmp.spin - verlet.spin) * lmp.prepared.radius).max() <= 2e-8 * v0
+
+
 def test_frictionless_decks_keep_their_words():
     import granlmp
 
@@ -168,17 +188,18 @@ def test_frictionless_decks_keep_their_words():
     assert "tangential linear_nohistory" in granlmp.render_deck(zero, SETTINGS).files["in.granlmp"]
 
 
-def test_the_reference_solver_says_it_has_no_friction_and_runs_go_unchecked(tmp_path):
+def test_only_verlet_steps_friction_yet_and_runs_go_unchecked(tmp_path):
     scene = oblique([(0.0, R)], walls=("bottom",))
-    with pytest.raises(SettingsError, match="no friction yet") as info:
-        engines.run("rk4", scene, None, SETTINGS)
-    assert "\n" not in str(info.value)
+    for method in ("rk4", "dop853"):
+        with pytest.raises(SettingsError, match="velocity Verlet only") as info:
+            engines.run(method, scene, None, SETTINGS)
+        assert "\n" not in str(info.value)
     path = tmp_path / "oblique.toml"
     path.write_text(scene.to_toml() + "\n[run]\ntau_end = 40.0\n")
     done = subprocess.run([sys.executable, "-m", "granlmp.cli", "run", str(path), "--out", str(tmp_path / "run")],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "no friction yet" in done.stdout + done.stderr
+    assert "not checked against it" in done.stdout + done.stderr
     summary = subprocess.run([sys.executable, "-m", "granlmp.cli", "summary", str(tmp_path / "run")],
                              capture_output=True, text=True, timeout=120)
     assert "energy balance" in summary.stdout and "not measured" in summary.stdout

@@ -21,6 +21,8 @@ skips it. In the plane, vectors are (x, y) and spins and torques their z compone
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 #: LAMMPS's tolerance for rotating a contact's history into the tangent plane (of the Coulomb force).
@@ -82,3 +84,49 @@ def tangential_force(history, n, v_tr, k_t, f_crit, gamma_t, dt: float, update: 
 def contact_torque(n, f_t, lever):
     """The z torque -(n x F_t) times the lever arm (R - delta / 2 for a pair's bead, R against a wall)."""
     return -(n[..., 0] * f_t[..., 1] - n[..., 1] * f_t[..., 0]) * lever
+
+
+@dataclass(frozen=True)
+class ContactFriction:
+    """The friction of every contact of a prepared scene's network (SI): per pair and per wall contact, Coulomb's
+    ``mu`` (0: frictionless), the stiffness ``k`` (Mindlin's 8 G*, N/m^2, to be times the contact radius; or a
+    linear_history k_t, N/m) and whether it is Mindlin's (``mindlin``)."""
+
+    pair_mu: np.ndarray
+    pair_k: np.ndarray
+    pair_mindlin: np.ndarray
+    wall_mu: np.ndarray
+    wall_k: np.ndarray
+    wall_mindlin: np.ndarray
+
+
+def contact_friction(prepared) -> ContactFriction | None:
+    """The friction of every contact of ``prepared`` (a PreparedScene; granlmp/model/friction.py), or None if no
+    contact has any."""
+    from ..model.friction import friction_between
+
+    scene, net = prepared.scene, prepared.network
+    if not any(f.acts for f in scene.friction):
+        return None
+    material = [b.material for b in prepared.beads]
+
+    def per_contact(pairs):
+        mu, k, mindlin = np.zeros(len(pairs)), np.zeros(len(pairs)), np.zeros(len(pairs), dtype=bool)
+        for n, (a, b) in enumerate(pairs):
+            f = friction_between(scene.friction, a, b)
+            if f is None or not f.acts:
+                continue
+            mu[n], mindlin[n] = f.mu, f.model == "mindlin"
+            if mindlin[n]:
+                ma, mb = scene.material(a), scene.material(b)
+                k[n] = mindlin_coefficient(ma.youngs_modulus_pa, ma.poisson_ratio, mb.youngs_modulus_pa,
+                                           mb.poisson_ratio)
+            else:
+                k[n] = f.k_t_n_m
+        return mu, k, mindlin
+
+    pair = per_contact([(material[a], material[b]) for a, b in zip(net.pair_i.tolist(), net.pair_j.tolist())])
+    walls = prepared.walls
+    wall = per_contact([(material[b], walls[w].material) for b, w in zip(net.wall_bead.tolist(),
+                                                                          net.wall_index.tolist())])
+    return ContactFriction(*pair, *wall)

@@ -22,7 +22,7 @@ def frames_in_si(p, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(u, v): displacements (m) and velocities (m/s), (n_f, n_beads, 2), of dimensionless frames of :func:`solve`."""
     n, r1, zeta = p.n_beads, p.scene.r1_m, p.scene.zeta
     q = frames[:, : 2 * n].reshape(len(frames), n, 2)
-    v = frames[:, 2 * n:].reshape(len(frames), n, 2) * units.velocity_scale(zeta, r1)  # m/s
+    v = frames[:, 2 * n:4 * n].reshape(len(frames), n, 2) * units.velocity_scale(zeta, r1)  # m/s
     return q * r1, v
 
 
@@ -68,7 +68,8 @@ def series_from_frames(scene, settings, taus: np.ndarray, frames: np.ndarray, me
                               frame_stride=settings.frame_stride, time_s=units.seconds_from_tau(taus, zeta),
                               vx=v[..., 0], vy=v[..., 1], ux=u[..., 0], uy=u[..., 1], wall_force=wall_force,
                               attrs=attrs, dissipated_energy=None if dissipated is None else dissipated * joules,
-                              drive_work=None if drive_work is None else drive_work * joules)
+                              drive_work=None if drive_work is None else drive_work * joules,
+                              spin=frames[:, 4 * n:5 * n] / units.seconds_per_tau(zeta) if p.frictional else None)
 
 
 #: The compiled loops count steps in 64-bit integers.

@@ -32,13 +32,17 @@ from ...errors import GranlmpError, SettingsError
 from ...model import units
 from ...physics.damping import damping_force
 from ...physics.drives import SceneDrives, SceneWallDrives
+from ...physics.friction import ContactFriction, contact_friction
 from ...physics.hertz import HertzLaw
 from ...physics.prepared import PreparedScene, as_prepared
 
 
-#: Why the reference solver refuses a scene with friction (yet): its contacts are normal only.
-NO_REFERENCE_FRICTION = ("the reference solver has no friction yet (its contacts are normal only): a run with "
-                         "friction is not checked against it")
+#: Why a run with friction is not checked against the reference solver (yet): only its velocity Verlet steps
+#: friction, which at LAMMPS's dt is LAMMPS's trajectory, not an independent one.
+NO_REFERENCE_FRICTION = ("the reference solver steps friction only with velocity Verlet (LAMMPS's own "
+                         "integrator, no independent check): a run with friction is not checked against it")
+#: What the reference solver's friction does not take yet.
+FRICTION_ONLY = "with friction, the reference solver takes no drives, moved walls, tangential damping or rolling"
 
 
 class ModelBreakdown(GranlmpError):
@@ -72,6 +76,11 @@ class Equations:
     drives: SceneDrives | None = None     # driven beads (granlmp/physics/drives.py); their forces in N ...
     drive_scale: float = 1.0              # ... times this in the equations' units (as load)
     seconds_per_tau: float = 1.0          # the drives' signals are functions of t in s
+    friction: ContactFriction | None = None      # friction per contact (granlmp/physics/friction.py), SI; with it
+    radius: np.ndarray | None = None             # each bead's radius / R1 and the inverse of its moment of
+    inv_inertia: np.ndarray | None = None        # inertia in m1 R1^2, and the scale of the stiffnesses:
+    stiffness_scale: float = 1.0                 # k (N/m) -> the equations' units, 1 / (m1 zeta); and R1 (m)
+    r1_m: float = 1.0
     wall_drives: SceneWallDrives | None = None   # moved walls; their displacements in m ...
     length_scale: float = 1.0                    # ... times this (1 / R1) in the equations' units
 
@@ -84,6 +93,24 @@ class Equations:
     def driven(self) -> bool:
         """Whether beads are driven or walls moved (the state then carries the drives' work)."""
         return self.drives is not None or self.wall_drives is not None
+
+    @property
+    def frictional(self) -> bool:
+        """Whether some contact has friction: the beads then spin (velocity Verlet only, friction_kernels.py)."""
+        return self.friction is not None
+
+    @property
+    def friction_args(self) -> tuple:
+        """The arrays the friction kernel takes after the general ones' damping and load: radii, inverse moments of
+        inertia, and per pair and wall contact mu, the stiffness in the equations' units (Mindlin's 8 G* R1 / (m1
+        zeta), to be times sqrt(R* delta); a linear k_t / (m1 zeta)), whether Mindlin's, and a pair's R* / R1."""
+        as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        f, s, r = self.friction, self.stiffness_scale, self.radius
+        pair_kt = np.where(f.pair_mindlin, f.pair_k * s * self.r1_m, f.pair_k * s)
+        wall_kt = np.where(f.wall_mindlin, f.wall_k * s * self.r1_m, f.wall_k * s)
+        reff = r[self.pair_i] * r[self.pair_j] / (r[self.pair_i] + r[self.pair_j])
+        return (as_f(r), as_f(self.inv_inertia), as_f(f.pair_mu), as_f(pair_kt), np.ascontiguousarray(f.pair_mindlin),
+                as_f(reff), as_f(f.wall_mu), as_f(wall_kt), np.ascontiguousarray(f.wall_mindlin))
 
     @property
     def n_drives(self) -> int:
@@ -149,8 +176,6 @@ class Equations:
     def of(cls, scene) -> "Equations":
         """The equations of ``scene`` (a Scene or a PreparedScene)."""
         p = as_prepared(scene)
-        if p.frictional:
-            raise SettingsError(NO_REFERENCE_FRICTION)
         network, scene = p.network, p.scene
         r1, zeta = scene.r1_m, scene.zeta
         m1 = p.mass[reference_bead(p)]
@@ -174,6 +199,12 @@ class Equations:
             damping.update(wall_drives=p.wall_drives, length_scale=1.0 / r1)
         if p.driven:
             damping["seconds_per_tau"] = units.seconds_per_tau(zeta)
+        if p.frictional:
+            if p.driven or any(f.rolls or f.damping for f in scene.friction):
+                raise SettingsError(FRICTION_ONLY)
+            radius = p.radius / r1
+            damping.update(friction=contact_friction(p), radius=radius, stiffness_scale=1.0 / (m1 * zeta), r1_m=r1,
+                           inv_inertia=1.0 / (0.4 * (p.mass / m1) * radius ** 2))
         return cls(n=p.n_beads, pair_i=network.pair_i, pair_j=network.pair_j,
                    pair_d0=pair_d0, pair_c=network.pair_contact_m / r1,
                    pair_kbar=network.pair_k * scale, wall_bead=network.wall_bead,
@@ -326,7 +357,7 @@ def energy_bound(p: PreparedScene, impact: np.ndarray, mbar: np.ndarray) -> floa
 def kinetic_energy(y: np.ndarray, mbar: np.ndarray) -> float | np.ndarray:
     """Dimensionless kinetic energy sum 1/2 mbar |q'|^2 of a state (or of frames, one value per frame)."""
     n = len(mbar)
-    v = np.asarray(y)[..., 2 * n:].reshape(*np.shape(y)[:-1], n, 2)
+    v = np.asarray(y)[..., 2 * n:4 * n].reshape(*np.shape(y)[:-1], n, 2)   # (a frame with spins has them after)
     return 0.5 * (mbar * (v**2).sum(axis=-1)).sum(axis=-1)
 
 

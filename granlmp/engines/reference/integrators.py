@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ...errors import GranlmpError, InstabilityError
+from ...errors import GranlmpError, InstabilityError, SettingsError
 from ...model.settings import RunSettings
 from ...model import units
 from ...physics.drives import check_resolved
@@ -39,6 +39,7 @@ def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, sto
     """Frames of RK4 at step h, a frame every ``stride`` steps; stops at the first frame above ``ke_limit``.
     Returns (frames, W, Wd): W the dissipated energy of each frame for a damped scene, Wd the drives' work for a
     driven one, else None."""
+    _verlet_only(eq, "rk4")
     n = eq.n
     if compiled:
         return _compiled(eq, "rk4_frames", y0, taus, h, stride, ke_limit, stop)
@@ -60,6 +61,11 @@ def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, 
     """Frames of velocity Verlet at step h, LAMMPS's integrator step for step (the forces after the drift see
     the half-step velocities; the drives' work by the trapezoid rule of their power at full steps); (frames, W,
     Wd) as :func:`_rk4`."""
+    if eq.frictional:
+        if not compiled:
+            raise GranlmpError("the reference's velocity Verlet with friction is compiled only (compiled=True)")
+        frames, dissipated = friction_frames(eq, y0, 0.0, h, len(taus), stride, ke_limit, stop)
+        return frames, (dissipated if eq.damped else None), None
     if compiled:
         return _compiled(eq, "verlet_frames", y0, taus, h, stride, ke_limit, stop)
     n = eq.n
@@ -98,6 +104,33 @@ def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, 
         if not kinetic_energy(frames[-1], mbar) <= ke_limit:
             break
     return np.array(frames), (np.array(ws) if eq.damped else None), (np.array(wds) if eq.driven else None)
+
+
+def _verlet_only(eq: Equations, method: str) -> None:
+    """SettingsError for a scene with friction: only velocity Verlet steps it (friction_kernels.py)."""
+    if eq.frictional:
+        raise SettingsError(f"the reference solver steps friction with velocity Verlet only (method 'verlet'), not "
+                            f"{method}: the contacts' tangential histories are not yet states of an ODE solver")
+
+
+def friction_frames(eq: Equations, y0: np.ndarray, w0: float, h: float, n_frames: int, stride: int,
+                    ke_limit: float, stop: StopFlag):
+    """(frames (n_done, 5 n): q, q' and the spins, W (n_done,)) of the friction kernel's velocity Verlet from ``y0``
+    (spins zero unless it carries them after q'), the contacts' histories starting at zero."""
+    from . import friction_kernels as fk
+
+    n = eq.n
+    q0, p0 = y0[:2 * n].reshape(n, 2), y0[2 * n:4 * n].reshape(n, 2)
+    spin0 = np.array(y0[4 * n:5 * n], dtype=float) if len(y0) >= 5 * n else np.zeros(n)
+    args = eq.kernel_args + eq.general_args[:5] + eq.friction_args
+    hist_pair, hist_wall = np.zeros((len(eq.pair_i), 2)), np.zeros((len(eq.wall_bead), 2))
+    a, alpha = np.empty((n, 2)), np.empty(n)
+    fk.friction_accelerations(q0, p0, spin0, hist_pair, hist_wall, False, h, *args, a, alpha)   # LAMMPS's setup
+    qs, ps, ws, wd, n_done = interruptible(lambda: fk.verlet_frames_friction(
+        q0, p0, spin0, a, alpha, hist_pair, hist_wall, float(w0), h, n_frames, stride, ke_limit, stop.array, *args),
+        stop)
+    frames = np.concatenate([qs.reshape(n_frames, -1), ps.reshape(n_frames, -1), ws], axis=1)[:n_done]
+    return frames, wd[:n_done]
 
 
 def _compiled(eq: Equations, kernel: str, y0, taus, h, stride, ke_limit, stop: StopFlag):
@@ -169,6 +202,7 @@ def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, s
     """Frames of scipy's DOP853 (order 8, adaptive) at the frame times; (frames, W) as :func:`_rk4`."""
     from scipy.integrate import solve_ivp
 
+    _verlet_only(eq, "dop853")
     inner = eq.compiled_rhs() if compiled else eq.rhs
 
     def rhs(tau, y):   # scipy's loop calls it at every stage: where a stop is seen

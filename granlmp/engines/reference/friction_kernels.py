@@ -1,0 +1,166 @@
+"""Compiled velocity Verlet of a scene with friction: beads that spin, contacts that keep a tangential history.
+
+The tangential law is granlmp/physics/friction.py's, written out here per contact in the loops numba compiles (the
+tests hold the two, and LAMMPS, together): the elastic tangential displacement of each contact (its history,
+(n, 2), in units of R1), rotated into the contact's tangent plane, moved by dt times the surfaces' relative
+velocity at every step, capped by Coulomb at mu |F_n| (a contact that opens forgets it, as LAMMPS's does); the
+tangential force turns both beads (a pair's about R - delta / 2 from their centres, a bead against a wall about
+R). The step is LAMMPS's ``fix nve/sphere``: p += h/2 a, q += h p, omega += h/2 alpha, the forces at the new
+positions with the half-step velocities and spins, then the second half kicks. Spins are in rad per tau; the
+moment of inertia is a sphere's, 2/5 m R^2 (``inv_inertia``: its inverse in units of m1 R1^2).
+
+Everything else is the general kernels' (granlmp/engines/reference/kernels.py): Hertz's normal force, its damping
+(the dissipated energy integrated as there), a held load. Drives, moved walls, tangential damping and rolling
+resistance are not stepped here (the equations refuse them with friction).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ...physics.friction import FRAME_EPSILON
+from .kernels import _damping, _force, _kinetic
+
+
+@njit(inline="always")
+def _tangential(hist, c, nx, ny, vtx, vty, k, f_crit, h, update):
+    """The tangential force (ftx, fty) of contact ``c``, its history ``hist[c]`` updated in place (see the module
+    docstring and granlmp/physics/friction.py tangential_force)."""
+    hx, hy = hist[c, 0], hist[c, 1]
+    if update:
+        along = hx * nx + hy * ny
+        if abs(along) * k > FRAME_EPSILON * f_crit:
+            length = np.sqrt(hx * hx + hy * hy)
+            hx, hy = hx - along * nx, hy - along * ny
+            projected = np.sqrt(hx * hx + hy * hy)
+            scale = length / projected if projected > 0.0 else 0.0
+            hx, hy = hx * scale, hy * scale
+        hx, hy = hx + h * vtx, hy + h * vty
+    ftx, fty = -k * hx, -k * hy
+    magnitude = np.sqrt(ftx * ftx + fty * fty)
+    if magnitude > f_crit:
+        if hx != 0.0 or hy != 0.0:
+            ftx, fty = ftx * (f_crit / magnitude), fty * (f_crit / magnitude)
+            hx, hy = -ftx / k, -fty / k
+        else:
+            ftx, fty = 0.0, 0.0
+    hist[c, 0], hist[c, 1] = hx, hy
+    return ftx, fty
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def friction_accelerations(q, v, w, hist_pair, hist_wall, update, h, pair_i, pair_j, pair_d0, pair_c, pair_kbar,
+                           wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar,
+                           wall_p, load, radius, inv_inertia, pair_mu, pair_kt, pair_mindlin, pair_reff, wall_mu,
+                           wall_kt, wall_mindlin, a, alpha):
+    """q'' into ``a`` (n, 2) and omega' into ``alpha`` (n,) at displacements q, velocities v and spins w, the
+    contacts' histories updated in place (``update``: a step of the run, of ``h``); returns the damping's power.
+    ``pair_kt``, ``wall_kt``: Mindlin's 8 G* R1 / (m1 zeta) (times sqrt(R* delta)) or k_t / (m1 zeta); ``mu`` 0 for
+    a frictionless contact."""
+    a[:, :] = load
+    alpha[:] = 0.0
+    power = 0.0
+    for c in range(pair_i.shape[0]):
+        i, j = pair_i[c], pair_j[c]
+        dx = pair_d0[c, 0] + q[j, 0] - q[i, 0]
+        dy = pair_d0[c, 1] + q[j, 1] - q[i, 1]
+        dist = np.sqrt(dx * dx + dy * dy)
+        delta = pair_c[c] - dist
+        if delta <= 0.0:
+            hist_pair[c, 0], hist_pair[c, 1] = 0.0, 0.0   # an open contact forgets its history
+            continue
+        rate = -((v[j, 0] - v[i, 0]) * dx + (v[j, 1] - v[i, 1]) * dy) / dist
+        fd = _damping(pair_gbar[c], pair_p[c], delta, rate)
+        power += fd * rate
+        fn = _force(pair_kbar[c], delta) + fd
+        nx, ny = -dx / dist, -dy / dist   # from j to i
+        ftx, fty = 0.0, 0.0
+        if pair_mu[c] > 0.0:
+            vrx, vry = v[i, 0] - v[j, 0], v[i, 1] - v[j, 1]
+            vn = vrx * nx + vry * ny
+            wr = radius[i] * w[i] + radius[j] * w[j]
+            vtx, vty = vrx - vn * nx + wr * ny, vry - vn * ny - wr * nx
+            k = pair_kt[c] * np.sqrt(pair_reff[c] * delta) if pair_mindlin[c] else pair_kt[c]
+            ftx, fty = _tangential(hist_pair, c, nx, ny, vtx, vty, k, pair_mu[c] * abs(fn), h, update)
+            torque = -(nx * fty - ny * ftx)
+            alpha[i] += torque * (radius[i] - 0.5 * delta)
+            alpha[j] += torque * (radius[j] - 0.5 * delta)
+        fx, fy = fn * nx + ftx, fn * ny + fty   # on i
+        a[i, 0] += fx
+        a[i, 1] += fy
+        a[j, 0] -= fx
+        a[j, 1] -= fy
+    for c in range(wall_bead.shape[0]):
+        b = wall_bead[c]
+        nx, ny = wall_normal[c, 0], wall_normal[c, 1]
+        delta = -wall_gap[c] - (q[b, 0] * nx + q[b, 1] * ny)
+        if delta <= 0.0:
+            hist_wall[c, 0], hist_wall[c, 1] = 0.0, 0.0
+            continue
+        rate = -(v[b, 0] * nx + v[b, 1] * ny)
+        fd = _damping(wall_gbar[c], wall_p[c], delta, rate)
+        power += fd * rate
+        fn = _force(wall_kbar[c], delta) + fd
+        ftx, fty = 0.0, 0.0
+        if wall_mu[c] > 0.0:
+            vn = v[b, 0] * nx + v[b, 1] * ny
+            wr = radius[b] * w[b]
+            vtx, vty = v[b, 0] - vn * nx + wr * ny, v[b, 1] - vn * ny - wr * nx
+            k = wall_kt[c] * np.sqrt(radius[b] * delta) if wall_mindlin[c] else wall_kt[c]
+            ftx, fty = _tangential(hist_wall, c, nx, ny, vtx, vty, k, wall_mu[c] * abs(fn), h, update)
+            alpha[b] += -(nx * fty - ny * ftx) * radius[b]
+        a[b, 0] += fn * nx + ftx
+        a[b, 1] += fn * ny + fty
+    for b in range(a.shape[0]):
+        a[b, 0] *= inv_mbar[b]
+        a[b, 1] *= inv_mbar[b]
+        alpha[b] *= inv_inertia[b]
+    return power
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def verlet_frames_friction(q0, p0, w0, a, alpha, hist_pair, hist_wall, w_dissipated0, h, n_frames, stride, ke_limit,
+                           stop, pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap,
+                           wall_kbar, inv_mbar, pair_gbar, pair_p, wall_gbar, wall_p, load, radius, inv_inertia,
+                           pair_mu, pair_kt, pair_mindlin, pair_reff, wall_mu, wall_kt, wall_mindlin):
+    """Velocity Verlet with spins (module docstring) from (q0, p0, w0): ``a``, ``alpha`` and the histories are the
+    last step's (for a start: :func:`friction_accelerations` without update at the start) and are updated in place,
+    so that a run continued from the last frame steps as one run. The energy guard and ``stop`` as the other loops.
+
+    Returns q, p and spins of each frame, the dissipated energy of each frame, and the number of frames computed.
+    """
+    n = q0.shape[0]
+    qs = np.empty((n_frames, n, 2))
+    ps = np.empty((n_frames, n, 2))
+    ws = np.empty((n_frames, n))
+    wd = np.zeros(n_frames)
+    q, p, w = q0.copy(), p0.copy(), w0.copy()
+    qs[0], ps[0], ws[0] = q, p, w
+    wd[0] = w_dissipated0
+    dissipated = w_dissipated0
+    args = (pair_i, pair_j, pair_d0, pair_c, pair_kbar, wall_bead, wall_normal, wall_gap, wall_kbar, inv_mbar,
+            pair_gbar, pair_p, wall_gbar, wall_p, load, radius, inv_inertia, pair_mu, pair_kt, pair_mindlin,
+            pair_reff, wall_mu, wall_kt, wall_mindlin)
+    half = 0.5 * h
+    for frame in range(1, n_frames):
+        for _ in range(stride):
+            if stop[0] != 0:
+                return qs, ps, ws, wd, frame
+            for b in range(n):
+                p[b, 0] += half * a[b, 0]
+                p[b, 1] += half * a[b, 1]
+                q[b, 0] += h * p[b, 0]
+                q[b, 1] += h * p[b, 1]
+                w[b] += half * alpha[b]
+            power = friction_accelerations(q, p, w, hist_pair, hist_wall, True, h, *args, a, alpha)
+            dissipated += h * power
+            for b in range(n):
+                p[b, 0] += half * a[b, 0]
+                p[b, 1] += half * a[b, 1]
+                w[b] += half * alpha[b]
+        qs[frame], ps[frame], ws[frame] = q, p, w
+        wd[frame] = dissipated
+        if not _kinetic(p, inv_mbar) <= ke_limit:
+            return qs, ps, ws, wd, frame + 1
+    return qs, ps, ws, wd, n_frames
