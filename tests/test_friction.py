@@ -40,7 +40,7 @@ def oblique(beads, walls=(), friction=(Friction(("steel", "steel"), MU),)) -> Sc
 @pytest.mark.parametrize("friction", [Friction(("steel", "steel"), MU),
                                       Friction(("steel", "steel"), MU, model="linear_history", k_t_n_m=2e7)],
                          ids=["mindlin", "linear_history"])
-@pytest.mark.parametrize("engine", ["lammps", "verlet"])
+@pytest.mark.parametrize("engine", ["lammps", "verlet", "rk4", "dop853"])
 def test_a_sphere_sliding_on_a_wall_turns_and_slows_as_coulomb_says(friction, engine):
     s = engines.run(engine, oblique([(0.0, R)], walls=("bottom",), friction=(friction,)), None, SETTINGS)
     vn, vt = SPEED * math.cos(THETA), SPEED * math.sin(THETA)
@@ -56,7 +56,7 @@ def test_a_sphere_sliding_on_a_wall_turns_and_slows_as_coulomb_says(friction, en
                                                * spin ** 2, rel=1e-6)
 
 
-@pytest.mark.parametrize("engine", ["lammps", "verlet"])
+@pytest.mark.parametrize("engine", ["lammps", "verlet", "dop853"])
 def test_two_spheres_in_an_oblique_impact_share_the_tangential_impulse(engine):
     s = engines.run(engine, oblique([(0.0, 0.0), (2 * R, 0.0)]), None, SETTINGS)
     vn, vt = SPEED * math.cos(THETA), SPEED * math.sin(THETA)
@@ -188,12 +188,34 @@ def test_frictionless_decks_keep_their_words():
     assert "tangential linear_nohistory" in granlmp.render_deck(zero, SETTINGS).files["in.granlmp"]
 
 
-def test_only_verlet_steps_friction_yet_and_runs_go_unchecked(tmp_path):
+@pytest.mark.parametrize("case", ["wall", "pair"])
+def test_lammps_converges_to_the_continuous_law_in_stick_and_slip(case):
+    """LAMMPS's steps of the tangential law (a history moved and capped step by step) against DOP853 on the
+    law in continuous time (granlmp/engines/reference/friction_ode.py): second order in dt, as for normal contacts."""
+    theta = math.radians(20)   # stick, slip and stick again: (7/2) mu (1 + e) = 2.1 > tan 20
+    friction = (Friction(("steel", "steel"), 0.3),)
+    if case == "wall":
+        scene = oblique([(0.0, R)], walls=("bottom",), friction=friction).with_changes(
+            excitation=Excitation(v0_m_s=SPEED, direction=(math.sin(theta), -math.cos(theta))))
+    else:   # a heavy bead onto a light one
+        scene = oblique([(0.0, 0.0), (1.5 * R, 0.0)], friction=friction).with_changes(
+            kinds=(BeadKind("heavy", R, "steel"), BeadKind("light", R / 2, "steel")),
+            layout=ListedLayout(listed=({"x_m": 0.0, "y_m": 0.0, "kind": "heavy"},
+                                        {"x_m": 1.5 * R, "y_m": 0.0, "kind": "light"})),
+            excitation=Excitation(v0_m_s=SPEED, direction=(math.cos(theta), math.sin(theta))))
+    grid = dict(tau_end=40.0, frame_every_tau=0.4)
+    exact = engines.run("dop853", scene, None, RunSettings(dt_tau=0.01, **grid), rtol=1e-11)
+    errors = []
+    for dt in (0.04, 0.02):
+        s = engines.run("lammps", scene, None, RunSettings(dt_tau=dt, **grid))
+        errors.append(max(np.abs(s.vx - exact.vx).max(), np.abs(s.vy - exact.vy).max(),
+                          (np.abs(s.spin - exact.spin) * R).max()) / SPEED)
+    assert np.abs(exact.spin).max() * R > 0.1 * SPEED
+    assert errors[0] < 1e-4 and 3.0 < errors[0] / errors[1] < 5.0   # measured (wall): 7.2e-6, 1.9e-6
+
+
+def test_friction_runs_go_unchecked(tmp_path):
     scene = oblique([(0.0, R)], walls=("bottom",))
-    for method in ("rk4", "dop853"):
-        with pytest.raises(SettingsError, match="velocity Verlet only") as info:
-            engines.run(method, scene, None, SETTINGS)
-        assert "\n" not in str(info.value)
     path = tmp_path / "oblique.toml"
     path.write_text(scene.to_toml() + "\n[run]\ntau_end = 40.0\n")
     done = subprocess.run([sys.executable, "-m", "granlmp.cli", "run", str(path), "--out", str(tmp_path / "run")],

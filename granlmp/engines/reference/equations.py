@@ -37,10 +37,11 @@ from ...physics.hertz import HertzLaw
 from ...physics.prepared import PreparedScene, as_prepared
 
 
-#: Why a run with friction is not checked against the reference solver (yet): only its velocity Verlet steps
-#: friction, which at LAMMPS's dt is LAMMPS's trajectory, not an independent one.
-NO_REFERENCE_FRICTION = ("the reference solver steps friction only with velocity Verlet (LAMMPS's own "
-                         "integrator, no independent check): a run with friction is not checked against it")
+#: Why a run with friction is not checked against the reference solver (yet): the check's fixed-step solutions
+#: are RK4's, first order at friction's stick-slip switches (DOP853 solves it: granlmp reference --method dop853).
+NO_REFERENCE_FRICTION = ("the check's RK4 solutions are first order where friction switches between stick and "
+                         "slip: a run with friction is not checked against it (compare it with granlmp reference "
+                         "--method dop853)")
 #: What the reference solver's friction does not take yet.
 FRICTION_ONLY = "with friction, the reference solver takes no drives, moved walls, tangential damping or rolling"
 

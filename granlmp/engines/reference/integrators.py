@@ -39,7 +39,9 @@ def _rk4(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, sto
     """Frames of RK4 at step h, a frame every ``stride`` steps; stops at the first frame above ``ke_limit``.
     Returns (frames, W, Wd): W the dissipated energy of each frame for a damped scene, Wd the drives' work for a
     driven one, else None."""
-    _verlet_only(eq, "rk4")
+    if eq.frictional:   # spins and tangential springs as states (friction_ode.py)
+        from .friction_ode import rk4_friction
+        return (*rk4_friction(eq, y0, taus, h, stride, ke_limit, mbar, stop), None)
     n = eq.n
     if compiled:
         return _compiled(eq, "rk4_frames", y0, taus, h, stride, ke_limit, stop)
@@ -104,13 +106,6 @@ def _verlet(eq: Equations, y0, taus, h, stride, ke_limit, mbar, compiled: bool, 
         if not kinetic_energy(frames[-1], mbar) <= ke_limit:
             break
     return np.array(frames), (np.array(ws) if eq.damped else None), (np.array(wds) if eq.driven else None)
-
-
-def _verlet_only(eq: Equations, method: str) -> None:
-    """SettingsError for a scene with friction: only velocity Verlet steps it (friction_kernels.py)."""
-    if eq.frictional:
-        raise SettingsError(f"the reference solver steps friction with velocity Verlet only (method 'verlet'), not "
-                            f"{method}: the contacts' tangential histories are not yet states of an ODE solver")
 
 
 def friction_frames(eq: Equations, y0: np.ndarray, w0: float, h: float, n_frames: int, stride: int,
@@ -202,7 +197,9 @@ def _dop853(eq: Equations, y0, taus, compiled: bool, rtol: float, atol: float, s
     """Frames of scipy's DOP853 (order 8, adaptive) at the frame times; (frames, W) as :func:`_rk4`."""
     from scipy.integrate import solve_ivp
 
-    _verlet_only(eq, "dop853")
+    if eq.frictional:
+        from .friction_ode import dop853_friction
+        return (*dop853_friction(eq, y0, taus, rtol, atol, stop), None)
     inner = eq.compiled_rhs() if compiled else eq.rhs
 
     def rhs(tau, y):   # scipy's loop calls it at every stage: where a stop is seen

@@ -1,0 +1,154 @@
+"""The equations of a scene with friction in continuous time, for RK4 and DOP853: spins and tangential springs as
+states of the ODE.
+
+velocity Verlet steps the tangential law as LAMMPS does (friction_kernels.py: a history moved by dt times the
+slip, capped after each step). An ODE solver needs the law as a right-hand side. In the plane, a contact's
+elastic tangential displacement is a scalar s along its tangent t = (-n_y, n_x) (LAMMPS's history vector rotated
+with the contact, its length kept, is s t), and Coulomb's cap on it is s_max = mu |F_n| / k. Then
+
+    s' = v_t                                        while |s| < s_max     (the contact sticks)
+    s' = sign(s) min(sign(s) v_t, s_max')           at the cap            (it slides, or unloads)
+
+with v_t = (v_i - v_j) . t - (R_i omega_i + R_j omega_j) the slip of the surfaces, and s_max' from the normal
+force's elastic part and the stiffness (d(mu F_n / k)/dt; a damped contact's damping force is left out of it).
+The tangential force is -k clip(s, -s_max, s_max) t, the torque k clip(s) times the lever (R - delta / 2 of a
+pair's beads, R against a wall), the moment of inertia 2/5 m R^2. At the cap s follows s_max down as a contact
+opens, so that it leaves with no tangential displacement, as LAMMPS forgets a history. State: y = [q (2n), q'
+(2n), omega (n), s of the pairs, s of the wall contacts, W (a damped scene)].
+
+This is the numpy definition (readable and vectorized); the loops below are Python's over its evaluations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import GranlmpError
+from ...physics.damping import damping_force
+from .interrupt import StopFlag, interruptible
+
+
+def _tangents(n):
+    return np.stack([-n[:, 1], n[:, 0]], axis=1)
+
+
+def friction_rhs(eq):
+    """dy/dtau of the frictional state (module docstring) for the equations ``eq``."""
+    n, n_p, n_w = eq.n, len(eq.pair_i), len(eq.wall_bead)
+    f = eq.friction
+    s_scale = eq.stiffness_scale
+    pair_kt = np.where(f.pair_mindlin, f.pair_k * s_scale * eq.r1_m, f.pair_k * s_scale)
+    wall_kt = np.where(f.wall_mindlin, f.wall_k * s_scale * eq.r1_m, f.wall_k * s_scale)
+    r = eq.radius
+    reff = r[eq.pair_i] * r[eq.pair_j] / (r[eq.pair_i] + r[eq.pair_j])
+    force = eq.law.force
+
+    def add(index, weights):   # per-bead sums (floats even over no contacts)
+        return np.bincount(index, weights, n).astype(float, copy=False)
+
+    def tangential(s, delta, rate, v_t, fn, fn_elastic, mu, kt, mindlin, r_eff):
+        touching = delta > 0.0
+        d = np.maximum(delta, 0.0)
+        k = np.where(mindlin, kt * np.sqrt(d * r_eff), kt)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cap = np.where(touching & (k > 0.0), mu * np.abs(fn) / k, 0.0)
+            # d(mu F / k)/dt from the elastic force, 3/2 F / delta, and Mindlin's k, k / (2 delta)
+            dk = np.where(mindlin, 0.5 / d, 0.0)
+            cap_rate = np.where(touching & (k > 0.0), mu * fn_elastic / k * (1.5 / d - dk) * rate, 0.0)
+        held = np.clip(s, -cap, cap)
+        sign = np.sign(s)
+        at_cap = (np.abs(s) >= cap) & (mu > 0.0)
+        ds = np.where(at_cap, sign * np.minimum(sign * v_t, cap_rate), v_t)
+        ds = np.where(touching & (mu > 0.0), ds, 0.0)
+        return k * held, ds
+
+    def rhs(tau, y):
+        q = y[:2 * n].reshape(n, 2)
+        v = y[2 * n:4 * n].reshape(n, 2)
+        w = y[4 * n:5 * n]
+        s_pair, s_wall = y[5 * n:5 * n + n_p], y[5 * n + n_p:5 * n + n_p + n_w]
+        i, j = eq.pair_i, eq.pair_j
+        d = eq.pair_d0 + (q[j] - q[i])
+        dist = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
+        delta = eq.pair_c - dist
+        nrm = -d / dist[:, None]                  # from j to i
+        v_rel = v[i] - v[j]
+        rate = -np.sum(v_rel * nrm, axis=1)       # d delta / d tau
+        elastic = force(eq.pair_kbar, delta)
+        fd = damping_force(eq.pair_gbar, eq.pair_p, delta, rate) if eq.damped else 0.0 * delta
+        fn = elastic + fd
+        v_t = np.sum(v_rel * _tangents(nrm), axis=1) - (r[i] * w[i] + r[j] * w[j])
+        ks, ds_pair = tangential(s_pair, delta, rate, v_t, fn, elastic, f.pair_mu, pair_kt, f.pair_mindlin, reff)
+        t = _tangents(nrm)
+        on_i = fn[:, None] * nrm - ks[:, None] * t
+        ax = add(i, on_i[:, 0]) - add(j, on_i[:, 0])
+        ay = add(i, on_i[:, 1]) - add(j, on_i[:, 1])
+        torque = add(i, ks * (r[i] - 0.5 * delta)) + add(j, ks * (r[j] - 0.5 * delta))
+        power = float((fd * rate).sum()) if eq.damped else 0.0
+        b, wn = eq.wall_bead, eq.wall_normal
+        delta_w = -eq.wall_gap - np.sum(q[b] * wn, axis=1)
+        rate_w = -np.sum(v[b] * wn, axis=1)
+        elastic_w = force(eq.wall_kbar, delta_w)
+        fd_w = damping_force(eq.wall_gbar, eq.wall_p, delta_w, rate_w) if eq.damped else 0.0 * delta_w
+        fn_w = elastic_w + fd_w
+        t_w = _tangents(wn)
+        v_tw = np.sum(v[b] * t_w, axis=1) - r[b] * w[b]
+        ks_w, ds_wall = tangential(s_wall, delta_w, rate_w, v_tw, fn_w, elastic_w, f.wall_mu, wall_kt,
+                                   f.wall_mindlin, r[b])
+        on_b = fn_w[:, None] * wn - ks_w[:, None] * t_w
+        ax += add(b, on_b[:, 0])
+        ay += add(b, on_b[:, 1])
+        torque += add(b, ks_w * r[b])
+        if eq.load is not None:
+            ax, ay = ax + eq.load[:, 0], ay + eq.load[:, 1]
+        if eq.damped:
+            power += float((fd_w * rate_w).sum())
+        a = np.stack([ax * eq.inv_mbar, ay * eq.inv_mbar], axis=1)
+        return np.concatenate([y[2 * n:4 * n], a.ravel(), torque * eq.inv_inertia, ds_pair, ds_wall,
+                               [power] if eq.damped else []])
+    return rhs
+
+
+def friction_state(eq, y0: np.ndarray) -> np.ndarray:
+    """The frictional state of a start ``y0`` = [q, q'] (spins and tangential springs at zero, W = 0)."""
+    return np.concatenate([y0[:4 * eq.n], np.zeros(eq.n + len(eq.pair_i) + len(eq.wall_bead)),
+                           [0.0] if eq.damped else []])
+
+
+def _frames(eq, ys: np.ndarray):
+    """(frames [q, q', omega] (n_f, 5 n), W (n_f,) or None) of frictional states."""
+    n = eq.n
+    return np.ascontiguousarray(ys[:, :5 * n]), (ys[:, -1].copy() if eq.damped else None)
+
+
+def rk4_friction(eq, y0, taus, h: float, stride: int, ke_limit: float, mbar, stop: StopFlag):
+    """RK4 at step h over :func:`friction_rhs`, a frame every ``stride`` steps (stopping above ``ke_limit``)."""
+    from .equations import kinetic_energy
+    from .integrators import rk4_step
+
+    rhs, y = friction_rhs(eq), friction_state(eq, y0)
+    frames = [y]
+    for k in range(1, len(taus)):
+        stop.raise_if_set()
+        for s in range(stride):
+            y = rk4_step(rhs, ((k - 1) * stride + s) * h, y, h)
+        frames.append(y)
+        if not kinetic_energy(y[:4 * eq.n], mbar) <= ke_limit:
+            break
+    return _frames(eq, np.array(frames))
+
+
+def dop853_friction(eq, y0, taus, rtol: float, atol: float, stop: StopFlag):
+    """scipy's DOP853 over :func:`friction_rhs` at the frame times."""
+    from scipy.integrate import solve_ivp
+
+    inner = friction_rhs(eq)
+
+    def rhs(tau, y):
+        stop.raise_if_set()
+        return inner(tau, y)
+    sol = interruptible(lambda: solve_ivp(rhs, (0.0, taus[-1]), friction_state(eq, y0), method="DOP853",
+                                          t_eval=taus, rtol=rtol, atol=atol), stop)
+    if not sol.success:
+        raise GranlmpError(f"DOP853 failed: {sol.message}")
+    return _frames(eq, sol.y.T)
