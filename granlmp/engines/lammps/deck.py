@@ -330,6 +330,14 @@ def check_step_count(settings) -> None:
                             f"at once ({contract.MAX_STEPS}); use a larger dt_tau or a smaller tau_end")
 
 
+#: The names the template shares with the code that reads a run's output (contract.py).
+CONTRACT_NAMES = {"data_variable": contract.DATA_VARIABLE, "dump_variable": contract.DUMP_VARIABLE,
+                  "steps_variable": contract.STEPS_VARIABLE, "ke_ratio": contract.KE_RATIO_VARIABLE,
+                  "guard_fix": contract.GUARD_FIX, "displacement": contract.DISPLACEMENT_COMPUTE,
+                  "thermo": " ".join(contract.THERMO_COLUMNS), "drive_variable": contract.DRIVE_VARIABLE,
+                  "drive_power": contract.DRIVE_POWER_FIX, "wall_work": contract.WALL_WORK_FIX}
+
+
 def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = True,
                 binary_dump: bool = False, n_ranks: int = 1) -> Deck:
     """Render the deck of ``scene`` (a Scene or a PreparedScene) under ``settings`` (default :class:`RunSettings`).
@@ -369,11 +377,7 @@ def render_deck(scene, settings: RunSettings | None = None, *, prune: bool = Tru
     exc = scene.excitation
     dump_file = BINARY_DUMP_FILE if binary_dump else DUMP_FILE
     context = {
-        "c": {"data_variable": contract.DATA_VARIABLE, "dump_variable": contract.DUMP_VARIABLE,
-              "steps_variable": contract.STEPS_VARIABLE, "ke_ratio": contract.KE_RATIO_VARIABLE,
-              "guard_fix": contract.GUARD_FIX, "displacement": contract.DISPLACEMENT_COMPUTE,
-              "thermo": " ".join(contract.THERMO_COLUMNS), "drive_variable": contract.DRIVE_VARIABLE,
-              "drive_power": contract.DRIVE_POWER_FIX, "wall_work": contract.WALL_WORK_FIX},
+        "c": CONTRACT_NAMES,
         "law": p.law,
         "scene_name": scene.name,
         "atoms": atoms,
