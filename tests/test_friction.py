@@ -243,3 +243,15 @@ def test_bad_friction_gets_one_line(entry, message):
     with pytest.raises(SceneError, match=message) as info:
         Scene.from_dict(data)
     assert "\n" not in str(info.value)
+
+
+def test_rk4_and_dop853_refuse_friction_with_normal_damping():
+    from granlmp.model import Damping
+
+    damped = oblique([(0.0, R)], walls=("bottom",)).with_changes(
+        damping=(Damping(("steel", "steel"), "coeff_restitution", 0.8),))
+    for method in ("rk4", "dop853"):
+        with pytest.raises(SettingsError, match="normal damping") as info:
+            engines.run(method, damped, None, SETTINGS)
+        assert "\n" not in str(info.value)
+    assert engines.run("verlet", damped, None, SETTINGS).spin is not None   # Verlet steps it, as LAMMPS

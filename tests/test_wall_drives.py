@@ -220,3 +220,13 @@ def test_bad_wall_drives_get_one_line(entry, message):
     with pytest.raises(SceneError, match=message) as info:
         chain(3).with_changes(drives=drives_from_list([entry]))
     assert "\n" not in str(info.value)
+
+
+def test_an_undriven_scene_s_energy_bound_is_its_impact_energy_to_the_bit():
+    # the decks write it into their energy guard: an undriven deck must stay what it was
+    import granlmp
+
+    for v0_bar in (7e-5, 3e-4, 2e-3):
+        p = as_prepared(granlmp.preset("paper-homogeneous").with_changes(
+            excitation=Excitation(v0_bar=v0_bar)))
+        assert p.energy_bound_j == p.impact_energy_j

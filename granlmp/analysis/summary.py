@@ -48,6 +48,8 @@ class Summary:
     pulse_speed_m_s: float = math.nan
     pulse_width_diameters: float = math.nan
     pulse_beads: str = ""
+    # whether the beads spin (friction): the series then holds no energy balance
+    spins: bool = False
     # a driven scene (granlmp/model/drives.py): the drives' work by the end and the most energy the scene held, J
     # (nan: no drive)
     drive_work_j: float = math.nan
@@ -124,7 +126,7 @@ class Summary:
                                                                "beads the pulse passed, 5 beads from its ends"))
         for name, chain, index, force, when in self.sensors:
             rows.append((f"sensor {name} (chain {chain} bead {index})", f"peak {force:.4g} N at tau = {when:.4g}"))
-        if not math.isfinite(self.energy_drift):
+        if self.spins:
             rows.append(("energy balance", "not measured: the series of a scene with friction holds neither what "
                                            "sliding took nor the tangential energy"))
         elif math.isfinite(self.drive_work_j):
@@ -178,7 +180,7 @@ def summarize(series, rtol: float = EQUIPARTITION_RTOL) -> Summary:
         n_chains=len(series.scene.layout.chain_numbers()), has_right_wall="right" in series.scene.walls,
         pulse_arrived=arrived, has_coupling=bool(series.prepared.is_coupling.any()),
         tau_end=float(series.tau[-1]), horizon_tau=float(series.attrs.get("horizon_tau", math.nan)),
-        horizon_tol=float(series.attrs.get("horizon_tol", math.nan)), sensors=sensors,
+        horizon_tol=float(series.attrs.get("horizon_tol", math.nan)), sensors=sensors, spins=series.spin is not None,
         pulse_speed_m_s=pulse.speed_m_s if pulse else math.nan,
         pulse_width_diameters=pulse.width_diameters if pulse else math.nan,
         pulse_beads=f"{pulse.speed_fit.beads[0]}-{pulse.speed_fit.beads[-1]}" if pulse else "",

@@ -282,6 +282,8 @@ def energy_bound_j(impact_energy_j: float, drives: SceneDrives | None, mass: np.
     """The most energy the scene can hold at any time (J): the impact's, plus what the drives and the moved walls
     can put in (the module's bound; ``wall_k`` the Hertz coefficients of the network's wall contacts and
     ``wall_delta0_m`` their overlaps at t = 0, a precompressed scene's static ones)."""
+    if drives is None and walls is None:
+        return impact_energy_j   # as it is (the decks write it: a square of its root may differ in the last bit)
     if walls is None:
         root = math.sqrt(impact_energy_j)
         if drives is not None:

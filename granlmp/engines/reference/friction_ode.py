@@ -9,8 +9,9 @@ with the contact, its length kept, is s t), and Coulomb's cap on it is s_max = m
     s' = v_t                                        while |s| < s_max     (the contact sticks)
     s' = sign(s) min(sign(s) v_t, s_max')           at the cap            (it slides, or unloads)
 
-with v_t = (v_i - v_j) . t - (R_i omega_i + R_j omega_j) the slip of the surfaces, and s_max' from the normal
-force's elastic part and the stiffness (d(mu F_n / k)/dt; a damped contact's damping force is left out of it).
+with v_t = (v_i - v_j) . t - (R_i omega_i + R_j omega_j) the slip of the surfaces, and s_max' = d(mu F_n / k)/dt
+from the elastic normal force and the stiffness (so, for now, for undamped contacts only: with damping, its rate
+would enter the cap's, and these solvers refuse it; velocity Verlet steps it).
 The tangential force is -k clip(s, -s_max, s_max) t, the torque k clip(s) times the lever (R - delta / 2 of a
 pair's beads, R against a wall), the moment of inertia 2/5 m R^2. At the cap s follows s_max down as a contact
 opens, so that it leaves with no tangential displacement, as LAMMPS forgets a history. State: y = [q (2n), q'
@@ -23,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import GranlmpError
+from ...errors import GranlmpError, SettingsError
 from ...physics.damping import damping_force
 from .interrupt import StopFlag, interruptible
 
@@ -33,7 +34,11 @@ def _tangents(n):
 
 
 def friction_rhs(eq):
-    """dy/dtau of the frictional state (module docstring) for the equations ``eq``."""
+    """dy/dtau of the frictional state (module docstring) for the equations ``eq``; SettingsError with damped
+    contacts (the cap's rate would need the damping force's, which the law here leaves out)."""
+    if eq.damped:
+        raise SettingsError("RK4 and DOP853 do not yet solve friction with normal damping (the Coulomb cap's rate "
+                            "would need the damping force's); velocity Verlet steps it (method 'verlet')")
     n, n_p, n_w = eq.n, len(eq.pair_i), len(eq.wall_bead)
     f = eq.friction
     s_scale = eq.stiffness_scale

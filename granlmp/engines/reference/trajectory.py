@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import InstabilityError
+from ...errors import InstabilityError, SettingsError
 from ...physics.guards import KE_GUARD_RTOL, dt_advice, instability_message
 from ...physics.prepared import as_prepared
 from .equations import Equations, check_model, energy_bound, initial_state, kinetic_energy
@@ -40,6 +40,8 @@ class Trajectory:
                  stop: StopFlag | None = None):
         self.p = as_prepared(scene)
         self.eq = Equations.of(self.p)
+        if self.eq.frictional:   # its fixed-step loops have no spins
+            raise SettingsError("a Trajectory does not step friction yet: solve() with method 'verlet' or 'dop853'")
         self.method, self.kernel = method, KERNELS[method]
         self.dt_tau, self.frame_stride = float(dt_tau), int(frame_stride)
         impact = initial_state(self.p)
