@@ -245,13 +245,20 @@ def test_bad_friction_gets_one_line(entry, message):
     assert "\n" not in str(info.value)
 
 
-def test_rk4_and_dop853_refuse_friction_with_normal_damping():
+def test_with_normal_damping_verlet_converges_to_the_continuous_law_at_first_order():
+    """A damped contact's cap moves with the damping force too (granlmp/engines/reference/friction_ode.py): Verlet,
+    whose damping sees half-step velocities as LAMMPS's does, converges to DOP853 at first order in dt."""
     from granlmp.model import Damping
 
-    damped = oblique([(0.0, R)], walls=("bottom",)).with_changes(
-        damping=(Damping(("steel", "steel"), "coeff_restitution", 0.8),))
-    for method in ("rk4", "dop853"):
-        with pytest.raises(SettingsError, match="normal damping") as info:
-            engines.run(method, damped, None, SETTINGS)
-        assert "\n" not in str(info.value)
-    assert engines.run("verlet", damped, None, SETTINGS).spin is not None   # Verlet steps it, as LAMMPS
+    theta = math.radians(20)
+    scene = oblique([(0.0, R)], walls=("bottom",), friction=(Friction(("steel", "steel"), 0.3),)).with_changes(
+        excitation=Excitation(v0_m_s=SPEED, direction=(math.sin(theta), -math.cos(theta))),
+        damping=(Damping(("steel", "steel"), "coeff_restitution", 0.5),))
+    grid = dict(tau_end=40.0, frame_every_tau=0.4)
+    exact = engines.run("dop853", scene, None, RunSettings(dt_tau=0.01, **grid), rtol=1e-11)
+    errors = []
+    for dt in (0.02, 0.01):
+        s = engines.run("verlet", scene, None, RunSettings(dt_tau=dt, **grid))
+        errors.append(max(np.abs(s.vx - exact.vx).max(), np.abs(s.vy - exact.vy).max(),
+                          (np.abs(s.spin - exact.spin) * R).max()) / SPEED)
+    assert errors[1] < 5e-4 and 1.7 < errors[0] / errors[1] < 2.3   # measured: 3.9e-4, 1.9e-4

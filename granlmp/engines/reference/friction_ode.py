@@ -10,8 +10,7 @@ with the contact, its length kept, is s t), and Coulomb's cap on it is s_max = m
     s' = sign(s) min(sign(s) v_t, s_max')           at the cap            (it slides, or unloads)
 
 with v_t = (v_i - v_j) . t - (R_i omega_i + R_j omega_j) the slip of the surfaces, and s_max' = d(mu F_n / k)/dt
-from the elastic normal force and the stiffness (so, for now, for undamped contacts only: with damping, its rate
-would enter the cap's, and these solvers refuse it; velocity Verlet steps it).
+from the normal force's rate (its damping part's too, which takes the overlap's acceleration) and the stiffness's.
 The tangential force is -k clip(s, -s_max, s_max) t, the torque k clip(s) times the lever (R - delta / 2 of a
 pair's beads, R against a wall), the moment of inertia 2/5 m R^2. At the cap s follows s_max down as a contact
 opens, so that it leaves with no tangential displacement, as LAMMPS forgets a history. State: y = [q (2n), q'
@@ -24,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import GranlmpError, SettingsError
+from ...errors import GranlmpError
 from ...physics.damping import damping_force
 from .interrupt import StopFlag, interruptible
 
@@ -33,84 +32,91 @@ def _tangents(n):
     return np.stack([-n[:, 1], n[:, 0]], axis=1)
 
 
+def _spring(s, delta, fn, mu, kt, mindlin, r_eff):
+    """(k, s_max, clip(s, -s_max, s_max)) of contacts: the stiffness, Coulomb's cap on s, the spring held to it."""
+    d = np.maximum(delta, 0.0)
+    k = np.where(mindlin, kt * np.sqrt(d * r_eff), kt)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cap = np.where((delta > 0.0) & (k > 0.0), mu * np.abs(fn) / k, 0.0)
+    return k, cap, np.clip(s, -cap, cap)
+
+
+def _spring_rate(s, delta, rate, accel, v_t, fn, elastic, k, cap, mu, mindlin, g, p):
+    """s' of contacts (module docstring), the cap's rate from the normal force's: 3/2 F_el / delta delta' and the
+    damping force's g (p delta^(p-1) delta'^2 + delta^p delta''), and Mindlin's k' / k = delta' / (2 delta)."""
+    touching = (delta > 0.0) & (mu > 0.0)
+    d = np.where(delta > 0.0, delta, 1.0)
+    force_rate = 1.5 * elastic / d * rate
+    if g is not None:
+        force_rate = force_rate + g * (p * d ** (p - 1.0) * rate * rate + d ** p * accel)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cap_rate = np.where(touching & (k > 0.0), mu * np.sign(fn) * force_rate / k
+                            - cap * np.where(mindlin, 0.5 * rate / d, 0.0), 0.0)
+    sign = np.sign(s)
+    ds = np.where((np.abs(s) >= cap), sign * np.minimum(sign * v_t, cap_rate), v_t)
+    return np.where(touching, ds, 0.0)
+
+
 def friction_rhs(eq):
-    """dy/dtau of the frictional state (module docstring) for the equations ``eq``; SettingsError with damped
-    contacts (the cap's rate would need the damping force's, which the law here leaves out)."""
-    if eq.damped:
-        raise SettingsError("RK4 and DOP853 do not yet solve friction with normal damping (the Coulomb cap's rate "
-                            "would need the damping force's); velocity Verlet steps it (method 'verlet')")
+    """dy/dtau of the frictional state (module docstring) for the equations ``eq``."""
     n, n_p, n_w = eq.n, len(eq.pair_i), len(eq.wall_bead)
     f = eq.friction
     s_scale = eq.stiffness_scale
     pair_kt = np.where(f.pair_mindlin, f.pair_k * s_scale * eq.r1_m, f.pair_k * s_scale)
     wall_kt = np.where(f.wall_mindlin, f.wall_k * s_scale * eq.r1_m, f.wall_k * s_scale)
     r = eq.radius
-    reff = r[eq.pair_i] * r[eq.pair_j] / (r[eq.pair_i] + r[eq.pair_j])
+    i, j, b, wn = eq.pair_i, eq.pair_j, eq.wall_bead, eq.wall_normal
+    reff = r[i] * r[j] / (r[i] + r[j])
+    t_w = _tangents(wn)
     force = eq.law.force
+    damped = eq.damped
+    zeros_p, zeros_w = np.zeros(n_p), np.zeros(n_w)
 
     def add(index, weights):   # per-bead sums (floats even over no contacts)
         return np.bincount(index, weights, n).astype(float, copy=False)
-
-    def tangential(s, delta, rate, v_t, fn, fn_elastic, mu, kt, mindlin, r_eff):
-        touching = delta > 0.0
-        d = np.maximum(delta, 0.0)
-        k = np.where(mindlin, kt * np.sqrt(d * r_eff), kt)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            cap = np.where(touching & (k > 0.0), mu * np.abs(fn) / k, 0.0)
-            # d(mu F / k)/dt from the elastic force, 3/2 F / delta, and Mindlin's k, k / (2 delta)
-            dk = np.where(mindlin, 0.5 / d, 0.0)
-            cap_rate = np.where(touching & (k > 0.0), mu * fn_elastic / k * (1.5 / d - dk) * rate, 0.0)
-        held = np.clip(s, -cap, cap)
-        sign = np.sign(s)
-        at_cap = (np.abs(s) >= cap) & (mu > 0.0)
-        ds = np.where(at_cap, sign * np.minimum(sign * v_t, cap_rate), v_t)
-        ds = np.where(touching & (mu > 0.0), ds, 0.0)
-        return k * held, ds
 
     def rhs(tau, y):
         q = y[:2 * n].reshape(n, 2)
         v = y[2 * n:4 * n].reshape(n, 2)
         w = y[4 * n:5 * n]
         s_pair, s_wall = y[5 * n:5 * n + n_p], y[5 * n + n_p:5 * n + n_p + n_w]
-        i, j = eq.pair_i, eq.pair_j
         d = eq.pair_d0 + (q[j] - q[i])
         dist = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
         delta = eq.pair_c - dist
         nrm = -d / dist[:, None]                  # from j to i
+        t = _tangents(nrm)
         v_rel = v[i] - v[j]
         rate = -np.sum(v_rel * nrm, axis=1)       # d delta / d tau
         elastic = force(eq.pair_kbar, delta)
-        fd = damping_force(eq.pair_gbar, eq.pair_p, delta, rate) if eq.damped else 0.0 * delta
+        fd = damping_force(eq.pair_gbar, eq.pair_p, delta, rate) if damped else zeros_p
         fn = elastic + fd
-        v_t = np.sum(v_rel * _tangents(nrm), axis=1) - (r[i] * w[i] + r[j] * w[j])
-        ks, ds_pair = tangential(s_pair, delta, rate, v_t, fn, elastic, f.pair_mu, pair_kt, f.pair_mindlin, reff)
-        t = _tangents(nrm)
-        on_i = fn[:, None] * nrm - ks[:, None] * t
-        ax = add(i, on_i[:, 0]) - add(j, on_i[:, 0])
-        ay = add(i, on_i[:, 1]) - add(j, on_i[:, 1])
-        torque = add(i, ks * (r[i] - 0.5 * delta)) + add(j, ks * (r[j] - 0.5 * delta))
-        power = float((fd * rate).sum()) if eq.damped else 0.0
-        b, wn = eq.wall_bead, eq.wall_normal
+        k, cap, held = _spring(s_pair, delta, fn, f.pair_mu, pair_kt, f.pair_mindlin, reff)
+        on_i = fn[:, None] * nrm - (k * held)[:, None] * t
         delta_w = -eq.wall_gap - np.sum(q[b] * wn, axis=1)
         rate_w = -np.sum(v[b] * wn, axis=1)
         elastic_w = force(eq.wall_kbar, delta_w)
-        fd_w = damping_force(eq.wall_gbar, eq.wall_p, delta_w, rate_w) if eq.damped else 0.0 * delta_w
+        fd_w = damping_force(eq.wall_gbar, eq.wall_p, delta_w, rate_w) if damped else zeros_w
         fn_w = elastic_w + fd_w
-        t_w = _tangents(wn)
-        v_tw = np.sum(v[b] * t_w, axis=1) - r[b] * w[b]
-        ks_w, ds_wall = tangential(s_wall, delta_w, rate_w, v_tw, fn_w, elastic_w, f.wall_mu, wall_kt,
-                                   f.wall_mindlin, r[b])
-        on_b = fn_w[:, None] * wn - ks_w[:, None] * t_w
-        ax += add(b, on_b[:, 0])
-        ay += add(b, on_b[:, 1])
-        torque += add(b, ks_w * r[b])
+        k_w, cap_w, held_w = _spring(s_wall, delta_w, fn_w, f.wall_mu, wall_kt, f.wall_mindlin, r[b])
+        on_b = fn_w[:, None] * wn - (k_w * held_w)[:, None] * t_w
+        ax = add(i, on_i[:, 0]) - add(j, on_i[:, 0]) + add(b, on_b[:, 0])
+        ay = add(i, on_i[:, 1]) - add(j, on_i[:, 1]) + add(b, on_b[:, 1])
         if eq.load is not None:
             ax, ay = ax + eq.load[:, 0], ay + eq.load[:, 1]
-        if eq.damped:
-            power += float((fd_w * rate_w).sum())
         a = np.stack([ax * eq.inv_mbar, ay * eq.inv_mbar], axis=1)
-        return np.concatenate([y[2 * n:4 * n], a.ravel(), torque * eq.inv_inertia, ds_pair, ds_wall,
-                               [power] if eq.damped else []])
+        torque = (add(i, k * held * (r[i] - 0.5 * delta)) + add(j, k * held * (r[j] - 0.5 * delta))
+                  + add(b, k_w * held_w * r[b]))
+        # the springs' rates need the overlaps' accelerations: delta'' = -(|d'|^2 + d . d'') / |d| + (d . d')^2 / |d|^3
+        dv, da = v[j] - v[i], a[j] - a[i]
+        accel = -(np.sum(dv * dv, axis=1) + np.sum(d * da, axis=1)) / dist + np.sum(d * dv, axis=1) ** 2 / dist ** 3
+        v_t = np.sum(v_rel * t, axis=1) - (r[i] * w[i] + r[j] * w[j])
+        ds_pair = _spring_rate(s_pair, delta, rate, accel, v_t, fn, elastic, k, cap, f.pair_mu, f.pair_mindlin,
+                               eq.pair_gbar if damped else None, eq.pair_p)
+        v_tw = np.sum(v[b] * t_w, axis=1) - r[b] * w[b]
+        ds_wall = _spring_rate(s_wall, delta_w, rate_w, -np.sum(a[b] * wn, axis=1), v_tw, fn_w, elastic_w, k_w,
+                               cap_w, f.wall_mu, f.wall_mindlin, eq.wall_gbar if damped else None, eq.wall_p)
+        power = [float((fd * rate).sum() + (fd_w * rate_w).sum())] if damped else []
+        return np.concatenate([y[2 * n:4 * n], a.ravel(), torque * eq.inv_inertia, ds_pair, ds_wall, power])
     return rhs
 
 
