@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from granlmp import Friction, RunSettings, engines
-from granlmp.errors import SceneError, SettingsError
+from granlmp.errors import SceneError
 from granlmp.model import BeadKind, Excitation, ListedLayout, Material, Scene
 from granlmp.physics.friction import contact_torque, mindlin_coefficient, surface_velocity, tangential_force
 

@@ -17,7 +17,7 @@ This module describes and validates; it computes no force.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from ..errors import SceneError
 from . import validate as v

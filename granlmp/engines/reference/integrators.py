@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ...errors import GranlmpError, InstabilityError, SettingsError
+from ...errors import GranlmpError, InstabilityError
 from ...model.settings import RunSettings
 from ...model import units
 from ...physics.drives import check_resolved
