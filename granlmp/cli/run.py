@@ -180,7 +180,12 @@ def _summary(series, engine_line: str, out: Path, check_lines=()) -> str:
         f0 = series.scene.precompression.force_n
         lines.append(f"  precompressed by F0 = {f0:g} N: static state balanced to {static.residual_n:.2g} N "
                      f"({static.residual_n / f0:.1g} F0)")
-    if series.dissipated_energy is None:
+    if series.spin is not None:   # friction: what sliding takes is not in the series (granlmp summary says so)
+        e0 = series.total_energy[0]
+        lines.append(f"  beads spin (friction): {series.rotational_energy[-1].sum() / e0:.1%} of E0 in their spins by "
+                     f"the end, {1 - series.total_energy[-1] / e0:.1%} taken by friction (sliding, the contacts' "
+                     f"tangential springs) and damping; no energy balance measured")
+    elif series.dissipated_energy is None:
         lines.append(f"  max relative energy drift {energy_drift(series):.2e}")
     else:
         e0 = series.balance_energy[0]
