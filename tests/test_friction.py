@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from granlmp import Friction, RunSettings, engines
+from granlmp import Friction, Precompression, RunSettings, engines
 from granlmp.errors import SceneError
 from granlmp.model import BeadKind, Excitation, ListedLayout, Material, Scene
 from granlmp.physics.friction import contact_torque, mindlin_coefficient, surface_velocity, tangential_force
@@ -155,7 +155,7 @@ def test_lammps_steps_the_tangential_law_of_the_reference(case):
     assert np.abs(ws - s.spin).max() * R <= 1e-10 * SPEED
 
 
-@pytest.mark.parametrize("scene", ["paper-heterogeneous", "hexagonal", "bead-list"])
+@pytest.mark.parametrize("scene", ["paper-heterogeneous", "hexagonal", "precompressed-hexagonal", "bead-list"])
 def test_lammps_and_the_reference_verlet_step_friction_the_same(scene):
     """At the same dt the reference's velocity Verlet with friction is LAMMPS's trajectory, to rounding (the
     issue's bound for normal and damped contacts: 2e-8 V0 to tau 100), spins included."""
@@ -163,6 +163,8 @@ def test_lammps_and_the_reference_verlet_step_friction_the_same(scene):
 
     base = {"paper-heterogeneous": lambda: granlmp.preset("paper-heterogeneous"),
             "hexagonal": lambda: granlmp.hexagonal_strip(rows=5, beads=20, name="strip"),
+            "precompressed-hexagonal": lambda: granlmp.hexagonal_strip(rows=5, beads=12, name="strip").with_changes(
+                precompression=Precompression(force_n=20.0)),
             "bead-list": lambda: oblique([(0.0, R), (2 * R, R), (4 * R, R)], walls=("bottom",))}[scene]()
     frictional = base.with_changes(friction=(Friction(("steel", "steel"), 0.3),))
     settings = RunSettings(dt_tau=0.05, tau_end=100.0, frame_every_tau=1.0)
