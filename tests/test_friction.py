@@ -19,7 +19,7 @@ import pytest
 from granlmp import Friction, Precompression, RunSettings, engines
 from granlmp.errors import SceneError
 from granlmp.model import BeadKind, Excitation, ListedLayout, Material, Scene
-from granlmp.physics.friction import contact_torque, mindlin_coefficient, surface_velocity, tangential_force
+from granlmp.physics.friction import contact_torque, mindlin_coefficient, surface_velocity, tangential_step
 
 STEEL = Material("steel", 193e9, 0.3, 7930.0)
 R = 0.0125
@@ -27,6 +27,25 @@ MU = 0.1
 THETA = math.radians(60)    # tan 60 = 1.73 > (7/2) 0.1 (1 + 1) = 0.7: gross sliding
 SPEED = 0.1
 SETTINGS = RunSettings(dt_tau=0.01, tau_end=40.0, frame_every_tau=0.5)
+
+
+def stick_slip(case: str, friction=(Friction(("steel", "steel"), 0.3),), theta=math.radians(20)) -> Scene:
+    """Stick, slip and stick again (mu = 0.3, 20 degrees from the normal: (7/2) mu (1 + e) = 2.1 > tan 20): a
+    sphere onto a bottom wall ("wall") or a heavy bead onto a light one ("pair")."""
+    if case == "wall":
+        return oblique([(0.0, R)], walls=("bottom",), friction=friction).with_changes(
+            excitation=Excitation(v0_m_s=SPEED, direction=(math.sin(theta), -math.cos(theta))))
+    return oblique([(0.0, 0.0), (1.5 * R, 0.0)], friction=friction).with_changes(
+        kinds=(BeadKind("heavy", R, "steel"), BeadKind("light", R / 2, "steel")),
+        layout=ListedLayout(listed=({"x_m": 0.0, "y_m": 0.0, "kind": "heavy"},
+                                    {"x_m": 1.5 * R, "y_m": 0.0, "kind": "light"})),
+        excitation=Excitation(v0_m_s=SPEED, direction=(math.cos(theta), math.sin(theta))))
+
+
+def largest_error(s, exact) -> float:
+    """The largest difference of velocities and surface speeds of spin (R omega) between two series, over V."""
+    return max(np.abs(s.vx - exact.vx).max(), np.abs(s.vy - exact.vy).max(),
+               (np.abs(s.spin - exact.spin) * s.prepared.radius).max()) / SPEED
 
 
 def oblique(beads, walls=(), friction=(Friction(("steel", "steel"), MU),)) -> Scene:
@@ -83,7 +102,7 @@ def _verlet_with_friction(p, dt_s: float, n_steps: int, stride: int, v0: np.ndar
     a_mat, b_mat = p.scene.material(p.beads[0].material), p.scene.material(p.beads[-1].material)
     k_t = mindlin_coefficient(a_mat.youngs_modulus_pa, a_mat.poisson_ratio, b_mat.youngs_modulus_pa,
                               b_mat.poisson_ratio)
-    x, v, w, hist = p.position.copy(), v0.copy(), np.zeros(p.n_beads), np.zeros((1, 2))
+    x, v, w, hist = p.position.copy(), v0.copy(), np.zeros(p.n_beads), (0.0, 0.0)
 
     def forces(update):
         if wall:
@@ -103,16 +122,16 @@ def _verlet_with_friction(p, dt_s: float, n_steps: int, stride: int, v0: np.ndar
             return force, torque, hist
         f_n = float(law.force(np.array([k_n]), np.array([delta]))[0])
         contact_radius = np.sqrt(r_eff * delta)
-        v_tr = surface_velocity(v_rel[None], n[None], np.array([w_rel]))
-        f_t, h = tangential_force(hist, n[None], v_tr, np.array([k_t * contact_radius]), np.array([f.mu * abs(f_n)]),
-                                  0.0, dt_s, update)
-        total = f_n * n + f_t[0]
+        v_tr = surface_velocity(v_rel[None], n[None], np.array([w_rel]))[0]
+        ftx, fty, hx, hy = tangential_step(*hist, *n, *v_tr, k_t * contact_radius, f.mu * abs(f_n), dt_s, update)
+        f_t, h = np.array([ftx, fty]), (hx, hy)
+        total = f_n * n + f_t
         if wall:
-            force[b], torque[b] = total, contact_torque(n, f_t[0], lever)
+            force[b], torque[b] = total, contact_torque(n, f_t, lever)
         else:
             force[i], force[j] = total, -total
-            torque[i] = contact_torque(n, f_t[0], rad[i] - 0.5 * delta)
-            torque[j] = contact_torque(n, f_t[0], rad[j] - 0.5 * delta)
+            torque[i] = contact_torque(n, f_t, rad[i] - 0.5 * delta)
+            torque[j] = contact_torque(n, f_t, rad[j] - 0.5 * delta)
         return force, torque, h
 
     force, torque, hist = forces(update=False)
@@ -132,19 +151,7 @@ def _verlet_with_friction(p, dt_s: float, n_steps: int, stride: int, v0: np.ndar
 
 @pytest.mark.parametrize("case", ["wall", "pair"])
 def test_lammps_steps_the_tangential_law_of_the_reference(case):
-    # stick and slip in turn: 20 degrees from the normal, mu = 0.3 ((7/2) mu (1 + e) = 2.1 > tan 20 = 0.36)
-    theta, mu = math.radians(20), 0.3
-    friction = (Friction(("steel", "steel"), mu),)
-    if case == "wall":
-        scene = oblique([(0.0, R)], walls=("bottom",), friction=friction)
-        direction = (math.sin(theta), -math.cos(theta))
-    else:   # a heavy bead onto a light one
-        scene = oblique([(0.0, 0.0), (1.5 * R, 0.0)], friction=friction).with_changes(
-            kinds=(BeadKind("heavy", R, "steel"), BeadKind("light", R / 2, "steel")),
-            layout=ListedLayout(listed=({"x_m": 0.0, "y_m": 0.0, "kind": "heavy"},
-                                        {"x_m": 1.5 * R, "y_m": 0.0, "kind": "light"})))
-        direction = (math.cos(theta), math.sin(theta))
-    scene = scene.with_changes(excitation=Excitation(v0_m_s=SPEED, direction=direction))
+    scene = stick_slip(case)
     settings = RunSettings(dt_tau=0.01, tau_end=40.0, frame_every_tau=0.1)
     s = engines.run("lammps", scene, None, settings)
     p = s.prepared
@@ -194,24 +201,12 @@ def test_frictionless_decks_keep_their_words():
 def test_lammps_converges_to_the_continuous_law_in_stick_and_slip(case):
     """LAMMPS's steps of the tangential law (a history moved and capped step by step) against DOP853 on the
     law in continuous time (granlmp/engines/reference/friction_ode.py): second order in dt, as for normal contacts."""
-    theta = math.radians(20)   # stick, slip and stick again: (7/2) mu (1 + e) = 2.1 > tan 20
-    friction = (Friction(("steel", "steel"), 0.3),)
-    if case == "wall":
-        scene = oblique([(0.0, R)], walls=("bottom",), friction=friction).with_changes(
-            excitation=Excitation(v0_m_s=SPEED, direction=(math.sin(theta), -math.cos(theta))))
-    else:   # a heavy bead onto a light one
-        scene = oblique([(0.0, 0.0), (1.5 * R, 0.0)], friction=friction).with_changes(
-            kinds=(BeadKind("heavy", R, "steel"), BeadKind("light", R / 2, "steel")),
-            layout=ListedLayout(listed=({"x_m": 0.0, "y_m": 0.0, "kind": "heavy"},
-                                        {"x_m": 1.5 * R, "y_m": 0.0, "kind": "light"})),
-            excitation=Excitation(v0_m_s=SPEED, direction=(math.cos(theta), math.sin(theta))))
+    scene = stick_slip(case)
     grid = dict(tau_end=40.0, frame_every_tau=0.4)
     exact = engines.run("dop853", scene, None, RunSettings(dt_tau=0.01, **grid), rtol=1e-11)
     errors = []
     for dt in (0.04, 0.02):
-        s = engines.run("lammps", scene, None, RunSettings(dt_tau=dt, **grid))
-        errors.append(max(np.abs(s.vx - exact.vx).max(), np.abs(s.vy - exact.vy).max(),
-                          (np.abs(s.spin - exact.spin) * R).max()) / SPEED)
+        errors.append(largest_error(engines.run("lammps", scene, None, RunSettings(dt_tau=dt, **grid)), exact))
     assert np.abs(exact.spin).max() * R > 0.1 * SPEED
     assert errors[0] < 1e-4 and 3.0 < errors[0] / errors[1] < 5.0   # measured (wall): 7.2e-6, 1.9e-6
 
@@ -252,15 +247,10 @@ def test_with_normal_damping_verlet_converges_to_the_continuous_law_at_first_ord
     whose damping sees half-step velocities as LAMMPS's does, converges to DOP853 at first order in dt."""
     from granlmp.model import Damping
 
-    theta = math.radians(20)
-    scene = oblique([(0.0, R)], walls=("bottom",), friction=(Friction(("steel", "steel"), 0.3),)).with_changes(
-        excitation=Excitation(v0_m_s=SPEED, direction=(math.sin(theta), -math.cos(theta))),
-        damping=(Damping(("steel", "steel"), "coeff_restitution", 0.5),))
+    scene = stick_slip("wall").with_changes(damping=(Damping(("steel", "steel"), "coeff_restitution", 0.5),))
     grid = dict(tau_end=40.0, frame_every_tau=0.4)
     exact = engines.run("dop853", scene, None, RunSettings(dt_tau=0.01, **grid), rtol=1e-11)
     errors = []
     for dt in (0.02, 0.01):
-        s = engines.run("verlet", scene, None, RunSettings(dt_tau=dt, **grid))
-        errors.append(max(np.abs(s.vx - exact.vx).max(), np.abs(s.vy - exact.vy).max(),
-                          (np.abs(s.spin - exact.spin) * R).max()) / SPEED)
+        errors.append(largest_error(engines.run("verlet", scene, None, RunSettings(dt_tau=dt, **grid)), exact))
     assert errors[1] < 5e-4 and 1.7 < errors[0] / errors[1] < 2.3   # measured: 3.9e-4, 1.9e-4

@@ -114,6 +114,10 @@ def test_a_wall_at_constant_speed_throws_a_bead_off_at_twice_its_speed():
     assert np.abs(lmp.vx - verlet.vx).max() <= 1e-9 * speed
     assert np.abs(lmp.drive_work - verlet.drive_work).max() <= 1e-9 * 2 * m * speed ** 2
     assert np.abs(lmp.wall_force["right"] - verlet.wall_force["right"]).max() <= 1e-9 * k * peak ** 1.5
+    # a spectrum over the drive takes the wall's displacement (m)
+    from granlmp.analysis.spectra import signal
+    moved, unit = signal(lmp, "drive:right_wall")
+    assert unit == "m" and np.array_equal(moved, lmp.wall_displacement[:, 0])
     # the energy bound (granlmp/physics/drives.py) holds what the bead carries away
     assert as_prepared(scene).energy_bound_j >= 2 * m * speed ** 2
 

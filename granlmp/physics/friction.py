@@ -1,7 +1,7 @@
 """The tangential contact law: Mindlin's stiffness, the elastic tangential displacement (a contact's history), its
 rotation with the contact, Coulomb's cap, and the torque it turns the beads with.
 
-This is the readable definition, vectorized over contacts, of what LAMMPS's ``pair_style granular`` and ``fix
+This is the readable definition, one contact at a time (:func:`tangential_step`, which the compiled kernels run), of what LAMMPS's ``pair_style granular`` and ``fix
 wall/gran`` do with ``tangential mindlin`` and ``tangential linear_history`` (granlmp/model/friction.py, the deck:
 granlmp/engines/lammps/friction.py), step for step, so that a velocity Verlet built on it reproduces LAMMPS to
 rounding (tests/test_friction.py holds the two together on a sphere against a wall and on two spheres). For each
@@ -10,8 +10,8 @@ w_r = R_i omega_i + R_j omega_j (a wall: R_i omega_i):
 
     v_tr = v_r - (v_r . n) n - w_r x n                   the relative velocity of the surfaces at the contact
     xi  <- xi rotated into the plane normal to n (its length kept), + dt v_tr     at every step of the run
-    F_t  = -k_t xi - gamma_t v_tr,   k_t = 8 G* a (mindlin, a = sqrt(R* delta)) or k_t (linear_history)
-    |F_t| > mu |F_n|:  F_t scaled to mu |F_n|, xi = -(F_t + gamma_t v_tr) / k_t     (the contact slides)
+    F_t  = -k_t xi,   k_t = 8 G* a (mindlin, a = sqrt(R* delta)) or k_t (linear_history)
+    |F_t| > mu |F_n|:  F_t scaled to mu |F_n|, xi = -F_t / k_t     (the contact slides)
     torque on each body: -(n x F_t) (R - delta / 2) for a pair, -(n x F_t) R against a wall
 
 with G* = 1 / ((2 - nu_1) 2 (1 + nu_1) / E_1 + (2 - nu_2) 2 (1 + nu_2) / E_2), Mindlin's (the same LAMMPS derives
@@ -21,6 +21,7 @@ skips it. In the plane, vectors are (x, y) and spins and torques their z compone
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,34 +52,30 @@ def surface_velocity(v_rel, n, w_rel):
     return v_rel - vn[..., None] * n - cross_z(w_rel, n)
 
 
-def tangential_force(history, n, v_tr, k_t, f_crit, gamma_t, dt: float, update: bool = True):
-    """(F_t (n_c, 2), the new history (n_c, 2)) of contacts with histories ``history``, normals ``n``, surface
-    velocities ``v_tr``, stiffnesses ``k_t`` (N/m, the contact radius in it for Mindlin), Coulomb caps ``f_crit``
-    (mu |F_n|, N) and tangential damping ``gamma_t`` (N s/m); ``update``: a step of the run (LAMMPS's setup
-    computes the force without moving the history)."""
-    h = np.array(history, dtype=float, copy=True)
+def tangential_step(hx, hy, nx, ny, vtx, vty, k, f_crit, h, update):
+    """One contact's tangential force and new history: (ftx, fty, hx, hy) from its history (hx, hy), unit normal
+    (nx, ny), surface velocity (vtx, vty), stiffness ``k`` (the contact radius in it for Mindlin), Coulomb cap
+    ``f_crit`` (mu |F_n|), step ``h``; ``update``: a step of the run (LAMMPS's setup computes the force without
+    moving the history). Scalar arithmetic, so that the compiled kernels run this very function
+    (granlmp/engines/reference/friction_kernels.py)."""
     if update:
-        along = np.sum(h * n, axis=-1)
-        rotate = np.abs(along) * k_t > FRAME_EPSILON * f_crit
-        if rotate.any():
-            length = np.sqrt(np.sum(h * h, axis=-1))
-            projected = h - along[..., None] * n
-            plen = np.sqrt(np.sum(projected * projected, axis=-1))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                scale = np.where(plen > 0.0, length / plen, 0.0)
-            h = np.where(rotate[..., None], projected * scale[..., None], h)
-        h = h + dt * v_tr
-    damping = gamma_t[..., None] * v_tr if np.ndim(gamma_t) else gamma_t * v_tr
-    fs = -k_t[..., None] * h - damping
-    magnitude = np.sqrt(np.sum(fs * fs, axis=-1))
-    slides = magnitude > f_crit
-    if slides.any():
-        moving = np.sqrt(np.sum(h * h, axis=-1)) != 0.0
-        with np.errstate(invalid="ignore", divide="ignore"):
-            capped = fs * (f_crit / magnitude)[..., None]
-            h = np.where((slides & moving)[..., None], -(capped + damping) / k_t[..., None], h)
-        fs = np.where(slides[..., None], np.where(moving[..., None], capped, 0.0), fs)
-    return fs, h
+        along = hx * nx + hy * ny
+        if abs(along) * k > FRAME_EPSILON * f_crit:   # rotate into the tangent plane, keeping the length
+            length = math.sqrt(hx * hx + hy * hy)
+            hx, hy = hx - along * nx, hy - along * ny
+            projected = math.sqrt(hx * hx + hy * hy)
+            scale = length / projected if projected > 0.0 else 0.0
+            hx, hy = hx * scale, hy * scale
+        hx, hy = hx + h * vtx, hy + h * vty
+    ftx, fty = -k * hx, -k * hy
+    magnitude = math.sqrt(ftx * ftx + fty * fty)
+    if magnitude > f_crit:   # it slides: the force at the cap, the history its elastic part
+        if hx != 0.0 or hy != 0.0:
+            ftx, fty = ftx * (f_crit / magnitude), fty * (f_crit / magnitude)
+            hx, hy = -ftx / k, -fty / k
+        else:
+            ftx, fty = 0.0, 0.0
+    return ftx, fty, hx, hy
 
 
 def contact_torque(n, f_t, lever):

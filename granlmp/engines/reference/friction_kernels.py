@@ -9,6 +9,10 @@ R). The step is LAMMPS's ``fix nve/sphere``: p += h/2 a, q += h p, omega += h/2 
 positions with the half-step velocities and spins, then the second half kicks. Spins are in rad per tau; the
 moment of inertia is a sphere's, 2/5 m R^2 (``inv_inertia``: its inverse in units of m1 R1^2).
 
+numba's on-disk cache does not see a change in granlmp/physics/friction.py (nor in the Hertz law's module for
+kernels.py): it keys a kernel on its own file. After editing the law, clear the cache (the __pycache__ *.nbi and
+*.nbc files) or run with NUMBA_CACHE_DIR set to a new directory; a fresh install compiles anew.
+
 Everything else is the general kernels' (granlmp/engines/reference/kernels.py): Hertz's normal force, its damping
 (the dissipated energy integrated as there), a held load. Drives, moved walls, tangential damping and rolling
 resistance are not stepped here (the equations refuse them with friction).
@@ -19,32 +23,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...physics.friction import FRAME_EPSILON
+from ...physics.friction import tangential_step
 from .kernels import _damping, _force, _kinetic
+
+
+#: The tangential law of one contact, granlmp/physics/friction.py's own function, compiled (and inlined).
+_step = njit(inline="always")(tangential_step)
 
 
 @njit(inline="always")
 def _tangential(hist, c, nx, ny, vtx, vty, k, f_crit, h, update):
-    """The tangential force (ftx, fty) of contact ``c``, its history ``hist[c]`` updated in place (see the module
-    docstring and granlmp/physics/friction.py tangential_force)."""
-    hx, hy = hist[c, 0], hist[c, 1]
-    if update:
-        along = hx * nx + hy * ny
-        if abs(along) * k > FRAME_EPSILON * f_crit:
-            length = np.sqrt(hx * hx + hy * hy)
-            hx, hy = hx - along * nx, hy - along * ny
-            projected = np.sqrt(hx * hx + hy * hy)
-            scale = length / projected if projected > 0.0 else 0.0
-            hx, hy = hx * scale, hy * scale
-        hx, hy = hx + h * vtx, hy + h * vty
-    ftx, fty = -k * hx, -k * hy
-    magnitude = np.sqrt(ftx * ftx + fty * fty)
-    if magnitude > f_crit:
-        if hx != 0.0 or hy != 0.0:
-            ftx, fty = ftx * (f_crit / magnitude), fty * (f_crit / magnitude)
-            hx, hy = -ftx / k, -fty / k
-        else:
-            ftx, fty = 0.0, 0.0
+    """The tangential force (ftx, fty) of contact ``c``, its history ``hist[c]`` updated in place."""
+    ftx, fty, hx, hy = _step(hist[c, 0], hist[c, 1], nx, ny, vtx, vty, k, f_crit, h, update)
     hist[c, 0], hist[c, 1] = hx, hy
     return ftx, fty
 
